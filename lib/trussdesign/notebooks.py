@@ -1,0 +1,246 @@
+"""Run the notebooks: jupytext sources -> papermill -> ``build/notebooks/<scale>/``.
+
+Command line::
+
+    python -m trussdesign.notebooks list
+    python -m trussdesign.notebooks run [NN ...] --scale ci|default|paper [--seed S]
+
+Each notebook ``notebooks/NN_topic.py`` (jupytext py:percent) has a cell tagged ``parameters``
+declaring at least ``scale`` and ``seed``, plus ``figures_dir`` and ``results_path``, which the
+runner injects. The executed notebook is written to ``build/notebooks/<scale>/NN_topic.ipynb``
+and its recorded key numbers (see :class:`Recorder`) to ``NN_topic.json`` beside it. The run
+stops at the first failing notebook and names it with the failing cell.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .cache import atomic_write_json
+from .paths import build_dir, figures_dir, notebooks_dir, repo_root
+from .presets import SCALES
+
+__all__ = [
+    "NotebookError",
+    "NotebookRun",
+    "Recorder",
+    "list_notebooks",
+    "run_notebook",
+    "run_all",
+    "results_path_for",
+]
+
+
+class NotebookError(RuntimeError):
+    """A notebook failed; the message names the notebook and the failing cell."""
+
+
+@dataclass
+class NotebookRun:
+    name: str
+    scale: str
+    seconds: float
+    output: Path
+    results: dict = field(default_factory=dict)
+
+
+class Recorder:
+    """Record a notebook's key numbers to JSON, so tests can assert them.
+
+    ``rec = Recorder(results_path); rec["r2_E11"] = 0.99`` writes the JSON file atomically
+    after every assignment (a crash keeps what was recorded). With ``results_path=None``
+    (an interactive session) the numbers are only kept in memory.
+    """
+
+    def __init__(self, results_path: str | os.PathLike | None = None):
+        self.path = Path(results_path) if results_path else None
+        self.data: dict = {}
+        if self.path is not None and self.path.is_file():
+            self.path.unlink()
+
+    def __setitem__(self, key: str, value) -> None:
+        self.data[key] = _jsonable(value)
+        if self.path is not None:
+            atomic_write_json(self.path, self.data)
+
+    def __getitem__(self, key: str):
+        return self.data[key]
+
+    def update(self, mapping: dict) -> None:
+        for k, v in mapping.items():
+            self[k] = v
+
+    def __repr__(self) -> str:
+        return "Recorder(" + json.dumps(self.data, indent=1) + ")"
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_jsonable(x) for x in v]
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    return v
+
+
+def list_notebooks(selection: list[str] | None = None) -> list[Path]:
+    """The notebook sources ``notebooks/NN_*.py`` in order, optionally only those whose
+    number or stem is in ``selection``."""
+    paths = sorted(p for p in notebooks_dir().glob("[0-9][0-9]_*.py"))
+    if not selection:
+        return paths
+    chosen = []
+    for sel in selection:
+        hits = [p for p in paths if p.stem == sel or p.stem.split("_", 1)[0] == sel.zfill(2)]
+        if not hits:
+            raise SystemExit(f"no notebook matches {sel!r} in {notebooks_dir()}")
+        chosen.extend(h for h in hits if h not in chosen)
+    return chosen
+
+
+def results_path_for(name: str, scale: str, out_dir: Path | None = None) -> Path:
+    return (out_dir or build_dir() / "notebooks" / scale) / f"{name}.json"
+
+
+def run_notebook(
+    source: str | os.PathLike,
+    scale: str = "ci",
+    seed: int | None = None,
+    out_dir: str | os.PathLike | None = None,
+    fig_dir: str | os.PathLike | None = None,
+    timeout: float | None = None,
+) -> NotebookRun:
+    """Execute one jupytext notebook with papermill.
+
+    Parameters
+    ----------
+    source : path
+        ``notebooks/NN_topic.py``.
+    scale : {"ci", "default", "paper"}
+    seed : int, optional
+        Injected as the ``seed`` parameter when given (else the notebook's default).
+    out_dir : path, optional
+        Folder for the executed ``.ipynb`` and results JSON (``build/notebooks/<scale>``).
+    fig_dir : path, optional
+        Injected as ``figures_dir`` (default :func:`trussdesign.paths.figures_dir`).
+    timeout : float, optional
+        Per-cell timeout in seconds.
+
+    Raises
+    ------
+    NotebookError
+        On the first failing cell, naming the notebook, the cell and the error.
+    """
+    import jupytext
+    import nbformat
+    import papermill as pm
+    from papermill.exceptions import PapermillExecutionError
+
+    if scale not in SCALES:
+        raise ValueError(f"unknown scale {scale!r}; expected one of {SCALES}")
+    source = Path(source)
+    name = source.stem
+    out_dir = Path(out_dir) if out_dir else build_dir() / "notebooks" / scale
+    out_dir.mkdir(parents=True, exist_ok=True)
+    src_nb = out_dir / f".{name}.source.ipynb"
+    executed = out_dir / f"{name}.ipynb"
+    results = results_path_for(name, scale, out_dir)
+
+    nb = jupytext.read(source)
+    if not any("parameters" in c.get("metadata", {}).get("tags", []) for c in nb.cells):
+        raise NotebookError(f"{name}: no cell tagged 'parameters'")
+    nbformat.write(nb, src_nb)
+
+    params = {
+        "scale": scale,
+        "figures_dir": str(fig_dir or figures_dir(scale)),
+        "results_path": str(results),
+    }
+    if seed is not None:
+        params["seed"] = int(seed)
+    env_before = dict(os.environ)
+    os.environ.update({"TRUSSDESIGN_BATCH": "1", "MPLBACKEND": "Agg", "PYVISTA_OFF_SCREEN": "true"})
+    os.environ.setdefault("TRUSSDESIGN_ROOT", str(repo_root()))
+    t0 = time.perf_counter()
+    try:
+        pm.execute_notebook(
+            str(src_nb),
+            str(executed),
+            parameters=params,
+            kernel_name="python3",
+            language="python",
+            cwd=str(out_dir),
+            progress_bar=False,
+            execution_timeout=timeout,
+        )
+    except PapermillExecutionError as err:
+        src = (err.source or "").strip()
+        raise NotebookError(
+            f"notebook {name} failed at cell {err.exec_count} ({err.ename}: {err.evalue})\n"
+            f"--- failing cell ---\n{src}\n--- output: {executed} ---"
+        ) from None
+    except Exception as err:  # kernel death, timeout, ...
+        raise NotebookError(f"notebook {name} failed: {type(err).__name__}: {err}") from err
+    finally:
+        os.environ.clear()
+        os.environ.update(env_before)
+        src_nb.unlink(missing_ok=True)
+    seconds = time.perf_counter() - t0
+    data = json.loads(results.read_text()) if results.is_file() else {}
+    return NotebookRun(name=name, scale=scale, seconds=seconds, output=executed, results=data)
+
+
+def run_all(selection=None, scale="ci", seed=None, stream=sys.stdout) -> list[NotebookRun]:
+    """Run the selected notebooks in order; stop at the first failure; print a timing table."""
+    runs: list[NotebookRun] = []
+    try:
+        for path in list_notebooks(selection):
+            print(f"[{scale}] {path.stem} ...", file=stream, flush=True)
+            runs.append(run_notebook(path, scale=scale, seed=seed))
+            print(f"[{scale}] {path.stem} done in {runs[-1].seconds:.1f} s", file=stream)
+    finally:
+        if runs:
+            print(_table(runs), file=stream)
+            timing = build_dir() / "notebooks" / scale / "timings.json"
+            atomic_write_json(timing, {r.name: round(r.seconds, 1) for r in runs})
+    return runs
+
+
+def _table(runs: list[NotebookRun]) -> str:
+    width = max(len(r.name) for r in runs)
+    lines = [f"{'notebook':<{width}}  scale    seconds", "-" * (width + 20)]
+    lines += [f"{r.name:<{width}}  {r.scale:<7} {r.seconds:8.1f}" for r in runs]
+    lines.append(f"{'total':<{width}}  {'':<7} {sum(r.seconds for r in runs):8.1f}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m trussdesign.notebooks", description=__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list", help="list the notebooks")
+    run = sub.add_parser("run", help="execute notebooks with papermill")
+    run.add_argument("notebooks", nargs="*", help="numbers (01) or stems; default: all")
+    run.add_argument("--scale", default="default", choices=SCALES)
+    run.add_argument("--seed", type=int, default=None)
+    args = ap.parse_args(argv)
+    if args.cmd == "list":
+        for p in list_notebooks():
+            print(p.relative_to(repo_root()))
+        return 0
+    try:
+        run_all(args.notebooks, scale=args.scale, seed=args.seed)
+    except NotebookError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,100 @@
+"""Scale presets: every size a notebook uses comes from here.
+
+Three scales:
+
+``ci``
+    seconds per notebook; what ``make test`` runs. Numbers are noisy but must pass the
+    tests' thresholds.
+``default``
+    meaningful figures on a 2-core laptop; all notebooks together within about an hour.
+``paper``
+    the papers' full sizes (965,736 trusses, 200 epochs, ...) for a GPU and a Dask cluster.
+
+A notebook reads ``preset(scale)`` once and uses its fields; nothing else hard-codes a size.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+__all__ = ["Preset", "SCALES", "preset", "preset_table"]
+
+SCALES = ("ci", "default", "paper")
+
+
+@dataclass(frozen=True)
+class Preset:
+    """Sizes for one scale. Field docs give the paper's value where there is one."""
+
+    scale: str
+    #: relative densities sampled in the homogenization validation (log-spaced, 1e-3..0.3)
+    fem_density_points: int
+    #: trusses in the homogenization throughput benchmark
+    bench_trusses: int
+    #: points of the elastic-surface sphere mesh (theta x phi)
+    surface_resolution: int
+    #: trusses in the dataset (paper: 965,736)
+    dataset_size: int
+    #: structures in the property cloud of Fig. 1d (paper: 3,000)
+    property_cloud: int
+    #: VAE training epochs (paper: 200)
+    vae_epochs: int
+    #: VAE hidden-width multiplier relative to Supplementary Table 1 (paper: 1.0)
+    vae_width: float
+    #: random-network unit cells per Z_g group before undersampling (paper: 1.2 million)
+    randomnet_per_group: int
+
+
+_PRESETS = {
+    "ci": Preset(
+        scale="ci",
+        fem_density_points=5,
+        bench_trusses=200,
+        surface_resolution=24,
+        dataset_size=300,
+        property_cloud=300,
+        vae_epochs=3,
+        vae_width=0.25,
+        randomnet_per_group=500,
+    ),
+    "default": Preset(
+        scale="default",
+        fem_density_points=12,
+        bench_trusses=2000,
+        surface_resolution=48,
+        dataset_size=20_000,
+        property_cloud=3_000,
+        vae_epochs=40,
+        vae_width=0.5,
+        randomnet_per_group=20_000,
+    ),
+    "paper": Preset(
+        scale="paper",
+        fem_density_points=24,
+        bench_trusses=20_000,
+        surface_resolution=96,
+        dataset_size=965_736,
+        property_cloud=3_000,
+        vae_epochs=200,
+        vae_width=1.0,
+        randomnet_per_group=1_200_000,
+    ),
+}
+
+
+def preset(scale: str) -> Preset:
+    """The preset of ``scale`` (``"ci"``, ``"default"`` or ``"paper"``)."""
+    try:
+        return _PRESETS[scale]
+    except KeyError:
+        raise ValueError(f"unknown scale {scale!r}; expected one of {SCALES}") from None
+
+
+def preset_table() -> list[dict]:
+    """One row per field: ``{"field": name, "ci": ..., "default": ..., "paper": ...}``."""
+    rows = []
+    for f in fields(Preset):
+        if f.name == "scale":
+            continue
+        rows.append({"field": f.name, **{s: asdict(_PRESETS[s])[f.name] for s in SCALES}})
+    return rows

@@ -1,0 +1,152 @@
+"""The project's shape: packaging, environment files, presets, cache, figure helper."""
+
+import json
+import re
+import subprocess
+import tomllib
+
+import pytest
+import trussdesign as td
+from trussdesign.cache import ArtifactCache, atomic_write_json, content_key
+from trussdesign.paths import repo_root
+
+ROOT = repo_root()
+
+
+def _pyproject():
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())
+
+
+def _name(req: str) -> str:
+    return re.split(r"[<>=!~\[ ;]", req.strip(), maxsplit=1)[0].lower().replace("_", "-")
+
+
+def test_environment_yml_names_the_same_packages_as_pyproject():
+    proj = _pyproject()["project"]
+    wanted = {_name(r) for r in proj["dependencies"]}
+    wanted |= {_name(r) for r in proj["optional-dependencies"]["test"]}
+    text = (ROOT / "environment.yml").read_text()
+    names = set()
+    deps = text.split("dependencies:", 1)[1]
+    for line in deps.splitlines():
+        m = re.match(r"^\s*-\s+([A-Za-z0-9_.\-]+)", line)
+        if m and m.group(1) not in ("pip", "-e", "python"):
+            names.add(_name(m.group(1)))
+    assert "python=3.11" in text
+    assert names == wanted
+
+
+def test_constraints_pin_every_dependency_exactly():
+    pins = {}
+    for line in (ROOT / "constraints.txt").read_text().splitlines():
+        if line and not line.startswith("#"):
+            name, _, version = line.partition("==")
+            pins[_name(name)] = version
+    proj = _pyproject()["project"]
+    for req in proj["dependencies"] + proj["optional-dependencies"]["test"]:
+        assert _name(req) in pins, f"{req} not pinned in constraints.txt"
+    assert pins["torch"] == "2.13.0"
+
+
+def test_package_is_tracked_and_no_notebook_outputs_are():
+    files = subprocess.run(
+        ["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    if not files:
+        pytest.skip("not a git checkout with commits")
+    assert "lib/trussdesign/__init__.py" in files
+    assert not [f for f in files if f.endswith(".ipynb")]
+    assert not [f for f in files if f.startswith(("data/", "build/"))]
+
+
+def test_presets_cover_every_scale_and_grow():
+    for s in td.SCALES:
+        assert td.preset(s).scale == s
+    with pytest.raises(ValueError, match="unknown scale"):
+        td.preset("huge")
+    ci, default, paper = (td.preset(s) for s in td.SCALES)
+    assert ci.dataset_size < default.dataset_size < paper.dataset_size
+    assert paper.dataset_size == 965_736 and paper.vae_epochs == 200
+
+
+def test_content_key_is_stable_and_sensitive():
+    k = content_key("ds", {"n": 3, "seed": 1}, "v1")
+    assert k == content_key("ds", {"seed": 1, "n": 3}, "v1")
+    assert k != content_key("ds", {"n": 4, "seed": 1}, "v1")
+    assert k != content_key("ds", {"n": 3, "seed": 1}, "v2")
+
+
+def test_cache_builds_once_and_interrupted_build_leaves_nothing(tmp_path):
+    cache = ArtifactCache(tmp_path)
+    calls = []
+
+    def build(out):
+        calls.append(1)
+        (out / "x.txt").write_text("ok")
+        return {"n": 1}
+
+    a = cache.get_or_build("demo", {"n": 1}, "v1", build)
+    b = cache.get_or_build("demo", {"n": 1}, "v1", build)
+    assert a == b and len(calls) == 1 and (a / "x.txt").read_text() == "ok"
+    assert cache.meta(a)["info"] == {"n": 1}
+
+    def broken(out):
+        (out / "partial.txt").write_text("half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        cache.get_or_build("demo", {"n": 2}, "v1", broken)
+    assert not cache.exists("demo", {"n": 2}, "v1")
+    assert [p.name for p in (tmp_path / "demo").iterdir()] == [a.name]
+
+
+def test_atomic_write_keeps_old_file_on_failure(tmp_path):
+    target = tmp_path / "r.json"
+    atomic_write_json(target, {"a": 1})
+
+    class Boom:
+        pass
+
+    with pytest.raises(TypeError):
+        atomic_write_json(target, {"a": Boom()})
+    assert json.loads(target.read_text()) == {"a": 1}
+    assert list(tmp_path.iterdir()) == [target]
+
+
+def test_savefig_writes_png_and_pdf_under_root_not_cwd(tmp_path, monkeypatch):
+    import matplotlib.pyplot as plt
+    from trussdesign.plot import savefig
+
+    monkeypatch.chdir(tmp_path)
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    files = savefig(fig, "test_fig", scale="ci")
+    assert [f.suffix for f in files] == [".png", ".pdf"]
+    assert all(f.is_file() and str(f).startswith(str(ROOT / "build")) for f in files)
+    with pytest.raises(ValueError, match="lower-case"):
+        savefig(fig, "Bad Name", scale="ci")
+    plt.close(fig)
+
+
+def _readme_rows():
+    text = (ROOT / "README.md").read_text()
+    block = text.split("<!-- notebook-table:start -->", 1)[1].split("<!-- notebook-table:end -->")[0]
+    rows = {}
+    for line in block.strip().splitlines()[2:]:
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        rows[cells[0].strip("`")] = cells
+    return rows
+
+
+def test_readme_table_matches_notebooks_and_figures():
+    from trussdesign.notebooks import list_notebooks
+
+    rows = _readme_rows()
+    assert set(rows) == {p.stem for p in list_notebooks()}
+    for name, cells in rows.items():
+        figures = re.findall(r"`([a-z0-9_]+)`", cells[2])
+        assert figures, f"README row of {name} lists no figure"
+        for fig in figures:
+            assert (ROOT / "figures" / f"{fig}.png").is_file(), f"figures/{fig}.png missing"
+        for runtime in cells[3:5]:
+            assert re.fullmatch(r"\d+(\.\d+)? (s|min)", runtime), f"{name}: runtime {runtime!r}"
