@@ -130,7 +130,8 @@ def test_savefig_writes_png_and_pdf_under_root_not_cwd(tmp_path, monkeypatch):
 
 def _readme_rows():
     text = (ROOT / "README.md").read_text()
-    block = text.split("<!-- notebook-table:start -->", 1)[1].split("<!-- notebook-table:end -->")[0]
+    block = text.split("<!-- notebook-table:start -->", 1)[1]
+    block = block.split("<!-- notebook-table:end -->", 1)[0]
     rows = {}
     for line in block.strip().splitlines()[2:]:
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
