@@ -1,0 +1,166 @@
+"""Periodic homogenization: closed-form limits, invariances, path agreement, mechanisms."""
+
+import numpy as np
+import pytest
+from trussdesign import elasticity as el
+from trussdesign.fem import MechanismError, MechanismWarning, homogenize
+from trussdesign.lattice import LatticeError, PeriodicLattice, cubic_lattice
+from trussdesign.truss import DisconnectedTrussError, Truss, elementary, random_trusses
+
+
+def affine_stiffness(lat: PeriodicLattice, r: float, E: float = 1.0):
+    """Stretch-only (affine) stiffness (1/V) sum E A L n_i n_j n_k n_l in Voigt form."""
+    dx = lat.strut_vectors
+    L = np.linalg.norm(dx, axis=1)
+    n = dx / L[:, None]
+    v = np.stack([n[:, 0] ** 2, n[:, 1] ** 2, n[:, 2] ** 2,
+                  n[:, 1] * n[:, 2], n[:, 2] * n[:, 0], n[:, 0] * n[:, 1]], axis=1)  # fmt: skip
+    return np.einsum("m,mi,mj->ij", E * np.pi * r**2 * L, v, v) / lat.volume
+
+
+def test_simple_cubic_axial_stiffness_is_exact():
+    for rho in (1e-3, 0.15):
+        C = homogenize(elementary("sc"), relative_density=rho).C
+        assert C[0, 0] == pytest.approx(rho / 3, rel=1e-12)
+        assert abs(C[0, 1]) < 1e-14
+
+
+def test_octet_approaches_affine_stretch_limit():
+    t = elementary("octet")
+    for rho, tol in ((1e-4, 2e-3), (1e-3, 2e-2)):
+        res = homogenize(t, relative_density=rho)
+        ref = affine_stiffness(t.to_lattice(), res.radius)
+        np.testing.assert_allclose(res.C / rho, ref / rho, atol=tol * ref.max() / rho)
+    # the closed forms: C1111 = rho/6, C1122 = C2323 = rho/12
+    C = homogenize(t, relative_density=1e-5).C / 1e-5
+    assert C[0, 0] == pytest.approx(1 / 6, rel=1e-3) and C[0, 1] == pytest.approx(1 / 12, rel=1e-3)
+    assert C[3, 3] == pytest.approx(1 / 12, rel=1e-3)
+
+
+def test_bending_dominated_scalings():
+    rho = np.array([1e-4, 1e-3])
+    res = homogenize([elementary("bcc")] * 2 + [elementary("sc")] * 2, relative_density=1e-4)
+    assert res.C.shape == (4, 6, 6)
+
+    def slope(t, f):
+        vals = [f(homogenize(t, relative_density=r).C) for r in rho]
+        return np.diff(np.log(vals))[0] / np.diff(np.log(rho))[0]
+
+    young = lambda C: el.engineering_constants(C)["E"][0]
+    assert slope(elementary("bcc"), young) == pytest.approx(2.0, abs=0.01)
+    assert slope(elementary("sc"), lambda C: C[3, 3]) == pytest.approx(2.0, abs=0.01)
+    assert slope(elementary("octet"), young) == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.mark.parametrize("name", ["sc", "bcc", "octet", "sc_2x2x2", "bcc_2x2x2", "octet_2x2x2"])
+def test_cubic_symmetry_and_tessellation_invariance(name):
+    C = homogenize(elementary(name)).C
+    d = np.diag(C)
+    np.testing.assert_allclose(d[:3], d[0], rtol=1e-12)
+    np.testing.assert_allclose(d[3:], d[3], rtol=1e-12)
+    np.testing.assert_allclose([C[0, 1], C[0, 2], C[1, 2]], C[0, 1], rtol=1e-12)
+    base = name.split("_")[0]
+    np.testing.assert_allclose(C, homogenize(elementary(base)).C, rtol=1e-10, atol=1e-14)
+
+
+def test_textbook_cubic_lattices_match_octant_versions():
+    for name in ("sc", "bcc", "octet"):
+        a = homogenize(cubic_lattice(name)).C
+        b = homogenize(elementary(name)).C
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-13 * np.abs(b).max())
+
+
+def test_octant_path_equals_general_path_and_batch_equals_single():
+    trusses = random_trusses(seed=11, count=12)
+    batch = homogenize(trusses)
+    for k, t in enumerate(trusses):
+        general = homogenize(t.to_lattice())
+        single = homogenize(t)
+        scale = np.abs(general.C).max()
+        np.testing.assert_allclose(batch.C[k], general.C, rtol=0, atol=1e-10 * scale)
+        np.testing.assert_allclose(batch.C[k], single.C, rtol=0, atol=1e-12 * scale)
+        assert batch.radius[k] == pytest.approx(general.radius, rel=1e-12)
+    C = batch.C
+    np.testing.assert_allclose(C, np.swapaxes(C, 1, 2), atol=1e-16)
+    assert (np.linalg.eigvalsh(C)[:, 0] > 0).all() and not batch.mechanism.any()
+    # orthotropic: the octant reduction cannot couple normal and shear strains
+    assert np.abs(C[:, :3, 3:]).max() == 0 and np.abs(C[:, 3, 4:]).max() == 0
+
+
+def test_general_path_invariances():
+    rng = np.random.default_rng(5)
+    lat = random_trusses(seed=2, count=1)[0].to_lattice()
+    C = homogenize(lat).C
+    scale = np.abs(C).max()
+    shifted = lat.translated(rng.normal(size=3))
+    np.testing.assert_allclose(homogenize(shifted).C, C, atol=1e-10 * scale)
+    perm = rng.permutation(len(lat.nodes))
+    np.testing.assert_allclose(homogenize(lat.relabelled(perm)).C, C, atol=1e-10 * scale)
+    # non-orthogonal cell description of the same simple cubic lattice
+    sc = cubic_lattice("sc")
+    skew = PeriodicLattice(
+        [[1, 0, 0], [1, 1, 0], [0, 0, 1]],
+        [[0, 0, 0]],
+        [[0, 0], [0, 0], [0, 0]],
+        [[1, 0, 0], [-1, 1, 0], [0, 0, 1]],
+    )
+    np.testing.assert_allclose(homogenize(skew).C, homogenize(sc).C, atol=1e-14)
+
+
+def test_splitting_a_strut_changes_nothing():
+    sc = cubic_lattice("sc")
+    split = PeriodicLattice(
+        np.eye(3),
+        [[0, 0, 0], [0.37, 0, 0]],
+        [[0, 1], [1, 0], [0, 0], [0, 0]],
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
+    )
+    for beam in ("timoshenko", "euler-bernoulli"):
+        a, b = homogenize(sc, beam=beam), homogenize(split, beam=beam)
+        np.testing.assert_allclose(a.C, b.C, rtol=1e-12, atol=1e-15)
+        assert a.radius == pytest.approx(b.radius)
+
+
+def test_duplicate_periodic_images_count_once():
+    sc = cubic_lattice("sc")
+    images = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [-1, 0, 0]]
+    dup = PeriodicLattice(sc.cell, sc.nodes, [[0, 0]] * 4, images)
+    np.testing.assert_allclose(homogenize(dup).C, homogenize(sc).C)
+
+
+def test_timoshenko_approaches_euler_bernoulli_for_slender_struts():
+    t = elementary("bcc")
+    for rho, lo, hi in ((1e-4, 0.0, 1e-3), (0.15, 0.02, 0.5)):
+        ti = homogenize(t, relative_density=rho).C
+        eb = homogenize(t, relative_density=rho, beam="euler-bernoulli").C
+        e_ti, e_eb = (el.engineering_constants(c)["E"][0] for c in (ti, eb))
+        assert lo <= (e_eb - e_ti) / e_eb <= hi  # shear makes struts softer
+
+
+def test_mechanisms_are_flagged_never_silent():
+    ring = Truss.from_edges([(0, 1), (1, 2), (2, 3), (3, 8), (8, 7), (7, 6), (6, 5), (5, 0)])
+    assert not ring.spans_cell()  # a layer in z = 0: no stiffness along z
+    with pytest.warns(MechanismWarning):
+        res = homogenize(ring)
+    assert res.mechanism and abs(res.C[2, 2]) < 1e-12 and res.C[0, 0] > 1e-3
+    with pytest.raises(MechanismError):
+        homogenize(ring, on_mechanism="raise")
+    rods = PeriodicLattice(np.eye(3), [[0, 0, 0]], [[0, 0]], [[0, 0, 1]])
+    with pytest.warns(MechanismWarning):
+        res = homogenize(rods)
+    assert res.mechanism and res.C[2, 2] == pytest.approx(0.15, rel=1e-9)
+    mixed = homogenize([elementary("sc"), ring], on_mechanism="ignore")
+    assert mixed.mechanism.tolist() == [False, True]
+
+
+def test_disconnected_inputs_are_errors():
+    with pytest.raises(DisconnectedTrussError, match="disconnected"):
+        homogenize(Truss.from_edges([(0, 13), (13, 26), (2, 4), (4, 6)]))
+    two = PeriodicLattice(np.eye(3), [[0, 0, 0], [0.5, 0.5, 0.5]], [[0, 0], [1, 1]],
+                          [[1, 0, 0], [0, 1, 0]])  # fmt: skip
+    with pytest.raises(LatticeError, match="disconnected"):
+        homogenize(two)
+    with pytest.raises(LatticeError, match="node 5"):
+        PeriodicLattice(np.eye(3), [[0, 0, 0]], [[0, 5]], [[0, 0, 0]])
+    with pytest.raises(ValueError, match="relative_density"):
+        homogenize(elementary("sc"), relative_density=1.5)
