@@ -180,11 +180,11 @@ class PeriodicLattice:
 
     def to_dict(self) -> dict:
         """The JSON structure format of ``trussdesign homogenize``."""
-        return {
-            "cell": self.cell.tolist(),
-            "nodes": self.nodes.tolist(),
-            "edges": [[int(a), int(b), im.tolist()] for (a, b), im in zip(self.edges, self.images, strict=True)],
-        }
+        edges = [
+            [int(a), int(b), im.tolist()]
+            for (a, b), im in zip(self.edges, self.images, strict=True)
+        ]
+        return {"cell": self.cell.tolist(), "nodes": self.nodes.tolist(), "edges": edges}
 
 
 def _lex_negative(v):

@@ -64,9 +64,7 @@ def parse_structure(obj, index: int = 0) -> Structure:
             raise StructureError(f"expected an object, got {type(obj).__name__}")
         unknown = set(obj) - _ALLOWED
         if unknown:
-            raise StructureError(
-                f"unknown key(s) {sorted(unknown)}; allowed: {sorted(_ALLOWED)}"
-            )
+            raise StructureError(f"unknown key(s) {sorted(unknown)}; allowed: {sorted(_ALLOWED)}")
         options = dict(OPTION_DEFAULTS)
         for key in OPTION_DEFAULTS:
             if key in obj:

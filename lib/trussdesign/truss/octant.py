@@ -440,8 +440,7 @@ class Truss:
                 (a, b), (c, d2) = self.edges[cross[0, 0]], self.edges[cross[0, 1]]
                 out.append(
                     CrossingStrutsError(
-                        f"struts {a}-{b} and {c}-{d2} cross or overlap "
-                        f"({len(cross)} such pairs)"
+                        f"struts {a}-{b} and {c}-{d2} cross or overlap ({len(cross)} such pairs)"
                     )
                 )
         return out
