@@ -119,3 +119,11 @@ def test_bad_arrays_are_errors():
         Truss(A)
     with pytest.raises(ValueError, match="nodes are 0..26"):
         Truss.from_edges([(0, 27)])
+
+
+def test_full_degree_formula_matches_mirrored_lattice():
+    from trussdesign.truss import ELEMENTARY_LATTICES, random_trusses
+
+    trusses = [elementary(n) for n in ELEMENTARY_LATTICES] + random_trusses(seed=4, count=20)
+    for t in trusses:
+        np.testing.assert_array_equal(t.full_degrees(), t._full_degrees_from_lattice())

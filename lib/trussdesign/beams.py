@@ -30,6 +30,7 @@ __all__ = [
     "circle_section",
     "frame3d_stiffness",
     "frame2d_stiffness",
+    "frame2d_local",
     "cross_matrix",
 ]
 
@@ -120,28 +121,15 @@ def _assemble_blocks(n, L, EA, EI, GJ, phi):
     return K
 
 
-def frame2d_stiffness(dx, t, depth, E=1.0, nu=0.3, shear=True, k=5.0 / 6.0):
-    """Global stiffness matrices of 2D frame elements with rectangular sections.
-
-    Parameters
-    ----------
-    dx : (m, 2) array
-        Strut vectors.
-    t : float or (m,)
-        In-plane thickness (bending height) of the section.
-    depth : float or (m,)
-        Out-of-plane depth ``T`` of the section.
-    E, nu : float
-        Base material; ``G = E / (2 (1 + nu))``.
-    shear : bool
-        Timoshenko (True) or Euler-Bernoulli (False).
-    k : float
-        Shear coefficient (5/6 for a rectangle, as in Pahlavani et al.).
+def frame2d_local(dx, t, depth, E=1.0, nu=0.3, shear=True, k=5.0 / 6.0):
+    """Local stiffness and rotation of 2D frame elements with rectangular sections.
 
     Returns
     -------
-    (m, 6, 6) array
-        DOF order ``(u_ax, u_ay, theta_a, u_bx, u_by, theta_b)``.
+    Kl : (m, 6, 6) array
+        Local stiffness, DOFs ``(u, v, theta)`` per node with ``u`` along the strut.
+    T : (m, 6, 6) array
+        Rotation with ``d_local = T @ d_global``.
     """
     dx = np.atleast_2d(np.asarray(dx, dtype=float))
     L = np.linalg.norm(dx, axis=-1)
@@ -171,4 +159,31 @@ def frame2d_stiffness(dx, t, depth, E=1.0, nu=0.3, shear=True, k=5.0 / 6.0):
         T[:, o, o + 1] = s
         T[:, o + 1, o] = -s
         T[:, o + 2, o + 2] = 1.0
+    return Kl, T
+
+
+def frame2d_stiffness(dx, t, depth, E=1.0, nu=0.3, shear=True, k=5.0 / 6.0):
+    """Global stiffness matrices of 2D frame elements with rectangular sections.
+
+    Parameters
+    ----------
+    dx : (m, 2) array
+        Strut vectors.
+    t : float or (m,)
+        In-plane thickness (bending height) of the section.
+    depth : float or (m,)
+        Out-of-plane depth ``T`` of the section.
+    E, nu : float
+        Base material; ``G = E / (2 (1 + nu))``.
+    shear : bool
+        Timoshenko (True) or Euler-Bernoulli (False).
+    k : float
+        Shear coefficient (5/6 for a rectangle, as in Pahlavani et al.).
+
+    Returns
+    -------
+    (m, 6, 6) array
+        DOF order ``(u_ax, u_ay, theta_a, u_bx, u_by, theta_b)``.
+    """
+    Kl, T = frame2d_local(dx, t, depth, E, nu, shear, k)
     return np.einsum("mji,mjk,mkl->mil", T, Kl, T)

@@ -112,7 +112,8 @@ def parse_structure(obj, index: int = 0) -> Structure:
                     raise StructureError(f"edge {k}: image offset must be 3 integers")
                 pairs.append(e[:2])
                 images.append(im)
-            geometry = PeriodicLattice(cell, nodes, pairs, images)
+            geometry = PeriodicLattice(cell, nodes, pairs, images).canonical()
+        geometry.check_connected()
     except (StructureError, TrussError, LatticeError) as err:
         raise StructureError(f"{where}: {err}") from None
     return Structure(geometry, options, obj.get("name"))

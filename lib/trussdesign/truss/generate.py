@@ -54,7 +54,10 @@ def random_truss(
             continue
         pick = rng.choice(len(pool), size=n_struts, replace=False)
         t = Truss.from_edges(pool[pick], offsets)
-        if t.spans_cell() and not t.problems(check_crossings=check_crossings):
+        deg = t.full_degrees()
+        if (deg[t.used] < 2).any() or not t.spans_cell():  # cheap checks first
+            continue
+        if not t.problems(check_crossings=check_crossings):
             return t
     raise RuntimeError(f"no valid truss with {n_struts} struts in {max_tries} draws")
 

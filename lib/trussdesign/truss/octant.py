@@ -353,7 +353,20 @@ class Truss:
 
     # ------------------------------------------------------------------ validity
     def full_degrees(self) -> np.ndarray:
-        """(27,) strut count at each node in the mirrored lattice (mirror images included)."""
+        """(27,) strut count at each node in the mirrored lattice (mirror images included).
+
+        A strut from node ``k`` to ``m`` appears ``2^s`` times at ``k``, where ``s`` counts the
+        mirror planes through ``k`` that do not contain ``m`` (each reflection in such a plane
+        maps the strut to a distinct one through ``k``).
+        """
+        P = self.positions
+        on = (np.abs(P) < 1e-12) | (np.abs(P - 1.0) < 1e-12)  # (27, 3) node on plane of axis
+        off_plane = on[:, None, :] & (np.abs(P[:, None, :] - P[None, :, :]) > 1e-12)
+        images = 2 ** off_plane.sum(axis=2)
+        return (self.adjacency * images).sum(axis=1)
+
+    def _full_degrees_from_lattice(self) -> np.ndarray:
+        """Reference implementation of :meth:`full_degrees` through :meth:`to_lattice`."""
         lat = self.to_lattice()
         deg_lat = np.bincount(lat.edges.ravel(), minlength=len(lat.nodes))
         P = self.positions
@@ -444,6 +457,13 @@ class Truss:
                     )
                 )
         return out
+
+    def check_connected(self) -> Truss:
+        """Raise :class:`DisconnectedTrussError` unless the used nodes form one component."""
+        for p in self.problems(check_crossings=False):
+            if isinstance(p, DisconnectedTrussError | CoincidentNodesError):
+                raise p
+        return self
 
     def validate(self, check_crossings: bool = True) -> Truss:
         """Raise the first violated constraint (a :class:`TrussError` subclass); return self."""

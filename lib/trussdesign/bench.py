@@ -1,0 +1,91 @@
+"""Benchmarks (speed is measured here, never asserted in unit tests).
+
+``python -m trussdesign.bench homogenize [--count N] [--seed S]``
+    Times the batched octant homogenization on a fixed, seeded set of random octant trusses
+    with 10-60 struts, and the general sparse path on a subset, and prints trusses per second
+    and per core next to the paper's ae108 runs (965,736 trusses in 20 h on 30 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+__all__ = ["bench_homogenize", "main", "PAPER_TRUSSES_PER_CORE_SECOND"]
+
+#: Zheng et al.: 965,736 trusses, 20 h, 30 cores
+PAPER_TRUSSES_PER_CORE_SECOND = 965_736 / (20 * 3600 * 30)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover
+        return os.cpu_count() or 1
+
+
+def bench_homogenize(count: int = 2000, seed: int = 0, general: int = 50, repeats: int = 3) -> dict:
+    """Time ``homogenize`` on ``count`` seeded random trusses (best of ``repeats``).
+
+    Returns
+    -------
+    dict
+        ``trusses_per_s``, ``per_core``, ``speedup_per_core_vs_paper``,
+        ``general_trusses_per_s`` (sparse path on the mirrored cells), ``cores``, ``count``,
+        ``mean_struts``.
+    """
+    import numpy as np
+
+    from .fem import homogenize
+    from .truss.generate import random_trusses
+
+    trusses = random_trusses(seed=seed, count=count, n_struts=(10, 60))
+    homogenize(trusses[:8])  # warm-up: imports, allocator
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        homogenize(trusses)
+        best = min(best, time.perf_counter() - t0)
+    sub = trusses[: min(general, count)]
+    lattices = [t.to_lattice() for t in sub]
+    t0 = time.perf_counter()
+    for lat in lattices:
+        homogenize(lat)
+    t_general = time.perf_counter() - t0
+    cores = _cores()
+    rate = count / best
+    return {
+        "count": count,
+        "cores": cores,
+        "mean_struts": float(np.mean([t.n_struts for t in trusses])),
+        "seconds": best,
+        "trusses_per_s": rate,
+        "per_core": rate / cores,
+        "speedup_per_core_vs_paper": rate / cores / PAPER_TRUSSES_PER_CORE_SECOND,
+        "general_trusses_per_s": len(sub) / t_general,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m trussdesign.bench", description=__doc__)
+    sub = ap.add_subparsers(dest="what", required=True)
+    h = sub.add_parser("homogenize", help="batched 3D truss homogenization")
+    h.add_argument("--count", type=int, default=2000)
+    h.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    if args.what == "homogenize":
+        r = bench_homogenize(args.count, args.seed)
+        print(f"{r['count']} random octant trusses (10-60 struts, mean {r['mean_struts']:.1f})")
+        print(f"batched octant path : {r['trusses_per_s']:9.1f} trusses/s on {r['cores']} cores")
+        print(f"                      {r['per_core']:9.1f} trusses/s per core")
+        print(f"general sparse path : {r['general_trusses_per_s']:9.1f} trusses/s")
+        print(f"paper (ae108)       : {PAPER_TRUSSES_PER_CORE_SECOND:9.3f} trusses/s per core")
+        print(f"speed-up per core   : {r['speedup_per_core_vs_paper']:9.0f}x")
+        hours = 965_736 / r["trusses_per_s"] / 3600
+        print(f"965,736 trusses     : {hours:9.2f} h on this machine")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,183 @@
+"""3D views with pyvista: truss tubes, candidate nodes, elastic surfaces.
+
+Compute and draw stay apart: :func:`tube_mesh` returns a mesh (also used for STL export);
+``plot_*`` functions draw into a ``pyvista.Plotter`` (a new off-screen one when ``plotter`` is
+None) and return it. :func:`snapshot` turns a scene into an RGB array, so figures can be laid
+out with matplotlib and written by :func:`trussdesign.plot.savefig`.
+
+Interactive Jupyter sessions get pyvista's trame backend when the ``jupyter`` extra is
+installed (:func:`setup_notebook`); batch runs render off-screen (EGL/OSMesa, no X server).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+__all__ = [
+    "setup_notebook",
+    "tube_mesh",
+    "plot_truss",
+    "plot_candidate_nodes",
+    "plot_elastic_surface",
+    "snapshot",
+    "NODE_TYPE_COLORS",
+]
+
+NODE_TYPE_COLORS = {"vertex": "#d62728", "edge": "#1f77b4", "face": "#2ca02c", "body": "#9467bd"}
+
+
+def _pv():
+    os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
+    import pyvista as pv
+
+    return pv
+
+
+def setup_notebook() -> str:
+    """Pick pyvista's Jupyter backend: ``trame`` when interactive and installed, else
+    ``static``. Returns the backend chosen."""
+    pv = _pv()
+    from .figures import is_batch
+
+    backend = "static"
+    if not is_batch():
+        try:
+            import trame  # noqa: F401
+
+            backend = "trame"
+        except ImportError:
+            pass
+    try:
+        pv.set_jupyter_backend(backend)
+    except Exception:  # no IPython / backend missing
+        backend = "static"
+    pv.OFF_SCREEN = backend == "static"
+    return backend
+
+
+def _view(pl, zoom=1.0):
+    """Isometric view turned a little off the body diagonal, so depth reads."""
+    pl.camera_position = "iso"
+    pl.camera.azimuth = 18
+    pl.camera.elevation = -8
+    pl.reset_camera()
+    if zoom != 1.0:
+        pl.camera.zoom(zoom)
+
+
+def _new_plotter(plotter, window_size=(420, 420)):
+    pv = _pv()
+    if plotter is None:
+        plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
+        plotter.set_background("white")
+    return plotter
+
+
+def tube_mesh(nodes, edges, radius: float, n_sides: int = 16, joints: bool = True):
+    """A watertight-looking tube mesh of struts (cylinders) with spherical joints.
+
+    Parameters
+    ----------
+    nodes : (n, 3) array
+    edges : (m, 2) int array
+    radius : float
+        Strut radius (same unit as ``nodes``).
+    """
+    pv = _pv()
+    nodes = np.asarray(nodes, float)
+    edges = np.asarray(edges, int)
+    parts = []
+    for a, b in edges:
+        p, q = nodes[a], nodes[b]
+        L = np.linalg.norm(q - p)
+        parts.append(
+            pv.Cylinder(center=(p + q) / 2, direction=q - p, radius=radius, height=L,
+                        resolution=n_sides, capping=True).triangulate()
+        )  # fmt: skip
+    if joints:
+        for k in np.unique(edges):
+            parts.append(
+                pv.Sphere(radius=radius, center=nodes[k], theta_resolution=n_sides,
+                          phi_resolution=max(8, n_sides // 2))
+            )  # fmt: skip
+    return pv.merge(parts) if parts else pv.PolyData()
+
+
+def plot_truss(truss, plotter=None, radius=None, color="#4c72b0", mirrored=True, show_cell=True,
+               relative_density=0.15, window_size=(420, 420)):  # fmt: skip
+    """Draw a :class:`~trussdesign.truss.Truss` (its mirrored unit cell by default) as tubes.
+
+    ``radius`` defaults to the strut radius at ``relative_density`` (octant units).
+    """
+    from ..fem import homogenize
+
+    pl = _new_plotter(plotter, window_size)
+    if mirrored:
+        nodes, edges = truss.mirrored()
+        bounds = (-1, 1, -1, 1, -1, 1)
+    else:
+        nodes, edges = truss.positions, truss.edges
+        bounds = (0, 1, 0, 1, 0, 1)
+    if radius is None:
+        radius = _radius_at(truss, relative_density, homogenize)
+    pl.add_mesh(tube_mesh(nodes, edges, radius), color=color, smooth_shading=True)
+    if show_cell:
+        pv = _pv()
+        pl.add_mesh(pv.Box(bounds).extract_all_edges(), color="grey", line_width=1)
+    _view(pl, 1.1)
+    return pl
+
+
+def _radius_at(truss, rho, homogenize):
+    w = truss.strut_weights
+    P = truss.positions[truss.edges]
+    L = np.linalg.norm(P[:, 1] - P[:, 0], axis=1)
+    return float(np.sqrt(rho / (np.pi * (w * L).sum())))
+
+
+def plot_candidate_nodes(plotter=None, truss=None, window_size=(420, 420), point_size=0.045):
+    """The octant with its 27 candidate nodes coloured by type (vertex/edge/face/body), the
+    free directions drawn as short arrows, and optionally a truss inside it."""
+    pv = _pv()
+    from ..truss.octant import FREE, NODE_TYPE, NODES
+
+    pl = _new_plotter(plotter, window_size)
+    pl.add_mesh(pv.Box((0, 1, 0, 1, 0, 1)).extract_all_edges(), color="grey", line_width=1)
+    for kind, color in NODE_TYPE_COLORS.items():
+        idx = [k for k, t in enumerate(NODE_TYPE) if t == kind]
+        for k in idx:
+            pl.add_mesh(pv.Sphere(radius=point_size, center=NODES[k]), color=color)
+            for ax in np.flatnonzero(FREE[k]):
+                d = np.zeros(3)
+                d[ax] = 0.18
+                pl.add_mesh(pv.Line(NODES[k] - d, NODES[k] + d), color=color, line_width=3)
+    if truss is not None:
+        pl.add_mesh(tube_mesh(truss.positions, truss.edges, 0.02, joints=False), color="#555555")
+    _view(pl)
+    return pl
+
+
+def plot_elastic_surface(C, plotter=None, resolution: int = 48, cmap="viridis",
+                         window_size=(420, 420), clim=None, scalar_bar=False):  # fmt: skip
+    """The elastic surface ``E(d) d`` of a stiffness ``C``, coloured by ``E(d)``."""
+    pv = _pv()
+    from ..elasticity import elastic_surface
+
+    xyz, E = elastic_surface(C, resolution)
+    grid = pv.StructuredGrid(xyz[..., 0], xyz[..., 1], xyz[..., 2])
+    grid["E(d)"] = E.ravel(order="F")
+    pl = _new_plotter(plotter, window_size)
+    pl.add_mesh(grid, scalars="E(d)", cmap=cmap, clim=clim, smooth_shading=True,
+                show_scalar_bar=scalar_bar)  # fmt: skip
+    _view(pl)
+    return pl
+
+
+def snapshot(plotter, close: bool = True) -> np.ndarray:
+    """RGB image ``(h, w, 3)`` of an off-screen plotter."""
+    img = plotter.screenshot(return_img=True)
+    if close:
+        plotter.close()
+    return np.asarray(img)

@@ -1,0 +1,172 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 01 · Periodic beam homogenization of truss lattices
+#
+# Zheng, Kumar & Kochmann (2023) label every truss of their design space with the effective
+# stiffness from periodic FE homogenization, each strut a Timoshenko beam with a circular
+# section, the radius set so the relative density is $\rho = 0.15$ ($E_s = 1$, $\nu_s = 0.3$).
+# This notebook shows our engine (`trussdesign.fem`) and validates it.
+#
+# **Choices made where the paper is silent** (also in the docstrings of `trussdesign.fem` and
+# `trussdesign.beams`): Cowper's shear coefficient $k = 6(1+\nu)/(7+6\nu)$ for a circle;
+# node overlaps are ignored in the density (as in the paper); a strut shared by neighbouring
+# cells counts once; the octant problem is solved exactly with symmetric/antisymmetric mirror
+# conditions per load parity, and checked against a general periodic solver on the full cell.
+
+# %% tags=["parameters"]
+scale = "default"
+seed = 0
+figures_dir = None
+results_path = None
+
+# %%
+import numpy as np
+import trussdesign as td
+from trussdesign import elasticity as el
+from trussdesign.bench import PAPER_TRUSSES_PER_CORE_SECOND, bench_homogenize
+from trussdesign.fem import homogenize
+from trussdesign.notebooks import Recorder
+from trussdesign.plot import charts, render, savefig, use_style
+from trussdesign.truss import ELEMENTARY_LATTICES, elementary, random_trusses
+from trussdesign.validation import affine_stiffness, density_sweep, fit_power_law
+
+use_style()
+render.setup_notebook()
+rec = Recorder(results_path)
+P = td.preset(scale)
+
+# %% [markdown]
+# ## The octant and its 27 candidate nodes; the elementary lattices (Fig. 1a/b, Supp. Fig. 2)
+# Vertex nodes (red) are fixed, edge nodes (blue) move along their edge, face nodes (green)
+# in their face, the body node (purple) anywhere. Mirroring about $x, y, z = 0$ turns an octant
+# truss into the unit cell $[-1, 1]^3$; `1x1x1` and `2x2x2` are one and eight cubic cells in it.
+
+# %%
+names = list(ELEMENTARY_LATTICES)
+images = [render.snapshot(render.plot_candidate_nodes(truss=elementary("octet")))]
+images += [render.snapshot(render.plot_truss(elementary(n))) for n in names]
+fig = charts.image_grid(images, ["octant, 27 nodes"] + names, ncols=4)
+savefig(fig, "zheng2023_fig1ab_octant_and_elementary_lattices", figures_dir, scale)
+
+# %% [markdown]
+# ## Validation against closed forms: stiffness versus relative density
+# Stretch-dominated lattices scale linearly with $\rho$ and approach the affine limit
+# $C_{ijkl} = \frac{1}{V}\sum E_s A L\, n_i n_j n_k n_l$ (dashed); bending-dominated moduli
+# scale as $\rho^2$. Simple cubic: $C_{11} = \rho E_s/3$ exactly, $C_{44}$ by bending.
+# BCC: $C_{11}$ and $C_{44}$ stretch its diagonal struts, but its Young's modulus $E_1$ is
+# carried by bending. Octet: stretch-dominated in every mode.
+
+# %%
+rho = np.logspace(-3, np.log10(0.3), P.fem_density_points)
+rows = []
+slopes = {}
+series = {"C11": [], "C44": [], "E1": []}
+for name in ("sc", "bcc", "octet"):
+    t = elementary(name)
+    Cs = density_sweep(t, rho)
+    aff = np.stack([affine_stiffness(t.to_lattice(), r) for r in rho])
+    E1 = el.engineering_constants(Cs)["E"][:, 0]
+    for key, y, ref in (
+        ("C11", Cs[:, 0, 0], aff[:, 0, 0]),
+        ("C44", Cs[:, 3, 3], aff[:, 3, 3] if name != "sc" else None),
+        ("E1", E1, None),
+    ):
+        low = rho <= 0.01
+        b, _ = fit_power_law(rho[low], y[low])
+        slopes[f"{name}_{key}"] = b
+        series[key].append({"y": y, "label": name, "reference": ref, "slope": b})
+import matplotlib.pyplot as plt
+
+fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
+for ax, key, lab in zip(axes, series, ("$C_{11}/E_s$", "$C_{44}/E_s$", "$E_1/E_s$"), strict=True):
+    charts.loglog_scaling(rho, series[key], ax=ax, ylabel=lab, title=f"{lab}, slopes at rho <= 0.01")
+fig.tight_layout()
+savefig(fig, "fem_validation_density_scaling", figures_dir, scale)
+for k, v in slopes.items():
+    print(f"{k:10s} slope {v:5.2f}")
+rec["slopes"] = slopes
+
+# %% [markdown]
+# Closed-form checks recorded for the tests: SC's $C_{11}/\rho$ must be $1/3$; the octet's
+# stiffness at $\rho = 10^{-4}$ must be within a fraction of a percent of the affine limit.
+
+# %%
+sc = homogenize(elementary("sc"), relative_density=0.15).C
+rec["sc_C11_over_rho"] = sc[0, 0] / 0.15
+oc = homogenize(elementary("octet"), relative_density=1e-4).C
+aff = affine_stiffness(elementary("octet").to_lattice(), 1e-4)
+rec["octet_affine_rel_error"] = float(np.abs(oc - aff).max() / np.abs(aff).max())
+print(rec)
+
+# %% [markdown]
+# ## The stiffness of the elementary lattices at $\rho = 0.15$
+# Timoshenko (the paper's model) and Euler-Bernoulli beams; the nine orthotropic components
+# of the paper, in units of $E_s$.
+
+# %%
+labels = list(el.ORTHOTROPIC_COMPONENTS)
+print(f"{'lattice':12s} {'beam':16s} " + " ".join(f"{c:>8s}" for c in labels) + "    A^U")
+table = {}
+for name in ("sc", "bcc", "octet"):
+    for beam in ("timoshenko", "euler-bernoulli"):
+        C = homogenize(elementary(name), beam=beam).C
+        s9 = el.orthotropic_components(C)
+        table[f"{name}/{beam}"] = s9
+        vals = " ".join(f"{v:8.5f}" for v in s9)
+        print(f"{name:12s} {beam:16s} {vals}  {el.universal_anisotropy(C):6.3f}")
+rec["stiffness_table"] = table
+
+# %% [markdown]
+# ## Elastic surfaces $E(\mathbf d)$ (Supp. eq. 1)
+# Each surface is drawn at its own scale, coloured by $E(\mathbf d)$: SC is stiff along the
+# axes, BCC along the body diagonals, the octet is nearly isotropic.
+
+# %%
+images, titles = [], []
+for name in ("sc", "bcc", "octet"):
+    C = homogenize(elementary(name)).C
+    images.append(render.snapshot(render.plot_elastic_surface(C, resolution=P.surface_resolution)))
+    E = el.directional_modulus(C, np.array([[1, 0, 0], [1, 1, 1]]))
+    titles.append(f"{name}: E[100]={E[0]:.4f}, E[111]={E[1]:.4f}")
+fig = charts.image_grid(images, titles, panel_size=3.0)
+savefig(fig, "zheng2023_supfig_elastic_surfaces_elementary", figures_dir, scale)
+
+# %% [markdown]
+# ## Two solvers, one answer
+# The octant solver (mirror conditions, batched) and the general sparse periodic solver on
+# the full mirrored cell must agree on irregular random trusses, not only on cubic ones.
+
+# %%
+trusses = random_trusses(seed=seed, count=20)
+batch = homogenize(trusses)
+diff = max(
+    np.abs(batch.C[k] - homogenize(t.to_lattice()).C).max() / np.abs(batch.C[k]).max()
+    for k, t in enumerate(trusses)
+)
+rec["octant_vs_general_max_rel_diff"] = diff
+print(f"max relative difference over {len(trusses)} random trusses: {diff:.2e}")
+
+# %% [markdown]
+# ## Throughput
+# The benchmark (`python -m trussdesign.bench homogenize`) on seeded random trusses of 10-60
+# struts. The paper's ae108 runs took 20 h on 30 cores for 965,736 trusses
+# (0.45 trusses per core-second).
+
+# %%
+b = bench_homogenize(count=P.bench_trusses, seed=seed, repeats=2)
+print(
+    f"{b['trusses_per_s']:.0f} trusses/s on {b['cores']} cores = {b['per_core']:.0f} per core, "
+    f"{b['speedup_per_core_vs_paper']:.0f}x the paper's {PAPER_TRUSSES_PER_CORE_SECOND:.2f}"
+)
+rec["bench"] = b
