@@ -90,7 +90,7 @@ import matplotlib.pyplot as plt
 
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
 for ax, key, lab in zip(axes, series, ("$C_{11}/E_s$", "$C_{44}/E_s$", "$E_1/E_s$"), strict=True):
-    charts.loglog_scaling(rho, series[key], ax=ax, ylabel=lab, title=f"{lab}, slopes at rho <= 0.01")
+    charts.loglog_scaling(rho, series[key], ax=ax, ylabel=lab, title=f"{lab}, slopes at rho<0.01")
 fig.tight_layout()
 savefig(fig, "fem_validation_density_scaling", figures_dir, scale)
 for k, v in slopes.items():
