@@ -81,10 +81,7 @@ class SpecimenResult:
     von_mises: list = field(default_factory=lambda: [None, None])
 
     def to_record(self) -> dict:
-        rec = {
-            k: getattr(self, k)
-            for k in (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")
-        }
+        rec = {k: getattr(self, k) for k in (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")}
         if self.errors:
             rec["error"] = "; ".join(f"load case {k}: {v}" for k, v in sorted(self.errors.items()))
         return rec
@@ -223,7 +220,9 @@ def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p):
     bottom = free_edge & (np.abs(y - lo[other]) < edge_tol)
     nu = None
     if top.any() and bottom.any():
-        eps_t = (u[3 * np.flatnonzero(top) + other].mean() - u[3 * np.flatnonzero(bottom) + other].mean()) / size[other]  # noqa: E501
+        eps_t = (
+            u[3 * np.flatnonzero(top) + other].mean() - u[3 * np.flatnonzero(bottom) + other].mean()
+        ) / size[other]  # noqa: E501
         nu = float(-eps_t / p["strain"])
     d = u[(3 * edges[:, :, None] + np.arange(3)).reshape(len(edges), 6)]
     vm = _von_mises(np.einsum("mij,mj->mi", F, d), p)
