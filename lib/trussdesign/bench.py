@@ -1,5 +1,8 @@
 """Benchmarks (speed is measured here, never asserted in unit tests).
 
+``python -m trussdesign.bench specimen [--cells N]``
+    Deep-DRAM unit cells per second (batched) and 20 x 20 tilings per second (sparse).
+
 ``python -m trussdesign.bench homogenize [--count N] [--seed S]``
     Times the batched octant homogenization on a fixed, seeded set of random octant trusses
     with 10-60 struts, and the general sparse path on a subset, and prints trusses per second
@@ -12,7 +15,7 @@ import argparse
 import os
 import time
 
-__all__ = ["bench_homogenize", "main", "PAPER_TRUSSES_PER_CORE_SECOND"]
+__all__ = ["bench_homogenize", "bench_specimen", "main", "PAPER_TRUSSES_PER_CORE_SECOND"]
 
 #: Zheng et al.: 965,736 trusses, 20 h, 30 cores
 PAPER_TRUSSES_PER_CORE_SECOND = 965_736 / (20 * 3600 * 30)
@@ -67,13 +70,50 @@ def bench_homogenize(count: int = 2000, seed: int = 0, general: int = 50, repeat
     }
 
 
+def bench_specimen(cells: int = 20_000, tilings: int = 5, seed: int = 0) -> dict:
+    """Unit cells per second (batched dense path) and 20 x 20 tilings per second (sparse)."""
+    import numpy as np
+
+    from .randomnet.network import Z_GROUPS, random_designs
+    from .randomnet.specimen import specimen_properties, unit_cell_properties
+
+    rng = np.random.default_rng(seed)
+    per = max(1, cells // len(Z_GROUPS))
+    designs = np.concatenate([random_designs(rng, e, per) for e in Z_GROUPS.values()])
+    unit_cell_properties(designs[:16])
+    best = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        unit_cell_properties(designs)
+        best = min(best, time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    specimen_properties(designs[:tilings], 20, 20)
+    t_tile = time.perf_counter() - t0
+    return {
+        "cells": len(designs),
+        "cells_per_s": len(designs) / best,
+        "paper_cells_per_s": 1 / 5.42e-4,
+        "tilings_20x20_per_s": tilings / t_tile,
+        "cores": _cores(),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m trussdesign.bench", description=__doc__)
     sub = ap.add_subparsers(dest="what", required=True)
     h = sub.add_parser("homogenize", help="batched 3D truss homogenization")
     h.add_argument("--count", type=int, default=2000)
     h.add_argument("--seed", type=int, default=0)
+    s = sub.add_parser("specimen", help="Deep-DRAM 2D specimen tests")
+    s.add_argument("--cells", type=int, default=20_000)
+    s.add_argument("--tilings", type=int, default=5)
+    s.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    if args.what == "specimen":
+        r = bench_specimen(args.cells, args.tilings, args.seed)
+        print(f"unit cells (batched) : {r['cells_per_s']:10.0f} cells/s on {r['cores']} cores")
+        print(f"paper (MATLAB)       : {r['paper_cells_per_s']:10.0f} cells/s")
+        print(f"20 x 20 tilings      : {r['tilings_20x20_per_s']:10.2f} tilings/s")
     if args.what == "homogenize":
         r = bench_homogenize(args.count, args.seed)
         print(f"{r['count']} random octant trusses (10-60 struts, mean {r['mean_struts']:.1f})")

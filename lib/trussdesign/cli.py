@@ -1,5 +1,11 @@
 """The ``trussdesign`` command line.
 
+``trussdesign specimen IN.json [-o OUT.json]``
+    Deep-DRAM specimen tests: ``{"design": [42 bits]}`` or ``{"grid": [nx, ny], "edges": ...}``,
+    optional ``"tiling": [D1, D2]``, ``strain``, ``E``, ``nu``, ``t``, ``T``, ``beam``. OUT.json:
+    ``E11_rel, E22_rel, nu12, nu21, max_von_mises_1, max_von_mises_2`` (null with ``error``
+    where a load case is undefined).
+
 ``trussdesign homogenize IN.json [-o OUT.json]``
     Effective stiffness of the structures in IN.json (format: :mod:`trussdesign.structures`).
     OUT.json is a list, one entry per structure: ``C`` (6x6), ``radius``, ``E`` [E1, E2, E3],
@@ -14,6 +20,7 @@ import argparse
 import json
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -82,6 +89,93 @@ def _cmd_homogenize(args) -> int:
     return 0
 
 
+_SPECIMEN_PARAMS = ("strain", "E", "nu", "t", "T", "beam")
+_SPECIMEN_KEYS = {"design", "grid", "edges", "tiling", "name", *_SPECIMEN_PARAMS}
+
+
+def parse_specimen(obj, index: int = 0):
+    """One ``trussdesign specimen`` input -> ``(Network, params, name)``; errors name it."""
+    from .randomnet.network import SPACING, Network, design_from_edges, from_design, tile
+
+    where = f"structure {index}"
+    if not isinstance(obj, dict):
+        raise ValueError(f"{where}: expected an object, got {type(obj).__name__}")
+    unknown = set(obj) - _SPECIMEN_KEYS
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}")
+    params = {k: obj[k] for k in ("strain", "E", "nu", "t", "T", "beam") if k in obj}
+    for k, v in params.items():
+        if k != "beam" and (not isinstance(v, int | float) or isinstance(v, bool) or v <= -1):
+            raise ValueError(f"{where}: {k} must be a number, got {v!r}")
+    tiling = obj.get("tiling", [1, 1])
+    if (
+        not isinstance(tiling, list)
+        or len(tiling) != 2
+        or not all(isinstance(v, int) and v >= 1 for v in tiling)
+    ):
+        raise ValueError(f"{where}: tiling must be [D1, D2] with positive integers")
+    try:
+        if "design" in obj:
+            if {"grid", "edges"} & set(obj):
+                raise ValueError("give either 'design' or 'grid'/'edges', not both")
+            bits = obj["design"]
+            if not isinstance(bits, list) or len(bits) != 42 or any(b not in (0, 1) for b in bits):
+                raise ValueError("design must be a list of 42 bits (0/1)")
+            net = tile(bits, *tiling) if tiling != [1, 1] else from_design(bits)
+        elif {"grid", "edges"} <= set(obj):
+            nx, ny = obj["grid"]
+            edges = obj["edges"]
+            if tiling != [1, 1]:
+                if [nx, ny] != [4, 4]:
+                    raise ValueError("tiling needs a 4x4 grid (a unit cell)")
+                net = tile(design_from_edges(edges), *tiling)
+            else:
+                from .randomnet.network import node_positions
+
+                net = Network(node_positions(nx, ny, SPACING), edges, grid=(nx, ny))
+        else:
+            raise ValueError("need 'design' or 'grid' and 'edges'")
+    except (ValueError, TypeError) as err:
+        raise ValueError(f"{where}: {err}") from None
+    return net, params, obj.get("name")
+
+
+def _cmd_specimen(args) -> int:
+    from .randomnet.specimen import SpecimenError, specimen_test
+
+    try:
+        data = json.loads(Path(args.input).read_text())
+    except FileNotFoundError:
+        print(f"error: {args.input}: no such file", file=sys.stderr)
+        return 2
+    except json.JSONDecodeError as err:
+        print(f"error: {args.input}: malformed JSON ({err})", file=sys.stderr)
+        return 2
+    items = data if isinstance(data, list) else [data]
+    records = []
+    try:
+        parsed = [parse_specimen(obj, k) for k, obj in enumerate(items)]
+        for k, (net, params, name) in enumerate(parsed):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                try:
+                    rec = specimen_test(net, **params).to_record()
+                except SpecimenError as err:
+                    raise ValueError(f"structure {k}: {err}") from None
+            records.append({"name": name, **rec} if name is not None else rec)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    text = json.dumps(records, indent=1)
+    if args.output:
+        from .cache import atomic_write_text
+
+        atomic_write_text(args.output, text + "\n")
+    else:
+        print(text)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="trussdesign", description="Truss metamaterial design tools")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -89,6 +183,10 @@ def main(argv=None) -> int:
     h.add_argument("input", help="JSON file: one structure or a list")
     h.add_argument("-o", "--output", help="write JSON here instead of stdout")
     h.set_defaults(func=_cmd_homogenize)
+    s = sub.add_parser("specimen", help="2D specimen tests of random-network designs (Deep-DRAM)")
+    s.add_argument("input", help='JSON: one or a list of {"design": [42 bits]} or grid+edges')
+    s.add_argument("-o", "--output", help="write JSON here instead of stdout")
+    s.set_defaults(func=_cmd_specimen)
     args = ap.parse_args(argv)
     np.seterr(all="raise")
     return args.func(args)

@@ -84,23 +84,26 @@ def design_count(groups=None) -> int:
 def validity(designs) -> np.ndarray:
     """(B,) bool: every one of the 16 nodes is in one connected network.
 
-    Vectorized breadth-first search: the reachable set from node 0 grows by one hop per sweep
-    (at most 15 sweeps).
+    Vectorized breadth-first search on 16-bit node sets: the set reached from node 0 grows by
+    one hop per sweep (at most 15 sweeps).
     """
-    d = np.atleast_2d(np.asarray(designs, dtype=bool))
+    d = np.atleast_2d(np.asarray(designs)).astype(bool)
     if d.shape[1] != N_EDGES:
         raise ValueError(f"designs must have {N_EDGES} bits, got shape {d.shape}")
-    A = np.zeros((len(d), N_NODES, N_NODES), bool)
-    A[:, EDGES[:, 0], EDGES[:, 1]] = d
-    A[:, EDGES[:, 1], EDGES[:, 0]] = d
-    reach = np.zeros((len(d), N_NODES), bool)
-    reach[:, 0] = True
+    bit = (1 << np.arange(N_NODES)).astype(np.uint32)
+    nbr = np.zeros((len(d), N_NODES), np.uint32)  # neighbour set of each node
+    for e, (a, b) in enumerate(EDGES):
+        nbr[:, a] |= np.where(d[:, e], bit[b], 0).astype(np.uint32)
+        nbr[:, b] |= np.where(d[:, e], bit[a], 0).astype(np.uint32)
+    reach = np.full(len(d), 1, np.uint32)
     for _ in range(N_NODES - 1):
-        new = reach | np.einsum("bi,bij->bj", reach, A)
+        new = reach.copy()
+        for k in range(N_NODES):
+            new |= np.where(reach & bit[k], nbr[:, k], 0).astype(np.uint32)
         if (new == reach).all():
             break
         reach = new
-    return reach.all(axis=1)
+    return reach == (1 << N_NODES) - 1
 
 
 def is_valid(design) -> bool:

@@ -266,7 +266,11 @@ def _unit_cell_operators(p):
             dict(Kff=Kff.reshape(N_EDGES, -1), g=g, h=h, c0=c0, free=fr, up=up, top=top, bot=bot,
                  other=1 - axis)
         )  # fmt: skip
-    _CACHE[key] = (ops, F, dof)
+    # nodal displacements (48) -> local end forces of every candidate strut (42 x 6)
+    M = np.zeros((3 * N_NODES, N_EDGES, 6))
+    for e in range(N_EDGES):
+        M[dof[e], e, :] = F[e].T
+    _CACHE[key] = (ops, M.reshape(3 * N_NODES, -1), dof)
     return _CACHE[key]
 
 
@@ -285,6 +289,8 @@ def unit_cell_properties(designs, return_fields: bool = False, **params) -> dict
     dict of (B,) arrays
         ``E11_rel``, ``E22_rel``, ``nu12``, ``nu21``, ``max_von_mises_1``, ``max_von_mises_2``.
     """
+    import torch
+
     p = _params(params)
     D = np.atleast_2d(np.asarray(designs, dtype=float))
     if D.shape[1] != N_EDGES:
@@ -296,22 +302,27 @@ def unit_cell_properties(designs, return_fields: bool = False, **params) -> dict
             f"{len(bad)} design(s) are not connected networks of all 16 nodes (first: index "
             f"{int(bad[0])}); test them with specimen_test(from_design(d)) instead"
         )
-    ops, F, dof = _unit_cell_operators(p)
+    ops, force_map, dof = _unit_cell_operators(p)
     B = len(D)
     size = SPACING * (GRID - 1)
     res: dict = {}
     fields_u, fields_vm = [], []
     for axis, op in enumerate(ops):
         nf = int(op["free"].sum())
-        Kff = (D @ op["Kff"]).reshape(B, nf, nf)
-        uf = np.linalg.solve(Kff, -(D @ op["g"])[..., None])[..., 0]
-        reaction = np.einsum("be,ef,bf->b", D, op["h"], uf) + D @ op["c0"]
+        Kff = torch.from_numpy((D @ op["Kff"]).reshape(B, nf, nf))
+        rhs = torch.from_numpy(-(D @ op["g"])[..., None])
+        chol, info = torch.linalg.cholesky_ex(Kff)
+        if (info != 0).any():  # cannot happen for connected frames; keep it loud
+            raise SpecimenError(f"singular unit-cell stiffness for design {int(info.argmax())}")
+        uf = torch.cholesky_solve(rhs, chol)[..., 0].numpy()
+        reaction = ((D @ op["h"]) * uf).sum(axis=1) + D @ op["c0"]
         E_rel = reaction / (size * p["T"]) / p["strain"] / p["E"]
         u = np.broadcast_to(op["up"], (B, 3 * N_NODES)).copy()
         u[:, op["free"]] = uf
         o = op["other"]
         eps = (u[:, 3 * op["top"] + o].mean(1) - u[:, 3 * op["bot"] + o].mean(1)) / size
-        vm = _von_mises(np.einsum("eij,bej->bei", F, u[:, dof]), p) * D
+        forces = (u @ force_map).reshape(B, N_EDGES, 6)
+        vm = _von_mises(forces, p) * D
         name = ("E11_rel", "E22_rel")[axis]
         res[name] = E_rel
         res[("nu12", "nu21")[axis]] = -eps / p["strain"]

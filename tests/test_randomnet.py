@@ -1,0 +1,154 @@
+"""Deep-DRAM design space and specimen FE: closed forms, symmetries, batched = single."""
+
+import json
+import warnings
+from math import comb
+
+import numpy as np
+import pytest
+from trussdesign.cli import main
+from trussdesign.randomnet import (
+    EDGE_KIND,
+    EDGES,
+    MATERIAL,
+    Z_GROUPS,
+    SpecimenError,
+    design_count,
+    from_design,
+    mirror_design,
+    random_designs,
+    specimen_properties,
+    specimen_test,
+    tile,
+    transpose_design,
+    unit_cell_properties,
+    validity,
+)
+
+W = 22.5  # mm, one cell
+
+
+@pytest.fixture(scope="module")
+def designs():
+    rng = np.random.default_rng(7)
+    return np.concatenate([random_designs(rng, e, 8) for e in Z_GROUPS.values()])
+
+
+def test_candidate_struts_and_counts():
+    assert len(EDGES) == 42
+    assert [EDGE_KIND.count(k) for k in "hvd"] == [12, 12, 18]
+    assert len({tuple(sorted(e)) for e in EDGES.tolist()}) == 42
+    assert design_count() == sum(comb(42, e) for e in (20, 24, 28, 32, 36))
+    assert design_count() == pytest.approx(9.22e11, rel=1e-3)
+    assert Z_GROUPS == {2.5: 20, 3.0: 24, 3.5: 28, 4.0: 32, 4.5: 36}
+
+
+def test_validity_is_connectivity_of_all_16_nodes():
+    full = np.ones(42, int)
+    assert validity(full)[0]
+    no_node_5 = full.copy()
+    no_node_5[[k for k, e in enumerate(EDGES) if 5 in e]] = 0
+    assert not validity(no_node_5)[0]
+    verticals = np.zeros(42, int)
+    verticals[12:24] = 1  # four separate columns
+    assert not validity(verticals)[0]
+    rng = np.random.default_rng(0)
+    d = random_designs(rng, 24, 50)
+    assert d.sum(axis=1).tolist() == [24] * 50 and validity(d).all()
+
+
+def test_closed_form_moduli():
+    verticals = np.zeros(42)
+    verticals[12:24] = 1
+    r = specimen_test(from_design(verticals))
+    assert r.E22_rel == pytest.approx(4 * MATERIAL["t"] / W, rel=1e-12)
+    assert r.E11_rel is None and "not connected" in r.errors[1]
+    row = np.zeros(42)
+    row[0:3] = 1
+    r = specimen_test(from_design(row))
+    assert r.E11_rel == pytest.approx(MATERIAL["t"] / W, rel=1e-12)
+    assert "top edge" in r.errors[2]
+
+
+def test_symmetries(designs):
+    base = unit_cell_properties(designs)
+    for axis in ("x", "y"):
+        m = unit_cell_properties(mirror_design(designs, axis))
+        for k in ("E11_rel", "E22_rel", "nu12", "nu21", "max_von_mises_1", "max_von_mises_2"):
+            np.testing.assert_allclose(m[k], base[k], rtol=1e-10, atol=1e-14)
+    t = unit_cell_properties(transpose_design(designs))
+    for a, b in (("E11_rel", "E22_rel"), ("nu12", "nu21"), ("max_von_mises_1", "max_von_mises_2")):
+        np.testing.assert_allclose(t[a], base[b], rtol=1e-10, atol=1e-14)
+
+
+def test_batched_equals_single_and_paper_ranges(designs):
+    batch = unit_cell_properties(designs)
+    for b in range(0, len(designs), 7):
+        s = specimen_test(from_design(designs[b]))
+        assert s.E11_rel == pytest.approx(batch["E11_rel"][b], rel=1e-10)
+        assert s.nu21 == pytest.approx(batch["nu21"][b], rel=1e-9, abs=1e-12)
+        assert s.max_von_mises_2 == pytest.approx(batch["max_von_mises_2"][b], rel=1e-10)
+    assert (batch["E11_rel"] > 0).all() and (batch["E11_rel"] < 0.25).all()
+
+
+def test_tiling_of_full_cell_is_full_grid_and_mirrored_tiles_match():
+    net = tile(np.ones(42), 3, 2)
+    nx, ny = net.grid
+    assert (nx, ny) == (10, 7)
+    assert len(net.edges) == (nx - 1) * ny + nx * (ny - 1) + 2 * (nx - 1) * (ny - 1)
+    rng = np.random.default_rng(1)
+    d = random_designs(rng, 28, 1)[0]
+    # cell (1, 0) of a 2x1 tiling is the x-mirror of the design
+    t2 = tile(d, 2, 1)
+    right = {tuple(sorted(e)) for e in t2.edges.tolist()}
+    mirrored = tile(mirror_design(d, "x"), 1, 1)
+    # node k = 4j + i of the lone cell sits at (i + 3, j) on the 7-wide grid: 7j + i + 3
+    moved = lambda k: k + 3 * (k // 4) + 3
+    shifted = {tuple(sorted((moved(a), moved(b)))) for a, b in mirrored.edges}
+    assert shifted <= right
+
+
+def test_tilings_batched_path_and_errors(designs):
+    r = specimen_properties(designs[:2], 2, 3)
+    s = specimen_test(tile(designs[1], 2, 3))
+    assert r["nu12"][1] == pytest.approx(s.nu12)
+    assert s.network.grid == (7, 10)
+    bad = np.zeros((1, 42))
+    bad[0, :3] = 1
+    with pytest.raises(SpecimenError, match="not connected networks"):
+        unit_cell_properties(bad)
+    with pytest.raises(SpecimenError, match="no struts"):
+        specimen_test(from_design(np.zeros(42)))
+
+
+def test_floating_pieces_are_dropped_with_a_warning():
+    from trussdesign.randomnet.network import Network, node_positions
+
+    nodes = node_positions(4, 4)
+    edges = [(0, 1), (1, 2), (2, 3), (12, 13), (13, 14), (14, 15), (0, 4), (4, 8), (8, 12),
+             (3, 7), (7, 11), (11, 15), (5, 6)]  # fmt: skip
+    with pytest.warns(UserWarning, match="dropped"):
+        r = specimen_test(Network(nodes, edges))
+    assert r.E11_rel > 0 and r.E22_rel > 0
+
+
+def test_specimen_cli(tmp_path, capsys, designs):
+    src = tmp_path / "in.json"
+    items = [
+        {"design": designs[0].tolist()},
+        {"design": designs[0].tolist(), "tiling": [2, 2]},
+        {"grid": [4, 4], "edges": [[0, 1], [1, 2], [2, 3]]},
+    ]
+    src.write_text(json.dumps(items))
+    assert main(["specimen", str(src), "-o", str(tmp_path / "o.json")]) == 0
+    out = json.loads((tmp_path / "o.json").read_text())
+    ref = unit_cell_properties(designs[:1])
+    assert out[0]["E11_rel"] == pytest.approx(ref["E11_rel"][0])
+    assert out[2]["E22_rel"] is None and "load case 2" in out[2]["error"]
+    src.write_text(json.dumps({"design": [1] * 41}))
+    assert main(["specimen", str(src)]) == 2
+    assert "42 bits" in capsys.readouterr().err
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        src.write_text(json.dumps({"design": designs[0].tolist(), "colour": 1}))
+        assert main(["specimen", str(src)]) == 2
