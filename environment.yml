@@ -17,6 +17,8 @@ dependencies:
   - tqdm=4.70.1
   - dask=2026.11.0
   - distributed=2026.11.0
+  - zarr=3.1.6
+  - threadpoolctl=3.8.0
   - pytest=9.2.0
   - ruff=0.17.7
   - pip:

@@ -1,0 +1,143 @@
+"""The Deep-DRAM datasets: random unit cells per Z_g group, their balanced undersample, and the
+combinatorial D1 x D2 tilings (stored with :mod:`trussdesign.data`).
+
+Randomness: shard ``s`` of a dataset draws from ``numpy.random.default_rng([seed, s])``, so a
+(seed, size) pair gives the same dataset on one core, a process pool or a Dask cluster.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+
+from ..data import ShardedStore, run_shards
+from .network import N_EDGES, Z_GROUPS, random_designs
+from .specimen import PROPERTY_NAMES, specimen_properties, unit_cell_properties
+
+__all__ = [
+    "UNIT_CELLS_VERSION",
+    "TILINGS_VERSION",
+    "build_unit_cells",
+    "balanced_undersample",
+    "build_tilings",
+    "load",
+    "even_sizes",
+]
+
+UNIT_CELLS_VERSION = "randomnet-unitcells-1"
+TILINGS_VERSION = "randomnet-tilings-1"
+_FIELDS = (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")
+
+
+def _unit_cell_shard(shard: int, seed: int, shard_size: int, shards_per_group: int, groups):
+    group = groups[shard // shards_per_group]
+    rng = np.random.default_rng([seed, shard])
+    designs = random_designs(rng, Z_GROUPS[group], shard_size)
+    props = unit_cell_properties(designs)
+    arrays = {"design": designs.astype(np.uint8), "z_group": np.full(len(designs), group)}
+    arrays.update({k: props[k] for k in _FIELDS})
+    return arrays, {"z_group": group}
+
+
+def build_unit_cells(out, per_group: int, seed: int = 0, shard_size: int = 10_000,
+                     scheduler=None, workers=None, progress=True) -> ShardedStore:  # fmt: skip
+    """Random valid unit cells, ``per_group`` in each Z_g group, labelled by the specimen FE.
+
+    Resumable: re-running with the same arguments completes a partly written folder.
+    """
+    shard_size = min(shard_size, per_group)
+    spg = -(-per_group // shard_size)
+    groups = tuple(Z_GROUPS)
+    meta = {"kind": "randomnet-unit-cells", "version": UNIT_CELLS_VERSION, "seed": seed,
+            "per_group": spg * shard_size, "shard_size": shard_size, "groups": list(groups)}  # fmt: skip
+    store = ShardedStore(out, meta)
+    task = functools.partial(
+        _unit_cell_shard, seed=seed, shard_size=shard_size, shards_per_group=spg, groups=groups
+    )
+    run_shards(task, range(spg * len(groups)), store, scheduler, workers, progress, "unit cells")
+    return store
+
+
+def balanced_undersample(props, target: int, rng: np.random.Generator, bins: int = 8):
+    """Indices of about ``target`` records with a flattened distribution over property space.
+
+    Each property is cut into ``bins`` equal-width bins over its range, giving cells of the 4D
+    property space; every cell keeps at most ``c`` records (a random subset), with ``c`` the
+    largest cap whose total does not exceed ``target``. Rare property combinations are all kept
+    and the crowded middle is thinned, which is what "balanced" means here.
+
+    Parameters
+    ----------
+    props : (N, P) array
+    target : int
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    (M,) int array, sorted, M <= target
+    """
+    props = np.asarray(props, float)
+    if target >= len(props):
+        return np.arange(len(props))
+    lo, hi = props.min(0), props.max(0)
+    idx = np.clip(((props - lo) / np.where(hi > lo, hi - lo, 1) * bins).astype(int), 0, bins - 1)
+    cell = np.ravel_multi_index(idx.T, (bins,) * props.shape[1])
+    uniq, inv, counts = np.unique(cell, return_inverse=True, return_counts=True)
+    lo_c, hi_c = 0, int(counts.max())
+    while lo_c < hi_c:  # largest cap with sum(min(counts, cap)) <= target
+        mid = (lo_c + hi_c + 1) // 2
+        if np.minimum(counts, mid).sum() <= target:
+            lo_c = mid
+        else:
+            hi_c = mid - 1
+    order = rng.permutation(len(props))
+    rank = np.empty(len(props), int)
+    # rank of each record within its cell, in random order
+    sorted_cells = inv[order]
+    first = np.argsort(sorted_cells, kind="stable")
+    pos = np.empty(len(props), int)
+    pos[first] = np.arange(len(props))
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rank[order] = pos - starts[sorted_cells]
+    return np.sort(np.flatnonzero(rank < lo_c))
+
+
+def even_sizes(max_size: int = 20, step: int = 2) -> list[tuple[int, int]]:
+    """The paper's sizes: D1, D2 in {2, 4, ..., 20} (100 pairs)."""
+    r = range(step, max_size + 1, step)
+    return [(a, b) for a in r for b in r]
+
+
+def _tiling_shard(shard: int, designs: np.ndarray, sizes, chunk: int, n_chunks: int):
+    D1, D2 = sizes[shard // n_chunks]
+    k = shard % n_chunks
+    sel = np.arange(k * chunk, min(len(designs), (k + 1) * chunk))
+    props = specimen_properties(designs[sel], D1, D2)
+    arrays = {"cell": sel, "design": designs[sel], "D1": np.full(len(sel), D1),
+              "D2": np.full(len(sel), D2)}  # fmt: skip
+    arrays.update({k2: props[k2] for k2 in _FIELDS})
+    return arrays, {"D1": D1, "D2": D2}
+
+
+def build_tilings(out, designs, sizes, chunk: int = 64, scheduler=None, workers=None,
+                  progress=True) -> ShardedStore:  # fmt: skip
+    """Every design tiled at every ``(D1, D2)`` in ``sizes`` and tested (sparse FE)."""
+    designs = np.asarray(designs, np.uint8).reshape(-1, N_EDGES)
+    sizes = [tuple(map(int, s)) for s in sizes]
+    n_chunks = -(-len(designs) // chunk)
+    digest = __import__("hashlib").sha256(designs.tobytes()).hexdigest()[:16]
+    meta = {"kind": "randomnet-tilings", "version": TILINGS_VERSION, "designs": digest,
+            "n_designs": len(designs), "sizes": [list(s) for s in sizes], "chunk": chunk}  # fmt: skip
+    store = ShardedStore(out, meta)
+    task = functools.partial(
+        _tiling_shard, designs=designs, sizes=sizes, chunk=chunk, n_chunks=n_chunks
+    )
+    run_shards(task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings")
+    return store
+
+
+def load(folder) -> dict:
+    """All records of a dataset folder as ``{field: array}``."""
+    return ShardedStore(Path(folder)).read()

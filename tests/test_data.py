@@ -1,0 +1,74 @@
+"""Sharded store and scale-out: atomic shards, resume after interruption, same data on a
+process pool, in-process and on a Dask LocalCluster."""
+
+import functools
+import json
+
+import numpy as np
+import pytest
+from trussdesign.data import ShardedStore, StoreError, run_shards
+from trussdesign.randomnet.datasets import balanced_undersample, build_unit_cells
+
+
+def _task(shard, fail_on=None):
+    if shard == fail_on:
+        raise KeyboardInterrupt
+    rng = np.random.default_rng([0, shard])
+    return {"x": rng.normal(size=(5, 3)), "k": np.full(5, shard)}, {"shard": shard}
+
+
+def test_store_round_trip_checksums_and_meta_guard(tmp_path):
+    store = ShardedStore(tmp_path / "ds", {"kind": "demo", "seed": 1})
+    run_shards(_task, range(3), store, workers=1, progress=False)
+    data = ShardedStore(tmp_path / "ds").read(verify=True)
+    assert data["x"].shape == (15, 3) and data["k"].tolist() == sorted([0, 1, 2] * 5)
+    with pytest.raises(StoreError, match="different dataset"):
+        ShardedStore(tmp_path / "ds", {"kind": "demo", "seed": 2})
+    with pytest.raises(StoreError, match="no dataset"):
+        ShardedStore(tmp_path / "nothing")
+    # corrupt a shard: verification names it
+    man = json.loads((tmp_path / "ds" / "manifest.json").read_text())
+    man["shards"]["1"]["sha256"] = "0" * 64
+    (tmp_path / "ds" / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(StoreError, match="shard 1 .* corrupt"):
+        ShardedStore(tmp_path / "ds").read(verify=True)
+
+
+def test_interrupted_run_resumes_without_recomputing(tmp_path):
+    meta = {"kind": "demo"}
+    store = ShardedStore(tmp_path / "ds", meta)
+    with pytest.raises(KeyboardInterrupt):
+        run_shards(functools.partial(_task, fail_on=2), range(5), store, workers=1, progress=False)
+    assert store.done() == {0, 1}
+    assert not list((tmp_path / "ds" / "shards").glob(".tmp-*"))
+    ran = run_shards(_task, range(5), ShardedStore(tmp_path / "ds", meta), workers=1,
+                     progress=False)  # fmt: skip
+    assert ran == 3
+    ref = ShardedStore(tmp_path / "ref", meta)
+    run_shards(_task, range(5), ref, workers=1, progress=False)
+    a, b = ShardedStore(tmp_path / "ds").read(), ref.read()
+    np.testing.assert_array_equal(a["x"], b["x"])
+
+
+def test_unit_cells_same_on_pool_inprocess_and_dask(tmp_path):
+    kw = dict(per_group=60, seed=3, shard_size=30, progress=False)
+    pool = build_unit_cells(tmp_path / "pool", workers=2, **kw).read()
+    serial = build_unit_cells(tmp_path / "serial", workers=1, **kw).read()
+    dask = build_unit_cells(tmp_path / "dask", scheduler="local-cluster", workers=2, **kw).read()
+    for k in pool:
+        np.testing.assert_array_equal(pool[k], serial[k])
+        np.testing.assert_array_equal(pool[k], dask[k])
+    assert len(pool["design"]) == 300 and set(pool["z_group"]) == {2.5, 3.0, 3.5, 4.0, 4.5}
+
+
+def test_balanced_undersample_flattens_and_keeps_rare_records():
+    rng = np.random.default_rng(0)
+    crowd = rng.normal(0.5, 0.02, size=(5000, 2))
+    rare = rng.uniform(0, 1, size=(50, 2))
+    props = np.concatenate([crowd, rare])
+    idx = balanced_undersample(props, 500, np.random.default_rng(1), bins=8)
+    assert 400 <= len(idx) <= 500 and len(np.unique(idx)) == len(idx)
+    kept_rare = np.isin(np.arange(5000, 5050), idx).mean()
+    assert kept_rare > 0.8  # the sparse tails survive, the crowd is thinned
+    again = balanced_undersample(props, 500, np.random.default_rng(1), bins=8)
+    np.testing.assert_array_equal(idx, again)
