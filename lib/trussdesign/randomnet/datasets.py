@@ -8,6 +8,7 @@ Randomness: shard ``s`` of a dataset draws from ``numpy.random.default_rng([seed
 from __future__ import annotations
 
 import functools
+import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -50,8 +51,14 @@ def build_unit_cells(out, per_group: int, seed: int = 0, shard_size: int = 10_00
     shard_size = min(shard_size, per_group)
     spg = -(-per_group // shard_size)
     groups = tuple(Z_GROUPS)
-    meta = {"kind": "randomnet-unit-cells", "version": UNIT_CELLS_VERSION, "seed": seed,
-            "per_group": spg * shard_size, "shard_size": shard_size, "groups": list(groups)}  # fmt: skip
+    meta = {
+        "kind": "randomnet-unit-cells",
+        "version": UNIT_CELLS_VERSION,
+        "seed": seed,
+        "per_group": spg * shard_size,
+        "shard_size": shard_size,
+        "groups": list(groups),
+    }
     store = ShardedStore(out, meta)
     task = functools.partial(
         _unit_cell_shard, seed=seed, shard_size=shard_size, shards_per_group=spg, groups=groups
@@ -127,9 +134,14 @@ def build_tilings(out, designs, sizes, chunk: int = 64, scheduler=None, workers=
     designs = np.asarray(designs, np.uint8).reshape(-1, N_EDGES)
     sizes = [tuple(map(int, s)) for s in sizes]
     n_chunks = -(-len(designs) // chunk)
-    digest = __import__("hashlib").sha256(designs.tobytes()).hexdigest()[:16]
-    meta = {"kind": "randomnet-tilings", "version": TILINGS_VERSION, "designs": digest,
-            "n_designs": len(designs), "sizes": [list(s) for s in sizes], "chunk": chunk}  # fmt: skip
+    meta = {
+        "kind": "randomnet-tilings",
+        "version": TILINGS_VERSION,
+        "designs": hashlib.sha256(designs.tobytes()).hexdigest()[:16],
+        "n_designs": len(designs),
+        "sizes": [list(s) for s in sizes],
+        "chunk": chunk,
+    }
     store = ShardedStore(out, meta)
     task = functools.partial(
         _tiling_shard, designs=designs, sizes=sizes, chunk=chunk, n_chunks=n_chunks
