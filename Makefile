@@ -24,8 +24,8 @@ lint: venv
 	$(VENV)/bin/ruff format --check lib tests notebooks benchmarks
 
 format: venv
-	$(VENV)/bin/ruff check --fix lib tests notebooks benchmarks
 	$(VENV)/bin/ruff format lib tests notebooks benchmarks
+	$(VENV)/bin/ruff check --fix lib tests notebooks benchmarks
 
 # Unit tests plus every notebook at scale "ci".
 test: venv lint

@@ -7,6 +7,19 @@ def _slopes_ok(s):
     return all(abs(v - (2.0 if k in bending else 1.0)) < 0.03 for k, v in s.items())
 
 
+def _increasing(d):
+    """valid fraction grows with Z_g"""
+    v = [d[k] for k in sorted(d, key=float)]
+    return all(a < b for a, b in zip(v, v[1:], strict=False)) and v[-1] > 0.95
+
+
+def _paper_ranges(r):
+    """moduli in (0, 0.25) as in the paper; auxetic and positive Poisson's ratios present"""
+    return all(0 < r[k][0] < r[k][1] < 0.25 for k in ("E11_rel", "E22_rel")) and all(
+        r[k][0] < -0.5 and r[k][1] > 0.8 for k in ("nu12", "nu21")
+    )
+
+
 EXPECTATIONS = {
     "00_quickstart": [
         ("n_preset_fields", ">=", 8),
@@ -19,5 +32,14 @@ EXPECTATIONS = {
         ("octant_vs_general_max_rel_diff", "<", 1e-10),
         # a correctness floor, not a speed claim (speed is reported by the benchmark)
         ("bench", lambda b: b["trusses_per_s"] > 0 and b["count"] >= 100, None),
+    ],
+    "07_random_networks": [
+        ("design_count", "==", 921_825_646_309),
+        ("valid_fraction", _increasing, None),
+        ("n_unit_cells", "==", 2500),
+        ("n_balanced", lambda n: 500 <= n <= 1000, None),
+        ("property_ranges", _paper_ranges, None),
+        ("n_tilings", "==", 3 * 9),
+        ("large_size_limits", lambda d: 0 < d["E11_rel"] < 0.25, None),
     ],
 }

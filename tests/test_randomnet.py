@@ -152,3 +152,11 @@ def test_specimen_cli(tmp_path, capsys, designs):
         warnings.simplefilter("error")
         src.write_text(json.dumps({"design": designs[0].tolist(), "colour": 1}))
         assert main(["specimen", str(src)]) == 2
+
+
+def test_large_size_limit_recovers_a_one_over_d_law():
+    from trussdesign.randomnet.datasets import large_size_limit
+
+    D = np.arange(2, 21, 2)
+    assert large_size_limit(D, 0.3 + 0.7 / D) == pytest.approx(0.3)
+    assert large_size_limit([2, 4], [1.0, 2.0]) == 2.0  # too few sizes: largest one

@@ -43,6 +43,12 @@ class Preset:
     vae_width: float
     #: random-network unit cells per Z_g group before undersampling (paper: 1.2 million)
     randomnet_per_group: int
+    #: unit cells kept by the balanced undersampling (paper: 81,569)
+    randomnet_balanced: int
+    #: unit cells tiled at every combinatorial size (paper: all 81,569)
+    tiling_cells: int
+    #: largest tiling size D; sizes are D1, D2 in {2, 4, ..., max} (paper: 20, 100 sizes)
+    tiling_max: int
 
 
 _PRESETS = {
@@ -56,6 +62,9 @@ _PRESETS = {
         vae_epochs=3,
         vae_width=0.25,
         randomnet_per_group=500,
+        randomnet_balanced=1_000,
+        tiling_cells=3,
+        tiling_max=6,
     ),
     "default": Preset(
         scale="default",
@@ -67,6 +76,9 @@ _PRESETS = {
         vae_epochs=40,
         vae_width=0.5,
         randomnet_per_group=20_000,
+        randomnet_balanced=10_000,
+        tiling_cells=16,
+        tiling_max=20,
     ),
     "paper": Preset(
         scale="paper",
@@ -78,6 +90,9 @@ _PRESETS = {
         vae_epochs=200,
         vae_width=1.0,
         randomnet_per_group=1_200_000,
+        randomnet_balanced=81_569,
+        tiling_cells=81_569,
+        tiling_max=20,
     ),
 }
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["image_grid", "loglog_scaling"]
+__all__ = ["image_grid", "loglog_scaling", "plot_network"]
 
 
 def image_grid(images, titles=None, ncols=None, panel_size=2.2, suptitle=None):
@@ -52,4 +52,42 @@ def loglog_scaling(rho, series, ax=None, title=None, ylabel="stiffness / $E_s$")
     if title:
         ax.set_title(title)
     ax.legend(frameon=False, fontsize=6.5)
+    return fig
+
+
+def plot_network(nodes, edges, ax=None, displacement=None, scale=1.0, values=None, cmap="magma",
+                 vmin=None, vmax=None, lw=1.5, color="0.2", undeformed=True):  # fmt: skip
+    """A planar strut network, optionally deformed and coloured per strut.
+
+    Parameters
+    ----------
+    nodes : (n, 2) array (mm)
+    edges : (m, 2) int array
+    displacement : (n, 2 or 3) array, optional
+        Nodal displacements (mm); drawn magnified by ``scale``.
+    values : (m,) array, optional
+        Per-strut values (e.g. von Mises stress) for the colour map.
+    """
+    from matplotlib.collections import LineCollection
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(3, 3))
+    else:
+        fig = ax.figure
+    nodes = np.asarray(nodes, float)
+    edges = np.asarray(edges, int)
+    if displacement is not None and undeformed:
+        ax.add_collection(LineCollection(nodes[edges], colors="0.85", linewidths=lw * 0.7))
+    pos = nodes if displacement is None else nodes + scale * np.asarray(displacement)[:, :2]
+    lc = LineCollection(pos[edges], linewidths=lw, capstyle="round")
+    if values is not None:
+        lc.set_array(np.asarray(values))
+        lc.set_cmap(cmap)
+        lc.set_clim(vmin, vmax)
+    else:
+        lc.set_color(color)
+    ax.add_collection(lc)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_axis_off()
     return fig

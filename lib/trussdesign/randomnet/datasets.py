@@ -25,6 +25,9 @@ __all__ = [
     "build_tilings",
     "load",
     "even_sizes",
+    "unit_cell_dataset",
+    "tiling_dataset",
+    "large_size_limit",
 ]
 
 UNIT_CELLS_VERSION = "randomnet-unitcells-1"
@@ -148,6 +151,60 @@ def build_tilings(out, designs, sizes, chunk: int = 64, scheduler=None, workers=
     )
     run_shards(task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings")
     return store
+
+
+def unit_cell_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:
+    """The unit-cell dataset of a scale preset, built once under ``data/<scale>/`` (resumable)
+    and loaded, with its balanced undersample: ``{"all": {...}, "balanced": {...},
+    "balanced_index": (M,) int, "folder": Path}``."""
+    from ..cache import content_key
+    from ..paths import data_dir
+    from ..presets import preset
+
+    P = preset(scale)
+    params = {"per_group": P.randomnet_per_group, "seed": seed}
+    folder = data_dir(scale) / "randomnet-unitcells" / content_key("u", params, UNIT_CELLS_VERSION)
+    shard = min(10_000, P.randomnet_per_group)
+    store = build_unit_cells(folder, P.randomnet_per_group, seed, shard, progress=progress, **kw)
+    data = store.read()
+    props = np.column_stack([data[k] for k in PROPERTY_NAMES])
+    idx = balanced_undersample(props, P.randomnet_balanced, np.random.default_rng([seed, 1]))
+    return {
+        "all": data,
+        "balanced": {k: v[idx] for k, v in data.items()},
+        "balanced_index": idx,
+        "folder": folder,
+    }
+
+
+def tiling_dataset(scale: str, designs, progress: bool = True, **kw) -> dict:
+    """The combinatorial dataset of ``designs`` at the scale's sizes, cached like
+    :func:`unit_cell_dataset`. Returns ``{field: array}`` plus ``"folder"``."""
+    from ..cache import content_key
+    from ..paths import data_dir
+    from ..presets import preset
+
+    P = preset(scale)
+    designs = np.asarray(designs, np.uint8)
+    params = {"designs": hashlib.sha256(designs.tobytes()).hexdigest(), "max": P.tiling_max}
+    folder = data_dir(scale) / "randomnet-tilings" / content_key("t", params, TILINGS_VERSION)
+    chunk = max(1, min(64, len(designs)))
+    store = build_tilings(folder, designs, even_sizes(P.tiling_max), chunk, progress=progress, **kw)
+    return {**store.read(), "folder": folder}
+
+
+def large_size_limit(sizes, values, min_size: int = 6) -> float:
+    """Large-size limit of a property along ``D1 = D2 = D``: least-squares fit of
+    ``p(D) = p_inf + c / D`` over ``D >= min_size`` (edge effects decay like the
+    perimeter-to-area ratio, ``1/D``); the largest size's value if fewer than two sizes qualify.
+    """
+    sizes = np.asarray(sizes, float)
+    values = np.asarray(values, float)
+    use = sizes >= min_size
+    if use.sum() < 2:
+        return float(values[np.argmax(sizes)])
+    A = np.column_stack([np.ones(use.sum()), 1.0 / sizes[use]])
+    return float(np.linalg.lstsq(A, values[use], rcond=None)[0][0])
 
 
 def load(folder) -> dict:

@@ -1,0 +1,259 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 07 · Random-network unit cells and finite specimens (Deep-DRAM)
+#
+# Pahlavani et al. (2023) build 2D metamaterials from random networks on a 4x4 grid
+# (spacing 7.5 mm): 42 candidate struts join 8-neighbours, designs are grouped by their average
+# connectivity $Z_g = 2E/N$, and a design is valid when all 16 nodes form one network. Each
+# specimen is tested by beam FE under 5% strain: clamped at one edge, displaced at the
+# opposite edge. D1 x D2 specimens are tiled by "repeat flipping" (mirror every other cell).
+#
+# **Readings we chose** (documented in `trussdesign.randomnet.specimen`): $E_{11}$ is the
+# total reaction force on the displaced edge over its cross-section (the paper says "mean
+# nodal force", but only the total gives its range $E/E_b \in (0, 0.25)$); Poisson's ratios
+# use the mean transverse displacement of both free edges, corners excluded; struts are exact
+# two-node Timoshenko beams ($k = 5/6$) rather than three-node quadratic elements.
+
+# %% tags=["parameters"]
+scale = "default"
+seed = 0
+figures_dir = None
+results_path = None
+
+# %%
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+import trussdesign as td
+from trussdesign.bench import bench_specimen
+from trussdesign.notebooks import Recorder
+from trussdesign.plot import charts, savefig, use_style
+from trussdesign.randomnet import (
+    EDGES,
+    PROPERTY_NAMES,
+    Z_GROUPS,
+    design_count,
+    from_design,
+    node_positions,
+    random_designs,
+    specimen_test,
+    tile,
+    validity,
+)
+from trussdesign.randomnet.datasets import large_size_limit, tiling_dataset, unit_cell_dataset
+
+use_style()
+rec = Recorder(results_path)
+P = td.preset(scale)
+rng = np.random.default_rng(seed)
+LABELS = {
+    "E11_rel": "$E_{11}/E_b$",
+    "E22_rel": "$E_{22}/E_b$",
+    "nu12": r"$\nu_{12}$",
+    "nu21": r"$\nu_{21}$",
+}
+
+# %% [markdown]
+# ## The design space (Fig. 1a)
+# The 42 candidate struts and one random valid cell per connectivity group. All
+# $\sum_E \binom{42}{E}$ combinations over the five groups number about $9.22 \times 10^{11}$;
+# the fraction that is valid grows with $Z_g$.
+
+# %%
+print(f"designs over the five groups: {design_count():.4g}")
+frac = {}
+for z, e in Z_GROUPS.items():
+    frac[z] = float(validity(random_designs(rng, e, 4000, valid_only=False)).mean())
+rec["design_count"] = design_count()
+rec["valid_fraction"] = {str(k): v for k, v in frac.items()}
+fig, axes = plt.subplots(1, 6, figsize=(12, 2.3))
+charts.plot_network(node_positions(), EDGES, ax=axes[0], lw=1.0)
+axes[0].set_title("42 candidate struts")
+for ax, (z, e) in zip(axes[1:], Z_GROUPS.items(), strict=True):
+    net = from_design(random_designs(rng, e, 1)[0])
+    charts.plot_network(net.nodes, net.edges, ax=ax, lw=2.0)
+    ax.set_title(f"$Z_g$ = {z} ({e} struts)\nvalid: {100 * frac[z]:.0f}% of draws")
+savefig(fig, "pahlavani2023_fig1a_design_space", figures_dir, scale)
+
+# %% [markdown]
+# ## The unit-cell dataset and its balanced undersample (Fig. 1b)
+# Random valid cells in every group, labelled by our FE, then undersampled so that the 4D
+# property distribution is flatter: each property is cut into 8 equal bins and every cell of
+# the resulting grid keeps at most the same number of designs (`balanced_undersample`).
+
+# %%
+t0 = time.perf_counter()
+ds = unit_cell_dataset(scale, seed, progress=False)
+rec["unit_cell_dataset_seconds"] = time.perf_counter() - t0
+full, bal = ds["all"], ds["balanced"]
+rec["n_unit_cells"] = len(full["design"])
+rec["n_balanced"] = len(bal["design"])
+ranges = {k: [float(full[k].min()), float(full[k].max())] for k in PROPERTY_NAMES}
+rec["property_ranges"] = ranges
+for k, (lo, hi) in ranges.items():
+    print(f"{k:8s} [{lo:7.3f}, {hi:7.3f}]")
+
+fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.4))
+for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=True):
+    ax.scatter(full[a], full[b], s=1, c="0.85", label=f"all ({len(full[a])})", rasterized=True)
+    sc = ax.scatter(
+        bal[a],
+        bal[b],
+        s=1.5,
+        c=bal["z_group"],
+        cmap="viridis",
+        rasterized=True,
+        label=f"balanced ({len(bal[a])})",
+    )
+    ax.set_xlabel(LABELS[a])
+    ax.set_ylabel(LABELS[b])
+    ax.legend(markerscale=5, frameon=False, fontsize=7)
+fig.colorbar(sc, ax=axes, label="$Z_g$")
+savefig(fig, "pahlavani2023_fig1b_property_cloud", figures_dir, scale)
+
+# %% [markdown]
+# ## Cells with extreme properties, deformed under 5% strain (Fig. 1c)
+# Deformations drawn to scale (5% strain), struts coloured by their peak von Mises stress
+# (MPa); left: load case 1 (stretch along x), right: load case 2 (along y).
+
+# %%
+picks = {
+    "max E11": np.argmax(bal["E11_rel"]),
+    "max E22": np.argmax(bal["E22_rel"]),
+    "min nu12": np.argmin(bal["nu12"]),
+    "max nu12": np.argmax(bal["nu12"]),
+    "min nu21": np.argmin(bal["nu21"]),
+    "max nu21": np.argmax(bal["nu21"]),
+}
+fig, axes = plt.subplots(2, 6, figsize=(12, 4.4))
+vmax = max(float(bal["max_von_mises_1"].max()), float(bal["max_von_mises_2"].max()))
+for col, (name, k) in enumerate(picks.items()):
+    r = specimen_test(from_design(bal["design"][k]))
+    for row in range(2):
+        ax = axes[row, col]
+        charts.plot_network(
+            r.network.nodes,
+            r.network.edges,
+            ax=ax,
+            displacement=r.displacement[row],
+            values=r.von_mises[row],
+            vmin=0,
+            vmax=vmax,
+            lw=2.2,
+        )
+    axes[0, col].set_title(
+        f"{name}\nE11={r.E11_rel:.3f} E22={r.E22_rel:.3f}\nnu12={r.nu12:.2f} nu21={r.nu21:.2f}",
+        fontsize=7,
+    )
+sm = plt.cm.ScalarMappable(cmap="magma", norm=plt.Normalize(0, vmax))
+fig.colorbar(sm, ax=axes, label="von Mises (MPa)", shrink=0.8)
+savefig(fig, "pahlavani2023_fig1c_extreme_cells_deformed", figures_dir, scale)
+
+# %% [markdown]
+# ## Combinatorial designs: D1 x D2 tilings (Fig. 3b)
+# A seeded sample of the balanced cells, each tiled at every size $D_1, D_2 \in \{2, 4, \dots\}$
+# up to the preset's maximum. Mirroring neighbours and sharing their boundary struts changes the
+# properties, and the envelope of all tilings is wider than that of the unit cells.
+
+# %%
+cells = rng.choice(len(bal["design"]), size=min(P.tiling_cells, len(bal["design"])), replace=False)
+t0 = time.perf_counter()
+tl = tiling_dataset(scale, bal["design"][cells], progress=False)
+rec["tiling_dataset_seconds"] = time.perf_counter() - t0
+rec["n_tilings"] = len(tl["D1"])
+fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.4))
+for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=True):
+    ax.scatter(bal[a], bal[b], s=1, c="0.8", label="unit cells", rasterized=True)
+    sc = ax.scatter(
+        tl[a],
+        tl[b],
+        s=3,
+        c=tl["D1"] * tl["D2"],
+        cmap="plasma",
+        norm="log",
+        label="tilings",
+        rasterized=True,
+    )
+    ax.set_xlabel(LABELS[a])
+    ax.set_ylabel(LABELS[b])
+    ax.legend(markerscale=4, frameon=False, fontsize=7)
+fig.colorbar(sc, ax=axes, label="$D_1 D_2$")
+savefig(fig, "pahlavani2023_fig3b_combinatorial_envelope", figures_dir, scale)
+
+# %% [markdown]
+# ## One cell at all sizes (Fig. 4a)
+# The four properties of one cell as functions of $D_1$ and $D_2$. Along $D_1 = D_2 = D$ the
+# properties converge; we estimate the large-size limit by fitting $p(D) = p_\infty + c/D$ to
+# the sizes $D \ge 6$ (boundary effects decay with the perimeter-to-area ratio $\propto 1/D$).
+
+# %%
+first = tl["cell"] == tl["cell"][0]
+sizes = np.unique(tl["D1"][first])
+fig, axes = plt.subplots(2, 4, figsize=(12, 5.4))
+limits = {}
+for col, k in enumerate(PROPERTY_NAMES):
+    grid = np.full((len(sizes), len(sizes)), np.nan)
+    for a, b, v in zip(tl["D1"][first], tl["D2"][first], tl[k][first], strict=True):
+        grid[np.searchsorted(sizes, b), np.searchsorted(sizes, a)] = v
+    im = axes[0, col].imshow(
+        grid,
+        origin="lower",
+        cmap="viridis",
+        extent=[sizes[0] - 1, sizes[-1] + 1, sizes[0] - 1, sizes[-1] + 1],
+    )
+    axes[0, col].set_xlabel("$D_1$")
+    axes[0, col].set_ylabel("$D_2$")
+    axes[0, col].set_title(LABELS[k])
+    fig.colorbar(im, ax=axes[0, col], shrink=0.8)
+    diag = np.diag(grid)
+    limits[k] = p_inf = large_size_limit(sizes, diag, min_size=6)
+    axes[1, col].plot(sizes, diag, "o-", ms=3, label="$D_1 = D_2 = D$")
+    axes[1, col].plot(sizes, grid[0, :], "s-", ms=3, label="$D_2 = 2$")
+    axes[1, col].axhline(p_inf, ls="--", c="k", lw=0.8, label=r"fit $p_\infty$")
+    axes[1, col].set_xlabel("D")
+    axes[1, col].legend(frameon=False, fontsize=6)
+fig.tight_layout()
+savefig(fig, "pahlavani2023_fig4a_size_dependence", figures_dir, scale)
+rec["large_size_limits"] = limits
+
+# %% [markdown]
+# ## One cell deformed at 4x4, 4x10 and 10x10
+# Load case 1, 5% strain, coloured by von Mises stress.
+
+# %%
+design = bal["design"][cells[0]]
+fig, axes = plt.subplots(1, 3, figsize=(11, 4.2))
+for ax, (d1, d2) in zip(axes, ((4, 4), (4, 10), (10, 10)), strict=True):
+    r = specimen_test(tile(design, d1, d2))
+    charts.plot_network(
+        r.network.nodes,
+        r.network.edges,
+        ax=ax,
+        displacement=r.displacement[0],
+        values=r.von_mises[0],
+        lw=0.8,
+        undeformed=False,
+    )
+    ax.set_title(f"{d1} x {d2}: E11={r.E11_rel:.3f}, nu12={r.nu12:.2f}")
+savefig(fig, "pahlavani2023_deformed_tilings", figures_dir, scale)
+
+# %% [markdown]
+# ## Throughput
+# `python -m trussdesign.bench specimen`; the paper's MATLAB code took 5.42e-4 s per design.
+
+# %%
+b = bench_specimen(cells=min(20_000, 40 * P.randomnet_per_group), tilings=2, seed=seed)
+print(f"{b['cells_per_s']:.0f} unit cells/s, {b['tilings_20x20_per_s']:.2f} 20x20 tilings/s")
+rec["bench"] = b
