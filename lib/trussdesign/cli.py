@@ -6,6 +6,11 @@
     ``E11_rel, E22_rel, nu12, nu21, max_von_mises_1, max_von_mises_2`` (null with ``error``
     where a load case is undefined).
 
+``trussdesign dataset build --size N --seed S --out DIR [--scheduler tcp://host:port]``
+    Generate and label the truss dataset (resumable; Dask cluster with ``--scheduler``).
+``trussdesign dataset info DIR``
+    Counts, rejections and parameters of a dataset folder.
+
 ``trussdesign homogenize IN.json [-o OUT.json]``
     Effective stiffness of the structures in IN.json (format: :mod:`trussdesign.structures`).
     OUT.json is a list, one entry per structure: ``C`` (6x6), ``radius``, ``E`` [E1, E2, E3],
@@ -176,6 +181,28 @@ def _cmd_specimen(args) -> int:
     return 0
 
 
+def _cmd_dataset(args) -> int:
+    from .data import StoreError
+    from .truss.dataset import build_dataset, dataset_info
+
+    try:
+        if args.action == "build":
+            if args.size < 1:
+                raise ValueError("--size must be positive")
+            store = build_dataset(
+                args.out, args.size, seed=args.seed, chains=args.chains,
+                shard_size=args.shard_size, scheduler=args.scheduler, workers=args.workers,
+            )  # fmt: skip
+            info = store.summary()
+        else:
+            info = dataset_info(args.dir)
+    except (StoreError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(json.dumps(info, indent=1))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="trussdesign", description="Truss metamaterial design tools")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -187,6 +214,20 @@ def main(argv=None) -> int:
     s.add_argument("input", help='JSON: one or a list of {"design": [42 bits]} or grid+edges')
     s.add_argument("-o", "--output", help="write JSON here instead of stdout")
     s.set_defaults(func=_cmd_specimen)
+    d = sub.add_parser("dataset", help="the truss design-space dataset (Zheng et al. 2023)")
+    dsub = d.add_subparsers(dest="action", required=True)
+    b = dsub.add_parser("build", help="generate and label trusses (resumable)")
+    b.add_argument("--size", type=int, required=True, help="trusses to generate")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--out", required=True, help="dataset folder (created or resumed)")
+    b.add_argument("--chains", type=int, default=None, help="perturbation chains in the library")
+    b.add_argument("--shard-size", type=int, default=1000)
+    b.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    b.add_argument("--scheduler", default=None,
+                   help="dask scheduler address tcp://host:port (or DASK_SCHEDULER_ADDRESS)")  # fmt: skip
+    i = dsub.add_parser("info", help="summary of a dataset folder")
+    i.add_argument("dir")
+    d.set_defaults(func=_cmd_dataset)
     args = ap.parse_args(argv)
     np.seterr(all="raise")
     return args.func(args)

@@ -1,0 +1,139 @@
+"""The truss design space: generation rules, determinism, storage, Dask, the ETH format."""
+
+import json
+from collections import Counter
+
+import numpy as np
+import pytest
+import scipy.sparse
+from trussdesign.cli import main
+from trussdesign.data import ETHFormatError, read_eth, write_eth
+from trussdesign.fem import homogenize
+from trussdesign.truss import Truss, elementary
+from trussdesign.truss.dataset import build_dataset, load_dataset, trusses_of
+from trussdesign.truss.design_space import (
+    build_library,
+    generate,
+    rejection_reason,
+    split_intersections,
+    superpose,
+)
+
+
+@pytest.fixture(scope="module")
+def library():
+    return build_library(np.random.default_rng(0), 30)
+
+
+def test_library_and_generated_trusses_are_valid_and_distinct(library):
+    stats = Counter()
+    trusses, parents = generate(np.random.default_rng(1), library, 150, stats)
+    assert len(trusses) == 150 and parents.shape == (150, 2)
+    for t in library + trusses:
+        assert rejection_reason(t) is None, t
+    assert len({t.key() for t in trusses}) == 150
+    assert stats["kept"] == 150 and stats["generated"] >= 150
+
+
+def test_generation_is_deterministic(library):
+    a, _ = generate(np.random.default_rng(5), library, 40)
+    b, _ = generate(np.random.default_rng(5), library, 40)
+    assert [t.key() for t in a] == [t.key() for t in b]
+
+
+def test_superposition_or_and_mean_offsets():
+    a, b = elementary("bcc"), elementary("sc")
+    off = np.zeros((27, 3))
+    off[13] = [0.1, -0.2, 0.3]
+    a2 = Truss(a.adjacency, off)
+    s = superpose(a2, b)
+    np.testing.assert_array_equal(s.adjacency, a.adjacency | b.adjacency)
+    np.testing.assert_allclose(s.offsets[13], off[13])  # only in parent a
+    both = superpose(a2, Truss(a.adjacency, -off))
+    np.testing.assert_allclose(both.offsets[13], 0.0)  # shared node: mean
+
+
+def test_crossing_struts_are_split_at_a_body_node():
+    # two body diagonals of the octant cross at its centre, where the body node is free
+    t = Truss.from_edges([(0, 26), (2, 24)])
+    s = split_intersections(t)
+    assert s is not None and s.used[13]
+    assert {tuple(e) for e in s.edges.tolist()} == {(0, 13), (13, 26), (2, 13), (13, 24)}
+    np.testing.assert_allclose(s.positions[13], [0.5, 0.5, 0.5])
+    assert not len(s.crossing_pairs())
+    # a crossing in a face whose face node is already an end of one strut: unresolvable
+    t = Truss.from_edges([(0, 4), (1, 5), (0, 1), (4, 5)])
+    assert split_intersections(t) is None
+
+
+def test_dataset_labels_match_fe_and_resume(tmp_path):
+    folder = tmp_path / "ds"
+    store = build_dataset(folder, 120, seed=2, chains=10, shard_size=40, workers=1,
+                          progress=False)  # fmt: skip
+    data = load_dataset(folder)
+    n = len(data["stiffness"])
+    assert n == store.manifest["info"]["unique"] and n <= 120
+    ts = trusses_of(data, [0, 5])
+    C = homogenize(ts).C
+    np.testing.assert_allclose(data["stiffness"][[0, 5], 0], C[:, 0, 0], rtol=1e-12)
+    np.testing.assert_allclose(data["positions"][0], ts[0].positions)
+    # interrupt: drop one finished shard from the manifest, re-run, get the same data
+    man = json.loads((folder / "manifest.json").read_text())
+    del man["shards"]["1"]
+    (folder / "manifest.json").write_text(json.dumps(man))
+    build_dataset(folder, 120, seed=2, chains=10, shard_size=40, workers=1, progress=False)
+    again = load_dataset(folder)
+    np.testing.assert_array_equal(again["key_hash"], data["key_hash"])
+
+
+def test_dask_local_cluster_gives_the_same_dataset(tmp_path):
+    kw = dict(size=60, seed=4, chains=8, shard_size=20, progress=False)
+    pool = load_dataset(build_dataset(tmp_path / "pool", workers=2, **kw).root)
+    dask = load_dataset(
+        build_dataset(tmp_path / "dask", scheduler="local-cluster", workers=2, **kw).root
+    )
+    for k in pool:
+        np.testing.assert_array_equal(pool[k], dask[k])
+
+
+def test_eth_round_trip_and_swapped_order(tmp_path):
+    trusses, _ = generate(np.random.default_rng(3), [elementary("octet"), elementary("bcc")], 3)
+    A = np.stack([t.adjacency for t in trusses])
+    X = np.stack([t.positions for t in trusses])
+    S = np.arange(27, dtype=float).reshape(3, 9)
+    write_eth(tmp_path / "ours", A, X, S)
+    back = read_eth(tmp_path / "ours")
+    np.testing.assert_array_equal(back["adjacency"], A)
+    np.testing.assert_allclose(back["positions"], X)
+    np.testing.assert_allclose(back["stiffness"], S)
+    # hand-made file in the authors' other ordering: x and y swapped in every layer
+    from trussdesign.truss.octant import NODES
+
+    swapped = {tuple(NODES[k][[1, 0, 2]].tolist()): k for k in range(27)}
+    perm = np.array([swapped[tuple(v)] for v in NODES.tolist()])  # their row r = our node perm[r]
+    folder = tmp_path / "theirs"
+    folder.mkdir()
+    A_their = np.concatenate([a[np.ix_(perm, perm)] for a in A]).astype(float)
+    X_their = np.concatenate([x[perm] for x in X])
+    scipy.sparse.save_npz(folder / "adjacency-matrix.npz", scipy.sparse.csr_matrix(A_their))
+    np.savez(folder / "node-position.npz", X_their)  # a plain npz also reads
+    np.savetxt(folder / "stiffness-vec.csv", S, delimiter=",")
+    theirs = read_eth(folder)
+    np.testing.assert_array_equal(theirs["adjacency"], A)
+    np.testing.assert_allclose(theirs["positions"], X)
+    (folder / "stiffness-vec.csv").write_text("1,2,3\n")
+    with pytest.raises(ETHFormatError, match="stiffness"):
+        read_eth(folder)
+
+
+def test_dataset_cli(tmp_path, capsys):
+    out = tmp_path / "cli"
+    args = ["dataset", "build", "--size", "30", "--seed", "1", "--out", str(out),
+            "--chains", "5", "--workers", "1"]  # fmt: skip
+    assert main(args) == 0
+    capsys.readouterr()
+    assert main(["dataset", "info", str(out)]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["meta"]["size"] == 30 and info["records"] <= 30
+    assert main(["dataset", "build", "--size", "30", "--seed", "2", "--out", str(out)]) == 2
+    assert "different dataset" in capsys.readouterr().err
