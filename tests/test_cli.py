@@ -53,15 +53,21 @@ def test_single_structure_and_mechanism(tmp_path, capsys):
         ({"octant": {"nodes": [[0, 0, 0]], "edges": [[0, 0]]}, "colour": 1}, None, "unknown key"),
         ({**SC, "edges": [[0, 3, [1, 0, 0]]]}, None, "structure 0: strut 0 references node 3"),
         (
-            [SC, {"cell": SC["cell"], "nodes": [[0, 0, 0], [0.5, 0.5, 0.5]],
-                  "edges": [[0, 0, [1, 0, 0]], [1, 1, [0, 1, 0]]]}],
+            [
+                SC,
+                {
+                    "cell": SC["cell"],
+                    "nodes": [[0, 0, 0], [0.5, 0.5, 0.5]],
+                    "edges": [[0, 0, [1, 0, 0]], [1, 1, [0, 1, 0]]],
+                },
+            ],
             None,
             "structure 1",
         ),
         ({"octant": {"nodes": [[0, 0, 0], [2, 0, 0]], "edges": [[0, 1]]}}, None, "outside"),
         ({**SC, "beam": "cosserat"}, None, "beam must be"),
     ],
-)  # fmt: skip
+)
 def test_bad_input_exits_nonzero_with_one_line(tmp_path, capsys, payload, raw, message):
     rc, _, err = run(tmp_path, payload, capsys, raw)
     assert rc == 2

@@ -41,8 +41,9 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path):
         run_shards(functools.partial(_task, fail_on=2), range(5), store, workers=1, progress=False)
     assert store.done() == {0, 1}
     assert not list((tmp_path / "ds" / "shards").glob(".tmp-*"))
-    ran = run_shards(_task, range(5), ShardedStore(tmp_path / "ds", meta), workers=1,
-                     progress=False)  # fmt: skip
+    ran = run_shards(
+        _task, range(5), ShardedStore(tmp_path / "ds", meta), workers=1, progress=False
+    )
     assert ran == 3
     ref = ShardedStore(tmp_path / "ref", meta)
     run_shards(_task, range(5), ref, workers=1, progress=False)

@@ -68,8 +68,7 @@ def test_crossing_struts_are_split_at_a_body_node():
 
 def test_dataset_labels_match_fe_and_resume(tmp_path):
     folder = tmp_path / "ds"
-    store = build_dataset(folder, 120, seed=2, chains=10, shard_size=40, workers=1,
-                          progress=False)  # fmt: skip
+    store = build_dataset(folder, 120, seed=2, chains=10, shard_size=40, workers=1, progress=False)
     data = load_dataset(folder)
     n = len(data["stiffness"])
     assert n == store.manifest["info"]["unique"] and n <= 120
@@ -128,8 +127,20 @@ def test_eth_round_trip_and_swapped_order(tmp_path):
 
 def test_dataset_cli(tmp_path, capsys):
     out = tmp_path / "cli"
-    args = ["dataset", "build", "--size", "30", "--seed", "1", "--out", str(out),
-            "--chains", "5", "--workers", "1"]  # fmt: skip
+    args = [
+        "dataset",
+        "build",
+        "--size",
+        "30",
+        "--seed",
+        "1",
+        "--out",
+        str(out),
+        "--chains",
+        "5",
+        "--workers",
+        "1",
+    ]
     assert main(args) == 0
     capsys.readouterr()
     assert main(["dataset", "info", str(out)]) == 0

@@ -13,8 +13,17 @@ def affine_stiffness(lat: PeriodicLattice, r: float, E: float = 1.0):
     dx = lat.strut_vectors
     L = np.linalg.norm(dx, axis=1)
     n = dx / L[:, None]
-    v = np.stack([n[:, 0] ** 2, n[:, 1] ** 2, n[:, 2] ** 2,
-                  n[:, 1] * n[:, 2], n[:, 2] * n[:, 0], n[:, 0] * n[:, 1]], axis=1)  # fmt: skip
+    v = np.stack(
+        [
+            n[:, 0] ** 2,
+            n[:, 1] ** 2,
+            n[:, 2] ** 2,
+            n[:, 1] * n[:, 2],
+            n[:, 2] * n[:, 0],
+            n[:, 0] * n[:, 1],
+        ],
+        axis=1,
+    )
     return np.einsum("m,mi,mj->ij", E * np.pi * r**2 * L, v, v) / lat.volume
 
 
@@ -156,8 +165,9 @@ def test_mechanisms_are_flagged_never_silent():
 def test_disconnected_inputs_are_errors():
     with pytest.raises(DisconnectedTrussError, match="disconnected"):
         homogenize(Truss.from_edges([(0, 13), (13, 26), (2, 4), (4, 6)]))
-    two = PeriodicLattice(np.eye(3), [[0, 0, 0], [0.5, 0.5, 0.5]], [[0, 0], [1, 1]],
-                          [[1, 0, 0], [0, 1, 0]])  # fmt: skip
+    two = PeriodicLattice(
+        np.eye(3), [[0, 0, 0], [0.5, 0.5, 0.5]], [[0, 0], [1, 1]], [[1, 0, 0], [0, 1, 0]]
+    )
     with pytest.raises(LatticeError, match="disconnected"):
         homogenize(two)
     with pytest.raises(LatticeError, match="node 5"):

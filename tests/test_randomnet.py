@@ -125,8 +125,21 @@ def test_floating_pieces_are_dropped_with_a_warning():
     from trussdesign.randomnet.network import Network, node_positions
 
     nodes = node_positions(4, 4)
-    edges = [(0, 1), (1, 2), (2, 3), (12, 13), (13, 14), (14, 15), (0, 4), (4, 8), (8, 12),
-             (3, 7), (7, 11), (11, 15), (5, 6)]  # fmt: skip
+    edges = [
+        (0, 1),
+        (1, 2),
+        (2, 3),
+        (12, 13),
+        (13, 14),
+        (14, 15),
+        (0, 4),
+        (4, 8),
+        (8, 12),
+        (3, 7),
+        (7, 11),
+        (11, 15),
+        (5, 6),
+    ]
     with pytest.warns(UserWarning, match="dropped"):
         r = specimen_test(Network(nodes, edges))
     assert r.E11_rel > 0 and r.E22_rel > 0

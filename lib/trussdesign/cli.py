@@ -190,9 +190,14 @@ def _cmd_dataset(args) -> int:
             if args.size < 1:
                 raise ValueError("--size must be positive")
             store = build_dataset(
-                args.out, args.size, seed=args.seed, chains=args.chains,
-                shard_size=args.shard_size, scheduler=args.scheduler, workers=args.workers,
-            )  # fmt: skip
+                args.out,
+                args.size,
+                seed=args.seed,
+                chains=args.chains,
+                shard_size=args.shard_size,
+                scheduler=args.scheduler,
+                workers=args.workers,
+            )
             info = store.summary()
         else:
             info = dataset_info(args.dir)
@@ -223,8 +228,11 @@ def main(argv=None) -> int:
     b.add_argument("--chains", type=int, default=None, help="perturbation chains in the library")
     b.add_argument("--shard-size", type=int, default=1000)
     b.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
-    b.add_argument("--scheduler", default=None,
-                   help="dask scheduler address tcp://host:port (or DASK_SCHEDULER_ADDRESS)")  # fmt: skip
+    b.add_argument(
+        "--scheduler",
+        default=None,
+        help="dask scheduler address tcp://host:port (or DASK_SCHEDULER_ADDRESS)",
+    )
     i = dsub.add_parser("info", help="summary of a dataset folder")
     i.add_argument("dir")
     d.set_defaults(func=_cmd_dataset)

@@ -151,10 +151,16 @@ def directional_modulus(C, d):
     # Voigt stress of uniaxial unit stress along d; strain along d is sig^T S sig because the
     # engineering shear strains carry the factor 2
     sig = np.stack(
-        [d[..., 0] ** 2, d[..., 1] ** 2, d[..., 2] ** 2, d[..., 1] * d[..., 2],
-         d[..., 2] * d[..., 0], d[..., 0] * d[..., 1]],
+        [
+            d[..., 0] ** 2,
+            d[..., 1] ** 2,
+            d[..., 2] ** 2,
+            d[..., 1] * d[..., 2],
+            d[..., 2] * d[..., 0],
+            d[..., 0] * d[..., 1],
+        ],
         axis=-1,
-    )  # fmt: skip
+    )
     return 1.0 / np.einsum("...i,ij,...j->...", sig, S, sig)
 
 

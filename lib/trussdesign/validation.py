@@ -23,10 +23,16 @@ def affine_stiffness(lattice: PeriodicLattice, relative_density: float, E: float
     L = np.linalg.norm(dx, axis=1)
     n = dx / L[:, None]
     v = np.stack(
-        [n[:, 0] ** 2, n[:, 1] ** 2, n[:, 2] ** 2, n[:, 1] * n[:, 2], n[:, 2] * n[:, 0],
-         n[:, 0] * n[:, 1]],
+        [
+            n[:, 0] ** 2,
+            n[:, 1] ** 2,
+            n[:, 2] ** 2,
+            n[:, 1] * n[:, 2],
+            n[:, 2] * n[:, 0],
+            n[:, 0] * n[:, 1],
+        ],
         axis=1,
-    )  # fmt: skip
+    )
     return np.einsum("m,mi,mj->ij", E * np.pi * r**2 * L, v, v) / lat.volume
 
 

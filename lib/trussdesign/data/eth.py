@@ -53,8 +53,11 @@ def read_eth(folder) -> dict:
     (N, 27, 3) in our node order, ``stiffness`` (N, 9).
     """
     folder = Path(folder)
-    missing = [f for f in ("adjacency-matrix.npz", "node-position.npz", "stiffness-vec.csv")
-               if not (folder / f).is_file()]  # fmt: skip
+    missing = [
+        f
+        for f in ("adjacency-matrix.npz", "node-position.npz", "stiffness-vec.csv")
+        if not (folder / f).is_file()
+    ]
     if missing:
         raise ETHFormatError(f"{folder}: missing {missing}")
     A = _load_matrix(folder / "adjacency-matrix.npz")

@@ -115,9 +115,11 @@ def _run_dask(task, todo, scheduler, workers, finish):
     cluster = None
     if scheduler == "local-cluster":
         cluster = LocalCluster(
-            n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
+            n_workers=workers or default_workers(),
+            threads_per_worker=1,
+            processes=True,
             dashboard_address=None,
-        )  # fmt: skip
+        )
         client = Client(cluster)
     else:
         client = Client(scheduler)

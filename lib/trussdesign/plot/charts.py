@@ -13,8 +13,9 @@ def image_grid(images, titles=None, ncols=None, panel_size=2.2, suptitle=None):
     n = len(images)
     ncols = ncols or n
     nrows = int(np.ceil(n / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_size * ncols, panel_size * nrows),
-                             squeeze=False)  # fmt: skip
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(panel_size * ncols, panel_size * nrows), squeeze=False
+    )
     for k, ax in enumerate(axes.flat):
         ax.set_axis_off()
         if k < n:
@@ -55,8 +56,20 @@ def loglog_scaling(rho, series, ax=None, title=None, ylabel="stiffness / $E_s$")
     return fig
 
 
-def plot_network(nodes, edges, ax=None, displacement=None, scale=1.0, values=None, cmap="magma",
-                 vmin=None, vmax=None, lw=1.5, color="0.2", undeformed=True):  # fmt: skip
+def plot_network(
+    nodes,
+    edges,
+    ax=None,
+    displacement=None,
+    scale=1.0,
+    values=None,
+    cmap="magma",
+    vmin=None,
+    vmax=None,
+    lw=1.5,
+    color="0.2",
+    undeformed=True,
+):
     """A planar strut network, optionally deformed and coloured per strut.
 
     Parameters

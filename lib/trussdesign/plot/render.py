@@ -93,20 +93,38 @@ def tube_mesh(nodes, edges, radius: float, n_sides: int = 16, joints: bool = Tru
         p, q = nodes[a], nodes[b]
         L = np.linalg.norm(q - p)
         parts.append(
-            pv.Cylinder(center=(p + q) / 2, direction=q - p, radius=radius, height=L,
-                        resolution=n_sides, capping=True).triangulate()
-        )  # fmt: skip
+            pv.Cylinder(
+                center=(p + q) / 2,
+                direction=q - p,
+                radius=radius,
+                height=L,
+                resolution=n_sides,
+                capping=True,
+            ).triangulate()
+        )
     if joints:
         for k in np.unique(edges):
             parts.append(
-                pv.Sphere(radius=radius, center=nodes[k], theta_resolution=n_sides,
-                          phi_resolution=max(8, n_sides // 2))
-            )  # fmt: skip
+                pv.Sphere(
+                    radius=radius,
+                    center=nodes[k],
+                    theta_resolution=n_sides,
+                    phi_resolution=max(8, n_sides // 2),
+                )
+            )
     return pv.merge(parts) if parts else pv.PolyData()
 
 
-def plot_truss(truss, plotter=None, radius=None, color="#4c72b0", mirrored=True, show_cell=True,
-               relative_density=0.15, window_size=(420, 420)):  # fmt: skip
+def plot_truss(
+    truss,
+    plotter=None,
+    radius=None,
+    color="#4c72b0",
+    mirrored=True,
+    show_cell=True,
+    relative_density=0.15,
+    window_size=(420, 420),
+):
     """Draw a :class:`~trussdesign.truss.Truss` (its mirrored unit cell by default) as tubes.
 
     ``radius`` defaults to the strut radius at ``relative_density`` (octant units).
@@ -159,8 +177,15 @@ def plot_candidate_nodes(plotter=None, truss=None, window_size=(420, 420), point
     return pl
 
 
-def plot_elastic_surface(C, plotter=None, resolution: int = 48, cmap="viridis",
-                         window_size=(420, 420), clim=None, scalar_bar=False):  # fmt: skip
+def plot_elastic_surface(
+    C,
+    plotter=None,
+    resolution: int = 48,
+    cmap="viridis",
+    window_size=(420, 420),
+    clim=None,
+    scalar_bar=False,
+):
     """The elastic surface ``E(d) d`` of a stiffness ``C``, coloured by ``E(d)``."""
     pv = _pv()
     from ..elasticity import elastic_surface
@@ -169,8 +194,9 @@ def plot_elastic_surface(C, plotter=None, resolution: int = 48, cmap="viridis",
     grid = pv.StructuredGrid(xyz[..., 0], xyz[..., 1], xyz[..., 2])
     grid["E(d)"] = E.ravel(order="F")
     pl = _new_plotter(plotter, window_size)
-    pl.add_mesh(grid, scalars="E(d)", cmap=cmap, clim=clim, smooth_shading=True,
-                show_scalar_bar=scalar_bar)  # fmt: skip
+    pl.add_mesh(
+        grid, scalars="E(d)", cmap=cmap, clim=clim, smooth_shading=True, show_scalar_bar=scalar_bar
+    )
     _view(pl)
     return pl
 

@@ -45,8 +45,15 @@ def _unit_cell_shard(shard: int, seed: int, shard_size: int, shards_per_group: i
     return arrays, {"z_group": group}
 
 
-def build_unit_cells(out, per_group: int, seed: int = 0, shard_size: int = 10_000,
-                     scheduler=None, workers=None, progress=True) -> ShardedStore:  # fmt: skip
+def build_unit_cells(
+    out,
+    per_group: int,
+    seed: int = 0,
+    shard_size: int = 10_000,
+    scheduler=None,
+    workers=None,
+    progress=True,
+) -> ShardedStore:
     """Random valid unit cells, ``per_group`` in each Z_g group, labelled by the specimen FE.
 
     Resumable: re-running with the same arguments completes a partly written folder.
@@ -125,14 +132,19 @@ def _tiling_shard(shard: int, designs: np.ndarray, sizes, chunk: int, n_chunks: 
     k = shard % n_chunks
     sel = np.arange(k * chunk, min(len(designs), (k + 1) * chunk))
     props = specimen_properties(designs[sel], D1, D2)
-    arrays = {"cell": sel, "design": designs[sel], "D1": np.full(len(sel), D1),
-              "D2": np.full(len(sel), D2)}  # fmt: skip
+    arrays = {
+        "cell": sel,
+        "design": designs[sel],
+        "D1": np.full(len(sel), D1),
+        "D2": np.full(len(sel), D2),
+    }
     arrays.update({k2: props[k2] for k2 in _FIELDS})
     return arrays, {"D1": D1, "D2": D2}
 
 
-def build_tilings(out, designs, sizes, chunk: int = 64, scheduler=None, workers=None,
-                  progress=True) -> ShardedStore:  # fmt: skip
+def build_tilings(
+    out, designs, sizes, chunk: int = 64, scheduler=None, workers=None, progress=True
+) -> ShardedStore:
     """Every design tiled at every ``(D1, D2)`` in ``sizes`` and tested (sparse FE)."""
     designs = np.asarray(designs, np.uint8).reshape(-1, N_EDGES)
     sizes = [tuple(map(int, s)) for s in sizes]

@@ -170,9 +170,17 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
     if len(fatal) == 2:
         raise SpecimenError("; ".join(f"load case {k}: {v}" for k, v in errors.items()))
     return SpecimenResult(
-        out["E"][0], out["E"][1], out["nu"][0], out["nu"][1], out["vm"][0], out["vm"][1],
-        network, errors, disp, vms,
-    )  # fmt: skip
+        out["E"][0],
+        out["E"][1],
+        out["nu"][0],
+        out["nu"][1],
+        out["vm"][0],
+        out["vm"][1],
+        network,
+        errors,
+        disp,
+        vms,
+    )
 
 
 def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p):
@@ -263,9 +271,18 @@ def _unit_cell_operators(p):
         top = np.flatnonzero(free_edge & (o == GRID - 1))
         bot = np.flatnonzero(free_edge & (o == 0))
         ops.append(
-            dict(Kff=Kff.reshape(N_EDGES, -1), g=g, h=h, c0=c0, free=fr, up=up, top=top, bot=bot,
-                 other=1 - axis)
-        )  # fmt: skip
+            dict(
+                Kff=Kff.reshape(N_EDGES, -1),
+                g=g,
+                h=h,
+                c0=c0,
+                free=fr,
+                up=up,
+                top=top,
+                bot=bot,
+                other=1 - axis,
+            )
+        )
     # nodal displacements (48) -> local end forces of every candidate strut (42 x 6)
     M = np.zeros((3 * N_NODES, N_EDGES, 6))
     for e in range(N_EDGES):

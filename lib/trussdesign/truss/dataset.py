@@ -103,9 +103,16 @@ def _library(store: ShardedStore, seed: int, chains: int):
     return adj, off
 
 
-def build_dataset(out, size: int, seed: int = 0, chains: int | None = None,
-                  shard_size: int = 1000, scheduler=None, workers=None,
-                  progress: bool = True) -> ShardedStore:  # fmt: skip
+def build_dataset(
+    out,
+    size: int,
+    seed: int = 0,
+    chains: int | None = None,
+    shard_size: int = 1000,
+    scheduler=None,
+    workers=None,
+    progress: bool = True,
+) -> ShardedStore:
     """Generate and label ``size`` trusses into folder ``out`` (resumable).
 
     Parameters
@@ -119,8 +126,15 @@ def build_dataset(out, size: int, seed: int = 0, chains: int | None = None,
     """
     chains = chains or max(20, size // 50)
     shard_size = min(shard_size, size)
-    meta = {"kind": "zheng2023-trusses", "version": DATASET_VERSION, "seed": seed,
-            "size": size, "chains": chains, "shard_size": shard_size, **LABEL_OPTIONS}  # fmt: skip
+    meta = {
+        "kind": "zheng2023-trusses",
+        "version": DATASET_VERSION,
+        "seed": seed,
+        "size": size,
+        "chains": chains,
+        "shard_size": shard_size,
+        **LABEL_OPTIONS,
+    }
     store = ShardedStore(out, meta)
     adj, off = _library(store, seed, chains)
     task = functools.partial(
@@ -134,8 +148,11 @@ def build_dataset(out, size: int, seed: int = 0, chains: int | None = None,
         stats = Counter()
         for s in store.manifest["shards"].values():
             stats.update(s.get("stats", {}))
-        store.set_info(stats=dict(stats), cross_shard_duplicates=int(len(hashes) - len(first)),
-                       unique=int(len(first)))  # fmt: skip
+        store.set_info(
+            stats=dict(stats),
+            cross_shard_duplicates=int(len(hashes) - len(first)),
+            unique=int(len(first)),
+        )
     return store
 
 

@@ -113,8 +113,9 @@ def _move(rng, t: Truss) -> Truss:
     return Truss(A, _random_offsets(rng, off))
 
 
-def perturb_chain(rng: np.random.Generator, start: Truss, iterations: int = 10, stats=None,
-                  attempts: int = 10):  # fmt: skip
+def perturb_chain(
+    rng: np.random.Generator, start: Truss, iterations: int = 10, stats=None, attempts: int = 10
+):
     """The kept states of one perturbation chain (list of :class:`Truss`).
 
     Each iteration proposes random moves until one keeps the truss valid (at most
