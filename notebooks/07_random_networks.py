@@ -165,7 +165,9 @@ savefig(fig, "pahlavani2023_fig1c_extreme_cells_deformed", figures_dir, scale)
 # ## Combinatorial designs: D1 x D2 tilings (Fig. 3b)
 # A seeded sample of the balanced cells, each tiled at every size $D_1, D_2 \in \{2, 4, \dots\}$
 # up to the preset's maximum. Mirroring neighbours and sharing their boundary struts changes the
-# properties, and the envelope of all tilings is wider than that of the unit cells.
+# properties: each cell traces a path through property space as it grows. The paper's wider
+# envelope of combinatorial designs comes from tiling all 81,569 cells (`scale="paper"`); at
+# smaller scales only a sample of cells is tiled, so compare paths, not envelopes.
 
 # %%
 cells = rng.choice(len(bal["design"]), size=min(P.tiling_cells, len(bal["design"])), replace=False)
