@@ -33,6 +33,14 @@ EXPECTATIONS = {
         # a correctness floor, not a speed claim (speed is reported by the benchmark)
         ("bench", lambda b: b["trusses_per_s"] > 0 and b["count"] >= 100, None),
     ],
+    "02_design_space": [
+        ("n_trusses", lambda n: 280 <= n <= 300, None),
+        ("counts", lambda c: c["kept"] == 300 and c["generated"] > 300, None),
+        ("library", ">", 20),
+        ("struts_mean", lambda v: 10 < v < 60, None),
+        # stiffness at rho = 0.15 stays below the Voigt bound and reaches a few percent of E_s
+        ("ranges", lambda r: 0.02 < r["max_E22"] < 0.15 and r["max_KV_over_GV"] > 1, None),
+    ],
     "07_random_networks": [
         ("design_count", "==", 921_825_646_309),
         ("valid_fraction", _increasing, None),

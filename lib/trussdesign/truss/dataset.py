@@ -36,7 +36,15 @@ from ..elasticity import (
 from .design_space import GENERATOR_VERSION, build_library, generate
 from .octant import Truss
 
-__all__ = ["DATASET_VERSION", "build_dataset", "load_dataset", "dataset_info", "trusses_of"]
+__all__ = [
+    "DATASET_VERSION",
+    "build_dataset",
+    "load_dataset",
+    "dataset_info",
+    "trusses_of",
+    "dataset_folder",
+    "truss_dataset",
+]
 
 DATASET_VERSION = f"zheng2023-dataset-1/{GENERATOR_VERSION}/fem-1"
 LABEL_OPTIONS = {"relative_density": 0.15, "E": 1.0, "nu": 0.3, "beam": "timoshenko"}
@@ -154,6 +162,25 @@ def build_dataset(
             unique=int(len(first)),
         )
     return store
+
+
+def dataset_folder(scale: str, seed: int = 0) -> Path:
+    """Where the dataset of a scale preset lives: ``data/<scale>/zheng2023-trusses/<key>``."""
+    from ..cache import content_key
+    from ..paths import data_dir
+    from ..presets import preset
+
+    params = {"size": preset(scale).dataset_size, "seed": seed}
+    return data_dir(scale) / "zheng2023-trusses" / content_key("d", params, DATASET_VERSION)
+
+
+def truss_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:
+    """The labelled dataset of a scale preset, built once (resumably) and loaded."""
+    from ..presets import preset
+
+    folder = dataset_folder(scale, seed)
+    build_dataset(folder, preset(scale).dataset_size, seed=seed, progress=progress, **kw)
+    return {**load_dataset(folder), "folder": folder}
 
 
 def load_dataset(folder, fields=None, drop_duplicates: bool = True) -> dict:

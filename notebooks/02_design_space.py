@@ -1,0 +1,164 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 02 · The truss design space and its dataset (Fig. 1c/d, Supp. Note 1)
+#
+# Zheng, Kumar & Kochmann (2023) grow a design space from elementary lattices: random
+# perturbation chains (insert/remove nodes and struts, re-draw node offsets
+# $\lambda \sim \mathcal U(-0.5, 0.5)$) form a preliminary library, and superposing two random
+# library trusses gives the dataset. Every truss must be one connected component, have no
+# strut longer than $\sqrt3/2$ and no dangling node; crossing struts are split by a node.
+#
+# **Choices made here** (`trussdesign.truss.design_space`): a node used by both parents takes
+# the mean of their offsets; a crossing is split by the free candidate node of the matching
+# type, otherwise the truss is rejected; and a truss must touch all six octant faces, since
+# otherwise its mirrored lattice has zero stiffness in some mode (a mechanism) that no label
+# could describe. Labels: FE homogenization at $\rho = 0.15$, $E_s = 1$, $\nu_s = 0.3$,
+# Timoshenko beams.
+
+# %% tags=["parameters"]
+scale = "default"
+seed = 0
+figures_dir = None
+results_path = None
+
+# %%
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+import trussdesign as td
+from trussdesign.elasticity import from_orthotropic_components
+from trussdesign.notebooks import Recorder
+from trussdesign.plot import charts, render, savefig, use_style
+from trussdesign.truss.dataset import dataset_info, truss_dataset, trusses_of
+
+use_style()
+render.setup_notebook()
+rec = Recorder(results_path)
+P = td.preset(scale)
+rng = np.random.default_rng(seed)
+G_S = 1.0 / (2 * 1.3)  # shear modulus of the base material
+RHO = 0.15
+
+# %% [markdown]
+# ## Build (or load) the dataset
+# Shards run on all local cores (or a Dask cluster: `trussdesign dataset build --scheduler`);
+# a second run loads from `data/<scale>/`.
+
+# %%
+t0 = time.perf_counter()
+data = truss_dataset(scale, seed, progress=False)
+seconds = time.perf_counter() - t0
+info = dataset_info(data["folder"])
+stats = info["info"]["stats"]
+n = len(data["stiffness"])
+rec["n_trusses"] = n
+rec["build_or_load_seconds"] = seconds
+rec["counts"] = {**stats, "cross_shard_duplicates": info["info"]["cross_shard_duplicates"]}
+rec["library"] = info["info"]["library"]["library"]
+print(f"{n} unique trusses in {seconds:.1f} s (library of {rec['library']} trusses)")
+for k, v in sorted(stats.items()):
+    print(f"  {k:40s} {v}")
+
+# %% [markdown]
+# ## Dataset statistics
+# Struts and used nodes per octant truss, and why candidates were rejected.
+
+# %%
+fig, axes = plt.subplots(1, 3, figsize=(11, 3.0))
+axes[0].hist(data["n_struts"], bins=np.arange(0, data["n_struts"].max() + 2) - 0.5, color="C0")
+axes[0].set_xlabel("struts per octant")
+axes[1].hist(data["n_nodes"], bins=np.arange(0, 29) - 0.5, color="C1")
+axes[1].set_xlabel("used nodes per octant")
+reasons = {k.removeprefix("rejected_"): v for k, v in stats.items() if k.startswith("rejected_")}
+reasons["duplicates"] = stats.get("duplicates", 0) + info["info"]["cross_shard_duplicates"]
+axes[2].barh(list(reasons), list(reasons.values()), color="C2")
+axes[2].set_xlabel(f"candidates rejected (of {stats['generated']} generated)")
+fig.tight_layout()
+savefig(fig, "zheng2023_supnote1_dataset_statistics", figures_dir, scale)
+rec["struts_mean"] = float(data["n_struts"].mean())
+
+# %% [markdown]
+# ## From well-known to unconventional (Fig. 1c)
+# Trusses spread over the universal anisotropy index $A^U$ (0 = isotropic), with their mirrored
+# unit cells and their elastic surfaces $E(\mathbf d)$.
+
+# %%
+order = np.argsort(data["A_U"])
+picks = order[np.linspace(0, n - 1, 6).astype(int)]
+trusses = trusses_of(data, picks)
+cells = [render.snapshot(render.plot_truss(t)) for t in trusses]
+surfaces = [
+    render.snapshot(
+        render.plot_elastic_surface(
+            from_orthotropic_components(data["stiffness"][k]), resolution=P.surface_resolution
+        )
+    )
+    for k in picks
+]
+titles = [f"A^U={data['A_U'][k]:.2f}, {data['n_struts'][k]} struts" for k in picks]
+fig = charts.image_grid(cells + surfaces, titles + [""] * len(picks), ncols=len(picks))
+savefig(fig, "zheng2023_fig1c_gallery", figures_dir, scale)
+
+# %% [markdown]
+# ## The property cloud (Fig. 1d)
+# Directional Young's moduli and shear moduli of randomly drawn structures (normalized by
+# $E_s$ and $G_s$), with their projections; marker size $\propto$ strut radius, colour = Voigt
+# bulk modulus. Dashed in the projections: the Voigt bound $\rho$ (all material aligned
+# with the load) of each modulus.
+
+# %%
+m = min(P.property_cloud, n)
+sel = rng.choice(n, size=m, replace=False)
+size = 30 * (data["radius"][sel] / data["radius"].max()) ** 2
+fig = plt.figure(figsize=(15, 7.2), layout="constrained")
+for row, (key, norm, lab) in enumerate((("E", 1.0, "E"), ("G", G_S, "G"))):
+    vals = data[key][sel] / norm
+    names = ("11", "22", "33") if key == "E" else ("23", "31", "12")
+    labels = [f"${lab}_{{{c}}}/{lab}_s$" for c in names]
+    ax = fig.add_subplot(2, 4, 4 * row + 1, projection="3d")
+    sc = ax.scatter(*vals.T, s=size, c=data["K_V"][sel], cmap="viridis", depthshade=False)
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_zlabel(labels[2])
+    for col, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
+        ax2 = fig.add_subplot(2, 4, 4 * row + 2 + col)
+        ax2.scatter(vals[:, i], vals[:, j], s=size, c=data["K_V"][sel], cmap="viridis")
+        ax2.axvline(RHO, ls="--", c="k", lw=0.8)
+        ax2.axhline(RHO, ls="--", c="k", lw=0.8)
+        ax2.set_xlim(0, 1.08 * RHO)
+        ax2.set_ylim(0, 1.08 * RHO)
+        ax2.set_xlabel(labels[i])
+        ax2.set_ylabel(labels[j])
+        ax2.set_aspect("equal")
+fig.colorbar(sc, ax=fig.axes, shrink=0.6, label="$K_V/E_s$")
+fig.suptitle(f"{m} random structures; dashed: Voigt bound rho = {RHO}")
+savefig(fig, "zheng2023_fig1d_property_cloud", figures_dir, scale)
+
+# %% [markdown]
+# ## Property ranges next to the paper's training data
+# The paper reports max $E_{22} = 0.068$, min $\nu_{21} = -1.897$ and max $K_V/G_V = 14$ over
+# its 965,736 trusses. Ours come from the preset's dataset size; extremes grow with the size
+# of the library and the dataset.
+
+# %%
+ours = {
+    "max_E22": float(data["E"][:, 1].max()),
+    "min_nu21": float(data["nu"][:, 3].min()),
+    "max_KV_over_GV": float((data["K_V"] / data["G_V"]).max()),
+}
+paper = {"max_E22": 0.068, "min_nu21": -1.897, "max_KV_over_GV": 14.0}
+for k in ours:
+    print(f"{k:16s} ours {ours[k]:8.4f}   paper {paper[k]:8.3f}")
+rec["ranges"] = ours
