@@ -33,12 +33,10 @@ results_path = None
 import matplotlib.pyplot as plt
 import numpy as np
 import trussdesign as td
-from trussdesign.notebooks import Recorder
-from trussdesign.plot import savefig, use_style
+from trussdesign.notebooks import setup
+from trussdesign.plot import savefig
 
-use_style()
-rec = Recorder(results_path)
-P = td.preset(scale)
+rec, P = setup(scale, results_path, render3d=False)
 print(f"trussdesign {td.__version__}, scale={scale!r}, repository root {td.paths.repo_root()}")
 
 # %% [markdown]

@@ -32,19 +32,15 @@ results_path = None
 
 # %%
 import numpy as np
-import trussdesign as td
 from trussdesign import elasticity as el
 from trussdesign.bench import PAPER_TRUSSES_PER_CORE_SECOND, bench_homogenize
 from trussdesign.fem import homogenize
-from trussdesign.notebooks import Recorder
-from trussdesign.plot import charts, render, savefig, use_style
+from trussdesign.notebooks import setup
+from trussdesign.plot import charts, render, savefig
 from trussdesign.truss import ELEMENTARY_LATTICES, elementary, random_trusses
 from trussdesign.validation import affine_stiffness, density_sweep, fit_power_law
 
-use_style()
-render.setup_notebook()
-rec = Recorder(results_path)
-P = td.preset(scale)
+rec, P = setup(scale, results_path)
 
 # %% [markdown]
 # ## The octant and its 27 candidate nodes; the elementary lattices (Fig. 1a/b, Supp. Fig. 2)

@@ -37,16 +37,12 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
-import trussdesign as td
 from trussdesign.elasticity import from_orthotropic_components
-from trussdesign.notebooks import Recorder
-from trussdesign.plot import charts, render, savefig, use_style
+from trussdesign.notebooks import setup
+from trussdesign.plot import charts, render, savefig
 from trussdesign.truss.dataset import dataset_info, truss_dataset, trusses_of
 
-use_style()
-render.setup_notebook()
-rec = Recorder(results_path)
-P = td.preset(scale)
+rec, P = setup(scale, results_path)
 rng = np.random.default_rng(seed)
 G_S = 1.0 / (2 * 1.3)  # shear modulus of the base material
 RHO = 0.15

@@ -36,10 +36,9 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
-import trussdesign as td
 from trussdesign.bench import bench_specimen
-from trussdesign.notebooks import Recorder
-from trussdesign.plot import charts, savefig, use_style
+from trussdesign.notebooks import setup
+from trussdesign.plot import charts, savefig
 from trussdesign.randomnet import (
     EDGES,
     PROPERTY_NAMES,
@@ -54,9 +53,7 @@ from trussdesign.randomnet import (
 )
 from trussdesign.randomnet.datasets import large_size_limit, tiling_dataset, unit_cell_dataset
 
-use_style()
-rec = Recorder(results_path)
-P = td.preset(scale)
+rec, P = setup(scale, results_path, render3d=False)
 rng = np.random.default_rng(seed)
 LABELS = {
     "E11_rel": "$E_{11}/E_b$",

@@ -41,6 +41,27 @@ EXPECTATIONS = {
         # stiffness at rho = 0.15 stays below the Voigt bound and reaches a few percent of E_s
         ("ranges", lambda r: 0.02 < r["max_E22"] < 0.15 and r["max_KV_over_GV"] > 1, None),
     ],
+    # ci trains 3 epochs on ~240 trusses: the checks are of shape and range; the default-scale
+    # numbers are reported in the README and the issue notes
+    "03_vae_training": [
+        ("train_seconds", ">", 0),
+        (
+            "test_metrics",
+            lambda m: (
+                0 <= m["adjacency_accuracy_all_pairs"] <= 1
+                and len(m["r2_stiffness"]) == 9
+                and len(m["r2_offsets"]) == 3
+            ),
+            None,
+        ),
+        ("latent_splits", lambda t: set(t) == {"8/32/8", "20/8/20", "4/40/4"}, None),
+    ],
+    "04_latent_space": [
+        ("validity_raw", lambda v: 0 <= v <= 1, None),
+        ("validity_repaired", lambda v: 0 <= v <= 1, None),
+        ("pca_explained", lambda p: len(p) == 2 and 0 < sum(p) <= 1, None),
+        ("active_dims", lambda n: 0 <= n <= 48, None),
+    ],
     "07_random_networks": [
         ("design_count", "==", 921_825_646_309),
         ("valid_fraction", _increasing, None),

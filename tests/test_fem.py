@@ -6,25 +6,7 @@ from trussdesign import elasticity as el
 from trussdesign.fem import MechanismError, MechanismWarning, homogenize
 from trussdesign.lattice import LatticeError, PeriodicLattice, cubic_lattice
 from trussdesign.truss import DisconnectedTrussError, Truss, elementary, random_trusses
-
-
-def affine_stiffness(lat: PeriodicLattice, r: float, E: float = 1.0):
-    """Stretch-only (affine) stiffness (1/V) sum E A L n_i n_j n_k n_l in Voigt form."""
-    dx = lat.strut_vectors
-    L = np.linalg.norm(dx, axis=1)
-    n = dx / L[:, None]
-    v = np.stack(
-        [
-            n[:, 0] ** 2,
-            n[:, 1] ** 2,
-            n[:, 2] ** 2,
-            n[:, 1] * n[:, 2],
-            n[:, 2] * n[:, 0],
-            n[:, 0] * n[:, 1],
-        ],
-        axis=1,
-    )
-    return np.einsum("m,mi,mj->ij", E * np.pi * r**2 * L, v, v) / lat.volume
+from trussdesign.validation import affine_stiffness, fit_power_law
 
 
 def test_simple_cubic_axial_stiffness_is_exact():
@@ -38,8 +20,12 @@ def test_octet_approaches_affine_stretch_limit():
     t = elementary("octet")
     for rho, tol in ((1e-4, 2e-3), (1e-3, 2e-2)):
         res = homogenize(t, relative_density=rho)
-        ref = affine_stiffness(t.to_lattice(), res.radius)
+        ref = affine_stiffness(t.to_lattice(), rho)
         np.testing.assert_allclose(res.C / rho, ref / rho, atol=tol * ref.max() / rho)
+    # the affine limit itself against the closed forms, then the FE against them
+    aff = affine_stiffness(t.to_lattice(), 1e-5) / 1e-5
+    assert aff[0, 0] == pytest.approx(1 / 6) and aff[0, 1] == pytest.approx(1 / 12)
+    assert aff[3, 3] == pytest.approx(1 / 12) and aff[0, 3] == pytest.approx(0, abs=1e-15)
     # the closed forms: C1111 = rho/6, C1122 = C2323 = rho/12
     C = homogenize(t, relative_density=1e-5).C / 1e-5
     assert C[0, 0] == pytest.approx(1 / 6, rel=1e-3) and C[0, 1] == pytest.approx(1 / 12, rel=1e-3)
@@ -56,6 +42,8 @@ def test_bending_dominated_scalings():
         return np.diff(np.log(vals))[0] / np.diff(np.log(rho))[0]
 
     young = lambda C: el.engineering_constants(C)["E"][0]
+    vals = [young(homogenize(elementary("bcc"), relative_density=r).C) for r in rho]
+    assert fit_power_law(rho, vals)[0] == pytest.approx(2.0, abs=0.01)
     assert slope(elementary("bcc"), young) == pytest.approx(2.0, abs=0.01)
     assert slope(elementary("sc"), lambda C: C[3, 3]) == pytest.approx(2.0, abs=0.01)
     assert slope(elementary("octet"), young) == pytest.approx(1.0, abs=0.01)

@@ -1,5 +1,8 @@
 """Benchmarks (speed is measured here, never asserted in unit tests).
 
+``python -m trussdesign.bench dataset [--count N]``
+    Truss generation and generation + FE labelling, trusses per second in one process.
+
 ``python -m trussdesign.bench specimen [--cells N]``
     Deep-DRAM unit cells per second (batched) and 20 x 20 tilings per second (sparse).
 
@@ -15,7 +18,13 @@ import argparse
 import os
 import time
 
-__all__ = ["bench_homogenize", "bench_specimen", "main", "PAPER_TRUSSES_PER_CORE_SECOND"]
+__all__ = [
+    "bench_homogenize",
+    "bench_specimen",
+    "bench_dataset",
+    "main",
+    "PAPER_TRUSSES_PER_CORE_SECOND",
+]
 
 #: Zheng et al.: 965,736 trusses, 20 h, 30 cores
 PAPER_TRUSSES_PER_CORE_SECOND = 965_736 / (20 * 3600 * 30)
@@ -98,6 +107,34 @@ def bench_specimen(cells: int = 20_000, tilings: int = 5, seed: int = 0) -> dict
     }
 
 
+def bench_dataset(count: int = 2000, seed: int = 0, chains: int = 100) -> dict:
+    """Truss generation alone and generation + FE labelling, one process (trusses/s)."""
+    from collections import Counter
+
+    import numpy as np
+
+    from .truss.dataset import label
+    from .truss.design_space import build_library, generate
+
+    t0 = time.perf_counter()
+    library = build_library(np.random.default_rng([seed, 0]), chains)
+    t_lib = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    trusses, _ = generate(np.random.default_rng([seed, 1]), library, count, Counter())
+    t_gen = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    label(trusses)
+    t_lab = time.perf_counter() - t0
+    return {
+        "count": len(trusses),
+        "library": len(library),
+        "library_seconds": t_lib,
+        "generate_per_s": len(trusses) / t_gen,
+        "label_per_s": len(trusses) / t_lab,
+        "generate_and_label_per_s": len(trusses) / (t_gen + t_lab),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m trussdesign.bench", description=__doc__)
     sub = ap.add_subparsers(dest="what", required=True)
@@ -108,7 +145,18 @@ def main(argv=None) -> int:
     s.add_argument("--cells", type=int, default=20_000)
     s.add_argument("--tilings", type=int, default=5)
     s.add_argument("--seed", type=int, default=0)
+    d = sub.add_parser("dataset", help="truss generation and labelling (one process)")
+    d.add_argument("--count", type=int, default=2000)
+    d.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    if args.what == "dataset":
+        r = bench_dataset(args.count, args.seed)
+        print(f"library of {r['library']} trusses in {r['library_seconds']:.1f} s")
+        print(f"generation           : {r['generate_per_s']:8.0f} trusses/s (one process)")
+        print(f"FE labelling         : {r['label_per_s']:8.0f} trusses/s (one process)")
+        print(
+            f"generation + labels  : {r['generate_and_label_per_s']:8.0f} trusses/s (one process)"
+        )
     if args.what == "specimen":
         r = bench_specimen(args.cells, args.tilings, args.seed)
         print(f"unit cells (batched) : {r['cells_per_s']:10.0f} cells/s on {r['cores']} cores")

@@ -11,6 +11,9 @@
 ``trussdesign dataset info DIR``
     Counts, rejections and parameters of a dataset folder.
 
+``trussdesign train vae --scale S [--latent 8 32 8] [--epochs N] [--device cuda]``
+    Train (or resume, or load) the truss VAE on the scale's dataset; prints test metrics.
+
 ``trussdesign homogenize IN.json [-o OUT.json]``
     Effective stiffness of the structures in IN.json (format: :mod:`trussdesign.structures`).
     OUT.json is a list, one entry per structure: ``C`` (6x6), ``radius``, ``E`` [E1, E2, E3],
@@ -30,6 +33,17 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["main", "homogenize_records"]
+
+
+def _emit(records, output) -> None:
+    """Write JSON records to ``output`` atomically, or to stdout."""
+    text = json.dumps(records, indent=1)
+    if output:
+        from .cache import atomic_write_text
+
+        atomic_write_text(output, text + "\n")
+    else:
+        print(text)
 
 
 def homogenize_records(structures) -> list[dict]:
@@ -81,13 +95,7 @@ def _cmd_homogenize(args) -> int:
     except (StructureError, TrussError, LatticeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    text = json.dumps(records, indent=1)
-    if args.output:
-        from .cache import atomic_write_text
-
-        atomic_write_text(args.output, text + "\n")
-    else:
-        print(text)
+    _emit(records, args.output)
     n_mech = sum(r["mechanism"] for r in records)
     if n_mech:
         print(f"warning: {n_mech} structure(s) are mechanisms", file=sys.stderr)
@@ -171,13 +179,7 @@ def _cmd_specimen(args) -> int:
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    text = json.dumps(records, indent=1)
-    if args.output:
-        from .cache import atomic_write_text
-
-        atomic_write_text(args.output, text + "\n")
-    else:
-        print(text)
+    _emit(records, args.output)
     return 0
 
 
@@ -205,6 +207,25 @@ def _cmd_dataset(args) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print(json.dumps(info, indent=1))
+    return 0
+
+
+def _cmd_train(args) -> int:
+    from .generative import evaluate_vae, train_vae
+    from .presets import preset
+    from .truss.dataset import truss_dataset
+
+    P = preset(args.scale)
+    data = truss_dataset(args.scale, args.seed)
+    model, scaler, info = train_vae(
+        data, tuple(args.latent), args.epochs or P.vae_epochs, args.width or P.vae_width,
+        args.seed, args.scale, device=args.device, lambda_recon=args.lambda_recon,
+        patience=args.patience,
+    )  # fmt: skip
+    ev = evaluate_vae(model, scaler, data, info["split"]["test"], n_prior=P.vae_prior_samples)
+    out = {"run": str(info["run"]), "metrics": info["metrics"],
+           "test": {k: v for k, v in ev.items() if not hasattr(v, "shape")}}  # fmt: skip
+    print(json.dumps(out, indent=1))
     return 0
 
 
@@ -236,6 +257,19 @@ def main(argv=None) -> int:
     i = dsub.add_parser("info", help="summary of a dataset folder")
     i.add_argument("dir")
     d.set_defaults(func=_cmd_dataset)
+    tr = sub.add_parser("train", help="train a model")
+    tsub = tr.add_subparsers(dest="model", required=True)
+    v = tsub.add_parser("vae", help="the truss VAE on the scale's dataset (cached, resumable)")
+    v.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--latent", type=int, nargs=3, default=[8, 32, 8],
+                   metavar=("TOPO", "SHARED", "GEOM"))  # fmt: skip
+    v.add_argument("--epochs", type=int, default=None, help="default: the preset's")
+    v.add_argument("--width", type=float, default=None, help="default: the preset's")
+    v.add_argument("--lambda-recon", type=float, default=1.0)
+    v.add_argument("--patience", type=int, default=None, help="early stopping (epochs)")
+    v.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
+    tr.set_defaults(func=_cmd_train)
     args = ap.parse_args(argv)
     np.seterr(all="raise")
     return args.func(args)

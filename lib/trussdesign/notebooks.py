@@ -34,6 +34,7 @@ __all__ = [
     "run_notebook",
     "run_all",
     "results_path_for",
+    "setup",
 ]
 
 
@@ -88,6 +89,25 @@ def _jsonable(v):
     if hasattr(v, "tolist"):
         return v.tolist()
     return v
+
+
+def setup(scale: str, results_path=None, render3d: bool = True):
+    """The common first lines of every notebook: house style, the 3D backend (trame when
+    interactive, static in batch runs), the recorder of key numbers and the scale's preset.
+
+    Returns
+    -------
+    (Recorder, Preset)
+    """
+    from .plot import use_style
+    from .presets import preset
+
+    use_style()
+    if render3d:
+        from .plot import render
+
+        render.setup_notebook()
+    return Recorder(results_path), preset(scale)
 
 
 def list_notebooks(selection: list[str] | None = None) -> list[Path]:

@@ -41,6 +41,8 @@ class Preset:
     vae_epochs: int
     #: VAE hidden-width multiplier relative to Supplementary Table 1 (paper: 1.0)
     vae_width: float
+    #: prior samples decoded for the validity score (paper: 1,000)
+    vae_prior_samples: int
     #: random-network unit cells per Z_g group before undersampling (paper: 1.2 million)
     randomnet_per_group: int
     #: unit cells kept by the balanced undersampling (paper: 81,569)
@@ -61,6 +63,7 @@ _PRESETS = {
         property_cloud=300,
         vae_epochs=3,
         vae_width=0.25,
+        vae_prior_samples=100,
         randomnet_per_group=500,
         randomnet_balanced=1_000,
         tiling_cells=3,
@@ -75,6 +78,7 @@ _PRESETS = {
         property_cloud=3_000,
         vae_epochs=40,
         vae_width=0.5,
+        vae_prior_samples=1_000,
         randomnet_per_group=20_000,
         randomnet_balanced=10_000,
         tiling_cells=16,
@@ -89,6 +93,7 @@ _PRESETS = {
         property_cloud=3_000,
         vae_epochs=200,
         vae_width=1.0,
+        vae_prior_samples=1_000,
         randomnet_per_group=1_200_000,
         randomnet_balanced=81_569,
         tiling_cells=81_569,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["image_grid", "loglog_scaling", "plot_network"]
+__all__ = ["image_grid", "loglog_scaling", "plot_network", "parity"]
 
 
 def image_grid(images, titles=None, ncols=None, panel_size=2.2, suptitle=None):
@@ -103,4 +103,23 @@ def plot_network(
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.set_axis_off()
+    return fig
+
+
+def parity(y, yhat, ax=None, label=None, r2=None, s=2, color="C0"):
+    """Predicted-versus-true scatter with the identity line and R^2 in the title."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(2.6, 2.6))
+    else:
+        fig = ax.figure
+    y, yhat = np.asarray(y), np.asarray(yhat)
+    ax.scatter(y, yhat, s=s, color=color, alpha=0.5, rasterized=True)
+    lo, hi = float(min(y.min(), yhat.min())), float(max(y.max(), yhat.max()))
+    ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
+    title = label or ""
+    if r2 is not None:
+        title += f"  $R^2$={r2:.3f}"
+    ax.set_title(title)
+    ax.set_xlabel("true")
+    ax.set_ylabel("predicted")
     return fig

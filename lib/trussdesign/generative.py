@@ -1,0 +1,263 @@
+"""Training and evaluating the truss VAE (Zheng et al. 2023) on our dataset.
+
+* :func:`dataset_split` - the fixed, seeded train/validation/test split, stored beside the
+  dataset (``split.npz``) so every model uses the same test set, never seen in training.
+* :func:`vae_loss` - main-text eq. 4 with optional ``lambda_recon`` (Supplementary eq. 10) and the
+  cyclical KL weight: adjacency reconstruction as the Bernoulli log-likelihood (binary cross
+  entropy on the logits, summed over the 378 entries: the likelihood of 0/1 data, where the
+  paper writes a squared error of the sigmoid output), node features as squared error, the
+  property loss on standardized stiffness, KL of eq. 5.
+* :func:`train_vae` - a cached, resumable training run (:mod:`trussdesign.train`).
+* :func:`evaluate_vae` - topology accuracy (all pairs and pairs that are a strut in truth or
+  reconstruction), node-position R^2 (the paper's metric; dominated by the fixed nominal
+  coordinates, so also the R^2 of the free offsets alone), stiffness R^2, validity of prior
+  samples (raw and after :func:`repair`).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from .cache import atomic_path, content_key
+from .models.vae import PropertyScaler, TrussVAE, VAEConfig, kl_divergence
+from .train import TrainConfig, cyclical_beta, fit, load_weights
+from .truss.octant import FEATURE_INDEX, FREE, NODES, TRIU, Truss, features_to_offsets
+
+__all__ = [
+    "VAE_VERSION",
+    "dataset_split",
+    "tensors",
+    "vae_loss",
+    "train_vae",
+    "load_vae",
+    "decode",
+    "decode_trusses",
+    "repair",
+    "evaluate_vae",
+    "r2_score",
+    "neighbourhood",
+]
+
+VAE_VERSION = "truss-vae-1"
+
+
+def dataset_split(folder, n: int, seed: int = 0, test: int | None = None) -> dict:
+    """Train/validation/test indices of an ``n``-record dataset, fixed once per folder.
+
+    Test and validation sets each take ``min(2000, 10%)`` of the records (the paper's test set
+    has 2,000 structures).
+    """
+    path = Path(folder) / "split.npz"
+    if path.is_file():
+        with np.load(path) as z:
+            if int(z["n"]) == n and int(z["seed"]) == seed:
+                return {k: z[k] for k in ("train", "val", "test")}
+    test = test or max(1, min(2000, n // 10))
+    perm = np.random.default_rng([seed, 7]).permutation(n)
+    split = {"test": np.sort(perm[:test]), "val": np.sort(perm[test : 2 * test]),
+             "train": np.sort(perm[2 * test :])}  # fmt: skip
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, n=n, seed=seed, **split)
+    return split
+
+
+def tensors(data: dict, index, scaler: PropertyScaler) -> dict:
+    """Model inputs of dataset records: ``a`` (378), ``x`` (27), ``s`` (9, scaled)."""
+    A = data["adjacency"][index]
+    off = data["offsets"][index]
+    return {
+        "a": torch.as_tensor(A[:, TRIU[0], TRIU[1]], dtype=torch.float32),
+        "x": torch.as_tensor(off[:, FEATURE_INDEX[:, 0], FEATURE_INDEX[:, 1]], dtype=torch.float32),
+        "s": torch.as_tensor(scaler.transform(data["stiffness"][index]), dtype=torch.float32),
+    }
+
+
+def vae_loss(model, batch, epoch, epochs=1, cycles=4, lambda_recon=1.0, lambda_prop=1.0,
+             beta_max=1.0, lambda_x=1.0):  # fmt: skip
+    out = model(batch["a"], batch["x"])
+    rec_a = F.binary_cross_entropy_with_logits(out["logits"], batch["a"], reduction="none")
+    rec_a = rec_a.sum(-1).mean()
+    rec_x = ((out["features"] - batch["x"]) ** 2).sum(-1).mean()
+    prop = ((out["properties"] - batch["s"]) ** 2).sum(-1).mean()
+    kl = kl_divergence(out["mu"], out["logvar"]).mean()
+    beta = beta_max * cyclical_beta(epoch, epochs, cycles) if model.training else beta_max
+    loss = lambda_recon * (rec_a + lambda_x * rec_x) + lambda_prop * prop + beta * kl
+    parts = {
+        k: float(v.detach())
+        for k, v in (("recon_a", rec_a), ("recon_x", rec_x), ("property", prop), ("kl", kl))
+    }
+    parts["beta"] = beta  # fmt: skip
+    return loss, parts
+
+
+def _run_dir(dataset_folder, latent, preset_name, seed, epochs, width, weights):
+    params = {"latent": list(latent), "preset": preset_name, "seed": seed, "epochs": epochs,
+              "width": width, "data": str(Path(dataset_folder).name), **weights}  # fmt: skip
+    return Path(dataset_folder) / "models" / f"vae-{content_key('vae', params, VAE_VERSION)}"
+
+
+def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.0,
+              seed: int = 0, preset_name: str = "custom", progress: bool = True,
+              device=None, lambda_recon: float = 1.0, lambda_x: float = 1.0,
+              beta_max: float = 1.0, patience: int | None = None):  # fmt: skip
+    """Train (or load the finished, or resume the interrupted) VAE on a loaded dataset.
+
+    Returns ``(model, scaler, info)``; ``info`` has the split, metrics and training history.
+    """
+    folder = Path(data["folder"])
+    n = len(data["stiffness"])
+    split = dataset_split(folder, n, seed)
+    scaler = PropertyScaler.fit(data["stiffness"][split["train"]])
+    cfg = VAEConfig(topo=latent[0], shared=latent[1], geom=latent[2], width=width)
+    torch.manual_seed(seed)
+    model = TrussVAE(cfg)
+    weights = {
+        "lambda_recon": lambda_recon,
+        "lambda_x": lambda_x,
+        "beta_max": beta_max,
+        "patience": patience,
+    }
+    run = _run_dir(folder, latent, preset_name, seed, epochs, width, weights)
+    describe = {"config": cfg.to_dict(), "scaler": scaler.to_dict(), "preset": preset_name,
+                "seed": seed, "version": VAE_VERSION, "dataset": str(folder), **weights,
+                "dataset_manifest_sha256": _sha(folder / "manifest.json")}  # fmt: skip
+    done = run / "model.json"
+    if done.is_file() and (run / "best.pt").is_file():
+        load_weights(model, run / "best.pt")
+        info = json.loads(done.read_text())
+        hist = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
+        return model.eval(), scaler, {"split": split, "run": run, "history": hist, **info}
+    train_t = tensors(data, split["train"], scaler)
+    val_t = tensors(data, split["val"], scaler)
+    tc = TrainConfig(epochs=epochs, batch_size=512, lr=5e-4, seed=seed, device=device,
+                     progress=progress, patience=patience)  # fmt: skip
+
+    def loss(m, b, e):
+        return vae_loss(
+            m, b, e, epochs=epochs, lambda_recon=lambda_recon, lambda_x=lambda_x, beta_max=beta_max
+        )
+
+    res = fit(model, loss, train_t, val_t, tc, run, describe)
+    return model.eval(), scaler, {"split": split, "run": run, **res, **describe}
+
+
+def _sha(path):
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def load_vae(run_dir):
+    """A trained model and its scaler from a run folder (weights loaded safely)."""
+    info = json.loads((Path(run_dir) / "model.json").read_text())
+    model = TrussVAE(VAEConfig.from_dict(info["config"]))
+    load_weights(model, Path(run_dir) / "best.pt")
+    return model.eval(), PropertyScaler.from_dict(info["scaler"])
+
+
+@torch.no_grad()
+def decode(model, z, threshold: float = 0.5):
+    """Latent points (B, d) -> adjacency probabilities (B, 378) and node features (B, 27)."""
+    z = torch.as_tensor(z, dtype=torch.float32)
+    logits, feats = model.decode(z)
+    return torch.sigmoid(logits).numpy(), feats.numpy()
+
+
+def decode_trusses(model, z, threshold: float = 0.5) -> list[Truss]:
+    """Decoded trusses (adjacency thresholded at ``threshold``; diagonal ignored)."""
+    p, x = decode(model, z)
+    return [Truss.from_vectors(pi, xi, threshold) for pi, xi in zip(p, x, strict=True)]
+
+
+def repair(t: Truss) -> Truss | None:
+    """Light post-processing: keep the largest connected component and drop dangling struts
+    (nodes with fewer than two struts in the mirrored lattice), repeatedly; None if nothing
+    is left."""
+    from scipy.sparse.csgraph import connected_components
+
+    A = t.adjacency.astype(np.int8).copy()
+    for _ in range(30):
+        cur = Truss(A, t.offsets)
+        used = np.flatnonzero(cur.used)
+        if len(used) == 0:
+            return None
+        _, lab = connected_components(A[np.ix_(used, used)], directed=False)
+        big = used[lab == np.bincount(lab).argmax()]
+        drop = np.setdiff1d(used, big)
+        deg = cur.full_degrees()
+        drop = np.union1d(drop, used[deg[used] < 2])
+        if len(drop) == 0:
+            return cur
+        A[drop, :] = 0
+        A[:, drop] = 0
+    return None
+
+
+def r2_score(y, yhat):
+    """Coefficient of determination per column: ``1 - SS_res / SS_tot``."""
+    y, yhat = np.asarray(y, float), np.asarray(yhat, float)
+    ss_res = ((y - yhat) ** 2).sum(0)
+    ss_tot = ((y - y.mean(0)) ** 2).sum(0)
+    return 1.0 - ss_res / np.where(ss_tot > 0, ss_tot, 1.0)
+
+
+@torch.no_grad()
+def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0) -> dict:
+    """Reconstruction, prediction and generation metrics on the records ``index``."""
+    t = tensors(data, index, scaler)
+    mu, _ = model.encode(t["a"], t["x"])
+    logits, feats = model.decode(mu)
+    a_hat = (torch.sigmoid(logits) > 0.5).numpy()
+    a = t["a"].numpy() > 0.5
+    off = TRIU[0] != TRIU[1]
+    acc_all = float((a_hat[:, off] == a[:, off]).mean())
+    union = (a | a_hat)[:, off]
+    acc_union = float(((a_hat == a)[:, off] & union).sum() / max(1, union.sum()))
+    # node positions of the nodes used by the true truss
+    off_true = data["offsets"][index]
+    off_hat = np.stack([features_to_offsets(x) for x in feats.numpy()])
+    used = data["adjacency"][index].any(axis=2)
+    pos_true = (NODES[None] + off_true)[used]
+    pos_hat = (NODES[None] + off_hat)[used]
+    r2_pos = r2_score(pos_true, pos_hat)
+    # the free offsets alone (positions are dominated by the fixed nominal coordinates, so
+    # their R^2 is high even for a poor model): per axis over free coordinates of used nodes
+    r2_feat = []
+    for axis in range(3):
+        free = used & FREE[None, :, axis]
+        r2_feat.append(float(r2_score(off_true[..., axis][free], off_hat[..., axis][free])))
+    S_hat = scaler.inverse(model.predict(mu).numpy())
+    r2_S = r2_score(data["stiffness"][index], S_hat)
+    # validity of prior samples
+    g = torch.Generator().manual_seed(seed)
+    z = torch.randn(n_prior, model.config.d, generator=g)
+    trusses = decode_trusses(model, z)
+    valid = np.array([not tr.problems() for tr in trusses])
+    repaired = [repair(tr) for tr in trusses]
+    valid_rep = np.array([r is not None and not r.problems() for r in repaired])
+    spans = np.array([r is not None and not r.problems() and r.spans_cell() for r in repaired])
+    return {
+        "adjacency_accuracy_all_pairs": acc_all,
+        "adjacency_accuracy_strut_pairs": acc_union,
+        "r2_positions": r2_pos.tolist(),
+        "r2_offsets": r2_feat,
+        "r2_stiffness": r2_S.tolist(),
+        "validity_raw": float(valid.mean()),
+        "validity_repaired": float(valid_rep.mean()),
+        "valid_and_spanning_repaired": float(spans.mean()),
+        "predicted_stiffness": S_hat,
+        "reconstructed_offsets": off_hat,
+        "reconstructed_adjacency": a_hat,
+    }
+
+
+def neighbourhood(z0, beta: float, count: int, rng: np.random.Generator):
+    """Samples ``z = z0 + beta * eps``, ``eps ~ N(0, I)`` (Supplementary eq. 11): (count, d)."""
+    z0 = np.asarray(z0, float).reshape(1, -1)
+    return z0 + beta * rng.standard_normal((count, z0.shape[1]))

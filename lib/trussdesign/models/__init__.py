@@ -1,0 +1,5 @@
+"""Torch models: :mod:`.vae` (the truss VAE with its property predictor)."""
+
+from .vae import PropertyScaler, TrussVAE, VAEConfig, kl_divergence, mlp
+
+__all__ = ["TrussVAE", "VAEConfig", "PropertyScaler", "kl_divergence", "mlp"]

@@ -1,0 +1,163 @@
+"""The truss VAE of Zheng et al. (2023): two encoders, an overlapping latent embedding, two
+decoders and a property predictor on the latent mean (torch modules only).
+
+Shapes: ``a`` (B, 378) adjacency upper triangle with diagonal (0/1), ``x`` (B, 27) node
+features (natural-coordinate offsets in [-0.5, 0.5]), properties (B, 9) in the scaled space of
+:class:`PropertyScaler`.
+
+Latent layout (main text eq. 3, Supplementary eqs. 7-8): the adjacency encoder outputs
+``d_A = topo + shared`` means and log-sigmas, the node encoder ``d_x = shared + geom``; the
+latent ``z`` (``d = topo + shared + geom``) concatenates the topology-specific part, the mean of
+the two encoders' shared parts, and the geometry-specific part. The adjacency decoder reads
+``z[:topo + shared]``, the node decoder ``z[topo:]``. Default 8 / 32 / 8 (d = 48).
+
+Supplementary Table 1 lists the connectivity input as 278 values; the upper triangle of a 27 x
+27 matrix with its diagonal has 378, which is what we use (the diagonal is always 0 and costs
+nothing).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+__all__ = ["VAEConfig", "TrussVAE", "mlp", "PropertyScaler", "kl_divergence"]
+
+
+@dataclass(frozen=True)
+class VAEConfig:
+    """Architecture (Supplementary Table 1 at ``width = 1``)."""
+
+    topo: int = 8
+    shared: int = 32
+    geom: int = 8
+    enc_a: tuple = (512, 512, 512, 128)
+    enc_x: tuple = (640, 640, 640, 512)
+    dec_a: tuple = (128, 512, 512, 512)
+    dec_x: tuple = (256, 512, 640, 640)
+    predictor: tuple = (400, 800, 1000, 400, 400, 200)
+    width: float = 1.0
+    n_adjacency: int = 378
+    n_features: int = 27
+    n_properties: int = 9
+
+    @property
+    def d(self) -> int:
+        return self.topo + self.shared + self.geom
+
+    def scaled(self, dims) -> tuple:
+        return tuple(max(8, int(round(h * self.width))) for h in dims)
+
+    def to_dict(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> VAEConfig:
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+
+def mlp(n_in: int, hidden, n_out: int) -> nn.Sequential:
+    """Fully connected ReLU network ``n_in -> hidden... -> n_out`` (linear output)."""
+    layers, prev = [], n_in
+    for h in hidden:
+        layers += [nn.Linear(prev, h), nn.ReLU()]
+        prev = h
+    layers.append(nn.Linear(prev, n_out))
+    return nn.Sequential(*layers)
+
+
+def kl_divergence(mu, logvar):
+    """``KL(N(mu, diag(exp(logvar))) || N(0, I))`` per sample (main text eq. 5): (B,)."""
+    return 0.5 * (logvar.exp() + mu**2 - 1.0 - logvar).sum(dim=-1)
+
+
+class TrussVAE(nn.Module):
+    def __init__(self, config: VAEConfig = VAEConfig()):
+        super().__init__()
+        c = self.config = config
+        d_a, d_x = c.topo + c.shared, c.shared + c.geom
+        self.enc_a = mlp(c.n_adjacency, c.scaled(c.enc_a), 2 * d_a)
+        self.enc_x = mlp(c.n_features, c.scaled(c.enc_x), 2 * d_x)
+        self.dec_a = mlp(d_a, c.scaled(c.dec_a), c.n_adjacency)
+        self.dec_x = mlp(d_x, c.scaled(c.dec_x), c.n_features)
+        self.predictor = mlp(c.d, c.scaled(c.predictor), c.n_properties)
+
+    # -------------------------------------------------------------- encoder / latent
+    def encode(self, a, x):
+        """``mu, logvar`` of the overlapping embedding, each (B, d)."""
+        c = self.config
+        mu_a, lv_a = self.enc_a(a).chunk(2, dim=-1)
+        mu_x, lv_x = self.enc_x(x).chunk(2, dim=-1)
+
+        def merge(pa, px):
+            return torch.cat(
+                [pa[:, : c.topo], 0.5 * (pa[:, c.topo :] + px[:, : c.shared]), px[:, c.shared :]],
+                dim=-1,
+            )
+
+        return merge(mu_a, mu_x), merge(lv_a, lv_x)
+
+    @staticmethod
+    def reparameterize(mu, logvar, generator: torch.Generator | None = None):
+        """``z = mu + eps * sigma``, one epsilon per latent dimension (main text eq. 2)."""
+        eps = torch.randn(mu.shape, generator=generator, dtype=mu.dtype, device=mu.device)
+        return mu + eps * torch.exp(0.5 * logvar)
+
+    # -------------------------------------------------------------- decoder / predictor
+    def decode(self, z):
+        """``adjacency logits`` (B, 378) and node features (B, 27) in [-0.5, 0.5]."""
+        c = self.config
+        logits = self.dec_a(z[:, : c.topo + c.shared])
+        feats = 0.5 * torch.tanh(self.dec_x(z[:, c.topo :]))
+        return logits, feats
+
+    def predict(self, mu):
+        """Scaled stiffness predicted from the latent (mean)."""
+        return self.predictor(mu)
+
+    def forward(self, a, x, generator=None):
+        mu, logvar = self.encode(a, x)
+        z = self.reparameterize(mu, logvar, generator) if self.training else mu
+        logits, feats = self.decode(z)
+        return {"mu": mu, "logvar": logvar, "z": z, "logits": logits, "features": feats,
+                "properties": self.predict(mu)}  # fmt: skip
+
+
+class PropertyScaler:
+    """Per-component standardization of the 9 stiffness components.
+
+    The components differ by orders of magnitude (shear and off-diagonal terms are often
+    10-100x smaller than C1111), so an unscaled squared error would train only the largest.
+    Logarithms are not an option because off-diagonal components can be negative. Centring
+    and scaling each component by its training-set mean and standard deviation gives every
+    component the same weight in the loss and keeps the map linear (R^2 is unchanged by it).
+    """
+
+    def __init__(self, mean, std):
+        self.mean = np.asarray(mean, float)
+        self.std = np.where(np.asarray(std, float) > 0, std, 1.0)
+
+    @classmethod
+    def fit(cls, S):
+        S = np.asarray(S, float)
+        return cls(S.mean(axis=0), S.std(axis=0))
+
+    def transform(self, S):
+        return (np.asarray(S, float) - self.mean) / self.std
+
+    def inverse(self, Z):
+        if isinstance(Z, torch.Tensor):
+            return Z * torch.as_tensor(self.std, dtype=Z.dtype) + torch.as_tensor(
+                self.mean, dtype=Z.dtype
+            )
+        return np.asarray(Z) * self.std + self.mean
+
+    def to_dict(self):
+        return {"mean": self.mean.tolist(), "std": self.std.tolist()}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(d["mean"], d["std"])

@@ -1,0 +1,145 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 03 · The generative model: VAE with overlapping latent embedding (Supp. Notes 3.1-3.3)
+#
+# Two encoders read the adjacency upper triangle (378 values) and the 27 node features; their
+# means and log-sigmas overlap in `shared` latent dimensions (main-text eq. 3), giving a latent
+# of `topo + shared + geom` dimensions (8 + 32 + 8 = 48). Two decoders rebuild the adjacency
+# (sigmoid, thresholded at 0.5) and the node features; a predictor maps the latent mean to the
+# nine stiffness components. Loss: eq. 4 with a cyclical KL weight (Supp. Fig. 3); Adam,
+# learning rate 5e-4, batch 512.
+#
+# **Choices** (`trussdesign.generative`): adjacency reconstruction as binary cross-entropy (the
+# Bernoulli likelihood of 0/1 data) instead of the squared error the paper writes; stiffness
+# standardized per component (they span orders of magnitude and can be negative, so no log);
+# hidden widths scaled by the preset's `vae_width` (1.0 = Supplementary Table 1).
+
+# %% tags=["parameters"]
+scale = "default"
+seed = 0
+figures_dir = None
+results_path = None
+
+# %%
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+from trussdesign.elasticity import ORTHOTROPIC_COMPONENTS
+from trussdesign.generative import evaluate_vae, train_vae
+from trussdesign.notebooks import setup
+from trussdesign.plot import charts, render, savefig
+from trussdesign.truss import Truss
+from trussdesign.truss.dataset import truss_dataset, trusses_of
+from trussdesign.truss.octant import NODES
+
+rec, P = setup(scale, results_path)
+data = truss_dataset(scale, seed, progress=False)
+print(f"{len(data['stiffness'])} trusses; preset: {P.vae_epochs} epochs, width x{P.vae_width}")
+
+# %% [markdown]
+# ## Training (8 / 32 / 8)
+
+# %%
+t0 = time.perf_counter()
+model, scaler, info = train_vae(data, (8, 32, 8), P.vae_epochs, P.vae_width, seed, scale,
+                                progress=False)  # fmt: skip
+rec["train_seconds"] = info["metrics"]["wall_seconds"]
+rec["samples_per_s"] = info["metrics"]["samples_per_s"]
+hist = info["history"]
+ep = [h["epoch"] for h in hist]
+fig, axes = plt.subplots(1, 4, figsize=(12, 2.8))
+for ax, key in zip(axes, ("recon_a", "recon_x", "property", "kl"), strict=True):
+    ax.plot(ep, [h[f"train_{key}"] for h in hist], label="train")
+    ax.plot(ep, [h[f"val_{key}"] for h in hist], label="validation")
+    ax.set_yscale("log")
+    ax.set_title(key)
+    ax.set_xlabel("epoch")
+axes[0].legend(frameon=False)
+ax2 = axes[3].twinx()
+ax2.plot(ep, [h["train_beta"] for h in hist], "k:", lw=0.8)
+ax2.set_ylabel(r"KL weight $\beta$")
+fig.tight_layout()
+savefig(fig, "zheng2023_supfig3_training_curves", figures_dir, scale)
+print(f"trained in {rec['train_seconds']:.0f} s at {rec['samples_per_s']:.0f} samples/s")
+
+# %% [markdown]
+# ## Reconstruction and prediction on the test set (Supp. Figs. 6 and 7)
+# Topology accuracy is reported over all candidate pairs (dominated by true zeros) and over the
+# pairs that are a strut in the truth or the reconstruction. Node-position $R^2$ is the paper's
+# metric; since whole positions are dominated by the fixed nominal coordinates it is high even
+# for a poor model, so we also report the $R^2$ of the free offsets alone (`r2_offsets`).
+
+# %%
+test = info["split"]["test"]
+ev = evaluate_vae(model, scaler, data, test, n_prior=P.vae_prior_samples, seed=seed)
+metrics = {k: v for k, v in ev.items() if not isinstance(v, np.ndarray)}
+rec["test_metrics"] = metrics
+for k, v in metrics.items():
+    print(f"{k:32s} {np.round(v, 4)}")
+
+used = data["adjacency"][test].any(axis=2)
+pos_true = (NODES[None] + data["offsets"][test])[used]
+pos_hat = (NODES[None] + ev["reconstructed_offsets"])[used]
+fig, axes = plt.subplots(1, 3, figsize=(8, 2.8))
+for k, ax in enumerate(axes):
+    charts.parity(pos_true[:, k], pos_hat[:, k], ax=ax, label="xyz"[k], r2=ev["r2_positions"][k])
+fig.tight_layout()
+savefig(fig, "zheng2023_supfig6_node_reconstruction", figures_dir, scale)
+
+fig, axes = plt.subplots(2, 5, figsize=(12, 5))
+for k, (name, ax) in enumerate(zip(ORTHOTROPIC_COMPONENTS, axes.flat, strict=False)):
+    charts.parity(data["stiffness"][test, k], ev["predicted_stiffness"][:, k], ax=ax, label=name,
+                  r2=ev["r2_stiffness"][k])  # fmt: skip
+axes.flat[-1].set_axis_off()
+fig.tight_layout()
+savefig(fig, "zheng2023_supfig7_stiffness_prediction", figures_dir, scale)
+
+# %% [markdown]
+# ## Reconstructed versus true trusses
+# Four test trusses (top) and their reconstructions through the latent mean (bottom).
+
+# %%
+pick = np.arange(4)
+true = trusses_of(data, test[pick])
+images = [render.snapshot(render.plot_truss(t)) for t in true]
+for i in pick:
+    A = np.zeros((27, 27), np.int8)
+    A[np.triu_indices(27)] = ev["reconstructed_adjacency"][i]
+    np.fill_diagonal(A, 0)
+    t = Truss(A | A.T, ev["reconstructed_offsets"][i])
+    images.append(render.snapshot(render.plot_truss(t, color="#dd8452")) if t.n_struts else
+                  np.full_like(images[0], 255))  # fmt: skip
+fig = charts.image_grid(images, [f"test {i}" for i in pick] + ["reconstructed"] * 4, ncols=4)
+savefig(fig, "zheng2023_supfig6b_reconstructed_trusses", figures_dir, scale)
+
+# %% [markdown]
+# ## Latent splits (Supplementary Table 2)
+# The same model with other topology / shared / geometry splits, trained at this scale.
+# Paper (full data, 200 epochs): 8/32/8 gives R^2 0.999 for A and positions and >= 0.982 for
+# all stiffness components.
+
+# %%
+table = {"8/32/8": metrics}
+for split in ((20, 8, 20), (4, 40, 4)):
+    m, sc, inf = train_vae(data, split, P.vae_epochs, P.vae_width, seed, scale, progress=False)
+    e = evaluate_vae(m, sc, data, test, n_prior=P.vae_prior_samples // 5, seed=seed)
+    table["/".join(map(str, split))] = {k: v for k, v in e.items() if not isinstance(v, np.ndarray)}
+print(f"{'split':8s} {'acc(A)':>7s} {'R2 off':>7s} " + " ".join(f"{c[1:]:>6s}" for c in
+                                                           ORTHOTROPIC_COMPONENTS))  # fmt: skip
+for name, m in table.items():
+    row = " ".join(f"{v:6.3f}" for v in m["r2_stiffness"])
+    acc, r2x = m["adjacency_accuracy_all_pairs"], np.mean(m["r2_offsets"])
+    print(f"{name:8s} {acc:7.4f} {r2x:7.3f} {row}")
+rec["latent_splits"] = table

@@ -1,0 +1,145 @@
+"""The truss VAE: overlapping embedding, losses, schedule, scaling, training, loading."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from trussdesign.generative import (
+    dataset_split,
+    decode_trusses,
+    evaluate_vae,
+    load_vae,
+    neighbourhood,
+    r2_score,
+    repair,
+    train_vae,
+)
+from trussdesign.models import PropertyScaler, TrussVAE, VAEConfig, kl_divergence
+from trussdesign.train import cyclical_beta
+from trussdesign.truss import Truss, elementary
+from trussdesign.truss.dataset import build_dataset, load_dataset
+
+
+def test_overlapping_embedding_follows_eq3():
+    torch.manual_seed(0)
+    m = TrussVAE(VAEConfig(topo=3, shared=4, geom=2, width=0.05))
+    a, x = torch.rand(5, 378), torch.rand(5, 27) - 0.5
+    mu, logvar = m.encode(a, x)
+    assert mu.shape == (5, 9) and logvar.shape == (5, 9)
+    mu_a, _ = m.enc_a(a).chunk(2, -1)
+    mu_x, _ = m.enc_x(x).chunk(2, -1)
+    torch.testing.assert_close(mu[:, :3], mu_a[:, :3])
+    torch.testing.assert_close(mu[:, 3:7], 0.5 * (mu_a[:, 3:] + mu_x[:, :4]))
+    torch.testing.assert_close(mu[:, 7:], mu_x[:, 4:])
+    logits, feats = m.decode(mu)
+    assert logits.shape == (5, 378) and feats.shape == (5, 27) and feats.abs().max() <= 0.5
+    # the adjacency decoder sees only topology + shared dims, the node decoder shared + geometry
+    z2 = mu.clone()
+    z2[:, 7:] += 1.0
+    torch.testing.assert_close(m.decode(z2)[0], logits)
+    z3 = mu.clone()
+    z3[:, :3] += 1.0
+    torch.testing.assert_close(m.decode(z3)[1], feats)
+
+
+def test_paper_architecture_sizes():
+    m = TrussVAE(VAEConfig())
+    assert m.config.d == 48
+    widths = [layer.out_features for layer in m.predictor if isinstance(layer, torch.nn.Linear)]
+    assert widths == [400, 800, 1000, 400, 400, 200, 9]
+    assert m.enc_a[0].in_features == 378 and m.enc_x[0].in_features == 27
+
+
+def test_kl_closed_form_and_reparameterization():
+    mu = torch.tensor([[0.0, 1.0]])
+    logvar = torch.log(torch.tensor([[1.0, 4.0]]))
+    expected = 0.5 * ((1 + 0 - 1 - 0) + (4 + 1 - 1 - np.log(4)))
+    assert float(kl_divergence(mu, logvar)) == pytest.approx(expected)
+    g = torch.Generator().manual_seed(0)
+    z = TrussVAE.reparameterize(mu.expand(20000, 2), logvar.expand(20000, 2), g)
+    assert z.mean(0).numpy() == pytest.approx([0, 1], abs=0.05)
+    assert z.std(0).numpy() == pytest.approx([1, 2], abs=0.05)
+
+
+def test_cyclical_schedule():
+    b = [cyclical_beta(e, 40, cycles=4, ratio=0.5) for e in range(40)]
+    assert b[0] == 0 and b[5] == pytest.approx(1.0) and b[9] == 1 and b[10] == 0
+    assert all(0 <= v <= 1 for v in b)
+
+
+def test_scaler_round_trip_and_r2():
+    S = np.random.default_rng(0).normal(size=(50, 9)) * np.logspace(-4, -1, 9)
+    sc = PropertyScaler.fit(S)
+    np.testing.assert_allclose(sc.inverse(sc.transform(S)), S)
+    np.testing.assert_allclose(sc.transform(S).std(0), 1.0)
+    assert r2_score(S, S) == pytest.approx(np.ones(9))
+    assert r2_score(S[:, :1], np.full((50, 1), S[:, 0].mean()))[0] == pytest.approx(0.0)
+
+
+def test_repair_and_neighbourhood():
+    from trussdesign.truss import ELEMENTARY_LATTICES
+
+    # the body node lies on no mirror plane: one strut there is a dangling strut
+    t = Truss.from_edges(ELEMENTARY_LATTICES["sc_2x2x2"] + [(0, 13)])
+    assert t.problems()
+    r = repair(t)
+    assert r is not None and not r.problems() and not r.used[13] and r.n_struts == 24
+    assert repair(Truss.from_edges([(0, 1)])) is None
+    z = neighbourhood(np.zeros(4), 0.05, 1000, np.random.default_rng(0))
+    assert z.shape == (1000, 4) and z.std() == pytest.approx(0.05, rel=0.1)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("vae") / "ds"
+    build_dataset(folder, 200, seed=1, chains=10, shard_size=100, workers=1, progress=False)
+    return {**load_dataset(folder), "folder": folder}
+
+
+def test_train_resume_safe_load_and_evaluate(tiny):
+    split = dataset_split(tiny["folder"], len(tiny["stiffness"]), seed=0)
+    again = dataset_split(tiny["folder"], len(tiny["stiffness"]), seed=0)
+    assert set(split["test"]).isdisjoint(split["train"]) and (split["test"] == again["test"]).all()
+    model, scaler, info = train_vae(tiny, (2, 4, 2), epochs=3, width=0.05, preset_name="t",
+                                    progress=False)  # fmt: skip
+    run = info["run"]
+    meta = json.loads((run / "model.json").read_text())
+    assert meta["metrics"]["epochs_run"] == 3 and len(meta["dataset_manifest_sha256"]) == 64
+    torch.load(run / "best.pt", weights_only=True)  # loads without pickle code execution
+    loaded, sc2 = load_vae(run)
+    a = torch.rand(3, 378)
+    x = torch.rand(3, 27) - 0.5
+    torch.testing.assert_close(loaded.encode(a, x)[0], model.encode(a, x)[0])
+    # a second call loads the finished run instead of training again
+    _, _, info2 = train_vae(tiny, (2, 4, 2), epochs=3, width=0.05, preset_name="t", progress=False)
+    assert info2["metrics"] == meta["metrics"]
+    # an interrupted run (model.json missing) resumes from last.pt at the saved epoch
+    (run / "model.json").unlink()
+    _, _, info3 = train_vae(tiny, (2, 4, 2), epochs=5, width=0.05, preset_name="t", progress=False)
+    assert info3["metrics"]["epochs_run"] == 5
+    ev = evaluate_vae(model, scaler, tiny, split["test"], n_prior=10)
+    assert 0 <= ev["adjacency_accuracy_all_pairs"] <= 1 and len(ev["r2_stiffness"]) == 9
+    assert 0 <= ev["validity_raw"] <= ev["validity_repaired"] <= 1
+    assert len(decode_trusses(model, torch.zeros(2, 8))) == 2
+
+
+def test_decode_thresholds_adjacency():
+    m = TrussVAE(VAEConfig(topo=2, shared=2, geom=2, width=0.05))
+    with torch.no_grad():
+        for p in m.dec_a.parameters():
+            p.zero_()
+        m.dec_a[-1].bias.fill_(-5.0)
+        m.dec_a[-1].bias[1] = 5.0  # entry (0, 1) of the upper triangle
+    (t,) = decode_trusses(m, torch.zeros(1, 6))
+    assert t.n_struts == 1 and tuple(t.edges[0]) == (0, 1)
+    assert elementary("sc").n_struts == 6
+
+
+def test_train_cli_parses(monkeypatch):
+    import trussdesign.cli as cli
+
+    seen = {}
+    monkeypatch.setattr(cli, "_cmd_train", lambda a: seen.update(vars(a)) or 0)
+    assert cli.main(["train", "vae", "--scale", "ci", "--latent", "4", "40", "4"]) == 0
+    assert seen["latent"] == [4, 40, 4] and seen["scale"] == "ci"
