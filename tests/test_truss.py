@@ -1,8 +1,9 @@
 """The octant representation: numbering, elementary lattices, conversions, validity, mirroring."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
-from trussdesign.paths import shared_dir
 from trussdesign.truss import (
     ELEMENTARY_LATTICES,
     FEATURE_INDEX,
@@ -19,7 +20,7 @@ from trussdesign.truss import (
     random_truss,
 )
 
-REF = shared_dir() / "reference" / "zheng2023"
+REF = Path(__file__).parent / "reference" / "zheng2023"  # copied from shared/ (MIT licence)
 
 
 def test_node_numbering_matches_the_authors():
