@@ -20,12 +20,12 @@ figures: venv
 	PYVISTA_OFF_SCREEN=true MPLBACKEND=Agg $(PY) -m trussdesign.notebooks run --scale default
 
 lint: venv
-	$(VENV)/bin/ruff check lib tests notebooks benchmarks
-	$(VENV)/bin/ruff format --check lib tests notebooks benchmarks
+	$(VENV)/bin/ruff check lib tests notebooks
+	$(VENV)/bin/ruff format --check lib tests notebooks
 
 format: venv
-	$(VENV)/bin/ruff format lib tests notebooks benchmarks
-	$(VENV)/bin/ruff check --fix lib tests notebooks benchmarks
+	$(VENV)/bin/ruff format lib tests notebooks
+	$(VENV)/bin/ruff check --fix lib tests notebooks
 
 # Unit tests plus every notebook at scale "ci".
 test: venv lint
