@@ -1,4 +1,5 @@
-"""Torch models: :mod:`.vae` (the truss VAE with its property predictor)."""
+"""Torch models: :mod:`.vae` (the truss VAE with its property predictor), :mod:`.deepdram`
+(forward, size-agnostic and CVAE networks of Pahlavani et al.)."""
 
 from .vae import PropertyScaler, TrussVAE, VAEConfig, kl_divergence, mlp
 

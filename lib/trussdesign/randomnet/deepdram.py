@@ -1,0 +1,196 @@
+"""Training and evaluating the Deep-DRAM models on our FE data (Pahlavani et al. 2023).
+
+* :func:`train_forward` - the unit-cell elastic properties model (MinMaxScaler on the targets).
+* :func:`train_cvae` - the CVAE with the frozen forward model in its loss (paper eqs. 3-5):
+  reconstruction (binary cross entropy over the 42 bits) + KL + MSE between the requested
+  properties and the forward model's prediction on the (soft) reconstructed design.
+* :func:`train_size_agnostic` - (design, D1, D2) -> tiling properties.
+* :func:`generate` - designs for requested properties: ``z ~ N(0, I)``, decode, threshold at 0.5,
+  keep valid designs; :func:`best_of` ranks candidates by the forward model.
+* :func:`regression_metrics`, :func:`f1_score`.
+
+Splits are seeded (10% test, 10% validation); the test set is never used in training.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from sklearn.preprocessing import MinMaxScaler
+
+from ..models.deepdram import CVAE, forward_model, size_agnostic_model
+from ..models.vae import kl_divergence
+from ..train import TrainConfig, fit
+from .network import validity
+from .specimen import PROPERTY_NAMES
+
+__all__ = [
+    "split",
+    "regression_metrics",
+    "f1_score",
+    "train_forward",
+    "train_cvae",
+    "train_size_agnostic",
+    "predict",
+    "generate",
+    "best_of",
+]
+
+
+def split(n: int, seed: int = 0, fraction: float = 0.1) -> dict:
+    perm = np.random.default_rng([seed, 11]).permutation(n)
+    k = max(1, int(round(fraction * n)))
+    return {"test": np.sort(perm[:k]), "val": np.sort(perm[k : 2 * k]),
+            "train": np.sort(perm[2 * k :])}  # fmt: skip
+
+
+def regression_metrics(y, yhat) -> dict:
+    """Per-property and overall R^2, MAE and MSE."""
+    y, yhat = np.asarray(y, float), np.asarray(yhat, float)
+    res = ((y - yhat) ** 2).sum(0)
+    tot = ((y - y.mean(0)) ** 2).sum(0)
+    return {
+        "r2": (1 - res / np.where(tot > 0, tot, 1)).tolist(),
+        "r2_overall": float(1 - res.sum() / tot.sum()),
+        "mae": np.abs(y - yhat).mean(0).tolist(),
+        "mse": ((y - yhat) ** 2).mean(0).tolist(),
+    }
+
+
+def f1_score(bits, bits_hat) -> float:
+    bits, bits_hat = np.asarray(bits, bool), np.asarray(bits_hat, bool)
+    tp = (bits & bits_hat).sum()
+    return float(2 * tp / max(1, 2 * tp + (bits ^ bits_hat).sum()))
+
+
+def _props(data):
+    return np.column_stack([data[k] for k in PROPERTY_NAMES])
+
+
+def _t(a):
+    return torch.as_tensor(np.asarray(a), dtype=torch.float32)
+
+
+def _mse_loss(model, batch, epoch):
+    loss = ((model(batch["x"]) - batch["y"]) ** 2).mean()
+    return loss, {"mse": float(loss.detach())}
+
+
+def train_forward(data: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False, lr=1e-4):
+    """Forward model on unit-cell records (``design`` + the four properties).
+
+    Returns ``(model, scaler, info)`` with test metrics in original units.
+    """
+    X = data["design"].astype(np.float32)
+    Y = _props(data)
+    sp = split(len(X), seed)
+    scaler = MinMaxScaler().fit(Y[sp["train"]])
+    Ys = scaler.transform(Y)
+    torch.manual_seed(seed)
+    model = forward_model(width)
+    tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
+    va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
+    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
+    res = fit(model, _mse_loss, tr, va, cfg, Path(run_dir), {"model": "forward", "seed": seed})
+    model.eval()
+    pred = predict(model, scaler, X[sp["test"]])
+    return model, scaler, {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
+
+
+@torch.no_grad()
+def predict(model, scaler, X) -> np.ndarray:
+    """Properties (original units) of designs (or of size-agnostic inputs)."""
+    return scaler.inverse_transform(model(_t(X)).numpy())
+
+
+def train_cvae(data: dict, forward, scaler, run_dir, epochs=200, width=1.0, seed=0,
+               progress=False, lr=1e-4, latent=8, lambda_prop=1.0):  # fmt: skip
+    """The CVAE conditioned on the scaled properties, with the frozen forward model."""
+    X = data["design"].astype(np.float32)
+    Ys = scaler.transform(_props(data))
+    sp = split(len(X), seed)
+    for p in forward.parameters():
+        p.requires_grad_(False)
+    torch.manual_seed(seed)
+    model = CVAE(latent=latent, width=width)
+
+    def loss_fn(m, b, epoch):
+        out = m(b["x"], b["y"])
+        rec = F.binary_cross_entropy_with_logits(out["logits"], b["x"], reduction="none")
+        rec = rec.sum(-1).mean()
+        kl = kl_divergence(out["mu"], out["logvar"]).mean()
+        prop = ((forward(torch.sigmoid(out["logits"])) - b["y"]) ** 2).sum(-1).mean()
+        loss = rec + kl + lambda_prop * prop
+        return loss, {"recon": float(rec.detach()), "kl": float(kl.detach()),
+                      "property": float(prop.detach())}  # fmt: skip
+
+    tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
+    va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
+    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
+    res = fit(model, loss_fn, tr, va, cfg, Path(run_dir), {"model": "cvae", "seed": seed})
+    model.eval()
+    with torch.no_grad():
+        mu, _ = model.encode(_t(X[sp["test"]]), _t(Ys[sp["test"]]))
+        bits = (torch.sigmoid(model.decode(mu, _t(Ys[sp["test"]]))) > 0.5).numpy()
+    return model, {"split": sp, **res, "reconstruction_f1": f1_score(X[sp["test"]], bits)}
+
+
+@torch.no_grad()
+def generate(cvae, scaler, targets, per_target: int, seed: int = 0):
+    """Candidate designs for each target property vector.
+
+    Returns
+    -------
+    designs : (T, per_target, 42) uint8
+    valid : (T, per_target) bool
+    """
+    y = _t(scaler.transform(np.atleast_2d(targets)))
+    T = len(y)
+    g = torch.Generator().manual_seed(seed)
+    z = torch.randn(T * per_target, cvae.latent, generator=g)
+    yy = y.repeat_interleave(per_target, dim=0)
+    bits = (torch.sigmoid(cvae.decode(z, yy)) > 0.5).numpy().astype(np.uint8)
+    ok = validity(bits)
+    return bits.reshape(T, per_target, 42), ok.reshape(T, per_target)
+
+
+def best_of(forward, scaler, targets, designs, valid):
+    """Per target, the valid candidate whose forward-model prediction is closest (MSE in the
+    scaled space) to the target. Returns ``(best designs (T, 42), predictions (T, 4), mse (T,))``;
+    targets without a valid candidate get NaN."""
+    T, n, _ = designs.shape
+    pred = predict(forward, scaler, designs.reshape(-1, 42)).reshape(T, n, 4)
+    ts = scaler.transform(np.atleast_2d(targets))
+    ps = scaler.transform(pred.reshape(-1, 4)).reshape(T, n, 4)
+    mse = ((ps - ts[:, None]) ** 2).mean(-1)
+    mse = np.where(valid, mse, np.inf)
+    k = mse.argmin(1)
+    best = designs[np.arange(T), k]
+    out_pred = pred[np.arange(T), k]
+    m = mse[np.arange(T), k]
+    bad = ~np.isfinite(m)
+    out_pred[bad] = np.nan
+    m[bad] = np.nan
+    return best, out_pred, m
+
+
+def train_size_agnostic(tilings: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False,
+                        lr=1e-4):  # fmt: skip
+    """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled."""
+    X = np.column_stack([tilings["design"], tilings["D1"], tilings["D2"]]).astype(np.float32)
+    Y = _props(tilings)
+    sp = split(len(X), seed)
+    xs = MinMaxScaler().fit(X[sp["train"]])
+    ys = MinMaxScaler().fit(Y[sp["train"]])
+    torch.manual_seed(seed)
+    model = size_agnostic_model(width)
+    tr = {"x": _t(xs.transform(X[sp["train"]])), "y": _t(ys.transform(Y[sp["train"]]))}
+    va = {"x": _t(xs.transform(X[sp["val"]])), "y": _t(ys.transform(Y[sp["val"]]))}
+    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
+    res = fit(model, _mse_loss, tr, va, cfg, Path(run_dir), {"model": "size-agnostic"})
+    model.eval()
+    pred = predict(model, ys, xs.transform(X[sp["test"]]))
+    return model, (xs, ys), {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}

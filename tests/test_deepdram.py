@@ -1,0 +1,73 @@
+"""Deep-DRAM models on a small FE dataset: shapes, training, generation, ranking, metrics."""
+
+import numpy as np
+import pytest
+import torch
+from trussdesign.models.deepdram import CVAE, forward_model, size_agnostic_model
+from trussdesign.randomnet import PROPERTY_NAMES, Z_GROUPS, random_designs, unit_cell_properties
+from trussdesign.randomnet.deepdram import (
+    best_of,
+    f1_score,
+    generate,
+    regression_metrics,
+    split,
+    train_cvae,
+    train_forward,
+    train_size_agnostic,
+)
+
+
+@pytest.fixture(scope="module")
+def cells():
+    rng = np.random.default_rng(0)
+    d = np.concatenate([random_designs(rng, e, 60) for e in Z_GROUPS.values()])
+    return {"design": d, **unit_cell_properties(d)}
+
+
+def test_architectures_match_the_paper():
+    def widths(m):
+        return [layer.out_features for layer in m if isinstance(layer, torch.nn.Linear)]
+
+    assert widths(forward_model()) == [500, 376, 252, 128, 4]
+    assert widths(size_agnostic_model()) == [512, 428, 343, 258, 174, 89, 4]
+    c = CVAE()
+    assert widths(c.recognition) == [512, 260, 16] and widths(c.reconstruction) == [260, 512, 42]
+    out = c(torch.rand(3, 42), torch.rand(3, 4))
+    assert out["logits"].shape == (3, 42) and out["mu"].shape == (3, 8)
+
+
+def test_metrics():
+    y = np.random.default_rng(0).normal(size=(100, 4))
+    m = regression_metrics(y, y)
+    assert m["r2"] == pytest.approx([1] * 4) and m["mse"] == pytest.approx([0] * 4)
+    assert f1_score([[1, 0, 1]], [[1, 0, 1]]) == 1.0 and f1_score([[1, 0]], [[0, 1]]) == 0.0
+    s = split(100, 1)
+    assert len(s["test"]) == 10 and set(s["test"]).isdisjoint(s["train"])
+
+
+def test_train_generate_rank(cells, tmp_path):
+    fwd, sc, info = train_forward(cells, tmp_path / "f", epochs=30, width=0.2, lr=1e-3)
+    assert len(info["test"]["r2"]) == 4 and info["metrics"]["epochs_run"] == 30
+    cv, cinfo = train_cvae(cells, fwd, sc, tmp_path / "c", epochs=5, width=0.2)
+    assert 0 <= cinfo["reconstruction_f1"] <= 1
+    assert not any(p.requires_grad for p in fwd.parameters())  # frozen forward model
+    targets = np.column_stack([cells[k] for k in PROPERTY_NAMES])[:3]
+    designs, valid = generate(cv, sc, targets, 20, seed=1)
+    assert designs.shape == (3, 20, 42) and valid.shape == (3, 20)
+    again, _ = generate(cv, sc, targets, 20, seed=1)
+    np.testing.assert_array_equal(designs, again)
+    valid[:] = True  # rank all candidates: the chosen one has the smallest predicted MSE
+    best, pred, mse = best_of(fwd, sc, targets, designs, valid)
+    assert best.shape == (3, 42) and np.isfinite(mse).all()
+    none, p_none, m_none = best_of(fwd, sc, targets, designs, np.zeros_like(valid))
+    assert np.isnan(m_none).all() and np.isnan(p_none).all()
+
+
+def test_size_agnostic_training(cells, tmp_path):
+    n = 40
+    tilings = {"design": np.repeat(cells["design"][:n], 2, axis=0),
+               "D1": np.tile([2, 4], n), "D2": np.tile([2, 2], n)}  # fmt: skip
+    for k in PROPERTY_NAMES:
+        tilings[k] = np.repeat(cells[k][:n], 2) * np.tile([1.0, 1.1], n)
+    model, (xs, ys), info = train_size_agnostic(tilings, tmp_path / "s", epochs=5, width=0.2)
+    assert len(info["test"]["r2"]) == 4 and xs.n_features_in_ == 44
