@@ -62,6 +62,19 @@ EXPECTATIONS = {
         ("pca_explained", lambda p: len(p) == 2 and 0 < sum(p) <= 1, None),
         ("active_dims", lambda n: 0 <= n <= 48, None),
     ],
+    "08_deepdram_generative": [
+        ("forward_r2", lambda r: len(r) == 4 and all(v <= 1 for v in r), None),
+        (
+            "cvae",
+            lambda c: (
+                c["targets"] == 20
+                and 0 <= c["valid_fraction"] <= 1
+                and 0 <= c["reconstruction_f1"] <= 1
+            ),
+            None,
+        ),
+        ("double_auxetic_fraction_fe", lambda v: 0 <= v <= 1, None),
+    ],
     "07_random_networks": [
         ("design_count", "==", 921_825_646_309),
         ("valid_fraction", _increasing, None),

@@ -51,6 +51,11 @@ class Preset:
     tiling_cells: int
     #: largest tiling size D; sizes are D1, D2 in {2, 4, ..., max} (paper: 20, 100 sizes)
     tiling_max: int
+    #: training epochs of the Deep-DRAM forward model and of the CVAE (paper: 200 each)
+    deepdram_epochs: int
+    cvae_epochs: int
+    #: test-set property vectors the CVAE is evaluated on (best of 100 candidates each)
+    cvae_eval_targets: int
 
 
 _PRESETS = {
@@ -68,6 +73,9 @@ _PRESETS = {
         randomnet_balanced=1_000,
         tiling_cells=3,
         tiling_max=6,
+        deepdram_epochs=3,
+        cvae_epochs=3,
+        cvae_eval_targets=20,
     ),
     "default": Preset(
         scale="default",
@@ -83,6 +91,9 @@ _PRESETS = {
         randomnet_balanced=10_000,
         tiling_cells=16,
         tiling_max=20,
+        deepdram_epochs=30,
+        cvae_epochs=60,
+        cvae_eval_targets=500,
     ),
     "paper": Preset(
         scale="paper",
@@ -98,6 +109,9 @@ _PRESETS = {
         randomnet_balanced=81_569,
         tiling_cells=81_569,
         tiling_max=20,
+        deepdram_epochs=200,
+        cvae_epochs=200,
+        cvae_eval_targets=8_157,
     ),
 }
 

@@ -37,14 +37,18 @@ __all__ = [
     "predict",
     "generate",
     "best_of",
+    "deepdram_models",
 ]
 
 
 def split(n: int, seed: int = 0, fraction: float = 0.1) -> dict:
     perm = np.random.default_rng([seed, 11]).permutation(n)
     k = max(1, int(round(fraction * n)))
-    return {"test": np.sort(perm[:k]), "val": np.sort(perm[k : 2 * k]),
-            "train": np.sort(perm[2 * k :])}  # fmt: skip
+    return {
+        "test": np.sort(perm[:k]),
+        "val": np.sort(perm[k : 2 * k]),
+        "train": np.sort(perm[2 * k :]),
+    }
 
 
 def regression_metrics(y, yhat) -> dict:
@@ -106,8 +110,19 @@ def predict(model, scaler, X) -> np.ndarray:
     return scaler.inverse_transform(model(_t(X)).numpy())
 
 
-def train_cvae(data: dict, forward, scaler, run_dir, epochs=200, width=1.0, seed=0,
-               progress=False, lr=1e-4, latent=8, lambda_prop=1.0):  # fmt: skip
+def train_cvae(
+    data: dict,
+    forward,
+    scaler,
+    run_dir,
+    epochs=200,
+    width=1.0,
+    seed=0,
+    progress=False,
+    lr=1e-4,
+    latent=8,
+    lambda_prop=1.0,
+):
     """The CVAE conditioned on the scaled properties, with the frozen forward model."""
     X = data["design"].astype(np.float32)
     Ys = scaler.transform(_props(data))
@@ -124,8 +139,11 @@ def train_cvae(data: dict, forward, scaler, run_dir, epochs=200, width=1.0, seed
         kl = kl_divergence(out["mu"], out["logvar"]).mean()
         prop = ((forward(torch.sigmoid(out["logits"])) - b["y"]) ** 2).sum(-1).mean()
         loss = rec + kl + lambda_prop * prop
-        return loss, {"recon": float(rec.detach()), "kl": float(kl.detach()),
-                      "property": float(prop.detach())}  # fmt: skip
+        return loss, {
+            "recon": float(rec.detach()),
+            "kl": float(kl.detach()),
+            "property": float(prop.detach()),
+        }
 
     tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
     va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
@@ -177,8 +195,47 @@ def best_of(forward, scaler, targets, designs, valid):
     return best, out_pred, m
 
 
-def train_size_agnostic(tilings: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False,
-                        lr=1e-4):  # fmt: skip
+def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
+    """The forward model and CVAE of a scale preset, trained once under
+    ``data/<scale>/deepdram/`` (resumed or loaded afterwards).
+
+    The forward model trains on *all* unit cells of the preset (at our scales the balanced
+    undersample is ~10x smaller than the paper's 81,569 and too small for the Poisson's ratios),
+    with learning rate 1e-3 (the paper's 1e-4 needs its 200 epochs); the CVAE trains on the
+    balanced undersample, as in the paper.
+    """
+    from ..cache import content_key
+    from ..paths import data_dir
+    from ..presets import preset
+    from .datasets import unit_cell_dataset
+
+    P = preset(scale)
+    ds = unit_cell_dataset(scale, seed, progress=progress)
+    key = content_key(
+        "deepdram",
+        {"seed": seed, "e": P.deepdram_epochs, "c": P.cvae_epochs, "folder": ds["folder"].name},
+        "deepdram-1",
+    )
+    root = data_dir(scale) / "deepdram" / key
+    fwd, scaler, finfo = train_forward(
+        ds["all"], root / "forward", P.deepdram_epochs, seed=seed, progress=progress, lr=1e-3
+    )
+    cvae, cinfo = train_cvae(
+        ds["balanced"], fwd, scaler, root / "cvae", P.cvae_epochs, seed=seed, progress=progress
+    )
+    return {
+        "forward": fwd,
+        "scaler": scaler,
+        "cvae": cvae,
+        "forward_info": finfo,
+        "cvae_info": cinfo,
+        "data": ds,
+    }
+
+
+def train_size_agnostic(
+    tilings: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False, lr=1e-4
+):
     """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled."""
     X = np.column_stack([tilings["design"], tilings["D1"], tilings["D2"]]).astype(np.float32)
     Y = _props(tilings)

@@ -1,0 +1,195 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 08 · Deep-DRAM: forward model and generative inverse design of unit cells
+# (Pahlavani et al. 2023, sections 2.1-2.3, Fig. 2, Figs. S7 and S9)
+#
+# A forward model (MLP 500-376-252-128) predicts $(E_{11}, E_{22}, \nu_{12}, \nu_{21})$ of a
+# 42-bit unit cell. A CVAE (recognition and reconstruction networks 512-260, latent size 8)
+# generates designs for requested properties; its loss adds the MSE between the requested
+# properties and the frozen forward model's prediction on the reconstruction (eqs. 3-5).
+# Every design reported here is checked by our FE.
+#
+# **Choices** (docstrings of `trussdesign.randomnet.deepdram` and `trussdesign.models.deepdram`):
+# linear output layers where the paper lists ReLU; the forward model trains on all unit cells
+# of the preset (our balanced undersample is about 10x smaller than the paper's 81,569) with
+# learning rate 1e-3 for its shorter training; the CVAE trains on the balanced cells.
+
+# %% tags=["parameters"]
+scale = "default"
+seed = 0
+figures_dir = None
+results_path = None
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from sklearn.manifold import TSNE
+from trussdesign.notebooks import setup
+from trussdesign.plot import charts, savefig
+from trussdesign.randomnet import PROPERTY_NAMES, from_design, specimen_test, unit_cell_properties
+from trussdesign.randomnet.deepdram import (
+    best_of,
+    deepdram_models,
+    generate,
+    predict,
+    regression_metrics,
+)
+
+rec, P = setup(scale, results_path, render3d=False)
+rng = np.random.default_rng(seed)
+M = deepdram_models(scale, seed)
+fwd, scaler, cvae = M["forward"], M["scaler"], M["cvae"]
+bal = M["data"]["balanced"]
+LABELS = [r"$E_{11}/E_b$", r"$E_{22}/E_b$", r"$\nu_{12}$", r"$\nu_{21}$"]
+
+
+def props(d):
+    return np.column_stack([d[k] for k in PROPERTY_NAMES])
+
+
+# %% [markdown]
+# ## The unit-cell elastic properties model (Fig. S7)
+# Test set: 10% of all cells, never seen in training. Paper: $R^2 > 0.999$ for the moduli,
+# $> 0.993$ for the Poisson's ratios, 0.997 overall.
+
+# %%
+t = M["forward_info"]["test"]
+rec["forward_r2"] = t["r2"]
+rec["forward_r2_overall"] = t["r2_overall"]
+rec["forward_mae"] = t["mae"]
+rec["forward_mse"] = t["mse"]
+full = M["data"]["all"]
+test = M["forward_info"]["split"]["test"]
+pred = predict(fwd, scaler, full["design"][test].astype(np.float32))
+fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))
+for k, ax in enumerate(axes):
+    charts.parity(props(full)[test, k], pred[:, k], ax=ax, label=LABELS[k], r2=t["r2"][k], s=1)
+fig.tight_layout()
+savefig(fig, "pahlavani2023_figs7_forward_model", figures_dir, scale)
+print("forward model R^2:", np.round(t["r2"], 4), "overall", round(t["r2_overall"], 4))
+
+# %% [markdown]
+# ## The CVAE on held-out property vectors
+# For each test property vector: one generated design, and the best of 100 as judged by the
+# forward model (paper: $R^2$ 0.865 and 0.977); then the best designs through our FE (paper:
+# forward model vs FE $R^2$ 0.98-0.99). Also the F1 score of reconstructing test designs and
+# the fraction of generated designs that are valid networks.
+
+# %%
+ctest = M["cvae_info"]["split"]["test"][: P.cvae_eval_targets]
+targets = props(bal)[ctest]
+designs, valid = generate(cvae, scaler, targets, 100, seed=seed)
+best, pred_best, mse = best_of(fwd, scaler, targets, designs, valid)
+one, pred_one, mse_one = best_of(fwd, scaler, targets, designs[:, :1], valid[:, :1])
+ok, ok1 = np.isfinite(mse), np.isfinite(mse_one)
+fe = unit_cell_properties(best[ok])
+fe = np.column_stack([fe[k] for k in PROPERTY_NAMES])
+rec["cvae"] = {
+    "valid_fraction": float(valid.mean()),
+    "reconstruction_f1": M["cvae_info"]["reconstruction_f1"],
+    "r2_one_shot": regression_metrics(targets[ok1], pred_one[ok1])["r2_overall"]
+    if ok1.any()
+    else None,
+    "r2_best_of_100": regression_metrics(targets[ok], pred_best[ok])["r2_overall"],
+    "r2_forward_vs_fe": regression_metrics(fe, pred_best[ok])["r2"],
+    "r2_target_vs_fe": regression_metrics(targets[ok], fe)["r2_overall"],
+    "targets": int(len(targets)),
+}
+for k, v in rec["cvae"].items():
+    print(f"{k:18s} {np.round(v, 3)}")
+
+# %% [markdown]
+# ## Double-auxetic requests (Fig. 2b)
+# Targets with $\nu_{12}, \nu_{21} \in (-1, -0.1)$ and $E_{11} = E_{22} \in (0, 0.25)$; best of
+# 100 candidates each, then our FE. Grey: the training cells.
+
+# %%
+n_req = max(20, P.cvae_eval_targets // 2)
+E = rng.uniform(0.005, 0.25, n_req)
+nu = rng.uniform(-1.0, -0.1, (n_req, 2))
+req = np.column_stack([E, E, nu])
+d2, v2 = generate(cvae, scaler, req, 100, seed=seed + 1)
+b2, p2, m2 = best_of(fwd, scaler, req, d2, v2)
+ok2 = np.isfinite(m2)
+fe2 = unit_cell_properties(b2[ok2])
+fe2 = np.column_stack([fe2[k] for k in PROPERTY_NAMES])
+double = (fe2[:, 2] < 0) & (fe2[:, 3] < 0)
+rec["double_auxetic_fraction_fe"] = float(double.mean()) if len(double) else 0.0
+fig, axes = plt.subplots(1, 2, figsize=(8, 3.6))
+for ax, (a, b) in zip(axes, ((0, 1), (2, 3)), strict=True):
+    ax.scatter(props(bal)[:, a], props(bal)[:, b], s=1, c="0.85", label="training cells")
+    ax.scatter(req[:, a], req[:, b], s=6, marker="x", c="C0", alpha=0.5, label="requested")
+    ax.scatter(fe2[:, a], fe2[:, b], s=8, c="C3", label="generated (FE)")
+    ax.set_xlabel(LABELS[a])
+    ax.set_ylabel(LABELS[b])
+axes[0].legend(frameon=False, fontsize=7, markerscale=2)
+savefig(fig, "pahlavani2023_fig2b_double_auxetic", figures_dir, scale)
+print(
+    f"{100 * rec['double_auxetic_fraction_fe']:.0f}% of the best designs are double-auxetic by FE"
+)
+
+# %% [markdown]
+# ## Generated cells, deformed (Fig. 2c)
+# Left: the three generated cells whose FE properties lie farthest from every training cell
+# (in the scaled property space). Right: three different designs generated for one request,
+# with similar properties. 5% strain along x (top) and y (bottom), coloured by von Mises stress.
+
+# %%
+train_scaled = scaler.transform(props(bal))
+gen_scaled = scaler.transform(fe2) if len(fe2) else np.zeros((0, 4))
+dist = np.array([np.min(((train_scaled - g) ** 2).sum(1)) for g in gen_scaled])
+novel = b2[ok2][np.argsort(dist)[::-1][:3]] if len(dist) else []
+k0 = int(np.argmin(np.where(ok2, m2, np.inf)))
+cands = d2[k0][v2[k0]]
+cands = np.unique(cands, axis=0)[:3]
+picked = list(novel) + list(cands)
+fig, axes = plt.subplots(
+    2, max(1, len(picked)), figsize=(2.2 * max(1, len(picked)), 4.6), squeeze=False
+)
+for col, design in enumerate(picked):
+    r = specimen_test(from_design(design))
+    for row in range(2):
+        charts.plot_network(
+            r.network.nodes,
+            r.network.edges,
+            ax=axes[row, col],
+            displacement=r.displacement[row],
+            values=r.von_mises[row],
+            lw=2,
+        )
+    axes[0, col].set_title(f"nu12={r.nu12:.2f} nu21={r.nu21:.2f}\nE11={r.E11_rel:.3f}", fontsize=7)
+savefig(fig, "pahlavani2023_fig2c_generated_cells", figures_dir, scale)
+rec["novel_distance"] = float(np.sort(dist)[-1]) if len(dist) else 0.0
+
+# %% [markdown]
+# ## The CVAE latent space (Fig. S9a)
+# t-SNE of the latent means of test cells, coloured by class: conventional (both Poisson's
+# ratios positive), auxetic (one negative), double-auxetic (both negative).
+
+# %%
+with torch.no_grad():
+    ys = torch.as_tensor(scaler.transform(props(bal)[ctest]), dtype=torch.float32)
+    mu, _ = cvae.encode(torch.as_tensor(bal["design"][ctest], dtype=torch.float32), ys)
+cls = (props(bal)[ctest, 2] < 0).astype(int) + (props(bal)[ctest, 3] < 0).astype(int)
+emb = TSNE(
+    n_components=2, random_state=seed, init="pca", perplexity=min(30, max(5, len(mu) // 4))
+).fit_transform(mu.numpy())
+fig, ax = plt.subplots(figsize=(4, 3.6))
+for c, name in enumerate(("conventional", "auxetic", "double-auxetic")):
+    ax.scatter(emb[cls == c, 0], emb[cls == c, 1], s=4, label=name)
+ax.legend(frameon=False, fontsize=7)
+ax.set_xticks([])
+ax.set_yticks([])
+savefig(fig, "pahlavani2023_figs9a_cvae_latent_tsne", figures_dir, scale)
