@@ -32,6 +32,7 @@ results_path = None
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
+
 import trussdesign as td
 from trussdesign.notebooks import setup
 from trussdesign.plot import savefig

@@ -32,6 +32,7 @@ results_path = None
 
 # %%
 import numpy as np
+
 from trussdesign import elasticity as el
 from trussdesign.bench import PAPER_TRUSSES_PER_CORE_SECOND, bench_homogenize
 from trussdesign.fem import homogenize

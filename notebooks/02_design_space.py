@@ -37,6 +37,7 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
+
 from trussdesign.elasticity import from_orthotropic_components
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, render, savefig

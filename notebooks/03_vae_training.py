@@ -36,6 +36,7 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
+
 from trussdesign.elasticity import ORTHOTROPIC_COMPONENTS
 from trussdesign.generative import evaluate_vae, train_vae
 from trussdesign.notebooks import setup

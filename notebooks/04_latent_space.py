@@ -34,6 +34,7 @@ import numpy as np
 import torch
 from sklearn.decomposition import PCA
 from sklearn.manifold import TSNE
+
 from trussdesign.fem import homogenize
 from trussdesign.generative import decode_trusses, neighbourhood, repair, tensors, train_vae
 from trussdesign.notebooks import setup

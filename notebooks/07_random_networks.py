@@ -36,11 +36,13 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
+
 from trussdesign.bench import bench_specimen
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, savefig
 from trussdesign.randomnet import (
     EDGES,
+    PROPERTY_LABELS,
     PROPERTY_NAMES,
     Z_GROUPS,
     design_count,
@@ -55,12 +57,7 @@ from trussdesign.randomnet.datasets import large_size_limit, tiling_dataset, uni
 
 rec, P = setup(scale, results_path, render3d=False)
 rng = np.random.default_rng(seed)
-LABELS = {
-    "E11_rel": "$E_{11}/E_b$",
-    "E22_rel": "$E_{22}/E_b$",
-    "nu12": r"$\nu_{12}$",
-    "nu21": r"$\nu_{21}$",
-}
+LABELS = PROPERTY_LABELS
 
 # %% [markdown]
 # ## The design space (Fig. 1a)

@@ -36,9 +36,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 from sklearn.manifold import TSNE
+
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, savefig
-from trussdesign.randomnet import PROPERTY_NAMES, from_design, specimen_test, unit_cell_properties
+from trussdesign.randomnet import (
+    PROPERTY_LABELS,
+    PROPERTY_NAMES,
+    from_design,
+    specimen_test,
+    unit_cell_properties,
+)
 from trussdesign.randomnet.deepdram import (
     best_of,
     deepdram_models,
@@ -52,7 +59,7 @@ rng = np.random.default_rng(seed)
 M = deepdram_models(scale, seed)
 fwd, scaler, cvae = M["forward"], M["scaler"], M["cvae"]
 bal = M["data"]["balanced"]
-LABELS = [r"$E_{11}/E_b$", r"$E_{22}/E_b$", r"$\nu_{12}$", r"$\nu_{21}$"]
+LABELS = [PROPERTY_LABELS[k] for k in PROPERTY_NAMES]
 
 
 def props(d):

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from trussdesign.beams import (
     circle_section,
     frame2d_stiffness,

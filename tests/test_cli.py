@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+
 from trussdesign.cli import main
 from trussdesign.fem import homogenize
 from trussdesign.truss import elementary

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+
 from trussdesign.data import ShardedStore, StoreError, run_shards
 from trussdesign.randomnet.datasets import balanced_undersample, build_unit_cells
 

@@ -6,6 +6,7 @@ from collections import Counter
 import numpy as np
 import pytest
 import scipy.sparse
+
 from trussdesign.cli import main
 from trussdesign.data import ETHFormatError, read_eth, write_eth
 from trussdesign.fem import homogenize

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+
 from trussdesign.models.deepdram import CVAE, forward_model, size_agnostic_model
 from trussdesign.randomnet import PROPERTY_NAMES, Z_GROUPS, random_designs, unit_cell_properties
 from trussdesign.randomnet.deepdram import (

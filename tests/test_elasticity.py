@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from trussdesign import elasticity as el
 
 

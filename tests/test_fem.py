@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from trussdesign import elasticity as el
 from trussdesign.fem import MechanismError, MechanismWarning, homogenize
 from trussdesign.lattice import LatticeError, PeriodicLattice, cubic_lattice

@@ -3,6 +3,7 @@
 import operator
 
 import pytest
+
 from trussdesign.notebooks import NotebookError, list_notebooks, run_notebook
 
 from .notebook_expectations import EXPECTATIONS

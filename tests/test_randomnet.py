@@ -6,6 +6,7 @@ from math import comb
 
 import numpy as np
 import pytest
+
 from trussdesign.cli import main
 from trussdesign.randomnet import (
     EDGE_KIND,

@@ -6,6 +6,7 @@ import subprocess
 import tomllib
 
 import pytest
+
 import trussdesign as td
 from trussdesign.cache import ArtifactCache, atomic_write_json, content_key
 from trussdesign.paths import repo_root
@@ -115,6 +116,7 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path):
 
 def test_savefig_writes_png_and_pdf_under_root_not_cwd(tmp_path, monkeypatch):
     import matplotlib.pyplot as plt
+
     from trussdesign.plot import savefig
 
     monkeypatch.chdir(tmp_path)

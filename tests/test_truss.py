@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from trussdesign.truss import (
     ELEMENTARY_LATTICES,
     FEATURE_INDEX,

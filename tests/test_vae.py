@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 import torch
+
 from trussdesign.generative import (
     dataset_split,
     decode_trusses,

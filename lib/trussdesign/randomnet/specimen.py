@@ -45,11 +45,19 @@ __all__ = [
     "unit_cell_properties",
     "specimen_properties",
     "PROPERTY_NAMES",
+    "PROPERTY_LABELS",
 ]
 
 #: defaults of the paper: strain, E_b (MPa), nu_b, t (mm), T (mm), k
 MATERIAL = {"strain": 0.05, "E": 0.6, "nu": 0.3, "t": 1.0, "T": 10.0, "k": 5.0 / 6.0}
 PROPERTY_NAMES = ("E11_rel", "E22_rel", "nu12", "nu21")
+#: axis labels (matplotlib mathtext) of the four properties
+PROPERTY_LABELS = {
+    "E11_rel": r"$E_{11}/E_b$",
+    "E22_rel": r"$E_{22}/E_b$",
+    "nu12": r"$\nu_{12}$",
+    "nu21": r"$\nu_{21}$",
+}
 _TOL = 1e-9
 
 
