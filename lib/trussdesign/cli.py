@@ -14,6 +14,9 @@
 ``trussdesign train vae --scale S [--latent 8 32 8] [--epochs N] [--device cuda]``
     Train (or resume, or load) the truss VAE on the scale's dataset; prints test metrics.
 
+``trussdesign design --target maximize-E22 [--scale S] [--stl best.stl]``
+    Latent-space inverse design (100 initial guesses, Adam), every candidate checked by FE.
+
 ``trussdesign homogenize IN.json [-o OUT.json]``
     Effective stiffness of the structures in IN.json (format: :mod:`trussdesign.structures`).
     OUT.json is a list, one entry per structure: ``C`` (6x6), ``radius``, ``E`` [E1, E2, E3],
@@ -218,13 +221,65 @@ def _cmd_train(args) -> int:
     P = preset(args.scale)
     data = truss_dataset(args.scale, args.seed)
     model, scaler, info = train_vae(
-        data, tuple(args.latent), args.epochs or P.vae_epochs, args.width or P.vae_width,
-        args.seed, args.scale, device=args.device, lambda_recon=args.lambda_recon,
+        data,
+        tuple(args.latent),
+        args.epochs or P.vae_epochs,
+        args.width or P.vae_width,
+        args.seed,
+        args.scale,
+        device=args.device,
+        lambda_recon=args.lambda_recon,
         patience=args.patience,
-    )  # fmt: skip
+    )
     ev = evaluate_vae(model, scaler, data, info["split"]["test"], n_prior=P.vae_prior_samples)
-    out = {"run": str(info["run"]), "metrics": info["metrics"],
-           "test": {k: v for k, v in ev.items() if not hasattr(v, "shape")}}  # fmt: skip
+    out = {
+        "run": str(info["run"]),
+        "metrics": info["metrics"],
+        "test": {k: v for k, v in ev.items() if not hasattr(v, "shape")},
+    }
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+def _cmd_design(args) -> int:
+    from .export import truss_json, truss_stl
+    from .generative import train_vae
+    from .inverse import optimize
+    from .presets import preset
+    from .truss.dataset import truss_dataset
+
+    P = preset(args.scale)
+    data = truss_dataset(args.scale, args.seed)
+    model, scaler, info = train_vae(
+        data, (8, 32, 8), P.vae_epochs, P.vae_width, args.seed, args.scale
+    )
+    try:
+        r = optimize(
+            model,
+            scaler,
+            data,
+            args.target,
+            n_init=args.n_init,
+            steps=args.steps,
+            lr=args.lr,
+            train_index=info["split"]["train"],
+        )
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    out = {
+        "target": args.target,
+        "initial_best_fe": float(np.nanmin(r["initial_fe"])),
+        "candidates": [
+            {"predicted": float(p), "fe": None if np.isnan(f) else float(f)}
+            for p, f in zip(r["predicted"], r["fe"], strict=True)
+        ],
+    }
+    if r["best"] is not None:
+        best = r["result"]["trusses"][r["best"]]
+        out["best"] = {"fe": float(r["fe"][r["best"]]), "structure": truss_json(best)}
+        if args.stl:
+            truss_stl(best, args.stl, n=args.tessellate)
     print(json.dumps(out, indent=1))
     return 0
 
@@ -262,14 +317,29 @@ def main(argv=None) -> int:
     v = tsub.add_parser("vae", help="the truss VAE on the scale's dataset (cached, resumable)")
     v.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     v.add_argument("--seed", type=int, default=0)
-    v.add_argument("--latent", type=int, nargs=3, default=[8, 32, 8],
-                   metavar=("TOPO", "SHARED", "GEOM"))  # fmt: skip
+    v.add_argument(
+        "--latent", type=int, nargs=3, default=[8, 32, 8], metavar=("TOPO", "SHARED", "GEOM")
+    )
     v.add_argument("--epochs", type=int, default=None, help="default: the preset's")
     v.add_argument("--width", type=float, default=None, help="default: the preset's")
     v.add_argument("--lambda-recon", type=float, default=1.0)
     v.add_argument("--patience", type=int, default=None, help="early stopping (epochs)")
     v.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
     tr.set_defaults(func=_cmd_train)
+    de = sub.add_parser("design", help="latent-space inverse design of trusses, FE-verified")
+    de.add_argument(
+        "--target",
+        required=True,
+        help="maximize-E11|E22|E33, minimize-/maximize-nu12 ..., maximize-KV/GV",
+    )
+    de.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    de.add_argument("--seed", type=int, default=0)
+    de.add_argument("--n-init", type=int, default=100)
+    de.add_argument("--steps", type=int, default=200)
+    de.add_argument("--lr", type=float, default=0.05)
+    de.add_argument("--stl", default=None, help="write the best design as STL here")
+    de.add_argument("--tessellate", type=int, default=1, help="n x n x n unit cells in the STL")
+    de.set_defaults(func=_cmd_design)
     args = ap.parse_args(argv)
     np.seterr(all="raise")
     return args.func(args)
