@@ -1,5 +1,7 @@
 """What each notebook must record at scale="ci": (key, op, value) or (key, callable, None)."""
 
+import numpy as np
+
 
 def _slopes_ok(s):
     """stretch-dominated slopes ~1, bending-dominated ~2"""
@@ -74,6 +76,37 @@ EXPECTATIONS = {
             None,
         ),
         ("double_auxetic_fraction_fe", lambda v: 0 <= v <= 1, None),
+    ],
+    "05_latent_interpolation": [
+        (
+            "traversals",
+            lambda t: (
+                set(t) == {"topology", "shared", "geometry"}
+                and all(len(v["E11"]) == 3 for v in t.values())
+            ),
+            None,
+        ),
+        (
+            "interpolation",
+            lambda d: (
+                set(d) == {"E11_slerp", "E11_lerp", "A_U_slerp", "A_U_lerp"}
+                and all(len(v["values"]) == 3 for v in d.values())
+            ),
+            None,
+        ),
+    ],
+    "06_inverse_design": [
+        (
+            "designs",
+            lambda d: (
+                set(d) == {"maximize-E22", "minimize-nu21", "maximize-KV/GV"}
+                and all(
+                    v["candidates"] == 8 and 0 <= v["valid_candidates"] <= 8 for v in d.values()
+                )
+                and all(np.isfinite(v["training_extreme"]) for v in d.values())
+            ),
+            None,
+        ),
     ],
     "07_random_networks": [
         ("design_count", "==", 921_825_646_309),

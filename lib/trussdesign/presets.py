@@ -43,6 +43,11 @@ class Preset:
     vae_width: float
     #: prior samples decoded for the validity score (paper: 1,000)
     vae_prior_samples: int
+    #: inverse design: initial guesses and Adam steps (paper: 100 initial guesses)
+    design_init: int
+    design_steps: int
+    #: points along latent traversals and interpolations (Fig. 3)
+    path_points: int
     #: random-network unit cells per Z_g group before undersampling (paper: 1.2 million)
     randomnet_per_group: int
     #: unit cells kept by the balanced undersampling (paper: 81,569)
@@ -69,6 +74,9 @@ _PRESETS = {
         vae_epochs=3,
         vae_width=0.25,
         vae_prior_samples=100,
+        design_init=8,
+        design_steps=10,
+        path_points=3,
         randomnet_per_group=500,
         randomnet_balanced=1_000,
         tiling_cells=3,
@@ -87,6 +95,9 @@ _PRESETS = {
         vae_epochs=40,
         vae_width=0.5,
         vae_prior_samples=1_000,
+        design_init=100,
+        design_steps=200,
+        path_points=7,
         randomnet_per_group=20_000,
         randomnet_balanced=10_000,
         tiling_cells=16,
@@ -105,6 +116,9 @@ _PRESETS = {
         vae_epochs=200,
         vae_width=1.0,
         vae_prior_samples=1_000,
+        design_init=100,
+        design_steps=500,
+        path_points=9,
         randomnet_per_group=1_200_000,
         randomnet_balanced=81_569,
         tiling_cells=81_569,

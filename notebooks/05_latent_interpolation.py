@@ -1,0 +1,136 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 05 · Latent traversals and interpolation (Fig. 3, Supp. Fig. 11, Supp. Note 3.4.2)
+#
+# From an encoded truss we step along one latent axis of each kind (topology-specific, shared,
+# geometry-specific), and we interpolate between trusses with extreme properties, spherically
+# (slerp, main-text eq. 6) and linearly (lerp). Every decoded structure is repaired (largest
+# component, no dangling struts) and homogenized by **our FE**; the elastic surfaces shown are
+# FE results. A roughness measure (total variation / net change of the property along the
+# path; 1 = monotone) compares lerp and slerp.
+#
+# The model is the one of notebook 03 (cached or trained here); at small scales its latent
+# space uses few dimensions (notebook 04), which limits what the paths show.
+
+# %% tags=["parameters"]
+scale = "default"
+seed = 0
+figures_dir = None
+results_path = None
+
+# %%
+import numpy as np
+import torch
+
+from trussdesign import elasticity as el
+from trussdesign.generative import tensors, train_vae
+from trussdesign.latent import (
+    axis_groups,
+    decode_and_homogenize,
+    lerp,
+    path_roughness,
+    slerp,
+    traverse,
+)
+from trussdesign.notebooks import setup
+from trussdesign.plot import charts, render, savefig
+from trussdesign.truss.dataset import truss_dataset
+
+rec, P = setup(scale, results_path)
+data = truss_dataset(scale, seed, progress=False)
+model, scaler, info = train_vae(
+    data, (8, 32, 8), P.vae_epochs, P.vae_width, seed, scale, progress=False
+)
+test = info["split"]["test"]
+with torch.no_grad():
+    t = tensors(data, test, scaler)
+    mu = model.encode(t["a"], t["x"])[0].numpy()
+n = P.path_points
+
+
+def strip(res, title):
+    """Structures (top) and FE elastic surfaces (bottom) along a path."""
+    blank = None
+    tops, bots = [], []
+    for tr, C in zip(res["trusses"], res["C"], strict=True):
+        if tr is None:
+            tops.append(blank)
+            bots.append(blank)
+            continue
+        tops.append(render.snapshot(render.plot_truss(tr)))
+        bots.append(
+            render.snapshot(render.plot_elastic_surface(C, resolution=P.surface_resolution))
+        )
+    ref = next((im for im in tops if im is not None), np.full((420, 420, 3), 255, np.uint8))
+    tops = [im if im is not None else np.full_like(ref, 255) for im in tops]
+    bots = [im if im is not None else np.full_like(ref, 255) for im in bots]
+    return charts.image_grid(
+        tops + bots,
+        [f"{title} {k}" for k in range(len(tops))] + [""] * len(bots),
+        ncols=len(tops),
+        panel_size=1.8,
+    )
+
+
+# %% [markdown]
+# ## Traversals along one axis of each kind (Fig. 3a)
+# In each group we pick the axis along which the test set's latent means spread most, and
+# step by one standard deviation of that spread in both directions.
+
+# %%
+groups = axis_groups(model.config)
+z0 = mu[0]
+trav = {}
+for g, idx in groups.items():
+    ax = int(idx[np.argmax(mu[:, idx].std(0))])
+    step = float(mu[:, ax].std()) or 0.5
+    res = decode_and_homogenize(model, traverse(z0, ax, step, (n - 1) // 2))
+    trav[g] = {
+        "axis": ax,
+        "valid": int(res["valid"].sum()),
+        "E11": [None if np.isnan(v) else float(v) for v in res["C"][:, 0, 0]],
+    }
+    savefig(strip(res, f"{g} axis {ax}:"), f"zheng2023_fig3a_traversal_{g}", figures_dir, scale)
+rec["traversals"] = trav
+
+# %% [markdown]
+# ## Interpolating between extremes: slerp (Fig. 3b) and lerp (Supp. Fig. 11)
+# Between the test trusses with the largest and smallest $E_{11}$, and with the largest and
+# smallest universal anisotropy $A^U$.
+
+# %%
+E11 = data["E"][test, 0]
+AU = data["A_U"][test]
+rough = {}
+for key, vals, prop in (
+    ("E11", E11, lambda C: el.engineering_constants(C)["E"][:, 0]),
+    ("A_U", AU, el.universal_anisotropy),
+):
+    i, j = int(np.argmax(vals)), int(np.argmin(vals))
+    for method, fn in (("slerp", slerp), ("lerp", lerp)):
+        res = decode_and_homogenize(model, fn(mu[i], mu[j], n))
+        ok = res["valid"]
+        p = np.full(n, np.nan)
+        if ok.any():
+            p[ok] = prop(res["C"][ok])
+        rough[f"{key}_{method}"] = {
+            "roughness": path_roughness(p),
+            "valid": int(ok.sum()),
+            "values": [None if np.isnan(v) else float(v) for v in p],
+        }
+        name = "zheng2023_fig3b_slerp" if method == "slerp" else "zheng2023_supfig11_lerp"
+        savefig(strip(res, f"{method} {key}:"), f"{name}_{key.lower()}", figures_dir, scale)
+rec["interpolation"] = rough
+for k, v in rough.items():
+    print(f"{k:12s} roughness {v['roughness']:.3g} ({v['valid']}/{n} valid)")
