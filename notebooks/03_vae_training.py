@@ -38,24 +38,22 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.elasticity import ORTHOTROPIC_COMPONENTS
-from trussdesign.generative import evaluate_vae, train_vae
+from trussdesign.generative import evaluate_vae, preset_vae, train_vae
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, render, savefig
 from trussdesign.truss import Truss
-from trussdesign.truss.dataset import truss_dataset, trusses_of
+from trussdesign.truss.dataset import trusses_of
 from trussdesign.truss.octant import NODES
 
 rec, P = setup(scale, results_path)
-data = truss_dataset(scale, seed, progress=False)
-print(f"{len(data['stiffness'])} trusses; preset: {P.vae_epochs} epochs, width x{P.vae_width}")
 
 # %% [markdown]
 # ## Training (8 / 32 / 8)
 
 # %%
 t0 = time.perf_counter()
-model, scaler, info = train_vae(data, (8, 32, 8), P.vae_epochs, P.vae_width, seed, scale,
-                                progress=False)  # fmt: skip
+data, model, scaler, info = preset_vae(scale, seed)
+print(f"{len(data['stiffness'])} trusses; preset: {P.vae_epochs} epochs, width x{P.vae_width}")
 rec["train_seconds"] = info["metrics"]["wall_seconds"]
 rec["samples_per_s"] = info["metrics"]["samples_per_s"]
 hist = info["history"]

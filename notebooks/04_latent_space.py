@@ -35,17 +35,14 @@ import torch
 from sklearn.decomposition import PCA
 from sklearn.manifold import TSNE
 
-from trussdesign.fem import homogenize
-from trussdesign.generative import decode_trusses, neighbourhood, repair, tensors, train_vae
+from trussdesign.generative import neighbourhood, preset_vae, prior_samples, tensors
+from trussdesign.latent import decode_and_homogenize
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, render, savefig
-from trussdesign.truss.dataset import truss_dataset
 
 rec, P = setup(scale, results_path)
 rng = np.random.default_rng(seed)
-data = truss_dataset(scale, seed, progress=False)
-model, scaler, info = train_vae(data, (8, 32, 8), P.vae_epochs, P.vae_width, seed, scale,
-                                progress=False)  # fmt: skip
+data, model, scaler, info = preset_vae(scale, seed)
 test = info["split"]["test"]
 with torch.no_grad():
     t = tensors(data, test, scaler)
@@ -76,17 +73,13 @@ print(f"{rec['active_dims']} of {c.d} dimensions have mean sigma < 0.5")
 # ## Decoding the prior (Supp. Fig. 5c) and the validity score
 
 # %%
-g = torch.Generator().manual_seed(seed)
-z = torch.randn(P.vae_prior_samples, c.d, generator=g)
-decoded = decode_trusses(model, z)
-valid = np.array([not tr.problems() for tr in decoded])
-repaired = [repair(tr) for tr in decoded]
-valid_rep = np.array([r is not None and not r.problems() for r in repaired])
+prior = prior_samples(model, P.vae_prior_samples, seed)
+valid, valid_rep, repaired = prior["valid"], prior["valid_repaired"], prior["repaired"]
 rec["validity_raw"] = float(valid.mean())
 rec["validity_repaired"] = float(valid_rep.mean())
 print(f"validity score: raw {100 * valid.mean():.1f}%, after repair {100 * valid_rep.mean():.1f}%"
       " (paper: 82.3%)")  # fmt: skip
-show = [r for r in repaired if r is not None and not r.problems()][:6]
+show = [r for r, v in zip(repaired, valid_rep, strict=True) if v][:6]
 if show:
     fig = charts.image_grid([render.snapshot(render.plot_truss(t)) for t in show],
                             [f"prior sample {k}" for k in range(len(show))])  # fmt: skip
@@ -125,8 +118,8 @@ rec["pca_explained"] = pca.explained_variance_ratio_.tolist()
 # %%
 z0 = mu[0]
 zs = neighbourhood(z0, 0.05, 6, rng)
-near = [repair(t) for t in decode_trusses(model, zs)]
-ok = [t for t in near if t is not None and not t.problems() and t.spans_cell()]
+near = decode_and_homogenize(model, zs)
+ok = [t for t in near["trusses"] if t is not None]
 rec["neighbourhood_valid"] = len(ok)
 fig = plt.figure(figsize=(12, 5))
 ax = fig.add_subplot(1, 4, 1)
@@ -136,13 +129,13 @@ ax.scatter(p[:, 0], p[:, 1], s=12, c="C0")
 ax.scatter(*pca.transform(z0[None])[0], s=30, c="C3")
 ax.set_title(r"$z_0$ (red) and samples, $\beta = 0.05$")
 if ok:
-    res = homogenize(ok, on_mechanism="ignore")
+    C_ok = near["C"][near["valid"]]
     imgs = [render.snapshot(render.plot_truss(t)) for t in ok[:3]]
     imgs += [render.snapshot(render.plot_elastic_surface(C, resolution=P.surface_resolution))
-             for C in res.C[:3]]  # fmt: skip
+             for C in C_ok[:3]]  # fmt: skip
     for k, img in enumerate(imgs):
         a = fig.add_subplot(2, 4, 2 + k + (k // 3) * 1)
         a.imshow(img)
         a.set_axis_off()
-    rec["neighbourhood_E1"] = (res.C[:, 0, 0]).tolist()
+    rec["neighbourhood_E1"] = C_ok[:, 0, 0].tolist()
 savefig(fig, "zheng2023_supfig9bc_neighbourhood", figures_dir, scale)

@@ -34,7 +34,7 @@ import numpy as np
 import torch
 
 from trussdesign import elasticity as el
-from trussdesign.generative import tensors, train_vae
+from trussdesign.generative import preset_vae, tensors
 from trussdesign.latent import (
     axis_groups,
     decode_and_homogenize,
@@ -45,13 +45,9 @@ from trussdesign.latent import (
 )
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, render, savefig
-from trussdesign.truss.dataset import truss_dataset
 
 rec, P = setup(scale, results_path)
-data = truss_dataset(scale, seed, progress=False)
-model, scaler, info = train_vae(
-    data, (8, 32, 8), P.vae_epochs, P.vae_width, seed, scale, progress=False
-)
+data, model, scaler, info = preset_vae(scale, seed)
 test = info["split"]["test"]
 with torch.no_grad():
     t = tensors(data, test, scaler)

@@ -37,19 +37,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.export import truss_stl
-from trussdesign.generative import neighbourhood, train_vae
+from trussdesign.generative import neighbourhood, preset_vae
 from trussdesign.inverse import fe_objective, optimize, path_objective
 from trussdesign.latent import decode_and_homogenize
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
 from trussdesign.plot import render, savefig
-from trussdesign.truss.dataset import truss_dataset
 
 rec, P = setup(scale, results_path)
-data = truss_dataset(scale, seed, progress=False)
-model, scaler, info = train_vae(
-    data, (8, 32, 8), P.vae_epochs, P.vae_width, seed, scale, progress=False
-)
+data, model, scaler, info = preset_vae(scale, seed)
 train = info["split"]["train"]
 TARGETS = {
     "maximize-E22": ("E22", lambda d: d["E"][:, 1], ("E11", lambda d: d["E"][:, 0])),

@@ -243,16 +243,10 @@ def _cmd_train(args) -> int:
 
 def _cmd_design(args) -> int:
     from .export import truss_json, truss_stl
-    from .generative import train_vae
+    from .generative import preset_vae
     from .inverse import optimize
-    from .presets import preset
-    from .truss.dataset import truss_dataset
 
-    P = preset(args.scale)
-    data = truss_dataset(args.scale, args.seed)
-    model, scaler, info = train_vae(
-        data, (8, 32, 8), P.vae_epochs, P.vae_width, args.seed, args.scale
-    )
+    data, model, scaler, info = preset_vae(args.scale, args.seed, progress=True)
     try:
         r = optimize(
             model,

@@ -41,6 +41,8 @@ __all__ = [
     "evaluate_vae",
     "r2_score",
     "neighbourhood",
+    "prior_samples",
+    "preset_vae",
 ]
 
 VAE_VERSION = "truss-vae-1"
@@ -234,27 +236,60 @@ def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0)
         r2_feat.append(float(r2_score(off_true[..., axis][free], off_hat[..., axis][free])))
     S_hat = scaler.inverse(model.predict(mu).numpy())
     r2_S = r2_score(data["stiffness"][index], S_hat)
-    # validity of prior samples
-    g = torch.Generator().manual_seed(seed)
-    z = torch.randn(n_prior, model.config.d, generator=g)
-    trusses = decode_trusses(model, z)
-    valid = np.array([not tr.problems() for tr in trusses])
-    repaired = [repair(tr) for tr in trusses]
-    valid_rep = np.array([r is not None and not r.problems() for r in repaired])
-    spans = np.array([r is not None and not r.problems() and r.spans_cell() for r in repaired])
+    prior = prior_samples(model, n_prior, seed)
     return {
         "adjacency_accuracy_all_pairs": acc_all,
         "adjacency_accuracy_strut_pairs": acc_union,
         "r2_positions": r2_pos.tolist(),
         "r2_offsets": r2_feat,
         "r2_stiffness": r2_S.tolist(),
-        "validity_raw": float(valid.mean()),
-        "validity_repaired": float(valid_rep.mean()),
-        "valid_and_spanning_repaired": float(spans.mean()),
+        "validity_raw": float(prior["valid"].mean()),
+        "validity_repaired": float(prior["valid_repaired"].mean()),
+        "valid_and_spanning_repaired": float(prior["spans"].mean()),
         "predicted_stiffness": S_hat,
         "reconstructed_offsets": off_hat,
         "reconstructed_adjacency": a_hat,
     }
+
+
+@torch.no_grad()
+def prior_samples(model, count: int, seed: int = 0) -> dict:
+    """Decode ``count`` prior samples ``z ~ N(0, I)`` and check them (the validity score).
+
+    Returns
+    -------
+    dict with ``z`` (count, d), ``trusses`` (as decoded), ``repaired`` (:func:`repair`, None where
+    nothing is left), ``valid`` / ``valid_repaired`` (no violated constraint, before / after
+    repair) and ``spans`` (valid after repair and spanning the cell), each (count,) bool
+    """
+    g = torch.Generator().manual_seed(seed)
+    z = torch.randn(count, model.config.d, generator=g)
+    trusses = decode_trusses(model, z)
+    repaired = [repair(t) for t in trusses]
+    valid_rep = np.array([r is not None and not r.problems() for r in repaired])
+    return {
+        "z": z.numpy(),
+        "trusses": trusses,
+        "repaired": repaired,
+        "valid": np.array([not t.problems() for t in trusses]),
+        "valid_repaired": valid_rep,
+        "spans": np.array([v and r.spans_cell() for v, r in zip(valid_rep, repaired, strict=True)]),
+    }
+
+
+def preset_vae(scale: str, seed: int = 0, progress: bool = False):
+    """The dataset of a scale preset and its main VAE (8/32/8 at the preset's epochs and width),
+    trained once and loaded afterwards: ``(data, model, scaler, info)``. Notebooks 03-06 and
+    ``trussdesign design`` all use this one model."""
+    from .presets import preset
+    from .truss.dataset import truss_dataset
+
+    P = preset(scale)
+    data = truss_dataset(scale, seed, progress=progress)
+    model, scaler, info = train_vae(
+        data, (8, 32, 8), P.vae_epochs, P.vae_width, seed, scale, progress=progress
+    )
+    return data, model, scaler, info
 
 
 def neighbourhood(z0, beta: float, count: int, rng: np.random.Generator):

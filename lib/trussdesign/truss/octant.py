@@ -26,7 +26,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..lattice import LatticeError, PeriodicLattice
+from ..lattice import PeriodicLattice
 
 __all__ = [
     "NODES",
@@ -549,7 +549,3 @@ def _segment_distance(p1, q1, p2, q2):
         t = np.clip(t, 0, 1)
     diff = (p1 + d1 * s[:, None]) - (p2 + d2 * t[:, None])
     return np.linalg.norm(diff, axis=1)
-
-
-# re-exported for users who catch lattice errors from the octant API
-LatticeError = LatticeError
