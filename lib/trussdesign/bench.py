@@ -15,8 +15,9 @@
 from __future__ import annotations
 
 import argparse
-import os
 import time
+
+from .data.parallel import default_workers
 
 __all__ = [
     "bench_homogenize",
@@ -28,13 +29,6 @@ __all__ = [
 
 #: Zheng et al.: 965,736 trusses, 20 h, 30 cores
 PAPER_TRUSSES_PER_CORE_SECOND = 965_736 / (20 * 3600 * 30)
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover
-        return os.cpu_count() or 1
 
 
 def bench_homogenize(count: int = 2000, seed: int = 0, general: int = 50, repeats: int = 3) -> dict:
@@ -65,7 +59,7 @@ def bench_homogenize(count: int = 2000, seed: int = 0, general: int = 50, repeat
     for lat in lattices:
         homogenize(lat)
     t_general = time.perf_counter() - t0
-    cores = _cores()
+    cores = default_workers()
     rate = count / best
     return {
         "count": count,
@@ -103,7 +97,7 @@ def bench_specimen(cells: int = 20_000, tilings: int = 5, seed: int = 0) -> dict
         "cells_per_s": len(designs) / best,
         "paper_cells_per_s": 1 / 5.42e-4,
         "tilings_20x20_per_s": tilings / t_tile,
-        "cores": _cores(),
+        "cores": default_workers(),
     }
 
 
