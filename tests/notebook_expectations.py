@@ -77,6 +77,37 @@ EXPECTATIONS = {
         ),
         ("double_auxetic_fraction_fe", lambda v: 0 <= v <= 1, None),
     ],
+    "09_deepdram_heatmaps": [
+        ("size_agnostic_r2", lambda r: len(r) == 4 and all(v <= 1 for v in r), None),
+        ("n_tilings", "==", 300),
+        (
+            "sweep",
+            lambda s: (
+                s["targets"] == 196
+                and s["sizes"] == 5  # {2,4,6}^2 squares and D2 = 2 slenders, 2x2 shared
+                and s["generated"] == 196 * 500
+                and s["distinct"] <= s["valid"] <= s["generated"]
+                and s["predictions"] <= s["distinct"] * s["sizes"]
+            ),
+            None,
+        ),
+        ("accepted_fraction", lambda a: set(a) == {"2x2", "4x4", "6x6", "4x2", "6x2"}, None),
+        ("mirror_agreement", lambda m: all(0 <= v <= 1 for v in m.values()), None),
+        ("generate_1e5_seconds", ">", 0),
+    ],
+    "10_deepdram_stress_and_features": [
+        (
+            "stress",
+            lambda s: (
+                [g["size"] for g in s] == [[4, 4], [6, 4], [6, 6]]  # capped at tiling_max 6
+                and all(g["analysed"] == 12 and g["difference_percent"] >= 0 for g in s)
+                and all(g["peak_norm_high"] >= g["peak_norm_low"] > 0 for g in s)
+            ),
+            None,
+        ),
+        ("stl_bytes", ">", 10_000),
+        ("features", lambda f: set(f) == {"4x4", "6x6"}, None),
+    ],
     "05_latent_interpolation": [
         (
             "traversals",

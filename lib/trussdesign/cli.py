@@ -278,6 +278,52 @@ def _cmd_design(args) -> int:
     return 0
 
 
+def _cmd_deepdram(args) -> int:
+    from .export import network_stl
+    from .randomnet.design import design_tiling, fe_check, pipeline_models, tiling_mse
+    from .randomnet.network import tile
+
+    D1, D2 = args.size
+    if D1 < 1 or D2 < 1:
+        print(f"error: tiling sizes must be >= 1, got {D1} x {D2}", file=sys.stderr)
+        return 2
+    models = pipeline_models(args.scale, args.seed, progress=True)
+    try:
+        r = design_tiling(models, args.target, D1, D2, n=args.candidates, seed=args.seed)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    k = min(args.fe, len(r["mse"]))
+    fe = fe_check(r["designs"][:k], D1, D2)
+    out = {
+        "target": dict(zip(PROPERTY_KEYS, args.target, strict=True)),
+        "size": [D1, D2],
+        "generated": r["generated"],
+        "valid": r["valid"],
+        "distinct": r["distinct"],
+        "seconds": r["seconds"],
+        "best": [
+            {
+                "design": r["designs"][i].astype(int).tolist(),
+                "predicted": dict(zip(PROPERTY_KEYS, r["predicted"][i].tolist(), strict=True)),
+                "mse_predicted": float(r["mse"][i]),
+                "fe": dict(zip(PROPERTY_KEYS, fe[i].tolist(), strict=True)),
+                "mse_fe": float(tiling_mse(fe[i], args.target)),
+            }
+            for i in range(k)
+        ],
+    }
+    if args.stl and k:
+        best = int(np.argmin(tiling_mse(fe, args.target)))
+        network_stl(tile(r["designs"][best], D1, D2), args.stl)
+        out["stl"] = {"path": args.stl, "design_rank": best}
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+PROPERTY_KEYS = ("E11_rel", "E22_rel", "nu12", "nu21")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="trussdesign", description="Truss metamaterial design tools")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -334,6 +380,24 @@ def main(argv=None) -> int:
     de.add_argument("--stl", default=None, help="write the best design as STL here")
     de.add_argument("--tessellate", type=int, default=1, help="n x n x n unit cells in the STL")
     de.set_defaults(func=_cmd_design)
+    dd = sub.add_parser(
+        "deepdram", help="size-agnostic inverse design of random-network tilings, FE-checked"
+    )
+    dd.add_argument(
+        "--target",
+        type=float,
+        nargs=4,
+        required=True,
+        metavar=("E11", "E22", "NU12", "NU21"),
+        help="target tiling properties, moduli as E/E_b",
+    )
+    dd.add_argument("--size", type=int, nargs=2, default=(4, 4), metavar=("D1", "D2"))
+    dd.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    dd.add_argument("--seed", type=int, default=0)
+    dd.add_argument("--candidates", type=int, default=100_000, help="CVAE candidates")
+    dd.add_argument("--fe", type=int, default=5, help="best candidates checked by FE")
+    dd.add_argument("--stl", default=None, help="write the FE-best tiling as a 2.5D STL here")
+    dd.set_defaults(func=_cmd_deepdram)
     args = ap.parse_args(argv)
     np.seterr(all="raise")
     return args.func(args)

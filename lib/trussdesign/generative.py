@@ -107,8 +107,12 @@ def _run_dir(dataset_folder, latent, preset_name, seed, epochs, width, weights):
 def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.0,
               seed: int = 0, preset_name: str = "custom", progress: bool = True,
               device=None, lambda_recon: float = 1.0, lambda_x: float = 1.0,
-              beta_max: float = 1.0, patience: int | None = None):  # fmt: skip
+              beta_max: float = 1.0, patience: int | None = None, batch_size: int = 512,
+              lr: float = 5e-4):  # fmt: skip
     """Train (or load the finished, or resume the interrupted) VAE on a loaded dataset.
+
+    ``batch_size`` and ``lr`` default to the paper's 512 and 5e-4; see
+    :func:`preset_vae` for the smaller batch the ``default`` preset uses.
 
     Returns ``(model, scaler, info)``; ``info`` has the split, metrics and training history.
     """
@@ -125,6 +129,8 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
         "beta_max": beta_max,
         "patience": patience,
     }
+    if (batch_size, lr) != (512, 5e-4):  # keeps the cache keys of paper-setting runs
+        weights.update(batch_size=batch_size, lr=lr)
     run = _run_dir(folder, latent, preset_name, seed, epochs, width, weights)
     describe = {"config": cfg.to_dict(), "scaler": scaler.to_dict(), "preset": preset_name,
                 "seed": seed, "version": VAE_VERSION, "dataset": str(folder), **weights,
@@ -137,7 +143,7 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
         return model.eval(), scaler, {"split": split, "run": run, "history": hist, **info}
     train_t = tensors(data, split["train"], scaler)
     val_t = tensors(data, split["val"], scaler)
-    tc = TrainConfig(epochs=epochs, batch_size=512, lr=5e-4, seed=seed, device=device,
+    tc = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device,
                      progress=progress, patience=patience)  # fmt: skip
 
     def loss(m, b, e):

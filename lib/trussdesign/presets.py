@@ -61,6 +61,17 @@ class Preset:
     cvae_epochs: int
     #: test-set property vectors the CVAE is evaluated on (best of 100 candidates each)
     cvae_eval_targets: int
+    #: (design, D1, D2) tiling specimens for the size-agnostic model, drawn without replacement
+    #: from the balanced cells x the even sizes (paper: all 8,156,900 combinations)
+    tiling_samples: int
+    #: CVAE candidates per target in the Deep-DRAM pipeline (paper: 10^5)
+    deepdram_candidates: int
+    #: best designs per heat-map size re-checked by FE (Fig. 5b)
+    heatmap_fe_checks: int
+    #: designs FE-analysed per group for the peak-stress study of Fig. 6 (paper: 1,000)
+    stress_designs: int
+    #: double-auxetic designs per size behind the probability maps of Fig. 7 (paper: 250)
+    feature_designs: int
 
 
 _PRESETS = {
@@ -84,6 +95,11 @@ _PRESETS = {
         deepdram_epochs=3,
         cvae_epochs=3,
         cvae_eval_targets=20,
+        tiling_samples=300,
+        deepdram_candidates=500,
+        heatmap_fe_checks=2,
+        stress_designs=12,
+        feature_designs=30,
     ),
     "default": Preset(
         scale="default",
@@ -105,6 +121,11 @@ _PRESETS = {
         deepdram_epochs=30,
         cvae_epochs=60,
         cvae_eval_targets=500,
+        tiling_samples=12_000,
+        deepdram_candidates=10_000,
+        heatmap_fe_checks=10,
+        stress_designs=200,
+        feature_designs=250,
     ),
     "paper": Preset(
         scale="paper",
@@ -126,6 +147,11 @@ _PRESETS = {
         deepdram_epochs=200,
         cvae_epochs=200,
         cvae_eval_targets=8_157,
+        tiling_samples=8_156_900,
+        deepdram_candidates=100_000,
+        heatmap_fe_checks=30,
+        stress_designs=1_000,
+        feature_designs=250,
     ),
 }
 

@@ -5,7 +5,14 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["image_grid", "loglog_scaling", "plot_network", "parity"]
+__all__ = [
+    "image_grid",
+    "loglog_scaling",
+    "plot_network",
+    "parity",
+    "mse_heatmap",
+    "strut_probability",
+]
 
 
 def image_grid(images, titles=None, ncols=None, panel_size=2.2, suptitle=None):
@@ -122,4 +129,70 @@ def parity(y, yhat, ax=None, label=None, r2=None, s=2, color="C0"):
     ax.set_title(title)
     ax.set_xlabel("true")
     ax.set_ylabel("predicted")
+    return fig
+
+
+def mse_heatmap(nu, mse, ax=None, threshold=0.1, title=None, colorbar=False):
+    """Deep-DRAM MSE heat map over the (nu12, nu21) target grid (Fig. 5b); grey where the MSE
+    exceeds ``threshold`` or no design exists.
+
+    Parameters
+    ----------
+    nu : (K,) array, grid values (both axes)
+    mse : (K, K) array, ``mse[i, j]`` for ``nu12 = nu[i]``, ``nu21 = nu[j]``
+    """
+    import matplotlib as mpl
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(2.6, 2.4))
+    else:
+        fig = ax.figure
+    nu = np.asarray(nu, float)
+    data = np.ma.masked_where(~(np.asarray(mse) <= threshold), mse)
+    cmap = mpl.colormaps["viridis"].copy()
+    cmap.set_bad("0.75")
+    h = (nu[1] - nu[0]) / 2 if len(nu) > 1 else 0.5
+    im = ax.imshow(
+        data.T,
+        origin="lower",
+        extent=(nu[0] - h, nu[-1] + h, nu[0] - h, nu[-1] + h),
+        cmap=cmap,
+        vmin=0,
+        vmax=threshold,
+        interpolation="nearest",
+    )
+    ax.set_xlabel(r"$\nu_{12}$")
+    ax.set_ylabel(r"$\nu_{21}$")
+    if title:
+        ax.set_title(title)
+    if colorbar:
+        fig.colorbar(im, ax=ax, label="MSE", shrink=0.8)
+    return fig
+
+
+def strut_probability(nodes, edges, probability, ax=None, cmap="Reds", lw=3.0, title=None):
+    """Candidate struts of a unit cell drawn with colour and width by their probability of
+    occurrence (Fig. 7 probability maps)."""
+    from matplotlib.collections import LineCollection
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(2.4, 2.4))
+    else:
+        fig = ax.figure
+    nodes = np.asarray(nodes, float)
+    p = np.asarray(probability, float)
+    order = np.argsort(p)  # likely struts on top
+    lc = LineCollection(
+        nodes[np.asarray(edges)[order]], linewidths=0.4 + lw * p[order], capstyle="round"
+    )
+    lc.set_array(p[order])
+    lc.set_cmap(cmap)
+    lc.set_clim(0, 1)
+    ax.add_collection(lc)
+    ax.scatter(nodes[:, 0], nodes[:, 1], s=4, c="k", zorder=3)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_axis_off()
+    if title:
+        ax.set_title(title, fontsize=8)
     return fig

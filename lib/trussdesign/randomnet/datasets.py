@@ -23,6 +23,9 @@ __all__ = [
     "build_unit_cells",
     "balanced_undersample",
     "build_tilings",
+    "sample_tilings",
+    "build_tiling_samples",
+    "tiling_sample_dataset",
     "load",
     "even_sizes",
     "unit_cell_dataset",
@@ -32,6 +35,7 @@ __all__ = [
 
 UNIT_CELLS_VERSION = "randomnet-unitcells-1"
 TILINGS_VERSION = "randomnet-tilings-1"
+TILING_SAMPLES_VERSION = "randomnet-tiling-samples-1"
 _FIELDS = (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")
 
 
@@ -163,6 +167,109 @@ def build_tilings(
     )
     run_shards(task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings")
     return store
+
+
+def sample_tilings(n_designs: int, sizes, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` distinct (design index, D1, D2) triples drawn uniformly without replacement from
+    ``range(n_designs) x sizes``; all of them, in order, when ``n`` covers the product.
+
+    Returns
+    -------
+    (n, 3) int array, sorted by size then design (specimens of one size share a shard)
+    """
+    sizes = np.asarray(sizes, int).reshape(-1, 2)
+    total = n_designs * len(sizes)
+    if n >= total:
+        flat = np.arange(total)
+    else:
+        flat = rng.choice(total, size=n, replace=False)
+    s, d = np.divmod(np.sort(flat), n_designs)
+    return np.column_stack([d, sizes[s]])
+
+
+class _Triples:
+    """Rows of (design, D1, D2), stored explicitly, or, for the full product of designs and
+    sizes (the paper's 8.2 million), computed from the row index so that shard tasks stay small
+    to pickle."""
+
+    def __init__(self, triples, n_designs: int, sizes):
+        sizes = np.asarray(sizes, int).reshape(-1, 2)
+        full = sample_tilings(n_designs, sizes, n_designs * len(sizes), None)
+        self.n = len(triples)
+        if self.n == len(full) and np.array_equal(triples, full):
+            self.rows, self.n_designs, self.sizes = None, n_designs, sizes
+        else:
+            self.rows = triples
+
+    def __getitem__(self, sl: slice) -> np.ndarray:
+        if self.rows is not None:
+            return self.rows[sl]
+        r = np.arange(self.n)[sl]
+        s, d = np.divmod(r, self.n_designs)
+        return np.column_stack([d, self.sizes[s]])
+
+
+def _sample_shard(shard: int, designs: np.ndarray, triples: _Triples, chunk: int):
+    t = triples[slice(shard * chunk, (shard + 1) * chunk)]
+    out = {k: np.empty(len(t)) for k in _FIELDS}
+    sizes, inv = np.unique(t[:, 1:], axis=0, return_inverse=True)
+    for g, (D1, D2) in enumerate(sizes):
+        idx = np.flatnonzero(inv.ravel() == g)
+        props = specimen_properties(designs[t[idx, 0]], int(D1), int(D2))
+        for k in _FIELDS:
+            out[k][idx] = props[k]
+    arrays = {"cell": t[:, 0], "design": designs[t[:, 0]], "D1": t[:, 1], "D2": t[:, 2], **out}
+    return arrays, {"first": int(shard * chunk)}
+
+
+def build_tiling_samples(
+    out, designs, triples, sizes, chunk: int = 64, scheduler=None, workers=None, progress=True
+) -> ShardedStore:
+    """FE of the tilings ``(designs[i], D1, D2)`` for every row ``(i, D1, D2)`` of ``triples``
+    (drawn by :func:`sample_tilings` from ``sizes``); resumable shard by shard."""
+    designs = np.asarray(designs, np.uint8).reshape(-1, N_EDGES)
+    triples = np.asarray(triples, int).reshape(-1, 3)
+    if len(triples) == 0:
+        raise ValueError("no tilings requested")
+    meta = {
+        "kind": "randomnet-tiling-samples",
+        "version": TILING_SAMPLES_VERSION,
+        "designs": hashlib.sha256(designs.tobytes()).hexdigest()[:16],
+        "triples": hashlib.sha256(triples.tobytes()).hexdigest()[:16],
+        "n": len(triples),
+        "chunk": chunk,
+    }
+    store = ShardedStore(out, meta)
+    rows = _Triples(triples, len(designs), sizes)
+    task = functools.partial(_sample_shard, designs=designs, triples=rows, chunk=chunk)
+    n_shards = -(-len(triples) // chunk)
+    run_shards(task, range(n_shards), store, scheduler, workers, progress, "tilings")
+    return store
+
+
+def tiling_sample_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:
+    """The size-agnostic model's tilings of a scale preset: ``tiling_samples`` (design, size)
+    pairs of the balanced unit cells at the even sizes up to ``tiling_max``, built once under
+    ``data/<scale>/`` (resumable). Returns ``{field: array}`` plus ``"folder"``."""
+    from ..cache import content_key
+    from ..paths import data_dir
+    from ..presets import preset
+
+    P = preset(scale)
+    designs = unit_cell_dataset(scale, seed, progress=progress)["balanced"]["design"]
+    sizes = even_sizes(P.tiling_max)
+    triples = sample_tilings(
+        len(designs), sizes, P.tiling_samples, np.random.default_rng([seed, 7])
+    )
+    params = {
+        "designs": hashlib.sha256(designs.tobytes()).hexdigest(),
+        "triples": hashlib.sha256(triples.tobytes()).hexdigest(),
+    }
+    folder = (
+        data_dir(scale) / "randomnet-tilings" / content_key("s", params, TILING_SAMPLES_VERSION)
+    )
+    store = build_tiling_samples(folder, designs, triples, sizes, progress=progress, **kw)
+    return {**store.read(), "folder": folder}
 
 
 def unit_cell_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:

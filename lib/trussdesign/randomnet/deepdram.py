@@ -4,7 +4,7 @@
 * :func:`train_cvae` - the CVAE with the frozen forward model in its loss (paper eqs. 3-5):
   reconstruction (binary cross entropy over the 42 bits) + KL + MSE between the requested
   properties and the forward model's prediction on the (soft) reconstructed design.
-* :func:`train_size_agnostic` - (design, D1, D2) -> tiling properties.
+* :func:`train_size_agnostic` - (design, D1, D2) -> tiling properties; :func:`predict_sizes`.
 * :func:`generate` - designs for requested properties: ``z ~ N(0, I)``, decode, threshold at 0.5,
   keep valid designs; :func:`best_of` ranks candidates by the forward model.
 * :func:`regression_metrics`, :func:`f1_score`.
@@ -34,6 +34,9 @@ __all__ = [
     "train_forward",
     "train_cvae",
     "train_size_agnostic",
+    "size_inputs",
+    "predict_sizes",
+    "size_agnostic_models",
     "predict",
     "generate",
     "best_of",
@@ -233,21 +236,101 @@ def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
     }
 
 
+def size_inputs(designs, D1, D2) -> np.ndarray:
+    """The size-agnostic model's raw input: ``[42 bits, D1, D2]`` per row, (B, 44) float32;
+    ``D1``, ``D2`` scalars or (B,) arrays."""
+    designs = np.atleast_2d(np.asarray(designs, np.float32))
+    B = len(designs)
+    d1 = np.broadcast_to(np.asarray(D1, np.float32), (B,))
+    d2 = np.broadcast_to(np.asarray(D2, np.float32), (B,))
+    return np.column_stack([designs, d1, d2])
+
+
 def train_size_agnostic(
-    tilings: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False, lr=1e-4
+    tilings: dict,
+    run_dir,
+    epochs=200,
+    width=1.0,
+    seed=0,
+    progress=False,
+    lr=1e-4,
+    cells: dict | None = None,
 ):
-    """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled."""
-    X = np.column_stack([tilings["design"], tilings["D1"], tilings["D2"]]).astype(np.float32)
+    """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled.
+
+    Parameters
+    ----------
+    tilings : dict
+        Records with ``design`` (N, 42), ``D1``, ``D2`` (N,) and the four properties.
+    cells : dict, optional
+        Unit-cell records, added to the training and validation sets as the 1 x 1 member of
+        the family (``D1 = D2 = 1``). The paper trains on all 100 sizes of all 81,569 cells;
+        with our far fewer tilings the plentiful unit cells teach the design -> property map
+        and the tilings its size dependence. The test set holds tilings only.
+
+    Returns
+    -------
+    model, (input scaler, target scaler), info
+        ``info["test"]`` has the regression metrics on the test tilings, ``info["split"]`` the
+        tiling indices per split.
+    """
+    X = size_inputs(tilings["design"], tilings["D1"], tilings["D2"])
     Y = _props(tilings)
     sp = split(len(X), seed)
-    xs = MinMaxScaler().fit(X[sp["train"]])
-    ys = MinMaxScaler().fit(Y[sp["train"]])
+    Xtr, Ytr, Xva, Yva = X[sp["train"]], Y[sp["train"]], X[sp["val"]], Y[sp["val"]]
+    if cells is not None:
+        Xc, Yc = size_inputs(cells["design"], 1, 1), _props(cells)
+        cs = split(len(Xc), seed)
+        Xtr, Ytr = np.concatenate([Xtr, Xc[cs["train"]]]), np.concatenate([Ytr, Yc[cs["train"]]])
+        Xva, Yva = np.concatenate([Xva, Xc[cs["val"]]]), np.concatenate([Yva, Yc[cs["val"]]])
+    xs = MinMaxScaler().fit(Xtr)
+    ys = MinMaxScaler().fit(Ytr)
     torch.manual_seed(seed)
     model = size_agnostic_model(width)
-    tr = {"x": _t(xs.transform(X[sp["train"]])), "y": _t(ys.transform(Y[sp["train"]]))}
-    va = {"x": _t(xs.transform(X[sp["val"]])), "y": _t(ys.transform(Y[sp["val"]]))}
+    tr = {"x": _t(xs.transform(Xtr)), "y": _t(ys.transform(Ytr))}
+    va = {"x": _t(xs.transform(Xva)), "y": _t(ys.transform(Yva))}
     cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
     res = fit(model, _mse_loss, tr, va, cfg, Path(run_dir), {"model": "size-agnostic"})
     model.eval()
-    pred = predict(model, ys, xs.transform(X[sp["test"]]))
+    pred = predict_sizes(model, (xs, ys), tilings["design"][sp["test"]], *_sizes(tilings, sp))
     return model, (xs, ys), {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
+
+
+def _sizes(tilings, sp):
+    return tilings["D1"][sp["test"]], tilings["D2"][sp["test"]]
+
+
+@torch.no_grad()
+def predict_sizes(model, scalers, designs, D1, D2, batch: int = 65_536) -> np.ndarray:
+    """Size-agnostic prediction of the four properties (original units), (B, 4), batched."""
+    xs, ys = scalers
+    X = size_inputs(designs, D1, D2)
+    out = np.empty((len(X), 4))
+    for i in range(0, len(X), batch):
+        xb = xs.transform(X[i : i + batch]).astype(np.float32)
+        out[i : i + batch] = ys.inverse_transform(model(torch.from_numpy(xb)).numpy())
+    return out
+
+
+def size_agnostic_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
+    """The size-agnostic model of a scale preset, trained once under ``data/<scale>/deepdram/``
+    on the preset's tiling samples plus all its unit cells (see :func:`train_size_agnostic`),
+    with learning rate 1e-3 for the shorter training (paper: 1e-4, 200 epochs)."""
+    from ..cache import content_key
+    from ..paths import data_dir
+    from ..presets import preset
+    from .datasets import tiling_sample_dataset, unit_cell_dataset
+
+    P = preset(scale)
+    cells = unit_cell_dataset(scale, seed, progress=progress)["all"]
+    tl = tiling_sample_dataset(scale, seed, progress=progress)
+    key = content_key(
+        "size-agnostic",
+        {"seed": seed, "e": P.deepdram_epochs, "folder": tl["folder"].name},
+        "size-agnostic-1",
+    )
+    root = data_dir(scale) / "deepdram" / key
+    model, scalers, info = train_size_agnostic(
+        tl, root, P.deepdram_epochs, seed=seed, progress=progress, lr=1e-3, cells=cells
+    )
+    return {"model": model, "scalers": scalers, "info": info, "tilings": tl}

@@ -1,0 +1,255 @@
+"""The Deep-DRAM size-agnostic inverse design (Pahlavani et al. 2023, section 2.5, Fig. 5a).
+
+Given target properties ``y* = (E11/E_b, E22/E_b, nu12, nu21)`` of a ``D1 x D2`` tiling:
+
+1. the CVAE generates ``n`` candidate unit cells conditioned on ``y*`` (``z ~ N(0, I)``,
+   decoded, thresholded at 0.5); invalid networks are dropped and duplicates merged;
+2. the size-agnostic model predicts the properties of each candidate's ``D1 x D2`` tiling;
+3. candidates are ranked by the mean squared error to the target over the four properties,
+   in their natural units (moduli as ``E/E_b``), paper eq. 1;
+4. the best are checked by the specimen FE (:func:`fe_check`).
+
+**MSE convention.** The paper does not say whether its MSE (and the acceptance threshold 0.1 of
+Fig. 5b) is computed on scaled or raw properties; we use raw units, where the threshold means a
+root-mean-square error of 0.32 over the four properties. With moduli of order 0.03 the MSE is
+then governed by the Poisson's ratios, as in the paper's heat maps, which vary with
+``(nu12, nu21)`` only.
+
+:func:`sweep` runs many targets at many sizes: candidates are generated per block of targets,
+deduplicated across the block (the CVAE repeats itself a lot), predicted once per size and
+scattered back to the targets, so the cost is set by the number of distinct designs.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .deepdram import deepdram_models, generate, predict_sizes, size_agnostic_models
+from .network import N_EDGES
+from .specimen import PROPERTY_NAMES, specimen_properties
+
+__all__ = [
+    "MSE_THRESHOLD",
+    "pack",
+    "unpack",
+    "heatmap_targets",
+    "candidates",
+    "tiling_mse",
+    "design_tiling",
+    "sweep",
+    "fe_check",
+    "pipeline_models",
+    "heatmap_sizes",
+]
+
+#: acceptance threshold of Fig. 5b (raw-unit MSE over the four properties)
+MSE_THRESHOLD = 0.1
+_WEIGHTS = 1 << np.arange(N_EDGES, dtype=np.int64)
+
+
+def pack(designs) -> np.ndarray:
+    """42-bit designs (B, 42) -> int64 codes (B,)."""
+    return np.asarray(designs, np.int64).reshape(-1, N_EDGES) @ _WEIGHTS
+
+
+def unpack(codes) -> np.ndarray:
+    """int64 codes (B,) -> designs (B, 42) uint8."""
+    codes = np.asarray(codes, np.int64).reshape(-1, 1)
+    return ((codes >> np.arange(N_EDGES, dtype=np.int64)) & 1).astype(np.uint8)
+
+
+def heatmap_targets(E: float = 0.03, lo: float = -1.0, hi: float = 1.6, step: float = 0.2):
+    """The 14 x 14 targets of Fig. 5b: ``E11 = E22 = E`` and ``(nu12, nu21)`` on the grid
+    ``lo, lo + step, ..., hi``.
+
+    Returns
+    -------
+    nu : (K,) array, the grid values
+    targets : (K*K, 4) array, row ``i * K + j`` has ``nu12 = nu[i]``, ``nu21 = nu[j]``
+    """
+    nu = np.round(np.arange(lo, hi + step / 2, step), 10)
+    n12, n21 = np.meshgrid(nu, nu, indexing="ij")
+    T = np.column_stack([np.full(n12.size, E), np.full(n12.size, E), n12.ravel(), n21.ravel()])
+    return nu, T
+
+
+def candidates(cvae, scaler, targets, n: int, seed: int = 0):
+    """Distinct valid CVAE designs for each target.
+
+    Returns
+    -------
+    codes : (U,) int64, the distinct designs of all targets together (see :func:`unpack`)
+    members : list of T int arrays, the indices into ``codes`` of each target's designs
+    stats : dict with ``generated``, ``valid`` and ``distinct`` counts (summed over targets)
+    """
+    designs, valid = generate(cvae, scaler, np.atleast_2d(targets), n, seed=seed)
+    T = len(designs)
+    per = [np.unique(pack(designs[t][valid[t]])) for t in range(T)]
+    allc = np.concatenate(per) if per else np.zeros(0, np.int64)
+    codes, inv = np.unique(allc, return_inverse=True)
+    bounds = np.cumsum([0] + [len(p) for p in per])
+    members = [inv[bounds[t] : bounds[t + 1]] for t in range(T)]
+    stats = {
+        "generated": int(T * n),
+        "valid": int(valid.sum()),
+        "distinct": int(sum(len(p) for p in per)),
+    }
+    return codes, members, stats
+
+
+def tiling_mse(pred, target) -> np.ndarray:
+    """Raw-unit MSE over the four properties: (B, 4), (4,) -> (B,)."""
+    return ((np.asarray(pred) - np.asarray(target)) ** 2).mean(-1)
+
+
+def design_tiling(models: dict, target, D1: int, D2: int, n: int = 100_000, seed: int = 0):
+    """Deep-DRAM inverse design of one ``D1 x D2`` tiling for ``target`` (4,).
+
+    Parameters
+    ----------
+    models : dict
+        ``cvae``, ``scaler`` (of :func:`~trussdesign.randomnet.deepdram.deepdram_models`) and
+        ``size_model``, ``size_scalers`` (of ``size_agnostic_models``).
+    n : int
+        CVAE candidates (paper: 10^5).
+
+    Returns
+    -------
+    dict
+        ``designs`` (U, 42) distinct valid candidates sorted by ``mse`` (U,), their
+        ``predicted`` (U, 4) tiling properties, the candidate counts and ``seconds`` per stage.
+    """
+    target = np.asarray(target, float).reshape(4)
+    t0 = time.perf_counter()
+    codes, _, stats = candidates(models["cvae"], models["scaler"], target[None], n, seed)
+    t1 = time.perf_counter()
+    if len(codes) == 0:
+        raise ValueError(f"the CVAE produced no valid design for target {target.tolist()}")
+    designs = unpack(codes)
+    pred = predict_sizes(models["size_model"], models["size_scalers"], designs, D1, D2)
+    mse = tiling_mse(pred, target)
+    order = np.argsort(mse, kind="stable")
+    t2 = time.perf_counter()
+    return {
+        "designs": designs[order],
+        "predicted": pred[order],
+        "mse": mse[order],
+        **stats,
+        "seconds": {"generate": t1 - t0, "predict": t2 - t1},
+    }
+
+
+def sweep(
+    models: dict,
+    targets,
+    sizes,
+    n: int = 100_000,
+    seed: int = 0,
+    block: int = 14,
+    keep: int = 0,
+    progress: bool = False,
+):
+    """Best Deep-DRAM design of every target at every size (Fig. 5b).
+
+    Parameters
+    ----------
+    targets : (T, 4) array
+    sizes : sequence of (D1, D2)
+    n : int
+        CVAE candidates per target.
+    block : int
+        Targets generated and deduplicated together (memory ~ ``block * n`` designs).
+    keep : int
+        Also keep, per (size, target), the ``keep`` best designs and their MSE.
+
+    Returns
+    -------
+    dict
+        ``mse`` (S, T) best MSE (inf where no valid candidate), ``design`` (S, T, 42),
+        ``predicted`` (S, T, 4), ``n_below`` (S, T) candidates with MSE < :data:`MSE_THRESHOLD`,
+        optionally ``top_designs`` (S, T, keep, 42) and ``top_mse`` (S, T, keep) (inf-padded),
+        counts, ``predictions`` (model evaluations) and ``seconds``.
+    """
+    targets = np.atleast_2d(np.asarray(targets, float))
+    sizes = [tuple(map(int, s)) for s in sizes]
+    S, T = len(sizes), len(targets)
+    out = {
+        "mse": np.full((S, T), np.inf),
+        "design": np.zeros((S, T, N_EDGES), np.uint8),
+        "predicted": np.full((S, T, 4), np.nan),
+        "n_below": np.zeros((S, T), int),
+    }
+    if keep:
+        out["top_designs"] = np.zeros((S, T, keep, N_EDGES), np.uint8)
+        out["top_mse"] = np.full((S, T, keep), np.inf)
+    counts = {"generated": 0, "valid": 0, "distinct": 0, "predictions": 0}
+    t0 = time.perf_counter()
+    blocks = range(0, T, block)
+    if progress:
+        from tqdm.auto import tqdm
+
+        blocks = tqdm(blocks, desc="Deep-DRAM sweep", unit="block")
+    for b0 in blocks:
+        tb = targets[b0 : b0 + block]
+        codes, members, st = candidates(models["cvae"], models["scaler"], tb, n, seed + b0)
+        for k in ("generated", "valid", "distinct"):
+            counts[k] += st[k]
+        if len(codes) == 0:
+            continue
+        designs = unpack(codes)
+        for si, (D1, D2) in enumerate(sizes):
+            pred = predict_sizes(models["size_model"], models["size_scalers"], designs, D1, D2)
+            counts["predictions"] += len(designs)
+            for j, mem in enumerate(members):
+                if len(mem) == 0:
+                    continue
+                t = b0 + j
+                mse = tiling_mse(pred[mem], targets[t])
+                best = int(np.argmin(mse))
+                out["mse"][si, t] = mse[best]
+                out["design"][si, t] = designs[mem[best]]
+                out["predicted"][si, t] = pred[mem[best]]
+                out["n_below"][si, t] = int((mse < MSE_THRESHOLD).sum())
+                if keep:
+                    k = min(keep, len(mse))
+                    top = np.argsort(mse, kind="stable")[:k]
+                    out["top_designs"][si, t, :k] = designs[mem[top]]
+                    out["top_mse"][si, t, :k] = mse[top]
+    out.update(counts)
+    out["seconds"] = time.perf_counter() - t0
+    out["sizes"] = np.array(sizes)
+    return out
+
+
+def fe_check(designs, D1: int, D2: int) -> np.ndarray:
+    """FE properties of the ``D1 x D2`` tilings of ``designs`` (B, 42): (B, 4) in the order of
+    :data:`~trussdesign.randomnet.specimen.PROPERTY_NAMES`."""
+    designs = np.atleast_2d(np.asarray(designs))
+    if len(designs) == 0:
+        return np.zeros((0, 4))
+    r = specimen_properties(designs, D1, D2)
+    return np.column_stack([r[k] for k in PROPERTY_NAMES])
+
+
+def pipeline_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
+    """The CVAE, forward model and size-agnostic model of a scale preset (trained once, then
+    loaded from ``data/<scale>/deepdram/``), as the ``models`` dict of :func:`design_tiling`
+    and :func:`sweep`; also ``size_info`` (test metrics) and ``tilings`` (its training data)."""
+    M = deepdram_models(scale, seed, progress=progress)
+    S = size_agnostic_models(scale, seed, progress=progress)
+    return {
+        **M,
+        "size_model": S["model"],
+        "size_scalers": S["scalers"],
+        "size_info": S["info"],
+        "tilings": S["tilings"],
+    }
+
+
+def heatmap_sizes(max_size: int = 20) -> dict:
+    """The two size groups of Fig. 5b: ``"square"`` D1 = D2 in {2, 4, ..., max} and
+    ``"slender"`` D2 = 2 with D1 in {2, 4, ..., max}."""
+    r = range(2, max_size + 1, 2)
+    return {"square": [(d, d) for d in r], "slender": [(d, 2) for d in r]}

@@ -1,0 +1,219 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 09 · Deep-DRAM: size-agnostic model and the MSE heat maps of achievable tilings
+# (Pahlavani et al. 2023, sections 2.4-2.5, Figs. 5 and S11-S12)
+#
+# The size-agnostic model (MLP 512-428-343-258-174-89) predicts the four properties of a
+# $D_1 \times D_2$ tiling from the 42-bit cell and $(D_1, D_2)$. Deep-DRAM chains it to the CVAE:
+# for a target $(E_{11}, E_{22}, \nu_{12}, \nu_{21})$ and a size, the CVAE proposes candidate
+# cells, the size-agnostic model predicts their tilings, and the candidates are ranked by MSE to
+# the target. Fig. 5b sweeps $E_{11} = E_{22} = 0.03\,E_b$ and $(\nu_{12}, \nu_{21})$ on the
+# 14 x 14 grid $-1.0, -0.8, \dots, 1.6$ at two size groups; grey cells have no design with
+# MSE $\le 0.1$.
+#
+# **Choices** (docstrings of `trussdesign.randomnet.design` and `.deepdram`): the MSE is taken
+# over the four properties in their own units (moduli as $E/E_b$), so the 0.1 threshold is an
+# RMS error of 0.32; the size-agnostic model is trained on the preset's random (cell, size)
+# tilings *plus* all unit cells as the $1 \times 1$ member of the family (the paper tiles all
+# 81,569 cells at all 100 sizes, 8.2 million FE runs, which `scale="paper"` does), and it is
+# tested on tilings only.
+
+# %% tags=["parameters"]
+scale = "default"
+seed = 0
+figures_dir = None
+results_path = None
+
+# %%
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from trussdesign.notebooks import setup
+from trussdesign.plot import charts, savefig
+from trussdesign.randomnet import PROPERTY_LABELS, PROPERTY_NAMES
+from trussdesign.randomnet.deepdram import generate, predict_sizes
+from trussdesign.randomnet.design import (
+    MSE_THRESHOLD,
+    design_tiling,
+    fe_check,
+    heatmap_sizes,
+    heatmap_targets,
+    pipeline_models,
+    sweep,
+    tiling_mse,
+)
+
+rec, P = setup(scale, results_path, render3d=False)
+rng = np.random.default_rng(seed)
+t0 = time.perf_counter()
+models = pipeline_models(scale, seed)
+rec["models_seconds"] = time.perf_counter() - t0
+LABELS = [PROPERTY_LABELS[k] for k in PROPERTY_NAMES]
+
+# %% [markdown]
+# ## The size-agnostic model (Figs. S11-S12)
+# Test set: 10% of the tilings, never seen in training. Paper: overall $R^2 = 0.995$.
+
+# %%
+info, tl = models["size_info"], models["tilings"]
+test = info["split"]["test"]
+pred = predict_sizes(
+    models["size_model"],
+    models["size_scalers"],
+    tl["design"][test],
+    tl["D1"][test],
+    tl["D2"][test],
+)
+true = np.column_stack([tl[k][test] for k in PROPERTY_NAMES])
+rec["size_agnostic_r2"] = info["test"]["r2"]
+rec["size_agnostic_r2_overall"] = info["test"]["r2_overall"]
+rec["n_tilings"] = int(len(tl["D1"]))
+rec["size_agnostic_train_seconds"] = info["metrics"]["wall_seconds"]
+fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))
+for k, ax in enumerate(axes):
+    charts.parity(true[:, k], pred[:, k], ax=ax, label=LABELS[k], r2=info["test"]["r2"][k], s=2)
+fig.tight_layout()
+savefig(fig, "pahlavani2023_figs12_size_agnostic_model", figures_dir, scale)
+print(
+    "size-agnostic R^2:",
+    np.round(info["test"]["r2"], 4),
+    "overall",
+    round(info["test"]["r2_overall"], 4),
+    f"({len(tl['D1'])} tilings)",
+)
+
+# %% [markdown]
+# ## One inverse design and the cost of generation
+# The paper's CVAE generates $10^5$ cells in 5.7 s on a workstation; here the same count on
+# this machine's CPU. Then one request at $4 \times 4$, its best candidates checked by FE.
+
+# %%
+t = time.perf_counter()
+generate(models["cvae"], models["scaler"], np.array([[0.03, 0.03, 0.2, 0.2]]), 100_000, seed)
+rec["generate_1e5_seconds"] = time.perf_counter() - t
+target = np.array([0.03, 0.03, -0.2, 0.2])
+one = design_tiling(models, target, 4, 4, n=P.deepdram_candidates, seed=seed)
+fe_one = fe_check(one["designs"][:5], 4, 4)
+rec["single_design"] = {
+    "candidates": one["generated"],
+    "valid": one["valid"],
+    "distinct": one["distinct"],
+    "seconds": one["seconds"],
+    "mse_model": one["mse"][:5].tolist(),
+    "mse_fe": tiling_mse(fe_one, target).tolist(),
+}
+print(
+    f"10^5 candidates in {rec['generate_1e5_seconds']:.2f} s;",
+    f"{one['distinct']} distinct valid of {one['generated']} for {target.tolist()}",
+)
+print(
+    "best 5: model MSE",
+    np.round(one["mse"][:5], 4),
+    "FE MSE",
+    np.round(tiling_mse(fe_one, target), 4),
+)
+
+# %% [markdown]
+# ## The sweep of Fig. 5b
+# 196 targets at the square sizes $D_1 = D_2$ and the slender sizes $D_2 = 2$ (up to the
+# preset's largest trained size), `deepdram_candidates` CVAE cells per target.
+
+# %%
+nu, targets = heatmap_targets()
+groups = heatmap_sizes(P.tiling_max)
+sizes = list(dict.fromkeys(groups["square"] + groups["slender"]))
+sw = sweep(models, targets, sizes, n=P.deepdram_candidates, seed=seed, progress=True)
+K = len(nu)
+rec["sweep"] = {
+    "seconds": sw["seconds"],
+    "targets": len(targets),
+    "sizes": len(sizes),
+    "generated": sw["generated"],
+    "valid": sw["valid"],
+    "distinct": sw["distinct"],
+    "predictions": sw["predictions"],
+    "designs_ranked": int(sw["distinct"] * len(sizes)),
+}
+accepted = (sw["mse"] <= MSE_THRESHOLD).mean(1)
+rec["accepted_fraction"] = {f"{a}x{b}": float(f) for (a, b), f in zip(sizes, accepted, strict=True)}
+print(
+    f"sweep: {len(targets)} targets x {len(sizes)} sizes, {sw['generated']:,} candidates,"
+    f" {sw['distinct']:,} distinct valid, {sw['seconds']:.0f} s"
+)
+
+# %%
+fig, axes = plt.subplots(
+    2, len(groups["square"]), figsize=(2.0 * len(groups["square"]), 4.4), squeeze=False
+)
+for row, name in enumerate(("square", "slender")):
+    for col, s in enumerate(groups[name]):
+        m = sw["mse"][sizes.index(s)].reshape(K, K)
+        charts.mse_heatmap(nu, m, ax=axes[row, col], title=f"{s[0]} x {s[1]}")
+        if col:
+            axes[row, col].set_ylabel("")
+fig.tight_layout()
+savefig(fig, "pahlavani2023_fig5b_mse_heatmaps", figures_dir, scale)
+
+# %% [markdown]
+# The paper notes that for large square tilings the accepted region becomes symmetric about
+# $\nu_{12} = \nu_{21}$ (isotropy of large mirrored tilings), while $D_2 = 2$ stays anisotropic.
+# Measured here as the fraction of targets whose acceptance agrees with their mirror target.
+
+
+# %%
+def mirror_agreement(s):
+    ok = (sw["mse"][sizes.index(s)] <= MSE_THRESHOLD).reshape(K, K)
+    return float((ok == ok.T).mean())
+
+
+big = max(groups["square"])
+rec["mirror_agreement"] = {
+    "square_largest": mirror_agreement(big),
+    "slender_largest": mirror_agreement(max(groups["slender"])),
+}
+print(rec["mirror_agreement"])
+
+# %% [markdown]
+# ## FE check of the heat maps
+# For a sample of accepted targets at every size, the best design's tiling through our FE:
+# the FE MSE beside the model's.
+
+# %%
+rows = []
+for si, (D1, D2) in enumerate(sizes):
+    ok = np.flatnonzero(sw["mse"][si] <= MSE_THRESHOLD)
+    pick = rng.choice(ok, size=min(P.heatmap_fe_checks, len(ok)), replace=False) if len(ok) else []
+    if len(pick):
+        fe = fe_check(sw["design"][si, pick], D1, D2)
+        for j, t in enumerate(pick):
+            rows.append((D1, D2, t, sw["mse"][si, t], float(tiling_mse(fe[j], targets[t]))))
+rows = np.array(rows, float).reshape(-1, 5)
+rec["fe_check"] = {
+    "n": int(len(rows)),
+    "median_mse_model": float(np.median(rows[:, 3])) if len(rows) else None,
+    "median_mse_fe": float(np.median(rows[:, 4])) if len(rows) else None,
+    "fe_accepted_fraction": float((rows[:, 4] <= MSE_THRESHOLD).mean()) if len(rows) else None,
+}
+fig, ax = plt.subplots(figsize=(3.4, 3.2))
+sc = ax.scatter(rows[:, 3], rows[:, 4], c=rows[:, 0] * rows[:, 1], s=12, cmap="plasma")
+lim = max(MSE_THRESHOLD, rows[:, 3:].max()) if len(rows) else MSE_THRESHOLD
+ax.plot([0, lim], [0, lim], "k--", lw=0.8)
+ax.axhline(MSE_THRESHOLD, color="0.6", lw=0.8)
+ax.set_xlabel("MSE (size-agnostic model)")
+ax.set_ylabel("MSE (FE)")
+fig.colorbar(sc, ax=ax, label=r"$D_1 D_2$")
+savefig(fig, "pahlavani2023_fig5b_fe_check", figures_dir, scale)
+print(rec["fe_check"])

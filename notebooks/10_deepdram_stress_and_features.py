@@ -1,0 +1,293 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 10 · Deep-DRAM: peak-stress filtering and the recurring features of double-auxetic designs
+# (Pahlavani et al. 2023, sections 2.6-2.7, Figs. 6 and 7)
+#
+# Deep-DRAM returns many designs for one request, so a second criterion can choose among them.
+# **Fig. 6:** for three requests ($E_{11} = E_{22} = 0.03\,E_b$; $4 \times 4$ with
+# $\nu = (-0.2, 0.2)$, $10 \times 4$ with $(0.5, 0.5)$, $10 \times 10$ with $(-0.2, -0.2)$) the
+# accepted designs (MSE < 0.1) are analysed by FE under 5% strain in each direction and their
+# peak von Mises stresses compared; designs of similar MSE can differ severalfold in peak stress.
+# **Fig. 7:** 250 double-auxetic designs ($\nu_{12} = \nu_{21} = -0.4 \pm 0.1$,
+# $E/E_b \in (0, 1/30)$) at $4 \times 4$ and $10 \times 10$, split into three stiffness zones;
+# per zone, the probability of each strut, and the "dominant" structure made of the most
+# probable struts up to the zone's mean strut count.
+#
+# **Choices:** peak stresses are normalized by $E_b \varepsilon = 0.03$ MPa (the paper does not
+# say by what); "the first 1000" accepted designs are a seeded random sample of them (the best
+# by MSE where fewer are accepted, recorded as `accepted`); the
+# double-auxetic designs are those whose tilings satisfy the request *by our FE* (the model
+# proposes, the FE decides); the zones are the terciles of $(E_{11} + E_{22})/2$. Sizes above the
+# preset's largest trained size are capped at it (`scale="ci"`).
+
+# %% tags=["parameters"]
+scale = "default"
+seed = 0
+figures_dir = None
+results_path = None
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+
+from trussdesign.export import network_stl
+from trussdesign.notebooks import setup
+from trussdesign.paths import build_dir
+from trussdesign.plot import charts, savefig
+from trussdesign.randomnet import EDGES, MATERIAL, node_positions, specimen_test, tile, validity
+from trussdesign.randomnet.deepdram import predict_sizes
+from trussdesign.randomnet.design import (
+    MSE_THRESHOLD,
+    candidates,
+    design_tiling,
+    fe_check,
+    pipeline_models,
+    tiling_mse,
+    unpack,
+)
+from trussdesign.randomnet.specimen import specimen_properties
+
+rec, P = setup(scale, results_path, render3d=False)
+rng = np.random.default_rng(seed)
+models = pipeline_models(scale, seed)
+SIGMA0 = MATERIAL["E"] * MATERIAL["strain"]  # MPa, the stress scale of the normalization
+
+
+def cap(D):
+    return min(D, P.tiling_max)
+
+
+# %% [markdown]
+# ## Peak-stress filtering (Fig. 6)
+
+# %%
+groups = [((4, 4), (-0.2, 0.2)), ((10, 4), (0.5, 0.5)), ((10, 10), (-0.2, -0.2))]
+study = []
+for (D1, D2), nu in groups:
+    D1, D2 = cap(D1), cap(D2)
+    target = np.array([0.03, 0.03, *nu])
+    r = design_tiling(models, target, D1, D2, n=P.deepdram_candidates, seed=seed)
+    ok = np.flatnonzero(r["mse"] < MSE_THRESHOLD)
+    # fewer accepted designs than requested (small presets): the best ones by MSE instead
+    pool = ok if len(ok) >= P.stress_designs else np.arange(min(P.stress_designs, len(r["mse"])))
+    pick = np.sort(rng.choice(pool, size=min(P.stress_designs, len(pool)), replace=False))
+    fe = specimen_properties(r["designs"][pick], D1, D2)
+    peaks = np.column_stack([fe["max_von_mises_1"], fe["max_von_mises_2"]]) / SIGMA0
+    study.append(
+        {
+            "size": (D1, D2),
+            "target": target,
+            "designs": r["designs"][pick],
+            "mse": r["mse"][pick],
+            "peaks": peaks,
+            "accepted": len(ok),
+        }
+    )
+
+
+def extremes(g):
+    """Two designs of about the same model MSE (the middle third of the group's MSE range)
+    with the smallest and the largest distance of their peak-stress pair from the origin."""
+    m = g["mse"]
+    lo, hi = np.quantile(m, [1 / 3, 2 / 3]) if len(m) > 3 else (m.min(), m.max())
+    band = np.flatnonzero((m >= lo) & (m <= hi))
+    dist = np.linalg.norm(g["peaks"][band], axis=1)
+    return band[np.argmin(dist)], band[np.argmax(dist)]
+
+
+fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
+rec["stress"] = []
+for ax, g in zip(axes, study, strict=True):
+    sc = ax.scatter(g["peaks"][:, 0], g["peaks"][:, 1], c=g["mse"], s=8, cmap="viridis")
+    a, b = extremes(g)
+    for k, lab in ((a, "1"), (b, "2")):
+        ax.annotate(lab, g["peaks"][k], fontsize=9, color="C3", weight="bold")
+    ax.set_xlabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, load 1")
+    ax.set_ylabel("load 2")
+    D1, D2 = g["size"]
+    ax.set_title(f"{D1} x {D2}, nu = ({g['target'][2]}, {g['target'][3]})", fontsize=8)
+    na, nb = np.linalg.norm(g["peaks"][a]), np.linalg.norm(g["peaks"][b])
+    rec["stress"].append(
+        {
+            "size": [D1, D2],
+            "accepted": int(g["accepted"]),
+            "analysed": int(len(g["mse"])),
+            "peak_norm_low": float(na),
+            "peak_norm_high": float(nb),
+            "difference_percent": float(100 * (nb - na) / na),
+            "mse_low": float(g["mse"][a]),
+            "mse_high": float(g["mse"][b]),
+        }
+    )
+fig.colorbar(sc, ax=axes, label="MSE (model)", shrink=0.8)
+savefig(fig, "pahlavani2023_fig6b_peak_stresses", figures_dir, scale)
+for s in rec["stress"]:
+    print(
+        f"{s['size']}: {s['analysed']} of {s['accepted']} accepted designs analysed; "
+        f"peak-stress difference {s['difference_percent']:.0f}% at similar MSE"
+    )
+
+# %% [markdown]
+# Stress maps of the low- and high-peak designs of each group (Fig. 6c,d), deformed under 5%
+# strain along direction 1; one colour scale per group. The low-peak design of the first group
+# is exported as a 2.5D STL (depth 10 mm) for printing.
+
+# %%
+fig, axes = plt.subplots(2, 3, figsize=(10, 6.4), squeeze=False)
+for col, g in enumerate(study):
+    pair = extremes(g)
+    res = [specimen_test(tile(g["designs"][k], *g["size"])) for k in pair]
+    vmax = max(float(r.von_mises[0].max()) for r in res) / SIGMA0
+    for row, (k, r) in enumerate(zip(pair, res, strict=True)):
+        charts.plot_network(
+            r.network.nodes,
+            r.network.edges,
+            ax=axes[row, col],
+            displacement=r.displacement[0],
+            values=r.von_mises[0] / SIGMA0,
+            vmin=0,
+            vmax=vmax,
+            lw=1.0,
+        )
+        axes[row, col].set_title(
+            f"specimen {2 * col + row + 1}: peak {g['peaks'][k, 0]:.1f}, MSE {g['mse'][k]:.3f}",
+            fontsize=8,
+        )
+savefig(fig, "pahlavani2023_fig6cd_stress_maps", figures_dir, scale)
+out = build_dir() / "designs"
+out.mkdir(parents=True, exist_ok=True)
+low = study[0]["designs"][extremes(study[0])[0]]
+stl = network_stl(tile(low, *study[0]["size"]), out / "deepdram_low_peak_stress.stl")
+rec["stl_bytes"] = stl.stat().st_size
+
+# %% [markdown]
+# ## Recurring features of double-auxetic designs (Fig. 7)
+# Requests at three moduli in $(0, 1/30)$ with $\nu_{12} = \nu_{21} = -0.4$; the candidates whose
+# predicted tiling lies in the window are FE-checked and the confirmed ones kept.
+
+# %%
+E_max = 0.02 / 0.6  # (0.01 +- 0.01) / 0.6
+window = {"nu": (-0.5, -0.3), "E": (0.0, E_max)}
+
+
+def in_window(p):
+    nu_ok = (p[:, 2] > window["nu"][0]) & (p[:, 2] < window["nu"][1])
+    nu_ok &= (p[:, 3] > window["nu"][0]) & (p[:, 3] < window["nu"][1])
+    return nu_ok & (p[:, 0] > 0) & (p[:, 0] < E_max) & (p[:, 1] > 0) & (p[:, 1] < E_max)
+
+
+req = np.array([[e, e, -0.4, -0.4] for e in (0.006, 0.017, 0.028)])
+codes, _, _ = candidates(models["cvae"], models["scaler"], req, P.deepdram_candidates, seed)
+pool = unpack(codes)
+features = {}
+for D in (4, 10):
+    D = cap(D)
+    pred = predict_sizes(models["size_model"], models["size_scalers"], pool, D, D)
+    hit = np.flatnonzero(in_window(pred))
+    order = hit[np.argsort(tiling_mse(pred[hit], [E_max / 2, E_max / 2, -0.4, -0.4]))]
+    chosen, fe_rows, checked = [], [], 0
+    for chunk in np.array_split(order, max(1, len(order) // 50)):
+        fe = fe_check(pool[chunk], D, D)
+        checked += len(chunk)
+        good = in_window(fe)
+        chosen.extend(chunk[good])
+        fe_rows.extend(fe[good])
+        if len(chosen) >= P.feature_designs or checked >= 8 * P.feature_designs:
+            break
+    chosen, fe_rows = (
+        np.array(chosen[: P.feature_designs], int),
+        np.array(fe_rows[: P.feature_designs]),
+    )
+    features[D] = {
+        "designs": pool[chosen],
+        "fe": fe_rows.reshape(-1, 4),
+        "checked": checked,
+        "predicted_hits": len(hit),
+    }
+    print(
+        f"{D}x{D}: {len(hit)} candidates predicted in the window, {checked} FE-checked, "
+        f"{len(chosen)} confirmed double-auxetic"
+    )
+rec["features"] = {
+    f"{D}x{D}": {
+        "confirmed": int(len(f["designs"])),
+        "checked": int(f["checked"]),
+        "predicted_hits": int(f["predicted_hits"]),
+    }
+    for D, f in features.items()
+}
+
+# %% [markdown]
+# Zones by modulus (Fig. 7c), the probability maps per zone (Fig. 7b,d) and the dominant
+# structures with their FE properties (Fig. 7f).
+
+# %%
+nodes = node_positions()
+fig_h, ax_h = plt.subplots(figsize=(3.6, 3.0))
+fig, axes = plt.subplots(2 * len(features), 3, figsize=(7.2, 4.8 * len(features)), squeeze=False)
+rec["dominant"] = {}
+for i, (D, f) in enumerate(features.items()):
+    if len(f["designs"]) < 3:
+        continue
+    Emean = f["fe"][:, :2].mean(1)
+    edges_z = np.quantile(Emean, [1 / 3, 2 / 3])
+    zone = np.digitize(Emean, edges_z)
+    ax_h.hist(Emean, bins=20, alpha=0.6, label=f"{D}x{D}")
+    dominant = []
+    for z in range(3):
+        sel = f["designs"][zone == z].astype(float)
+        prob = sel.mean(0)
+        charts.strut_probability(
+            nodes,
+            EDGES,
+            prob,
+            ax=axes[2 * i, z],
+            title=f"{D}x{D} zone {z + 1} ({len(sel)} designs)",
+        )
+        k = int(round(sel.sum(1).mean()))
+        dom = np.zeros(42, np.uint8)
+        dom[np.argsort(-prob, kind="stable")[:k]] = 1
+        entry = {"struts": k, "valid": bool(validity(dom[None])[0])}
+        if entry["valid"]:
+            r = specimen_test(tile(dom, D, D))
+            entry.update(E11_rel=r.E11_rel, E22_rel=r.E22_rel, nu12=r.nu12, nu21=r.nu21)
+            charts.plot_network(
+                r.network.nodes,
+                r.network.edges,
+                ax=axes[2 * i + 1, z],
+                displacement=r.displacement[0],
+                values=r.von_mises[0],
+                lw=0.8,
+            )
+            axes[2 * i + 1, z].set_title(
+                f"dominant: nu12={r.nu12:.2f} nu21={r.nu21:.2f}\nE11={r.E11_rel:.3f}", fontsize=7
+            )
+        else:
+            charts.plot_network(nodes, EDGES[dom.astype(bool)], ax=axes[2 * i + 1, z])
+            axes[2 * i + 1, z].set_title("dominant: not a connected network", fontsize=7)
+        dominant.append(entry)
+    rec["dominant"][f"{D}x{D}"] = dominant
+ax_h.axvline(E_max, color="0.5", lw=0.8)
+ax_h.set_xlabel(r"$(E_{11} + E_{22}) / (2 E_b)$ (FE)")
+ax_h.set_ylabel("designs")
+ax_h.legend(frameon=False)
+savefig(fig_h, "pahlavani2023_fig7c_moduli", figures_dir, scale)
+savefig(fig, "pahlavani2023_fig7_probability_maps", figures_dir, scale)
+for D, dom in rec["dominant"].items():
+    for z, e in enumerate(dom):
+        print(
+            D,
+            f"zone {z + 1}:",
+            {k: (round(v, 3) if isinstance(v, float) else v) for k, v in e.items()},
+        )

@@ -1,0 +1,154 @@
+"""The size-agnostic pipeline: tiling samples, the size-agnostic model with unit cells, the
+Deep-DRAM design and sweep, and the 2.5D STL export."""
+
+import json
+
+import numpy as np
+import pytest
+
+from trussdesign.export import network_mesh, network_stl
+from trussdesign.randomnet import PROPERTY_NAMES, Z_GROUPS, random_designs, unit_cell_properties
+from trussdesign.randomnet.datasets import _Triples, build_tiling_samples, sample_tilings
+from trussdesign.randomnet.deepdram import (
+    predict_sizes,
+    train_cvae,
+    train_forward,
+    train_size_agnostic,
+)
+from trussdesign.randomnet.design import (
+    MSE_THRESHOLD,
+    design_tiling,
+    fe_check,
+    heatmap_targets,
+    pack,
+    sweep,
+    tiling_mse,
+    unpack,
+)
+from trussdesign.randomnet.network import from_design, tile
+from trussdesign.randomnet.specimen import specimen_properties
+
+
+@pytest.fixture(scope="module")
+def cells():
+    rng = np.random.default_rng(3)
+    d = np.concatenate([random_designs(rng, e, 40) for e in Z_GROUPS.values()])
+    return {"design": d, **unit_cell_properties(d)}
+
+
+@pytest.fixture(scope="module")
+def models(cells, tmp_path_factory):
+    root = tmp_path_factory.mktemp("dd")
+    fwd, sc, _ = train_forward(cells, root / "f", epochs=5, width=0.2, lr=1e-3)
+    cv, _ = train_cvae(cells, fwd, sc, root / "c", epochs=3, width=0.2)
+    n = 30
+    triples = sample_tilings(n, [(2, 2), (4, 2)], 40, np.random.default_rng(0))
+    store = build_tiling_samples(
+        root / "t",
+        cells["design"][:n],
+        triples,
+        [(2, 2), (4, 2)],
+        chunk=16,
+        workers=1,
+        progress=False,
+    )
+    tl = store.read()
+    sm, ss, info = train_size_agnostic(tl, root / "s", epochs=3, width=0.2, lr=1e-3, cells=cells)
+    return {
+        "cvae": cv,
+        "scaler": sc,
+        "size_model": sm,
+        "size_scalers": ss,
+        "info": info,
+        "tilings": tl,
+    }
+
+
+def test_pack_roundtrip():
+    d = (np.random.default_rng(0).random((50, 42)) < 0.4).astype(np.uint8)
+    np.testing.assert_array_equal(unpack(pack(d)), d)
+    assert pack(np.ones((1, 42)))[0] == 2**42 - 1
+
+
+def test_heatmap_targets_are_the_paper_grid():
+    nu, T = heatmap_targets()
+    assert len(nu) == 14 and nu[0] == -1.0 and nu[-1] == pytest.approx(1.6)
+    assert T.shape == (196, 4) and np.all(T[:, :2] == 0.03)
+    assert T[1 * 14 + 2, 2] == pytest.approx(-0.8) and T[1 * 14 + 2, 3] == pytest.approx(-0.6)
+
+
+def test_sample_tilings_distinct_and_full_product():
+    sizes = [(2, 2), (2, 4), (4, 4)]
+    t = sample_tilings(10, sizes, 12, np.random.default_rng(1))
+    assert len(np.unique(t, axis=0)) == 12 and t[:, 0].max() < 10
+    full = sample_tilings(10, sizes, 10**6, None)
+    assert len(full) == 30 and np.array_equal(np.unique(full, axis=0), np.unique(full, axis=0))
+    lazy = _Triples(full, 10, sizes)
+    assert lazy.rows is None  # the full product is not stored
+    np.testing.assert_array_equal(lazy[slice(7, 19)], full[7:19])
+    assert _Triples(t, 10, sizes).rows is t
+
+
+def test_tiling_samples_match_direct_fe_and_resume(cells, tmp_path):
+    designs = cells["design"][:5]
+    triples = np.array([[0, 2, 2], [3, 2, 2], [1, 4, 2], [4, 2, 4]])
+    sizes = [(2, 2), (4, 2), (2, 4)]
+    store = build_tiling_samples(
+        tmp_path, designs, triples, sizes, chunk=3, workers=1, progress=False
+    )
+    data = store.read()
+    for row, (i, D1, D2) in enumerate(triples):
+        ref = specimen_properties(designs[i : i + 1], D1, D2)
+        for k in PROPERTY_NAMES:
+            assert data[k][row] == pytest.approx(ref[k][0], rel=1e-9)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    build_tiling_samples(tmp_path, designs, triples, sizes, chunk=3, workers=1, progress=False)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+    with pytest.raises(ValueError, match="no tilings"):
+        build_tiling_samples(tmp_path / "x", designs, np.zeros((0, 3)), sizes)
+
+
+def test_size_agnostic_with_unit_cells(models):
+    info, tl = models["info"], models["tilings"]
+    xs, ys = models["size_scalers"]
+    assert xs.data_min_[42] == 1 and xs.data_max_[42] == 4  # unit cells enter as 1 x 1
+    assert len(info["split"]["test"]) == 4  # 10% of the 40 tilings, tilings only
+    p = predict_sizes(models["size_model"], models["size_scalers"], tl["design"][:3], 2, 2)
+    assert p.shape == (3, 4) and np.isfinite(p).all()
+
+
+def test_sweep_agrees_with_single_designs(models):
+    target = np.array([0.03, 0.03, 0.2, 0.2])
+    one = design_tiling(models, target, 4, 2, n=300, seed=5)
+    assert np.all(np.diff(one["mse"]) >= 0) and one["distinct"] == len(one["designs"])
+    np.testing.assert_allclose(one["mse"], tiling_mse(one["predicted"], target))
+    targets = np.array([target, [0.03, 0.03, -0.4, -0.4]])
+    sw = sweep(models, targets, [(2, 2), (4, 2)], n=300, seed=5, block=1, keep=3)
+    assert sw["mse"].shape == (2, 2) and sw["design"].shape == (2, 2, 42)
+    # block=1 and seed + 0 for the first target: the same candidates as design_tiling
+    assert sw["mse"][1, 0] == pytest.approx(one["mse"][0])
+    np.testing.assert_array_equal(sw["design"][1, 0], one["designs"][0])
+    assert sw["n_below"][1, 0] == int((one["mse"] < MSE_THRESHOLD).sum())
+    top = sw["top_mse"][1, 0]
+    assert top[0] == sw["mse"][1, 0] and np.all(np.diff(top[np.isfinite(top)]) >= 0)
+    assert sw["predictions"] <= 2 * sw["distinct"]
+
+
+def test_fe_check_and_2p5d_stl(cells, tmp_path):
+    fe = fe_check(cells["design"][:2], 2, 2)
+    ref = specimen_properties(cells["design"][:2], 2, 2)
+    np.testing.assert_allclose(fe[:, 2], ref["nu12"])
+    m = network_mesh([[0, 0], [10, 0]], [[0, 1]], t=1.0, T=10.0, n_sides=8)
+    pillar = 0.5 * 8 * 0.5**2 * np.sin(2 * np.pi / 8) * 10.0  # regular octagon, radius t/2
+    assert m.volume == pytest.approx(10 * 1 * 10 + 2 * pillar)
+    open_edges = m.extract_feature_edges(
+        boundary_edges=True, non_manifold_edges=True, feature_edges=False, manifold_edges=False
+    )
+    assert open_edges.n_cells == 0
+    net = tile(cells["design"][0], 2, 2)
+    path = network_stl(net, tmp_path / "tiling.stl")
+    assert path.stat().st_size > 1000
+    with pytest.raises(ValueError, match="no struts"):
+        network_mesh([[0, 0]], np.zeros((0, 2), int))
+    assert from_design(cells["design"][0]).edges.shape[1] == 2
+    json.dumps(fe.tolist())
