@@ -156,7 +156,11 @@ print(
 
 # %%
 fig, axes = plt.subplots(
-    2, len(groups["square"]), figsize=(2.0 * len(groups["square"]), 4.4), squeeze=False
+    2,
+    len(groups["square"]),
+    figsize=(1.9 * len(groups["square"]) + 1.2, 4.6),
+    squeeze=False,
+    layout="constrained",
 )
 for row, name in enumerate(("square", "slender")):
     for col, s in enumerate(groups[name]):
@@ -164,7 +168,9 @@ for row, name in enumerate(("square", "slender")):
         charts.mse_heatmap(nu, m, ax=axes[row, col], title=f"{s[0]} x {s[1]}")
         if col:
             axes[row, col].set_ylabel("")
-fig.tight_layout()
+        if row == 0:
+            axes[row, col].set_xlabel("")
+fig.colorbar(axes[0, 0].images[0], ax=axes, label="best MSE (grey: > 0.1)", shrink=0.8)
 savefig(fig, "pahlavani2023_fig5b_mse_heatmaps", figures_dir, scale)
 
 # %% [markdown]

@@ -152,3 +152,125 @@ def test_fe_check_and_2p5d_stl(cells, tmp_path):
         network_mesh([[0, 0]], np.zeros((0, 2), int))
     assert from_design(cells["design"][0]).edges.shape[1] == 2
     json.dumps(fe.tolist())
+
+
+def test_deepdram_cli(tmp_path, capsys):
+    from trussdesign.cli import main
+
+    stl = tmp_path / "best.stl"
+    argv = [
+        "deepdram",
+        "--target",
+        "0.03",
+        "0.03",
+        "0.2",
+        "0.2",
+        "--size",
+        "2",
+        "4",
+        "--scale",
+        "ci",
+        "--candidates",
+        "200",
+        "--fe",
+        "2",
+        "--stl",
+        str(stl),
+    ]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["size"] == [2, 4] and out["generated"] == 200 and len(out["best"]) == 2
+    target = np.array([0.03, 0.03, 0.2, 0.2])
+    for b in out["best"]:
+        fe = np.array([b["fe"][k] for k in PROPERTY_NAMES])
+        assert b["mse_fe"] == pytest.approx(((fe - target) ** 2).mean())
+        assert len(b["design"]) == 42
+    assert out["best"][0]["mse_predicted"] <= out["best"][1]["mse_predicted"]
+    assert stl.stat().st_size > 1000
+
+
+def test_deepdram_cli_rejects_bad_size(capsys):
+    from trussdesign.cli import main
+
+    argv = ["deepdram", "--target", "0.03", "0.03", "0.2", "0.2", "--size", "0", "4"]
+    assert main(argv) == 2
+    assert "tiling sizes" in capsys.readouterr().err
+
+
+def test_d4_symmetries_are_exact_for_cells_and_transpose_for_tilings(cells):
+    from trussdesign.randomnet.network import symmetry_indices
+
+    idx, tr = symmetry_indices()
+    assert len({tuple(r) for r in idx}) == 8 and tr.tolist() == [False, True] * 4
+    assert sorted(idx[5]) == list(range(42))  # permutations
+    d = cells["design"][:6]
+    ref = np.column_stack([unit_cell_properties(d)[k] for k in PROPERTY_NAMES])
+    for g in range(8):
+        p = unit_cell_properties(d[:, idx[g]])
+        p = np.column_stack([p[k] for k in PROPERTY_NAMES])
+        np.testing.assert_allclose(p[:, [1, 0, 3, 2]] if tr[g] else p, ref, atol=1e-12)
+    t = specimen_properties(d[:2], 4, 2)
+    tt = specimen_properties(d[:2, idx[1]], 2, 4)
+    np.testing.assert_allclose(tt["nu21"], t["nu12"], atol=1e-12)
+    np.testing.assert_allclose(tt["E22_rel"], t["E11_rel"], atol=1e-12)
+
+
+def test_symmetry_augmented_loss_maps_inputs_and_labels():
+    import torch
+
+    from trussdesign.randomnet.deepdram import SymmetryAugmentedLoss, symmetric_scaler
+    from trussdesign.randomnet.network import symmetry_indices
+
+    idx, tr = symmetry_indices()
+
+    class Recorder(torch.nn.Module):
+        def forward(self, x):
+            self.seen = x
+            return torch.zeros(len(x), 4)
+
+    bits = (torch.rand(64, 42) < 0.5).float()
+    x = torch.cat([bits, torch.full((64, 1), 0.25), torch.full((64, 1), 0.75)], 1)
+    y = torch.tensor([[0.1, 0.2, 0.3, 0.4]]).repeat(64, 1)
+    cell = torch.arange(64) < 32
+    m, loss = Recorder().train(), SymmetryAugmentedLoss(seed=1)
+    value, _ = loss(m, {"x": x, "y": y, "cell": cell}, epoch=0)
+    seen = m.seen
+    for r in range(64):
+        allowed = range(8) if cell[r] else range(2)
+        g = [g for g in allowed if torch.equal(seen[r, :42], bits[r, idx[g]])]
+        assert g, f"record {r}: not an allowed symmetry image"
+        swapped = bool(seen[r, 42] == 0.75)
+        assert swapped == any(tr[k] for k in g) or len({tr[k] for k in g}) > 1
+    m.eval()
+    loss(m, {"x": x, "y": y}, epoch=0)
+    assert torch.equal(m.seen, x)  # validation batches untouched
+    assert float(value) == pytest.approx(float((y**2).mean()))  # labels permuted, same MSE
+    sc = symmetric_scaler(np.array([[0.0, 1.0], [2.0, 3.0]]), [1, 0])
+    assert sc.data_min_.tolist() == [0, 0] and sc.data_max_.tolist() == [3, 3]
+
+
+def test_symmetric_prediction_is_exactly_invariant(cells, tmp_path):
+    from trussdesign.randomnet.deepdram import predict
+    from trussdesign.randomnet.network import symmetry_indices
+
+    idx, tr = symmetry_indices()
+    fwd, sc, info = train_forward(cells, tmp_path / "f", epochs=2, width=0.2, augment=True)
+    assert fwd.symmetric and np.allclose(sc.data_min_[[0, 2]], sc.data_min_[[1, 3]])
+    d = cells["design"][:5].astype(np.float32)
+    p = predict(fwd, sc, d)
+    for g in (3, 6):
+        q = predict(fwd, sc, d[:, idx[g]])
+        np.testing.assert_allclose(q[:, [1, 0, 3, 2]] if tr[g] else q, p, atol=1e-6)
+    tl = {
+        "design": np.repeat(cells["design"][:20], 2, axis=0),
+        "D1": np.tile([2, 4], 20),
+        "D2": np.tile([4, 2], 20),
+    }
+    for k in PROPERTY_NAMES:
+        tl[k] = np.repeat(cells[k][:20], 2)
+    sm, ss, _ = train_size_agnostic(
+        tl, tmp_path / "s", epochs=2, width=0.2, cells=cells, augment=True
+    )
+    a = predict_sizes(sm, ss, d, 4, 2)
+    b = predict_sizes(sm, ss, d[:, idx[1]], 2, 4)
+    np.testing.assert_allclose(b[:, [1, 0, 3, 2]], a, atol=1e-6)

@@ -144,3 +144,25 @@ def test_train_cli_parses(monkeypatch):
     monkeypatch.setattr(cli, "_cmd_train", lambda a: seen.update(vars(a)) or 0)
     assert cli.main(["train", "vae", "--scale", "ci", "--latent", "4", "40", "4"]) == 0
     assert seen["latent"] == [4, 40, 4] and seen["scale"] == "ci"
+
+
+def test_calibrated_feature_likelihood_closed_form():
+    from trussdesign.generative import vae_loss
+
+    torch.manual_seed(0)
+    model = TrussVAE(VAEConfig(width=0.05)).eval()
+    a = (torch.rand(16, 378) < 0.1).float()
+    x = 0.4 * (torch.rand(16, 27) - 0.5)
+    batch = {"a": a, "x": x, "s": torch.zeros(16, 9)}
+    _, plain = vae_loss(model, batch, 0)
+    _, cal = vae_loss(model, batch, 0, sigma_x_min=0.01)
+    feats = model(a, x)["features"].detach()
+    err2 = (feats - x) ** 2
+    var = err2.mean(0).clamp_min(1e-4)
+    expected = (0.5 * err2 / var + 0.5 * torch.log(var)).sum(-1).mean()
+    assert cal["recon_x"] == pytest.approx(float(expected), rel=1e-5)
+    assert plain["recon_x"] == pytest.approx(float(err2.sum(-1).mean()), rel=1e-5)
+    # a floor above every per-feature error turns it into a scaled squared error plus a constant
+    _, floor = vae_loss(model, batch, 0, sigma_x_min=10.0)
+    const = 27 * 0.5 * np.log(100.0)
+    assert floor["recon_x"] == pytest.approx(plain["recon_x"] / 200 + const, rel=1e-5)

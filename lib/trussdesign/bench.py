@@ -6,6 +6,11 @@
 ``python -m trussdesign.bench specimen [--cells N]``
     Deep-DRAM unit cells per second (batched) and 20 x 20 tilings per second (sparse).
 
+``python -m trussdesign.bench deepdram [--scale S] [--candidates N] [--size D1 D2]``
+    The Deep-DRAM pipeline with the scale's trained models: 10^5 CVAE candidates for one
+    target (paper: 5.7 s) and the paper's 196-target sweep at one size (1.96e7 candidates;
+    paper: 38 min on an 18-core workstation).
+
 ``python -m trussdesign.bench homogenize [--count N] [--seed S]``
     Times the batched octant homogenization on a fixed, seeded set of random octant trusses
     with 10-60 struts, and the general sparse path on a subset, and prints trusses per second
@@ -23,6 +28,7 @@ __all__ = [
     "bench_homogenize",
     "bench_specimen",
     "bench_dataset",
+    "bench_deepdram",
     "main",
     "PAPER_TRUSSES_PER_CORE_SECOND",
 ]
@@ -129,6 +135,36 @@ def bench_dataset(count: int = 2000, seed: int = 0, chains: int = 100) -> dict:
     }
 
 
+def bench_deepdram(
+    scale: str = "default", candidates: int = 100_000, size=(4, 4), seed: int = 0
+) -> dict:
+    """Seconds for ``candidates`` CVAE cells for one target, and for the 196-target sweep of
+    Fig. 5b at one size with ``candidates`` per target (models trained once per scale)."""
+    import numpy as np
+
+    from .randomnet.deepdram import generate
+    from .randomnet.design import heatmap_targets, pipeline_models, sweep
+
+    models = pipeline_models(scale, seed)
+    generate(models["cvae"], models["scaler"], np.array([[0.03, 0.03, 0.0, 0.0]]), 1000, seed)
+    t0 = time.perf_counter()
+    generate(models["cvae"], models["scaler"], np.array([[0.03, 0.03, 0.2, 0.2]]), candidates)
+    t_gen = time.perf_counter() - t0
+    _, targets = heatmap_targets()
+    sw = sweep(models, targets, [tuple(size)], n=candidates, seed=seed, progress=True)
+    return {
+        "scale": scale,
+        "candidates": candidates,
+        "generate_seconds": t_gen,
+        "sweep_seconds": sw["seconds"],
+        "sweep_candidates": sw["generated"],
+        "sweep_distinct": sw["distinct"],
+        "paper_generate_seconds": 5.7,
+        "paper_sweep_seconds": 38 * 60,
+        "cores": default_workers(),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m trussdesign.bench", description=__doc__)
     sub = ap.add_subparsers(dest="what", required=True)
@@ -142,7 +178,20 @@ def main(argv=None) -> int:
     d = sub.add_parser("dataset", help="truss generation and labelling (one process)")
     d.add_argument("--count", type=int, default=2000)
     d.add_argument("--seed", type=int, default=0)
+    dd = sub.add_parser("deepdram", help="Deep-DRAM candidate generation and 196-target sweep")
+    dd.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    dd.add_argument("--candidates", type=int, default=100_000)
+    dd.add_argument("--size", type=int, nargs=2, default=(4, 4))
+    dd.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    if args.what == "deepdram":
+        r = bench_deepdram(args.scale, args.candidates, args.size, args.seed)
+        print(f"{r['candidates']:,} CVAE candidates : {r['generate_seconds']:7.1f} s (paper 5.7 s)")
+        print(
+            f"196-target sweep at {args.size[0]}x{args.size[1]}: {r['sweep_seconds']:7.1f} s for "
+            f"{r['sweep_candidates']:,} candidates ({r['sweep_distinct']:,} distinct valid) on "
+            f"{r['cores']} cores (paper 38 min on 18 cores)"
+        )
     if args.what == "dataset":
         r = bench_dataset(args.count, args.seed)
         print(f"library of {r['library']} trusses in {r['library_seconds']:.1f} s")

@@ -81,11 +81,26 @@ def tensors(data: dict, index, scaler: PropertyScaler) -> dict:
 
 
 def vae_loss(model, batch, epoch, epochs=1, cycles=4, lambda_recon=1.0, lambda_prop=1.0,
-             beta_max=1.0, lambda_x=1.0):  # fmt: skip
+             beta_max=1.0, lambda_x=1.0, sigma_x_min=None):  # fmt: skip
+    """Eq. 4 of the paper (Supplementary eq. 10 with ``lambda_recon``) for one batch.
+
+    Adjacency: binary cross entropy summed over the 378 entries. Node features: squared error
+    summed over the 27 features, times ``lambda_x``; or, with ``sigma_x_min`` set, the negative
+    log-likelihood of a *calibrated* Gaussian decoder (Rybkin et al. 2021): per feature the
+    variance is the batch's mean squared error, floored at ``sigma_x_min**2``, i.e.
+    ``0.5 * err**2 / sigma**2 + log(sigma)``. A fixed unit-scale squared error makes encoding
+    node offsets (std ~0.2 of the half cell) cost more KL than it saves, so the geometry is
+    never learned; the calibrated decoder weighs it by how well it is already reconstructed.
+    """
     out = model(batch["a"], batch["x"])
     rec_a = F.binary_cross_entropy_with_logits(out["logits"], batch["a"], reduction="none")
     rec_a = rec_a.sum(-1).mean()
-    rec_x = ((out["features"] - batch["x"]) ** 2).sum(-1).mean()
+    err2 = (out["features"] - batch["x"]) ** 2
+    if sigma_x_min is None:
+        rec_x = err2.sum(-1).mean()
+    else:
+        var = err2.detach().mean(0).clamp_min(sigma_x_min**2)
+        rec_x = (0.5 * err2 / var + 0.5 * torch.log(var)).sum(-1).mean()
     prop = ((out["properties"] - batch["s"]) ** 2).sum(-1).mean()
     kl = kl_divergence(out["mu"], out["logvar"]).mean()
     beta = beta_max * cyclical_beta(epoch, epochs, cycles) if model.training else beta_max
@@ -108,7 +123,7 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
               seed: int = 0, preset_name: str = "custom", progress: bool = True,
               device=None, lambda_recon: float = 1.0, lambda_x: float = 1.0,
               beta_max: float = 1.0, patience: int | None = None, batch_size: int = 512,
-              lr: float = 5e-4):  # fmt: skip
+              lr: float = 5e-4, sigma_x_min: float | None = None):  # fmt: skip
     """Train (or load the finished, or resume the interrupted) VAE on a loaded dataset.
 
     ``batch_size`` and ``lr`` default to the paper's 512 and 5e-4; see
@@ -131,6 +146,8 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
     }
     if (batch_size, lr) != (512, 5e-4):  # keeps the cache keys of paper-setting runs
         weights.update(batch_size=batch_size, lr=lr)
+    if sigma_x_min is not None:
+        weights.update(sigma_x_min=sigma_x_min)
     run = _run_dir(folder, latent, preset_name, seed, epochs, width, weights)
     describe = {"config": cfg.to_dict(), "scaler": scaler.to_dict(), "preset": preset_name,
                 "seed": seed, "version": VAE_VERSION, "dataset": str(folder), **weights,
@@ -148,7 +165,14 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
 
     def loss(m, b, e):
         return vae_loss(
-            m, b, e, epochs=epochs, lambda_recon=lambda_recon, lambda_x=lambda_x, beta_max=beta_max
+            m,
+            b,
+            e,
+            epochs=epochs,
+            lambda_recon=lambda_recon,
+            lambda_x=lambda_x,
+            beta_max=beta_max,
+            sigma_x_min=sigma_x_min,
         )
 
     res = fit(model, loss, train_t, val_t, tc, run, describe)

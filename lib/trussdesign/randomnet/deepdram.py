@@ -34,6 +34,8 @@ __all__ = [
     "train_forward",
     "train_cvae",
     "train_size_agnostic",
+    "SymmetryAugmentedLoss",
+    "symmetric_scaler",
     "size_inputs",
     "predict_sizes",
     "size_agnostic_models",
@@ -86,31 +88,108 @@ def _mse_loss(model, batch, epoch):
     return loss, {"mse": float(loss.detach())}
 
 
-def train_forward(data: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False, lr=1e-4):
+_SWAP_Y = [1, 0, 3, 2]  # E11 <-> E22, nu12 <-> nu21
+
+
+class SymmetryAugmentedLoss:
+    """MSE on training batches whose designs are mapped by a random symmetry per record.
+
+    Unit cells (``batch["cell"]`` True, or every record when there is no such key) draw from
+    all 8 elements of D4, tilings from {identity, transpose} only
+    (:func:`~trussdesign.randomnet.network.symmetry_indices`); a transposing element also swaps
+    the property pairs and ``D1 <-> D2``. The FE labels are exactly invariant under these maps,
+    so this is data, not regularisation: 8x (cells) or 2x (tilings) the designs at no FE cost.
+    The draws come from a generator seeded by ``(seed, epoch)``, so a resumed run repeats them.
+    Validation batches are left alone. Needs scalers that treat each swapped pair alike
+    (:func:`symmetric_scaler`) and unscaled design bits.
+    """
+
+    def __init__(self, seed: int = 0):
+        from .network import symmetry_indices
+
+        idx, tr = symmetry_indices()
+        self.index = torch.as_tensor(idx)
+        self.transposed = torch.as_tensor(tr)
+        self.seed = seed
+        self._epoch, self._gen = None, None
+
+    def __call__(self, model, batch, epoch):
+        x, y = batch["x"], batch["y"]
+        if model.training:
+            if epoch != self._epoch:
+                self._epoch = epoch
+                self._gen = torch.Generator().manual_seed(self.seed * 100_003 + epoch)
+            g = torch.randint(0, 8, (len(x),), generator=self._gen).to(x.device)
+            if "cell" in batch:
+                g = torch.where(batch["cell"], g, g & 1)
+            t = self.transposed.to(x.device)[g][:, None]
+            bits = torch.gather(x[:, :42], 1, self.index.to(x.device)[g])
+            rest = x[:, 42:]
+            if rest.shape[1]:
+                rest = torch.where(t, rest[:, [1, 0]], rest)
+            x = torch.cat([bits, rest], dim=1)
+            y = torch.where(t, y[:, _SWAP_Y], y)
+        loss = ((model(x) - y) ** 2).mean()
+        return loss, {"mse": float(loss.detach())}
+
+
+def symmetric_scaler(Y, swap) -> MinMaxScaler:
+    """MinMaxScaler fitted on ``Y`` and its column-swapped copy ``Y[:, swap]``, so swapped
+    columns share one scale (and swapping commutes with scaling)."""
+    Y = np.asarray(Y)
+    return MinMaxScaler().fit(np.concatenate([Y, Y[:, swap]]))
+
+
+def train_forward(
+    data: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False, lr=1e-4, augment=False
+):
     """Forward model on unit-cell records (``design`` + the four properties).
+
+    ``augment``: train on the D4 images of the designs (:class:`SymmetryAugmentedLoss`); the
+    target scaler is then symmetric in the swapped pairs.
 
     Returns ``(model, scaler, info)`` with test metrics in original units.
     """
     X = data["design"].astype(np.float32)
     Y = _props(data)
     sp = split(len(X), seed)
-    scaler = MinMaxScaler().fit(Y[sp["train"]])
+    if augment:
+        scaler = symmetric_scaler(Y[sp["train"]], _SWAP_Y)
+    else:
+        scaler = MinMaxScaler().fit(Y[sp["train"]])
     Ys = scaler.transform(Y)
     torch.manual_seed(seed)
     model = forward_model(width)
     tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
     va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
     cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
-    res = fit(model, _mse_loss, tr, va, cfg, Path(run_dir), {"model": "forward", "seed": seed})
+    loss = SymmetryAugmentedLoss(seed) if augment else _mse_loss
+    describe = {"model": "forward", "seed": seed, "augment": bool(augment)}
+    res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
     model.eval()
+    model.symmetric = bool(augment)
     pred = predict(model, scaler, X[sp["test"]])
     return model, scaler, {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
 
 
 @torch.no_grad()
 def predict(model, scaler, X) -> np.ndarray:
-    """Properties (original units) of designs (or of size-agnostic inputs)."""
-    return scaler.inverse_transform(model(_t(X)).numpy())
+    """Properties (original units) of designs (B, 42).
+
+    A model trained with ``augment=True`` (``model.symmetric``) predicts the mean over the
+    8 symmetry images of each design, so its prediction is exactly invariant, as the FE is.
+    """
+    X = np.asarray(X, np.float32)
+    if not getattr(model, "symmetric", False):
+        return scaler.inverse_transform(model(_t(X)).numpy())
+    from .network import symmetry_indices
+
+    idx, tr = symmetry_indices()
+    out = np.zeros((len(X), 4))
+    for g in range(8):
+        p = scaler.inverse_transform(model(_t(X[:, idx[g]])).numpy())
+        out += p[:, _SWAP_Y] if tr[g] else p
+    return out / 8
 
 
 def train_cvae(
@@ -204,8 +283,10 @@ def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
 
     The forward model trains on *all* unit cells of the preset (at our scales the balanced
     undersample is ~10x smaller than the paper's 81,569 and too small for the Poisson's ratios),
-    with learning rate 1e-3 (the paper's 1e-4 needs its 200 epochs); the CVAE trains on the
-    balanced undersample, as in the paper.
+    with learning rate 1e-3 (the paper's 1e-4 needs its 200 epochs), on the D4 symmetry images
+    of the cells (:class:`SymmetryAugmentedLoss`; measured at ``default``: test R^2 of the
+    Poisson's ratios 0.74-0.75 without, 0.83 with augmentation and symmetric prediction); the
+    CVAE trains on the balanced undersample, as in the paper.
     """
     from ..cache import content_key
     from ..paths import data_dir
@@ -217,11 +298,17 @@ def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
     key = content_key(
         "deepdram",
         {"seed": seed, "e": P.deepdram_epochs, "c": P.cvae_epochs, "folder": ds["folder"].name},
-        "deepdram-1",
+        "deepdram-2",
     )
     root = data_dir(scale) / "deepdram" / key
     fwd, scaler, finfo = train_forward(
-        ds["all"], root / "forward", P.deepdram_epochs, seed=seed, progress=progress, lr=1e-3
+        ds["all"],
+        root / "forward",
+        P.deepdram_epochs,
+        seed=seed,
+        progress=progress,
+        lr=1e-3,
+        augment=True,
     )
     cvae, cinfo = train_cvae(
         ds["balanced"], fwd, scaler, root / "cvae", P.cvae_epochs, seed=seed, progress=progress
@@ -255,6 +342,7 @@ def train_size_agnostic(
     progress=False,
     lr=1e-4,
     cells: dict | None = None,
+    augment: bool = False,
 ):
     """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled.
 
@@ -267,6 +355,9 @@ def train_size_agnostic(
         the family (``D1 = D2 = 1``). The paper trains on all 100 sizes of all 81,569 cells;
         with our far fewer tilings the plentiful unit cells teach the design -> property map
         and the tilings its size dependence. The test set holds tilings only.
+    augment : bool
+        Train on symmetry images (:class:`SymmetryAugmentedLoss`: D4 for the unit cells, the
+        transpose for tilings); the scalers are then symmetric in the swapped pairs.
 
     Returns
     -------
@@ -283,15 +374,25 @@ def train_size_agnostic(
         cs = split(len(Xc), seed)
         Xtr, Ytr = np.concatenate([Xtr, Xc[cs["train"]]]), np.concatenate([Ytr, Yc[cs["train"]]])
         Xva, Yva = np.concatenate([Xva, Xc[cs["val"]]]), np.concatenate([Yva, Yc[cs["val"]]])
-    xs = MinMaxScaler().fit(Xtr)
-    ys = MinMaxScaler().fit(Ytr)
+    if augment:
+        xs = symmetric_scaler(Xtr, [*range(42), 43, 42])
+        ys = symmetric_scaler(Ytr, _SWAP_Y)
+        if not (np.allclose(xs.data_min_[:42], 0) and np.allclose(xs.data_max_[:42], 1)):
+            raise ValueError("every design bit must take both values in the training set")
+    else:
+        xs = MinMaxScaler().fit(Xtr)
+        ys = MinMaxScaler().fit(Ytr)
     torch.manual_seed(seed)
     model = size_agnostic_model(width)
-    tr = {"x": _t(xs.transform(Xtr)), "y": _t(ys.transform(Ytr))}
+    is_cell = (Xtr[:, 42] == 1) & (Xtr[:, 43] == 1)
+    tr = {"x": _t(xs.transform(Xtr)), "y": _t(ys.transform(Ytr)), "cell": torch.from_numpy(is_cell)}
     va = {"x": _t(xs.transform(Xva)), "y": _t(ys.transform(Yva))}
     cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
-    res = fit(model, _mse_loss, tr, va, cfg, Path(run_dir), {"model": "size-agnostic"})
+    loss = SymmetryAugmentedLoss(seed) if augment else _mse_loss
+    describe = {"model": "size-agnostic", "augment": bool(augment)}
+    res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
     model.eval()
+    model.symmetric = bool(augment)
     pred = predict_sizes(model, (xs, ys), tilings["design"][sp["test"]], *_sizes(tilings, sp))
     return model, (xs, ys), {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
 
@@ -302,20 +403,33 @@ def _sizes(tilings, sp):
 
 @torch.no_grad()
 def predict_sizes(model, scalers, designs, D1, D2, batch: int = 65_536) -> np.ndarray:
-    """Size-agnostic prediction of the four properties (original units), (B, 4), batched."""
+    """Size-agnostic prediction of the four properties (original units), (B, 4), batched.
+
+    A model trained with ``augment=True`` averages the prediction of each tiling and of its
+    transpose (the transposed cell at ``D2 x D1``, properties swapped back): exact invariance.
+    """
     xs, ys = scalers
     X = size_inputs(designs, D1, D2)
-    out = np.empty((len(X), 4))
-    for i in range(0, len(X), batch):
-        xb = xs.transform(X[i : i + batch]).astype(np.float32)
-        out[i : i + batch] = ys.inverse_transform(model(torch.from_numpy(xb)).numpy())
-    return out
+    views = [(X, False)]
+    if getattr(model, "symmetric", False):
+        from .network import symmetry_indices
+
+        idx, _ = symmetry_indices()
+        views.append((np.column_stack([X[:, idx[1]], X[:, 43], X[:, 42]]), True))
+    out = np.zeros((len(X), 4))
+    for V, swapped in views:
+        for i in range(0, len(V), batch):
+            xb = xs.transform(V[i : i + batch]).astype(np.float32)
+            p = ys.inverse_transform(model(torch.from_numpy(xb)).numpy())
+            out[i : i + batch] += p[:, _SWAP_Y] if swapped else p
+    return out / len(views)
 
 
 def size_agnostic_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
     """The size-agnostic model of a scale preset, trained once under ``data/<scale>/deepdram/``
     on the preset's tiling samples plus all its unit cells (see :func:`train_size_agnostic`),
-    with learning rate 1e-3 for the shorter training (paper: 1e-4, 200 epochs)."""
+    with their symmetry images (D4 for cells, the transpose for tilings), learning rate 1e-3
+    for the shorter training (paper: 1e-4, 200 epochs)."""
     from ..cache import content_key
     from ..paths import data_dir
     from ..presets import preset
@@ -327,10 +441,17 @@ def size_agnostic_models(scale: str, seed: int = 0, progress: bool = False) -> d
     key = content_key(
         "size-agnostic",
         {"seed": seed, "e": P.deepdram_epochs, "folder": tl["folder"].name},
-        "size-agnostic-1",
+        "size-agnostic-2",
     )
     root = data_dir(scale) / "deepdram" / key
     model, scalers, info = train_size_agnostic(
-        tl, root, P.deepdram_epochs, seed=seed, progress=progress, lr=1e-3, cells=cells
+        tl,
+        root,
+        P.deepdram_epochs,
+        seed=seed,
+        progress=progress,
+        lr=1e-3,
+        cells=cells,
+        augment=True,
     )
     return {"model": model, "scalers": scalers, "info": info, "tilings": tl}

@@ -36,6 +36,7 @@ __all__ = [
     "random_designs",
     "mirror_design",
     "transpose_design",
+    "symmetry_indices",
     "Network",
     "from_design",
     "tile",
@@ -159,6 +160,36 @@ def transpose_design(design):
     out = np.empty_like(d)
     out[..., _TRANSPOSE] = d
     return out
+
+
+def symmetry_indices() -> tuple[np.ndarray, np.ndarray]:
+    """The 8 symmetries of the square grid (the dihedral group D4) as gathers on designs.
+
+    Element ``g = t + 2 mx + 4 my`` mirrors in x if ``mx``, then in y if ``my``, then
+    transposes if ``t``. The four unit-cell properties are invariant under all eight, with
+    ``E11 <-> E22`` and ``nu12 <-> nu21`` exchanged by the transposing ones (both load cases
+    grip whole edges, so a mirror maps each test onto itself up to a rigid shift). For
+    ``D1 x D2`` tilings only elements 0 and 1 are symmetries (the transpose, with
+    ``D1 <-> D2``): mirroring a cell shifts its tiling by one cell and changes the boundary cells.
+
+    Returns
+    -------
+    index : (8, 42) int array, ``g(design) = design[..., index[g]]``
+    transposed : (8,) bool
+    """
+    index, transposed = [], []
+    for g in range(8):
+        t, mx, my = g & 1, (g >> 1) & 1, (g >> 2) & 1
+        v = np.arange(N_EDGES)
+        if mx:
+            v = mirror_design(v, "x")
+        if my:
+            v = mirror_design(v, "y")
+        if t:
+            v = transpose_design(v)
+        index.append(v)
+        transposed.append(bool(t))
+    return np.array(index), np.array(transposed)
 
 
 class Network:
