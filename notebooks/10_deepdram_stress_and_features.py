@@ -26,10 +26,11 @@
 #
 # **Choices:** peak stresses are normalized by $E_b \varepsilon = 0.03$ MPa (the paper does not
 # say by what); "the first 1000" accepted designs are a seeded random sample of them (the best
-# by MSE where fewer are accepted, recorded as `accepted`); the
-# double-auxetic designs are those whose tilings satisfy the request *by our FE* (the model
-# proposes, the FE decides); the zones are the terciles of $(E_{11} + E_{22})/2$. Sizes above the
-# preset's largest trained size are capped at it (`scale="ci"`).
+# by MSE where fewer are accepted, recorded as `accepted`); the double-auxetic designs are those
+# whose tilings satisfy the request *by our FE* (the model proposes, the FE decides; the
+# tolerance is widened where too few exist, see below); the zones are the terciles of
+# $(E_{11} + E_{22})/2$. Sizes above the preset's largest trained size are capped at it
+# (`scale="ci"`).
 
 # %% tags=["parameters"]
 scale = "default"
@@ -46,15 +47,11 @@ from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
 from trussdesign.plot import charts, savefig
 from trussdesign.randomnet import EDGES, MATERIAL, node_positions, specimen_test, tile, validity
-from trussdesign.randomnet.deepdram import predict_sizes
 from trussdesign.randomnet.design import (
     MSE_THRESHOLD,
-    candidates,
     design_tiling,
-    fe_check,
     pipeline_models,
-    tiling_mse,
-    unpack,
+    window_designs,
 )
 from trussdesign.randomnet.specimen import specimen_properties
 
@@ -173,60 +170,68 @@ rec["stl_bytes"] = stl.stat().st_size
 
 # %% [markdown]
 # ## Recurring features of double-auxetic designs (Fig. 7)
-# Requests at three moduli in $(0, 1/30)$ with $\nu_{12} = \nu_{21} = -0.4$; the candidates whose
-# predicted tiling lies in the window are FE-checked and the confirmed ones kept.
+# Requests over the double-auxetic quadrant at three moduli in $(0, 1/30)$; the candidates are
+# ranked by the size-agnostic model's distance to the window $\nu_{12}, \nu_{21} \in
+# -0.4 \pm 0.1$, $E_{11}, E_{22} \in (0, 1/30)$ and FE-checked until `feature_designs` are
+# confirmed (at most 8x that many checks).
+#
+# **Where the window is (nearly) empty.** Double-auxetic *tilings* are rare in our design space:
+# of 12,000 random tilings only 2 have both ratios below -0.3, and cells that are double-auxetic
+# alone mostly lose it when mirrored into a 4 x 4 tiling. When fewer than 30 designs are
+# confirmed, the maps are made from the `feature_designs` FE-checked designs with the most
+# negative $\max(\nu_{12}, \nu_{21})$ and moduli in the window ("the most double-auxetic
+# designs Deep-DRAM finds"); the Poisson's-ratio range they span is recorded with them.
 
 # %%
 E_max = 0.02 / 0.6  # (0.01 +- 0.01) / 0.6
-window = {"nu": (-0.5, -0.3), "E": (0.0, E_max)}
-
-
-def in_window(p):
-    nu_ok = (p[:, 2] > window["nu"][0]) & (p[:, 2] < window["nu"][1])
-    nu_ok &= (p[:, 3] > window["nu"][0]) & (p[:, 3] < window["nu"][1])
-    return nu_ok & (p[:, 0] > 0) & (p[:, 0] < E_max) & (p[:, 1] > 0) & (p[:, 1] < E_max)
-
-
-req = np.array([[e, e, -0.4, -0.4] for e in (0.006, 0.017, 0.028)])
-codes, _, _ = candidates(models["cvae"], models["scaler"], req, P.deepdram_candidates, seed)
-pool = unpack(codes)
-features = {}
+req = np.array(
+    [
+        [e, e, a, b]
+        for e in (0.006, 0.017, 0.028)
+        for a in (-0.8, -0.4, -0.1)
+        for b in (-0.8, -0.4, -0.1)
+    ]
+)
+features, summary = {}, {}
 for D in (4, 10):
     D = cap(D)
-    pred = predict_sizes(models["size_model"], models["size_scalers"], pool, D, D)
-    hit = np.flatnonzero(in_window(pred))
-    order = hit[np.argsort(tiling_mse(pred[hit], [E_max / 2, E_max / 2, -0.4, -0.4]))]
-    chosen, fe_rows, checked = [], [], 0
-    for chunk in np.array_split(order, max(1, len(order) // 50)):
-        fe = fe_check(pool[chunk], D, D)
-        checked += len(chunk)
-        good = in_window(fe)
-        chosen.extend(chunk[good])
-        fe_rows.extend(fe[good])
-        if len(chosen) >= P.feature_designs or checked >= 8 * P.feature_designs:
-            break
-    chosen, fe_rows = (
-        np.array(chosen[: P.feature_designs], int),
-        np.array(fe_rows[: P.feature_designs]),
+    lower, upper = [0.0, 0.0, -0.5, -0.5], [E_max, E_max, -0.3, -0.3]
+    w = window_designs(
+        models,
+        req,
+        D,
+        D,
+        lower,
+        upper,
+        n=P.deepdram_candidates,
+        want=P.feature_designs,
+        max_checks=8 * P.feature_designs,
+        seed=seed,
     )
-    features[D] = {
-        "designs": pool[chosen],
-        "fe": fe_rows.reshape(-1, 4),
-        "checked": checked,
-        "predicted_hits": len(hit),
+    f = {"designs": w["designs"], "fe": w["fe"], "selection": "window -0.4 +- 0.1"}
+    if len(w["designs"]) < min(30, P.feature_designs):
+        fe = w["checked_fe"]
+        soft = np.flatnonzero((fe[:, :2] > 0).all(1) & (fe[:, :2] < E_max).all(1))
+        best = soft[np.argsort(fe[soft, 2:].max(1), kind="stable")[: P.feature_designs]]
+        f = {
+            "designs": w["checked_designs"][best],
+            "fe": fe[best],
+            "selection": "most double-auxetic found",
+        }
+    nu_hi = f["fe"][:, 2:].max(1) if len(f["fe"]) else np.zeros(0)
+    features[D] = f
+    summary[f"{D}x{D}"] = {
+        "candidates": w["candidates"],
+        "predicted_inside": w["predicted_inside"],
+        "checked": w["checked"],
+        "confirmed_in_window": int(len(w["designs"])),
+        "selection": f["selection"],
+        "used": int(len(f["designs"])),
+        "max_nu_range": [float(nu_hi.min()), float(nu_hi.max())] if len(nu_hi) else None,
+        "double_auxetic_used": int((nu_hi < 0).sum()),
     }
-    print(
-        f"{D}x{D}: {len(hit)} candidates predicted in the window, {checked} FE-checked, "
-        f"{len(chosen)} confirmed double-auxetic"
-    )
-rec["features"] = {
-    f"{D}x{D}": {
-        "confirmed": int(len(f["designs"])),
-        "checked": int(f["checked"]),
-        "predicted_hits": int(f["predicted_hits"]),
-    }
-    for D, f in features.items()
-}
+    print(f"{D}x{D}:", summary[f"{D}x{D}"])
+rec["features"] = summary
 
 # %% [markdown]
 # Zones by modulus (Fig. 7c), the probability maps per zone (Fig. 7b,d) and the dominant

@@ -274,3 +274,19 @@ def test_symmetric_prediction_is_exactly_invariant(cells, tmp_path):
     a = predict_sizes(sm, ss, d, 4, 2)
     b = predict_sizes(sm, ss, d[:, idx[1]], 2, 4)
     np.testing.assert_allclose(b[:, [1, 0, 3, 2]], a, atol=1e-6)
+
+
+def test_window_designs_are_fe_confirmed(models):
+    from trussdesign.randomnet.design import window_designs
+
+    req = np.array([[0.05, 0.05, 0.3, 0.3]])
+    lower, upper = [0.0, 0.0, -1.0, -1.0], [0.25, 0.25, 2.0, 2.0]  # wide: most designs qualify
+    w = window_designs(models, req, 2, 2, lower, upper, n=200, want=5, max_checks=40, chunk=10)
+    assert 0 < len(w["designs"]) <= 5 and w["checked"] <= 40
+    np.testing.assert_allclose(w["fe"], fe_check(w["designs"], 2, 2))
+    assert np.all((w["fe"] >= lower) & (w["fe"] <= upper))
+    none = window_designs(
+        models, req, 2, 2, [0, 0, 5, 5], [1, 1, 6, 6], n=50, max_checks=20, chunk=10
+    )
+    assert len(none["designs"]) == 0 and none["predicted_inside"] == 0
+    assert none["checked"] == min(20, none["candidates"])

@@ -41,6 +41,7 @@ __all__ = [
     "sweep",
     "fe_check",
     "pipeline_models",
+    "window_designs",
     "heatmap_sizes",
 ]
 
@@ -253,3 +254,61 @@ def heatmap_sizes(max_size: int = 20) -> dict:
     ``"slender"`` D2 = 2 with D1 in {2, 4, ..., max}."""
     r = range(2, max_size + 1, 2)
     return {"square": [(d, d) for d in r], "slender": [(d, 2) for d in r]}
+
+
+def window_designs(
+    models: dict,
+    requests,
+    D1: int,
+    D2: int,
+    lower,
+    upper,
+    n: int = 100_000,
+    want: int = 250,
+    max_checks: int = 2000,
+    seed: int = 0,
+    chunk: int = 100,
+) -> dict:
+    """Deep-DRAM designs whose ``D1 x D2`` tilings lie in a property window *by FE*.
+
+    The CVAE generates ``n`` candidates for each of ``requests`` (R, 4); the distinct valid
+    ones are ranked by the size-agnostic model's distance to the window (zero inside it, then
+    the squared distance to the window centre), and FE-checked in that order, ``chunk`` at a
+    time, until ``want`` are confirmed inside ``[lower, upper]`` or ``max_checks`` were run.
+
+    Returns
+    -------
+    dict
+        ``designs`` (M, 42) confirmed designs, ``fe`` (M, 4) their FE properties,
+        ``checked_designs`` (C, 42) and ``checked_fe`` (C, 4) for every FE-checked candidate,
+        and the counts ``candidates`` (distinct valid), ``predicted_inside``, ``checked``.
+    """
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    codes, _, _ = candidates(models["cvae"], models["scaler"], requests, n, seed)
+    empty = {"designs": np.zeros((0, N_EDGES), np.uint8), "fe": np.zeros((0, 4))}
+    out = {**empty, "checked_designs": empty["designs"], "checked_fe": empty["fe"]}
+    out.update(candidates=int(len(codes)), predicted_inside=0, checked=0)
+    if len(codes) == 0:
+        return out
+    pool = unpack(codes)
+    pred = predict_sizes(models["size_model"], models["size_scalers"], pool, D1, D2)
+    outside = (np.clip(lower - pred, 0, None) ** 2 + np.clip(pred - upper, 0, None) ** 2).sum(1)
+    centre = ((pred - (lower + upper) / 2) ** 2).sum(1)
+    order = np.lexsort((centre, outside))
+    out["predicted_inside"] = int((outside == 0).sum())
+    keep_d, keep_fe, all_d, all_fe = [], [], [], []
+    for start in range(0, min(len(order), max_checks), chunk):
+        sel = order[start : min(start + chunk, max_checks)]
+        fe = fe_check(pool[sel], D1, D2)
+        out["checked"] += len(sel)
+        ok = np.all((fe >= lower) & (fe <= upper), axis=1)
+        all_d.append(pool[sel])
+        all_fe.append(fe)
+        keep_d.append(pool[sel][ok])
+        keep_fe.append(fe[ok])
+        if sum(len(k) for k in keep_d) >= want:
+            break
+    out["designs"] = np.concatenate(keep_d)[:want]
+    out["fe"] = np.concatenate(keep_fe)[:want]
+    out["checked_designs"], out["checked_fe"] = np.concatenate(all_d), np.concatenate(all_fe)
+    return out
