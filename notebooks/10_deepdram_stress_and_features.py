@@ -241,7 +241,7 @@ rec["features"] = summary
 nodes = node_positions()
 fig_h, ax_h = plt.subplots(figsize=(3.6, 3.0))
 fig, axes = plt.subplots(2 * len(features), 3, figsize=(7.2, 4.8 * len(features)), squeeze=False)
-rec["dominant"] = {}
+dominants = {}
 for i, (D, f) in enumerate(features.items()):
     if len(f["designs"]) < 3:
         continue
@@ -282,14 +282,15 @@ for i, (D, f) in enumerate(features.items()):
             charts.plot_network(nodes, EDGES[dom.astype(bool)], ax=axes[2 * i + 1, z])
             axes[2 * i + 1, z].set_title("dominant: not a connected network", fontsize=7)
         dominant.append(entry)
-    rec["dominant"][f"{D}x{D}"] = dominant
+    dominants[f"{D}x{D}"] = dominant
 ax_h.axvline(E_max, color="0.5", lw=0.8)
 ax_h.set_xlabel(r"$(E_{11} + E_{22}) / (2 E_b)$ (FE)")
 ax_h.set_ylabel("designs")
 ax_h.legend(frameon=False)
 savefig(fig_h, "pahlavani2023_fig7c_moduli", figures_dir, scale)
 savefig(fig, "pahlavani2023_fig7_probability_maps", figures_dir, scale)
-for D, dom in rec["dominant"].items():
+rec["dominant"] = dominants
+for D, dom in dominants.items():
     for z, e in enumerate(dom):
         print(
             D,
