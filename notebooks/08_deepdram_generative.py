@@ -23,7 +23,10 @@
 # **Choices** (docstrings of `trussdesign.randomnet.deepdram` and `trussdesign.models.deepdram`):
 # linear output layers where the paper lists ReLU; the forward model trains on all unit cells
 # of the preset (our balanced undersample is about 10x smaller than the paper's 81,569) with
-# learning rate 1e-3 for its shorter training; the CVAE trains on the balanced cells.
+# learning rate 1e-3 for its shorter training, on the 8 mirror/rotation images of every cell
+# (the FE properties are exactly invariant under them); the CVAE also trains on all cells
+# and is evaluated on held-out *balanced* cells, whose flattened distribution matches the
+# paper's test set.
 
 # %% tags=["parameters"]
 scale = "default"
@@ -95,7 +98,7 @@ print("forward model R^2:", np.round(t["r2"], 4), "overall", round(t["r2_overall
 # the fraction of generated designs that are valid networks.
 
 # %%
-ctest = M["cvae_info"]["split"]["test"][: P.cvae_eval_targets]
+ctest = M["cvae_info"]["eval_index"][: P.cvae_eval_targets]
 targets = props(bal)[ctest]
 designs, valid = generate(cvae, scaler, targets, 100, seed=seed)
 best, pred_best, mse = best_of(fwd, scaler, targets, designs, valid)

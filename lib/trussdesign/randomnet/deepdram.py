@@ -285,8 +285,12 @@ def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
     undersample is ~10x smaller than the paper's 81,569 and too small for the Poisson's ratios),
     with learning rate 1e-3 (the paper's 1e-4 needs its 200 epochs), on the D4 symmetry images
     of the cells (:class:`SymmetryAugmentedLoss`; measured at ``default``: test R^2 of the
-    Poisson's ratios 0.74-0.75 without, 0.83 with augmentation and symmetric prediction); the
-    CVAE trains on the balanced undersample, as in the paper.
+    Poisson's ratios 0.74-0.75 without, 0.83 with augmentation and symmetric prediction). The
+    CVAE also trains on all cells (the paper: on its 81,569 balanced cells; ours are 10,000,
+    and on them the CVAE reached best-of-100 R^2 0.57 against 0.72 when trained on all cells
+    for a third of the epochs, measured on the same held-out balanced targets). It is evaluated
+    on the balanced cells in its test split (``cvae_info["eval_index"]``), so the targets keep
+    the flattened distribution of the paper's test set.
     """
     from ..cache import content_key
     from ..paths import data_dir
@@ -298,7 +302,7 @@ def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
     key = content_key(
         "deepdram",
         {"seed": seed, "e": P.deepdram_epochs, "c": P.cvae_epochs, "folder": ds["folder"].name},
-        "deepdram-2",
+        "deepdram-3",
     )
     root = data_dir(scale) / "deepdram" / key
     fwd, scaler, finfo = train_forward(
@@ -311,8 +315,11 @@ def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
         augment=True,
     )
     cvae, cinfo = train_cvae(
-        ds["balanced"], fwd, scaler, root / "cvae", P.cvae_epochs, seed=seed, progress=progress
+        ds["all"], fwd, scaler, root / "cvae", P.cvae_epochs, seed=seed, progress=progress
     )
+    # evaluation targets: balanced cells (the paper's flattened property distribution) whose
+    # records are in the CVAE's test split; indices into ds["balanced"]
+    cinfo["eval_index"] = np.flatnonzero(np.isin(ds["balanced_index"], cinfo["split"]["test"]))
     return {
         "forward": fwd,
         "scaler": scaler,
