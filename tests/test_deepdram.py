@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from trussdesign.models.deepdram import CVAE, forward_model, size_agnostic_model
-from trussdesign.randomnet import PROPERTY_NAMES, Z_GROUPS, random_designs, unit_cell_properties
+from trussdesign.randomnet import PROPERTY_NAMES
 from trussdesign.randomnet.deepdram import (
     best_of,
     f1_score,
@@ -16,13 +16,6 @@ from trussdesign.randomnet.deepdram import (
     train_forward,
     train_size_agnostic,
 )
-
-
-@pytest.fixture(scope="module")
-def cells():
-    rng = np.random.default_rng(0)
-    d = np.concatenate([random_designs(rng, e, 60) for e in Z_GROUPS.values()])
-    return {"design": d, **unit_cell_properties(d)}
 
 
 def test_architectures_match_the_paper():

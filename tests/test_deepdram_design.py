@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from trussdesign.export import network_mesh, network_stl
-from trussdesign.randomnet import PROPERTY_NAMES, Z_GROUPS, random_designs, unit_cell_properties
+from trussdesign.randomnet import PROPERTY_NAMES, unit_cell_properties
 from trussdesign.randomnet.datasets import _Triples, build_tiling_samples, sample_tilings
 from trussdesign.randomnet.deepdram import (
     predict_sizes,
@@ -27,13 +27,6 @@ from trussdesign.randomnet.design import (
 )
 from trussdesign.randomnet.network import from_design, tile
 from trussdesign.randomnet.specimen import specimen_properties
-
-
-@pytest.fixture(scope="module")
-def cells():
-    rng = np.random.default_rng(3)
-    d = np.concatenate([random_designs(rng, e, 40) for e in Z_GROUPS.values()])
-    return {"design": d, **unit_cell_properties(d)}
 
 
 @pytest.fixture(scope="module")

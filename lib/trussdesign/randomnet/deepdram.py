@@ -400,12 +400,11 @@ def train_size_agnostic(
     res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
     model.eval()
     model.symmetric = bool(augment)
-    pred = predict_sizes(model, (xs, ys), tilings["design"][sp["test"]], *_sizes(tilings, sp))
+    te = sp["test"]
+    pred = predict_sizes(
+        model, (xs, ys), tilings["design"][te], tilings["D1"][te], tilings["D2"][te]
+    )
     return model, (xs, ys), {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
-
-
-def _sizes(tilings, sp):
-    return tilings["D1"][sp["test"]], tilings["D2"][sp["test"]]
 
 
 @torch.no_grad()
