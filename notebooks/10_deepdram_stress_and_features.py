@@ -106,7 +106,15 @@ def extremes(g):
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
 rec["stress"] = []
 for ax, g in zip(axes, study, strict=True):
-    sc = ax.scatter(g["peaks"][:, 0], g["peaks"][:, 1], c=g["mse"], s=8, cmap="viridis")
+    sc = ax.scatter(
+        g["peaks"][:, 0],
+        g["peaks"][:, 1],
+        c=g["mse"],
+        s=8,
+        cmap="viridis",
+        vmin=0,
+        vmax=max(MSE_THRESHOLD, max(float(h["mse"].max()) for h in study)),
+    )
     a, b = extremes(g)
     for k, lab in ((a, "1"), (b, "2")):
         ax.annotate(lab, g["peaks"][k], fontsize=9, color="C3", weight="bold")
