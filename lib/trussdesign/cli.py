@@ -282,6 +282,7 @@ def _cmd_deepdram(args) -> int:
     from .export import network_stl
     from .randomnet.design import design_tiling, fe_check, pipeline_models, tiling_mse
     from .randomnet.network import tile
+    from .randomnet.specimen import PROPERTY_NAMES
 
     D1, D2 = args.size
     if D1 < 1 or D2 < 1:
@@ -296,7 +297,7 @@ def _cmd_deepdram(args) -> int:
     k = min(args.fe, len(r["mse"]))
     fe = fe_check(r["designs"][:k], D1, D2)
     out = {
-        "target": dict(zip(PROPERTY_KEYS, args.target, strict=True)),
+        "target": dict(zip(PROPERTY_NAMES, args.target, strict=True)),
         "size": [D1, D2],
         "generated": r["generated"],
         "valid": r["valid"],
@@ -305,9 +306,9 @@ def _cmd_deepdram(args) -> int:
         "best": [
             {
                 "design": r["designs"][i].astype(int).tolist(),
-                "predicted": dict(zip(PROPERTY_KEYS, r["predicted"][i].tolist(), strict=True)),
+                "predicted": dict(zip(PROPERTY_NAMES, r["predicted"][i].tolist(), strict=True)),
                 "mse_predicted": float(r["mse"][i]),
-                "fe": dict(zip(PROPERTY_KEYS, fe[i].tolist(), strict=True)),
+                "fe": dict(zip(PROPERTY_NAMES, fe[i].tolist(), strict=True)),
                 "mse_fe": float(tiling_mse(fe[i], args.target)),
             }
             for i in range(k)
@@ -319,9 +320,6 @@ def _cmd_deepdram(args) -> int:
         out["stl"] = {"path": args.stl, "design_rank": best}
     print(json.dumps(out, indent=1))
     return 0
-
-
-PROPERTY_KEYS = ("E11_rel", "E22_rel", "nu12", "nu21")
 
 
 def main(argv=None) -> int:

@@ -88,9 +88,10 @@ def vae_loss(model, batch, epoch, epochs=1, cycles=4, lambda_recon=1.0, lambda_p
     summed over the 27 features, times ``lambda_x``; or, with ``sigma_x_min`` set, the negative
     log-likelihood of a *calibrated* Gaussian decoder (Rybkin et al. 2021): per feature the
     variance is the batch's mean squared error, floored at ``sigma_x_min**2``, i.e.
-    ``0.5 * err**2 / sigma**2 + log(sigma)``. A fixed unit-scale squared error makes encoding
-    node offsets (std ~0.2 of the half cell) cost more KL than it saves, so the geometry is
-    never learned; the calibrated decoder weighs it by how well it is already reconstructed.
+    ``0.5 * err**2 / sigma**2 + log(sigma)``. With a fixed unit-scale squared error, encoding
+    the node offsets (std ~0.2 of the half cell) costs about as much KL as it saves; the
+    calibrated decoder weighs them by how well they are already reconstructed. An option for
+    experiments: at ``default`` scale it did not by itself make the geometry learned.
     """
     out = model(batch["a"], batch["x"])
     rec_a = F.binary_cross_entropy_with_logits(out["logits"], batch["a"], reduction="none")
@@ -126,8 +127,8 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
               lr: float = 5e-4, sigma_x_min: float | None = None):  # fmt: skip
     """Train (or load the finished, or resume the interrupted) VAE on a loaded dataset.
 
-    ``batch_size`` and ``lr`` default to the paper's 512 and 5e-4; see
-    :func:`preset_vae` for the smaller batch the ``default`` preset uses.
+    ``batch_size`` and ``lr`` default to the paper's 512 and 5e-4 (also what
+    :func:`preset_vae` uses); other values are for experiments and enter the cache key.
 
     Returns ``(model, scaler, info)``; ``info`` has the split, metrics and training history.
     """
