@@ -17,13 +17,21 @@
 # means and log-sigmas overlap in `shared` latent dimensions (main-text eq. 3), giving a latent
 # of `topo + shared + geom` dimensions (8 + 32 + 8 = 48). Two decoders rebuild the adjacency
 # (sigmoid, thresholded at 0.5) and the node features; a predictor maps the latent mean to the
-# nine stiffness components. Loss: eq. 4 with a cyclical KL weight (Supp. Fig. 3); Adam,
-# learning rate 5e-4, batch 512.
+# nine stiffness components. Loss: eq. 4 with a cyclical KL weight (Supp. Fig. 3) after a
+# warm-up at zero KL weight for the first quarter of the epochs (our reading of "a linear
+# function after 50 epochs" of 200); Adam, learning rate 5e-4, batch 512 at `scale="paper"`
+# (smaller scales: batch 128 at 1e-3, four times the optimizer steps for their 50x fewer
+# samples).
 #
 # **Choices** (`trussdesign.generative`): adjacency reconstruction as binary cross-entropy (the
 # Bernoulli likelihood of 0/1 data) instead of the squared error the paper writes; stiffness
 # standardized per component (they span orders of magnitude and can be negative, so no log);
-# hidden widths scaled by the preset's `vae_width` (1.0 = Supplementary Table 1).
+# hidden widths scaled by the preset's `vae_width` (1.0 = Supplementary Table 1). Node features
+# of nodes without struts are undefined, so the encoder sees them zeroed and the loss ignores
+# them. The node-feature squared error is weighted by `LAMBDA_X` = 300, a Gaussian decoder of
+# the offsets with standard deviation 0.041: at the unit weight eq. 4 writes (a decoder standard
+# deviation of 0.71, wider than the offsets' own spread of 0.15) the KL-optimal model ignores
+# the geometry altogether.
 
 # %% tags=["parameters"]
 scale = "default"
@@ -38,7 +46,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.elasticity import ORTHOTROPIC_COMPONENTS
-from trussdesign.generative import evaluate_vae, preset_vae, train_vae
+from trussdesign.generative import evaluate_vae, preset_vae
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, render, savefig
 from trussdesign.truss import Truss
@@ -53,7 +61,8 @@ rec, P = setup(scale, results_path)
 # %%
 t0 = time.perf_counter()
 data, model, scaler, info = preset_vae(scale, seed)
-print(f"{len(data['stiffness'])} trusses; preset: {P.vae_epochs} epochs, width x{P.vae_width}")
+print(f"{len(data['stiffness'])} trusses; preset: {P.vae_epochs} epochs, width x{P.vae_width}, "
+      f"batch {P.vae_batch_size}, learning rate {P.vae_lr}")  # fmt: skip
 rec["train_seconds"] = info["metrics"]["wall_seconds"]
 rec["samples_per_s"] = info["metrics"]["samples_per_s"]
 hist = info["history"]
@@ -132,7 +141,7 @@ savefig(fig, "zheng2023_supfig6b_reconstructed_trusses", figures_dir, scale)
 # %%
 table = {"8/32/8": metrics}
 for split in ((20, 8, 20), (4, 40, 4)):
-    m, sc, inf = train_vae(data, split, P.vae_epochs, P.vae_width, seed, scale, progress=False)
+    _, m, sc, inf = preset_vae(scale, seed, latent=split)
     e = evaluate_vae(m, sc, data, test, n_prior=P.vae_prior_samples // 5, seed=seed)
     table["/".join(map(str, split))] = {k: v for k, v in e.items() if not isinstance(v, np.ndarray)}
 print(f"{'split':8s} {'acc(A)':>7s} {'R2 off':>7s} " + " ".join(f"{c[1:]:>6s}" for c in

@@ -16,7 +16,14 @@ from trussdesign.generative import (
     repair,
     train_vae,
 )
-from trussdesign.models import PropertyScaler, TrussVAE, VAEConfig, kl_divergence
+from trussdesign.models import (
+    PropertyScaler,
+    TrussVAE,
+    VAEConfig,
+    feature_mask,
+    kl_divergence,
+    node_presence,
+)
 from trussdesign.train import cyclical_beta
 from trussdesign.truss import Truss, elementary
 from trussdesign.truss.dataset import build_dataset, load_dataset
@@ -29,7 +36,7 @@ def test_overlapping_embedding_follows_eq3():
     mu, logvar = m.encode(a, x)
     assert mu.shape == (5, 9) and logvar.shape == (5, 9)
     mu_a, _ = m.enc_a(a).chunk(2, -1)
-    mu_x, _ = m.enc_x(x).chunk(2, -1)
+    mu_x, _ = m.enc_x(x * feature_mask(a)).chunk(2, -1)
     torch.testing.assert_close(mu[:, :3], mu_a[:, :3])
     torch.testing.assert_close(mu[:, 3:7], 0.5 * (mu_a[:, 3:] + mu_x[:, :4]))
     torch.testing.assert_close(mu[:, 7:], mu_x[:, 4:])
@@ -42,6 +49,31 @@ def test_overlapping_embedding_follows_eq3():
     z3 = mu.clone()
     z3[:, :3] += 1.0
     torch.testing.assert_close(m.decode(z3)[1], feats)
+
+
+def test_features_of_absent_nodes_are_ignored():
+    """Node presence is read off the adjacency; offsets of nodes without struts change neither
+    the latent nor the loss."""
+    from trussdesign.generative import vae_loss
+    from trussdesign.truss.octant import FEATURE_INDEX
+
+    t = elementary("octet")
+    assert 0 < t.used.sum() < 27
+    a = torch.as_tensor(t.adjacency_vector[None], dtype=torch.float32)
+    np.testing.assert_array_equal(node_presence(a)[0].numpy(), t.used)
+    np.testing.assert_array_equal(feature_mask(a)[0].numpy(), t.used[FEATURE_INDEX[:, 0]])
+    soft = a * 0.3
+    np.testing.assert_allclose(node_presence(soft)[0].numpy(), 0.3 * t.used, rtol=1e-6)
+    torch.manual_seed(0)
+    m = TrussVAE(VAEConfig(width=0.05))
+    x = torch.rand(1, 27) - 0.5
+    x2 = x.clone()
+    x2[0, ~torch.as_tensor(t.used[FEATURE_INDEX[:, 0]])] = 0.4
+    torch.testing.assert_close(m.encode(a, x)[0], m.encode(a, x2)[0])
+    m.eval()
+    s = torch.zeros(1, 9)
+    loss = [vae_loss(m, {"a": a, "x": xx, "s": s}, 0)[1]["recon_x"] for xx in (x, x2)]
+    assert loss[0] == pytest.approx(loss[1])
 
 
 def test_paper_architecture_sizes():
@@ -67,6 +99,8 @@ def test_cyclical_schedule():
     b = [cyclical_beta(e, 40, cycles=4, ratio=0.5) for e in range(40)]
     assert b[0] == 0 and b[5] == pytest.approx(1.0) and b[9] == 1 and b[10] == 0
     assert all(0 <= v <= 1 for v in b)
+    w = [cyclical_beta(e, 40, cycles=3, ratio=0.5, warmup=0.25) for e in range(40)]
+    assert w[:10] == [0.0] * 10 and w[10 + 5] == pytest.approx(1.0) and w[20] == 0.0
 
 
 def test_scaler_round_trip_and_r2():
@@ -87,6 +121,11 @@ def test_repair_and_neighbourhood():
     r = repair(t)
     assert r is not None and not r.problems() and not r.used[13] and r.n_struts == 24
     assert repair(Truss.from_edges([(0, 1)])) is None
+    # a strut longer than sqrt(3)/2 between two used nodes is dropped, the rest kept
+    t = Truss.from_edges(ELEMENTARY_LATTICES["sc_2x2x2"] + [(0, 3)])
+    assert [type(p).__name__ for p in t.problems()] == ["StrutTooLongError"]
+    r = repair(t)
+    assert r is not None and not r.problems() and r.n_struts == 24 and not r.adjacency[0, 3]
     z = neighbourhood(np.zeros(4), 0.05, 1000, np.random.default_rng(0))
     assert z.shape == (1000, 4) and z.std() == pytest.approx(0.05, rel=0.1)
 
@@ -157,12 +196,14 @@ def test_calibrated_feature_likelihood_closed_form():
     _, plain = vae_loss(model, batch, 0)
     _, cal = vae_loss(model, batch, 0, sigma_x_min=0.01)
     feats = model(a, x)["features"].detach()
-    err2 = (feats - x) ** 2
-    var = err2.mean(0).clamp_min(1e-4)
-    expected = (0.5 * err2 / var + 0.5 * torch.log(var)).sum(-1).mean()
+    m = feature_mask(a)  # only features of nodes with struts count
+    assert 0 < m.mean() < 1
+    err2 = (feats - x) ** 2 * m
+    var = (err2.sum(0) / m.sum(0).clamp_min(1)).clamp_min(1e-4)
+    expected = ((0.5 * err2 / var + 0.5 * torch.log(var)) * m).sum(-1).mean()
     assert cal["recon_x"] == pytest.approx(float(expected), rel=1e-5)
     assert plain["recon_x"] == pytest.approx(float(err2.sum(-1).mean()), rel=1e-5)
     # a floor above every per-feature error turns it into a scaled squared error plus a constant
     _, floor = vae_loss(model, batch, 0, sigma_x_min=10.0)
-    const = 27 * 0.5 * np.log(100.0)
+    const = float(m.sum(-1).mean()) * 0.5 * np.log(100.0)
     assert floor["recon_x"] == pytest.approx(plain["recon_x"] / 200 + const, rel=1e-5)

@@ -214,7 +214,7 @@ def _cmd_dataset(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from .generative import evaluate_vae, train_vae
+    from .generative import LAMBDA_X, evaluate_vae, train_vae
     from .presets import preset
     from .truss.dataset import truss_dataset
 
@@ -229,7 +229,10 @@ def _cmd_train(args) -> int:
         args.scale,
         device=args.device,
         lambda_recon=args.lambda_recon,
+        lambda_x=LAMBDA_X if args.lambda_x is None else args.lambda_x,
         patience=args.patience,
+        batch_size=P.vae_batch_size,
+        lr=P.vae_lr,
     )
     ev = evaluate_vae(model, scaler, data, info["split"]["test"], n_prior=P.vae_prior_samples)
     out = {
@@ -361,6 +364,12 @@ def main(argv=None) -> int:
     v.add_argument("--epochs", type=int, default=None, help="default: the preset's")
     v.add_argument("--width", type=float, default=None, help="default: the preset's")
     v.add_argument("--lambda-recon", type=float, default=1.0)
+    v.add_argument(
+        "--lambda-x",
+        type=float,
+        default=None,
+        help="weight of the node-offset squared error (default: generative.LAMBDA_X)",
+    )
     v.add_argument("--patience", type=int, default=None, help="early stopping (epochs)")
     v.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
     tr.set_defaults(func=_cmd_train)

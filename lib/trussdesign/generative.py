@@ -5,8 +5,9 @@
 * :func:`vae_loss` - main-text eq. 4 with optional ``lambda_recon`` (Supplementary eq. 10) and the
   cyclical KL weight: adjacency reconstruction as the Bernoulli log-likelihood (binary cross
   entropy on the logits, summed over the 378 entries: the likelihood of 0/1 data, where the
-  paper writes a squared error of the sigmoid output), node features as squared error, the
-  property loss on standardized stiffness, KL of eq. 5.
+  paper writes a squared error of the sigmoid output), node features as squared error over
+  the nodes that carry a strut, weighted by ``lambda_x`` (:data:`LAMBDA_X`), the property loss
+  on standardized stiffness, KL of eq. 5.
 * :func:`train_vae` - a cached, resumable training run (:mod:`trussdesign.train`).
 * :func:`evaluate_vae` - topology accuracy (all pairs and pairs that are a strut in truth or
   reconstruction), node-position R^2 (the paper's metric; dominated by the fixed nominal
@@ -24,12 +25,22 @@ import torch
 import torch.nn.functional as F
 
 from .cache import atomic_path, content_key
-from .models.vae import PropertyScaler, TrussVAE, VAEConfig, kl_divergence
+from .models.vae import PropertyScaler, TrussVAE, VAEConfig, feature_mask, kl_divergence
 from .train import TrainConfig, cyclical_beta, fit, load_weights
-from .truss.octant import FEATURE_INDEX, FREE, NODES, TRIU, Truss, features_to_offsets
+from .truss.octant import (
+    FEATURE_INDEX,
+    FREE,
+    MAX_STRUT_LENGTH,
+    NODES,
+    TRIU,
+    Truss,
+    features_to_offsets,
+)
 
 __all__ = [
     "VAE_VERSION",
+    "LAMBDA_X",
+    "KL_WARMUP",
     "dataset_split",
     "tensors",
     "vae_loss",
@@ -45,7 +56,22 @@ __all__ = [
     "preset_vae",
 ]
 
-VAE_VERSION = "truss-vae-1"
+VAE_VERSION = "truss-vae-2"
+
+#: Weight of the node-feature squared error, i.e. a Gaussian decoder of the node offsets with
+#: standard deviation ``sigma_x = 1 / sqrt(2 * LAMBDA_X) = 0.041`` (natural coordinates; the
+#: offsets range over [-0.5, 0.5]). The paper's eq. 4 writes unit weight, which is a decoder
+#: standard deviation of 0.71, far wider than the offsets themselves (std 0.15 on used nodes):
+#: under that likelihood the KL-optimal model ignores the geometry (free-offset R^2 0.00 at
+#: ``default``). With sigma_x = 0.041 the geometry is encoded (R^2 about 0.5 at ``default``)
+#: at no cost in link accuracy or validity; the paper's node-position R^2 of 0.999 needs it.
+LAMBDA_X = 300.0
+
+#: Fraction of the epochs trained at KL weight 0 before the cyclical schedule starts. The paper
+#: (Supplementary Note 3.1) raises beta "using a linear function after 50 epochs" of 200: we
+#: read that as a quarter of the run as a plain autoencoder, then the cycles. Measured at
+#: ``default``: strut-pair accuracy 69.9 -> 71.1%, raw validity 23 -> 29%.
+KL_WARMUP = 0.25
 
 
 def dataset_split(folder, n: int, seed: int = 0, test: int | None = None) -> dict:
@@ -81,11 +107,12 @@ def tensors(data: dict, index, scaler: PropertyScaler) -> dict:
 
 
 def vae_loss(model, batch, epoch, epochs=1, cycles=4, lambda_recon=1.0, lambda_prop=1.0,
-             beta_max=1.0, lambda_x=1.0, sigma_x_min=None):  # fmt: skip
+             beta_max=1.0, lambda_x=LAMBDA_X, sigma_x_min=None, kl_warmup=0.0):  # fmt: skip
     """Eq. 4 of the paper (Supplementary eq. 10 with ``lambda_recon``) for one batch.
 
     Adjacency: binary cross entropy summed over the 378 entries. Node features: squared error
-    summed over the 27 features, times ``lambda_x``; or, with ``sigma_x_min`` set, the negative
+    summed over the features of the nodes that carry a strut (the others are undefined; see
+    :mod:`trussdesign.models.vae`), times ``lambda_x``; or, with ``sigma_x_min`` set, the negative
     log-likelihood of a *calibrated* Gaussian decoder (Rybkin et al. 2021): per feature the
     variance is the batch's mean squared error, floored at ``sigma_x_min**2``, i.e.
     ``0.5 * err**2 / sigma**2 + log(sigma)``. With a fixed unit-scale squared error, encoding
@@ -96,15 +123,17 @@ def vae_loss(model, batch, epoch, epochs=1, cycles=4, lambda_recon=1.0, lambda_p
     out = model(batch["a"], batch["x"])
     rec_a = F.binary_cross_entropy_with_logits(out["logits"], batch["a"], reduction="none")
     rec_a = rec_a.sum(-1).mean()
-    err2 = (out["features"] - batch["x"]) ** 2
+    mask = feature_mask(batch["a"])
+    err2 = (out["features"] - batch["x"]) ** 2 * mask
     if sigma_x_min is None:
         rec_x = err2.sum(-1).mean()
     else:
-        var = err2.detach().mean(0).clamp_min(sigma_x_min**2)
-        rec_x = (0.5 * err2 / var + 0.5 * torch.log(var)).sum(-1).mean()
+        var = (err2.detach().sum(0) / mask.sum(0).clamp_min(1.0)).clamp_min(sigma_x_min**2)
+        rec_x = ((0.5 * err2 / var + 0.5 * torch.log(var)) * mask).sum(-1).mean()
     prop = ((out["properties"] - batch["s"]) ** 2).sum(-1).mean()
     kl = kl_divergence(out["mu"], out["logvar"]).mean()
-    beta = beta_max * cyclical_beta(epoch, epochs, cycles) if model.training else beta_max
+    beta = beta_max * cyclical_beta(epoch, epochs, cycles, warmup=kl_warmup)
+    beta = beta if model.training else beta_max
     loss = lambda_recon * (rec_a + lambda_x * rec_x) + lambda_prop * prop + beta * kl
     parts = {
         k: float(v.detach())
@@ -122,9 +151,10 @@ def _run_dir(dataset_folder, latent, preset_name, seed, epochs, width, weights):
 
 def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.0,
               seed: int = 0, preset_name: str = "custom", progress: bool = True,
-              device=None, lambda_recon: float = 1.0, lambda_x: float = 1.0,
+              device=None, lambda_recon: float = 1.0, lambda_x: float = LAMBDA_X,
               beta_max: float = 1.0, patience: int | None = None, batch_size: int = 512,
-              lr: float = 5e-4, sigma_x_min: float | None = None):  # fmt: skip
+              lr: float = 5e-4, sigma_x_min: float | None = None,
+              lambda_prop: float = 1.0, kl_warmup: float = KL_WARMUP):  # fmt: skip
     """Train (or load the finished, or resume the interrupted) VAE on a loaded dataset.
 
     ``batch_size`` and ``lr`` default to the paper's 512 and 5e-4 (also what
@@ -149,6 +179,10 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
         weights.update(batch_size=batch_size, lr=lr)
     if sigma_x_min is not None:
         weights.update(sigma_x_min=sigma_x_min)
+    if lambda_prop != 1.0:
+        weights.update(lambda_prop=lambda_prop)
+    if kl_warmup:
+        weights.update(kl_warmup=kl_warmup)
     run = _run_dir(folder, latent, preset_name, seed, epochs, width, weights)
     describe = {"config": cfg.to_dict(), "scaler": scaler.to_dict(), "preset": preset_name,
                 "seed": seed, "version": VAE_VERSION, "dataset": str(folder), **weights,
@@ -172,8 +206,10 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
             epochs=epochs,
             lambda_recon=lambda_recon,
             lambda_x=lambda_x,
+            lambda_prop=lambda_prop,
             beta_max=beta_max,
             sigma_x_min=sigma_x_min,
+            kl_warmup=kl_warmup,
         )
 
     res = fit(model, loss, train_t, val_t, tc, run, describe)
@@ -209,12 +245,16 @@ def decode_trusses(model, z, threshold: float = 0.5) -> list[Truss]:
 
 
 def repair(t: Truss) -> Truss | None:
-    """Light post-processing: keep the largest connected component and drop dangling struts
-    (nodes with fewer than two struts in the mirrored lattice), repeatedly; None if nothing
-    is left."""
+    """Light post-processing: drop struts longer than ``sqrt(3)/2`` (the design space's length
+    limit, broken when decoded offsets stretch a decoded strut), then keep the largest connected
+    component and drop dangling struts (nodes with fewer than two struts in the mirrored
+    lattice), repeatedly; None if nothing is left."""
     from scipy.sparse.csgraph import connected_components
 
     A = t.adjacency.astype(np.int8).copy()
+    e = t.edges
+    long = np.linalg.norm(t.positions[e[:, 1]] - t.positions[e[:, 0]], axis=1) > MAX_STRUT_LENGTH
+    A[e[long, 0], e[long, 1]] = A[e[long, 1], e[long, 0]] = 0
     for _ in range(30):
         cur = Truss(A, t.offsets)
         used = np.flatnonzero(cur.used)
@@ -308,18 +348,20 @@ def prior_samples(model, count: int, seed: int = 0) -> dict:
     }
 
 
-def preset_vae(scale: str, seed: int = 0, progress: bool = False):
-    """The dataset of a scale preset and its main VAE (8/32/8 at the preset's epochs and width),
-    trained once and loaded afterwards: ``(data, model, scaler, info)``. Notebooks 03-06 and
-    ``trussdesign design`` all use this one model."""
+def preset_vae(scale: str, seed: int = 0, progress: bool = False, latent=(8, 32, 8)):
+    """The dataset of a scale preset and its VAE (the preset's epochs, width, batch size and
+    learning rate), trained once and loaded afterwards: ``(data, model, scaler, info)``.
+    Notebooks 03-06 and ``trussdesign design`` all use the main 8/32/8 model; notebook 03 also
+    trains other ``latent`` splits."""
     from .presets import preset
     from .truss.dataset import truss_dataset
 
     P = preset(scale)
     data = truss_dataset(scale, seed, progress=progress)
     model, scaler, info = train_vae(
-        data, (8, 32, 8), P.vae_epochs, P.vae_width, seed, scale, progress=progress
-    )
+        data, tuple(latent), P.vae_epochs, P.vae_width, seed, scale, progress=progress,
+        batch_size=P.vae_batch_size, lr=P.vae_lr,
+    )  # fmt: skip
     return data, model, scaler, info
 
 

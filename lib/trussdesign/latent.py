@@ -73,8 +73,8 @@ def axis_groups(config) -> dict:
 
 
 def decode_and_homogenize(model, z, relative_density: float = 0.15) -> dict:
-    """Decode latent points, repair (largest component, no dangling struts), keep the valid
-    ones that span the cell, and homogenize those by FE.
+    """Decode latent points, repair them (:func:`trussdesign.generative.repair`), keep the
+    valid ones that span the cell, and homogenize those by FE.
 
     Returns
     -------

@@ -41,6 +41,11 @@ class Preset:
     vae_epochs: int
     #: VAE hidden-width multiplier relative to Supplementary Table 1 (paper: 1.0)
     vae_width: float
+    #: VAE batch size and Adam learning rate (paper: 512 and 5e-4). Smaller scales see 50x
+    #: fewer samples; a quarter of the batch at twice the rate gives them 4x the optimizer
+    #: steps for the same compute (measured at ``default``: strut-pair accuracy 63 -> 70%)
+    vae_batch_size: int
+    vae_lr: float
     #: prior samples decoded for the validity score (paper: 1,000)
     vae_prior_samples: int
     #: inverse design: initial guesses and Adam steps (paper: 100 initial guesses)
@@ -84,6 +89,8 @@ _PRESETS = {
         property_cloud=300,
         vae_epochs=3,
         vae_width=0.25,
+        vae_batch_size=128,
+        vae_lr=1e-3,
         vae_prior_samples=100,
         design_init=8,
         design_steps=10,
@@ -110,6 +117,8 @@ _PRESETS = {
         property_cloud=3_000,
         vae_epochs=40,
         vae_width=0.5,
+        vae_batch_size=128,
+        vae_lr=1e-3,
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=200,
@@ -136,6 +145,8 @@ _PRESETS = {
         property_cloud=3_000,
         vae_epochs=200,
         vae_width=1.0,
+        vae_batch_size=512,
+        vae_lr=5e-4,
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=500,

@@ -11,6 +11,12 @@ latent ``z`` (``d = topo + shared + geom``) concatenates the topology-specific p
 the two encoders' shared parts, and the geometry-specific part. The adjacency decoder reads
 ``z[:topo + shared]``, the node decoder ``z[topo:]``. Default 8 / 32 / 8 (d = 48).
 
+Node features of nodes that carry no strut are undefined (our generator leaves its random
+offset draws there, about 40% of all features): :meth:`TrussVAE.encode` multiplies the features
+by the node presence read off the adjacency input (:func:`node_presence`; exact for 0/1
+input, soft for decoded probabilities), and the training loss ignores them, so the latent spends
+nothing on geometry that does not exist.
+
 Supplementary Table 1 lists the connectivity input as 278 values; the upper triangle of a 27 x
 27 matrix with its diagonal has 378, which is what we use (the diagonal is always 0 and costs
 nothing).
@@ -24,7 +30,40 @@ import numpy as np
 import torch
 from torch import nn
 
-__all__ = ["VAEConfig", "TrussVAE", "mlp", "PropertyScaler", "kl_divergence"]
+from ..truss.octant import FEATURE_INDEX, N_NODES, TRIU
+
+__all__ = [
+    "VAEConfig",
+    "TrussVAE",
+    "mlp",
+    "PropertyScaler",
+    "kl_divergence",
+    "node_presence",
+    "feature_mask",
+]
+
+
+def _row_index() -> np.ndarray:
+    """(27, 26): for each node, the positions in the 378-vector of its pairs with the others."""
+    pos = {(int(i), int(j)): k for k, (i, j) in enumerate(zip(*TRIU, strict=True))}
+    return np.array(
+        [[pos[min(i, j), max(i, j)] for j in range(N_NODES) if j != i] for i in range(N_NODES)]
+    )
+
+
+_ROWS = torch.as_tensor(_row_index())
+_FEATURE_NODE = torch.as_tensor(FEATURE_INDEX[:, 0])
+
+
+def node_presence(a):
+    """Node presence from an adjacency vector: (B, 378) 0/1 or probabilities -> (B, 27), the
+    largest of each node's 26 pair entries (1 where the node carries a strut, for 0/1 input)."""
+    return a[:, _ROWS.to(a.device)].amax(dim=-1)
+
+
+def feature_mask(a):
+    """(B, 378) adjacency vector -> (B, 27) presence of the node each node feature belongs to."""
+    return node_presence(a)[:, _FEATURE_NODE.to(a.device)]
 
 
 @dataclass(frozen=True)
@@ -87,10 +126,11 @@ class TrussVAE(nn.Module):
 
     # -------------------------------------------------------------- encoder / latent
     def encode(self, a, x):
-        """``mu, logvar`` of the overlapping embedding, each (B, d)."""
+        """``mu, logvar`` of the overlapping embedding, each (B, d); features of absent nodes
+        are zeroed first (:func:`feature_mask`)."""
         c = self.config
         mu_a, lv_a = self.enc_a(a).chunk(2, dim=-1)
-        mu_x, lv_x = self.enc_x(x).chunk(2, dim=-1)
+        mu_x, lv_x = self.enc_x(x * feature_mask(a)).chunk(2, dim=-1)
 
         def merge(pa, px):
             return torch.cat(
