@@ -17,7 +17,8 @@
 # The model of notebook 03 (trained here, or loaded from the cache when 03 ran first). We look
 # at the distribution of latent means and standard deviations, decode samples of the prior
 # $z \sim \mathcal N(0, I)$ and count how many are valid trusses (the *validity score*, raw and
-# after a light repair that keeps the largest connected component and drops dangling struts),
+# after a light repair that drops struts longer than the design space allows, keeps the largest
+# connected component and drops dangling struts),
 # project the latent means of the test set with PCA and t-SNE, and sample the neighbourhood
 # $z = z_0 + \beta\varepsilon$ of one truss (Supp. eq. 11). Neighbourhood samples are checked by
 # our FE, not by the predictor.

@@ -164,6 +164,21 @@ def test_train_resume_safe_load_and_evaluate(tiny):
     assert len(decode_trusses(model, torch.zeros(2, 8))) == 2
 
 
+def test_offset_weight_decides_whether_the_geometry_is_encoded(tiny):
+    """Eq. 4's unit-weight squared error (a decoder std of 0.71 against offsets of std 0.15)
+    leaves the node offsets mostly unencoded; the default LAMBDA_X encodes them."""
+    from trussdesign.generative import LAMBDA_X
+
+    r2 = {}
+    for lam in (1.0, LAMBDA_X):
+        model, scaler, info = train_vae(tiny, (2, 8, 4), epochs=40, width=0.1,
+                                        preset_name="g", progress=False, lambda_x=lam,
+                                        batch_size=32, lr=2e-3)  # fmt: skip
+        ev = evaluate_vae(model, scaler, tiny, info["split"]["train"], n_prior=1)
+        r2[lam] = float(np.mean(ev["r2_offsets"]))
+    assert r2[LAMBDA_X] > 0.6 and r2[LAMBDA_X] > r2[1.0] + 0.3
+
+
 def test_decode_thresholds_adjacency():
     m = TrussVAE(VAEConfig(topo=2, shared=2, geom=2, width=0.05))
     with torch.no_grad():

@@ -12,7 +12,7 @@ the two encoders' shared parts, and the geometry-specific part. The adjacency de
 ``z[:topo + shared]``, the node decoder ``z[topo:]``. Default 8 / 32 / 8 (d = 48).
 
 Node features of nodes that carry no strut are undefined (our generator leaves its random
-offset draws there, about 40% of all features): :meth:`TrussVAE.encode` multiplies the features
+offset draws there, about half of all features): :meth:`TrussVAE.encode` multiplies the features
 by the node presence read off the adjacency input (:func:`node_presence`; exact for 0/1
 input, soft for decoded probabilities), and the training loss ignores them, so the latent spends
 nothing on geometry that does not exist.
