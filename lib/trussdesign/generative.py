@@ -63,14 +63,16 @@ VAE_VERSION = "truss-vae-2"
 #: offsets range over [-0.5, 0.5]). The paper's eq. 4 writes unit weight, which is a decoder
 #: standard deviation of 0.71, far wider than the offsets themselves (std 0.15 on used nodes):
 #: under that likelihood the KL-optimal model ignores the geometry (free-offset R^2 0.00 at
-#: ``default``). With sigma_x = 0.041 the geometry is encoded (R^2 about 0.5 at ``default``)
-#: at no cost in link accuracy or validity; the paper's node-position R^2 of 0.999 needs it.
+#: ``default``). With sigma_x = 0.041 the geometry is encoded (R^2 0.52 on 20,000 trusses at
+#: the paper's batch and learning rate, link accuracy and raw validity unchanged; 0.80 with the
+#: ``default`` preset); the paper's node-position R^2 of 0.999 needs it.
 LAMBDA_X = 300.0
 
 #: Fraction of the epochs trained at KL weight 0 before the cyclical schedule starts. The paper
 #: (Supplementary Note 3.1) raises beta "using a linear function after 50 epochs" of 200: we
-#: read that as a quarter of the run as a plain autoencoder, then the cycles. Measured at
-#: ``default``: strut-pair accuracy 69.9 -> 71.1%, raw validity 23 -> 29%.
+#: read that as a quarter of the run as a plain autoencoder, then the cycles. Measured on
+#: 20,000 trusses (40 epochs, batch 128): strut-pair accuracy 69.9 -> 71.1%, raw validity
+#: 23 -> 29%.
 KL_WARMUP = 0.25
 
 
@@ -107,7 +109,7 @@ def tensors(data: dict, index, scaler: PropertyScaler) -> dict:
 
 
 def vae_loss(model, batch, epoch, epochs=1, cycles=4, lambda_recon=1.0, lambda_prop=1.0,
-             beta_max=1.0, lambda_x=LAMBDA_X, sigma_x_min=None, kl_warmup=0.0):  # fmt: skip
+             beta_max=1.0, lambda_x=LAMBDA_X, sigma_x_min=None, kl_warmup=KL_WARMUP):  # fmt: skip
     """Eq. 4 of the paper (Supplementary eq. 10 with ``lambda_recon``) for one batch.
 
     Adjacency: binary cross entropy summed over the 378 entries. Node features: squared error

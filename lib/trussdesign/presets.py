@@ -41,9 +41,10 @@ class Preset:
     vae_epochs: int
     #: VAE hidden-width multiplier relative to Supplementary Table 1 (paper: 1.0)
     vae_width: float
-    #: VAE batch size and Adam learning rate (paper: 512 and 5e-4). Smaller scales see 50x
-    #: fewer samples; a quarter of the batch at twice the rate gives them 4x the optimizer
-    #: steps for the same compute (measured at ``default``: strut-pair accuracy 63 -> 70%)
+    #: VAE batch size and Adam learning rate (paper: 512 and 5e-4). Smaller scales have 10x
+    #: (default) to 3,000x (ci) fewer trusses; a quarter of the batch at twice the rate gives
+    #: them 4x the optimizer steps per epoch at about 60% of the throughput (measured on
+    #: 20,000 trusses, 40 epochs: strut-pair accuracy 63 -> 70%)
     vae_batch_size: int
     vae_lr: float
     #: prior samples decoded for the validity score (paper: 1,000)
