@@ -20,8 +20,8 @@
 # nine stiffness components. Loss: eq. 4 with a cyclical KL weight (Supp. Fig. 3) after a
 # warm-up at zero KL weight for the first quarter of the epochs (our reading of "a linear
 # function after 50 epochs" of 200); Adam, learning rate 5e-4, batch 512 at `scale="paper"`
-# (smaller scales: batch 128 at 1e-3, four times the optimizer steps for their 50x fewer
-# samples).
+# (smaller scales, with 10x to 3,000x fewer trusses: batch 128 at 1e-3, four times the
+# optimizer steps per epoch).
 #
 # **Choices** (`trussdesign.generative`): adjacency reconstruction as binary cross-entropy (the
 # Bernoulli likelihood of 0/1 data) instead of the squared error the paper writes; stiffness
