@@ -141,7 +141,7 @@ savefig(fig, "zheng2023_supfig6b_reconstructed_trusses", figures_dir, scale)
 # %%
 table = {"8/32/8": metrics}
 for split in ((20, 8, 20), (4, 40, 4)):
-    _, m, sc, inf = preset_vae(scale, seed, latent=split)
+    _, m, sc, inf = preset_vae(scale, seed, latent=split, data=data)
     e = evaluate_vae(m, sc, data, test, n_prior=P.vae_prior_samples // 5, seed=seed)
     table["/".join(map(str, split))] = {k: v for k, v in e.items() if not isinstance(v, np.ndarray)}
 print(f"{'split':8s} {'acc(A)':>7s} {'R2 off':>7s} " + " ".join(f"{c[1:]:>6s}" for c in

@@ -159,8 +159,8 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
               lambda_prop: float = 1.0, kl_warmup: float = KL_WARMUP):  # fmt: skip
     """Train (or load the finished, or resume the interrupted) VAE on a loaded dataset.
 
-    ``batch_size`` and ``lr`` default to the paper's 512 and 5e-4 (also what
-    :func:`preset_vae` uses); other values are for experiments and enter the cache key.
+    ``batch_size`` and ``lr`` default to the paper's 512 and 5e-4; :func:`preset_vae` passes
+    the preset's. Every option enters the cache key and the ``model.json`` beside the weights.
 
     Returns ``(model, scaler, info)``; ``info`` has the split, metrics and training history.
     """
@@ -171,20 +171,9 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
     cfg = VAEConfig(topo=latent[0], shared=latent[1], geom=latent[2], width=width)
     torch.manual_seed(seed)
     model = TrussVAE(cfg)
-    weights = {
-        "lambda_recon": lambda_recon,
-        "lambda_x": lambda_x,
-        "beta_max": beta_max,
-        "patience": patience,
-    }
-    if (batch_size, lr) != (512, 5e-4):  # keeps the cache keys of paper-setting runs
-        weights.update(batch_size=batch_size, lr=lr)
-    if sigma_x_min is not None:
-        weights.update(sigma_x_min=sigma_x_min)
-    if lambda_prop != 1.0:
-        weights.update(lambda_prop=lambda_prop)
-    if kl_warmup:
-        weights.update(kl_warmup=kl_warmup)
+    loss_kw = dict(lambda_recon=lambda_recon, lambda_x=lambda_x, lambda_prop=lambda_prop,
+                   beta_max=beta_max, sigma_x_min=sigma_x_min, kl_warmup=kl_warmup)  # fmt: skip
+    weights = {**loss_kw, "patience": patience, "batch_size": batch_size, "lr": lr}
     run = _run_dir(folder, latent, preset_name, seed, epochs, width, weights)
     describe = {"config": cfg.to_dict(), "scaler": scaler.to_dict(), "preset": preset_name,
                 "seed": seed, "version": VAE_VERSION, "dataset": str(folder), **weights,
@@ -201,18 +190,7 @@ def train_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.
                      progress=progress, patience=patience)  # fmt: skip
 
     def loss(m, b, e):
-        return vae_loss(
-            m,
-            b,
-            e,
-            epochs=epochs,
-            lambda_recon=lambda_recon,
-            lambda_x=lambda_x,
-            lambda_prop=lambda_prop,
-            beta_max=beta_max,
-            sigma_x_min=sigma_x_min,
-            kl_warmup=kl_warmup,
-        )
+        return vae_loss(m, b, e, epochs=epochs, **loss_kw)
 
     res = fit(model, loss, train_t, val_t, tc, run, describe)
     return model.eval(), scaler, {"split": split, "run": run, **res, **describe}
@@ -350,16 +328,18 @@ def prior_samples(model, count: int, seed: int = 0) -> dict:
     }
 
 
-def preset_vae(scale: str, seed: int = 0, progress: bool = False, latent=(8, 32, 8)):
+def preset_vae(scale: str, seed: int = 0, progress: bool = False, latent=(8, 32, 8),
+               data: dict | None = None):  # fmt: skip
     """The dataset of a scale preset and its VAE (the preset's epochs, width, batch size and
     learning rate), trained once and loaded afterwards: ``(data, model, scaler, info)``.
     Notebooks 03-06 and ``trussdesign design`` all use the main 8/32/8 model; notebook 03 also
-    trains other ``latent`` splits."""
+    trains other ``latent`` splits, passing the already loaded ``data`` of the same scale and
+    seed so it is not read again."""
     from .presets import preset
     from .truss.dataset import truss_dataset
 
     P = preset(scale)
-    data = truss_dataset(scale, seed, progress=progress)
+    data = truss_dataset(scale, seed, progress=progress) if data is None else data
     model, scaler, info = train_vae(
         data, tuple(latent), P.vae_epochs, P.vae_width, seed, scale, progress=progress,
         batch_size=P.vae_batch_size, lr=P.vae_lr,
