@@ -44,7 +44,7 @@ from trussdesign.latent import (
     traverse,
 )
 from trussdesign.notebooks import setup
-from trussdesign.plot import charts, render, savefig
+from trussdesign.plot import render, savefig
 
 rec, P = setup(scale, results_path)
 data, model, scaler, info = preset_vae(scale, seed)
@@ -57,26 +57,8 @@ n = P.path_points
 
 def strip(res, title):
     """Structures (top) and FE elastic surfaces (bottom) along a path."""
-    blank = None
-    tops, bots = [], []
-    for tr, C in zip(res["trusses"], res["C"], strict=True):
-        if tr is None:
-            tops.append(blank)
-            bots.append(blank)
-            continue
-        tops.append(render.snapshot(render.plot_truss(tr)))
-        bots.append(
-            render.snapshot(render.plot_elastic_surface(C, resolution=P.surface_resolution))
-        )
-    ref = next((im for im in tops if im is not None), np.full((420, 420, 3), 255, np.uint8))
-    tops = [im if im is not None else np.full_like(ref, 255) for im in tops]
-    bots = [im if im is not None else np.full_like(ref, 255) for im in bots]
-    return charts.image_grid(
-        tops + bots,
-        [f"{title} {k}" for k in range(len(tops))] + [""] * len(bots),
-        ncols=len(tops),
-        panel_size=1.8,
-    )
+    titles = [f"{title} {k}" for k in range(len(res["C"]))]
+    return render.design_strip(res["trusses"], res["C"], titles, P.surface_resolution)
 
 
 # %% [markdown]

@@ -16,13 +16,23 @@
 # The paper's procedure: take the 100 training structures best for a target (by their FE
 # labels), encode them, and move their latent vectors with Adam through the loop
 # decode -> re-encode -> predict, so that the predictor always sees the code of a decodable
-# truss. Afterwards every candidate is decoded, repaired, validated and homogenized by our FE;
-# the result is the best **by FE**, compared with the training set's extreme. Targets: maximize
-# $E_{22}$, minimize $\nu_{21}$, maximize $K_V/G_V$. Paper: +51.5% over the training max of
-# $E_{22}$, $\nu_{21} = -2.711$ (42.9% beyond the training min), $K_V/G_V$ +28.6% over 14.
+# truss. Every recorded point of the 100 paths is then decoded, repaired, validated and
+# homogenized by our FE; the result is the best **by FE**, compared with the training set's
+# extreme. Targets: maximize $E_{22}$, minimize $\nu_{21}$, maximize $K_V/G_V$. Paper: +51.5%
+# over the training max of $E_{22}$, $\nu_{21} = -2.711$ (42.9% beyond the training min),
+# $K_V/G_V$ +28.6% over 14.
+#
+# **Past the paper: FE-guided refinement.** The predictor is least accurate exactly where
+# inverse design goes, at the edges of the training data. `inverse.refine` therefore continues
+# from the FE-checked path with a small elitist evolution strategy in the latent space whose
+# oracle is the FE itself: the best points so far spawn neighbourhood samples
+# $z + \beta\varepsilon$ (Supplementary eq. 11, $\beta$ = 0.3, 0.15, 0.05), which are decoded and
+# homogenized. Both results are reported: the gradient search alone (the paper's method) and
+# after refinement.
 #
 # The model is the one of notebook 03 (loaded from the cache, or trained here). Its quality at
-# the preset's scale bounds what this search can find: read the numbers with notebook 03's.
+# the preset's scale bounds what the gradient search can find: read the numbers with notebook
+# 03's.
 
 # %% tags=["parameters"]
 scale = "default"
@@ -36,9 +46,17 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from trussdesign.export import truss_stl
+from trussdesign.elasticity import from_orthotropic_components
+from trussdesign.export import truss_json, truss_stl
 from trussdesign.generative import neighbourhood, preset_vae
-from trussdesign.inverse import fe_objective, optimize, path_objective
+from trussdesign.inverse import (
+    fe_property,
+    optimize,
+    path_objective,
+    refine,
+    split_objective,
+    to_property,
+)
 from trussdesign.latent import decode_and_homogenize
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
@@ -47,124 +65,173 @@ from trussdesign.plot import render, savefig
 rec, P = setup(scale, results_path)
 data, model, scaler, info = preset_vae(scale, seed)
 train = info["split"]["train"]
-TARGETS = {
-    "maximize-E22": ("E22", lambda d: d["E"][:, 1], ("E11", lambda d: d["E"][:, 0])),
-    "minimize-nu21": ("nu21", lambda d: d["nu"][:, 3], ("nu12", lambda d: d["nu"][:, 0])),
-    "maximize-KV/GV": ("K_V/G_V", lambda d: d["K_V"] / d["G_V"], ("G_V", lambda d: d["G_V"])),
-}
-
-
-def value(name, obj):
-    """Objective (minimized) -> the property itself."""
-    return -obj if name.startswith("maximize") else obj
-
-
-def constants(C):
-    from trussdesign import elasticity as el
-
-    ok = np.isfinite(C).all(axis=(1, 2))
-    out = {
-        "E": np.full((len(C), 3), np.nan),
-        "nu": np.full((len(C), 6), np.nan),
-        "K_V": np.full(len(C), np.nan),
-        "G_V": np.full(len(C), np.nan),
-    }
-    if ok.any():
-        ec = el.engineering_constants(C[ok])
-        out["E"][ok], out["nu"][ok] = ec["E"], ec["nu"]
-        out["K_V"][ok], out["G_V"][ok] = el.voigt_moduli(C[ok])
-    return out
-
+C_train = from_orthotropic_components(data["stiffness"][train])  # FE labels, (n, 6, 6)
+# each target and the second property of the plane its path is drawn in
+TARGETS = {"maximize-E22": "E11", "minimize-nu21": "nu12", "maximize-KV/GV": "GV"}
+LABELS = {"E22": "$E_{22}$", "E11": "$E_{11}$", "nu21": r"$\nu_{21}$", "nu12": r"$\nu_{12}$",
+          "KV/GV": "$K_V/G_V$", "GV": "$G_V$"}  # fmt: skip
 
 # %% [markdown]
-# ## Optimize, then check every candidate by FE (Fig. 4a-c)
-# Top: the property of the best candidate along the optimization (predictor: line; FE of the
-# decoded truss at recorded steps: dots) and the training extreme (dashed). Middle: the path in
-# a property plane over the training cloud. Bottom: the starting structure, the optimum and its
-# elastic surface. The optimum is exported to STL (`build/designs/`).
+# ## Optimize, check every point of the paths by FE, refine (Fig. 4a-c)
+# Top: the target property along the path that ends best (the paper's reading of the result):
+# predictor (line) and FE of the decoded truss at the recorded steps (dots); the best decoded
+# truss on any of the 100 paths (diamond), the best after FE-guided refinement (star) and the
+# training extreme (dashed). Middle: that path in a property plane over the training cloud
+# (FE labels), with the two optima. Bottom: the starting structure of that path, the best on
+# any path, the refined optimum and the elastic surface of the better of the two. The overall
+# best is exported to STL and to the JSON format of `trussdesign homogenize`
+# (`build/designs/`).
 
 # %%
-summary = {}
-fig, axes = plt.subplots(3, 3, figsize=(12, 10.5))
-for col, (name, (label, prop, (xlabel, xprop))) in enumerate(TARGETS.items()):
+rng = np.random.default_rng(seed)
+summary, runs = {}, {}
+fig, axes = plt.subplots(3, 3, figsize=(13, 10.5), gridspec_kw={"height_ratios": (1, 1, 0.6)})
+for col, (name, xprop) in enumerate(TARGETS.items()):
+    prop, sign = split_objective(name)
     t0 = time.perf_counter()
-    r = optimize(
-        model,
-        scaler,
-        data,
-        name,
-        n_init=P.design_init,
-        steps=P.design_steps,
-        lr=0.05,
-        train_index=train,
-        record_every=max(1, P.design_steps // 20),
-    )
+    r = optimize(model, scaler, data, name, n_init=P.design_init, steps=P.design_steps,
+                 lr=0.05, train_index=train, record_every=max(1, P.design_steps // 20))  # fmt: skip
     seconds = time.perf_counter() - t0
-    train_vals = prop(data)[train]
-    extreme = float(np.nanmax(train_vals) if name.startswith("maximize") else np.nanmin(train_vals))
+    train_vals = fe_property(prop, C_train)
+    extreme = float(np.nanmax(train_vals) if sign < 0 else np.nanmin(train_vals))
+
+    def beyond(v, extreme=extreme, sign=sign):
+        """Percent beyond the training extreme (> 0: a design outside the training data);
+        None where the extreme is 0 (a tiny training set can have min nu21 = 0)."""
+        if extreme == 0:
+            return None
+        return 100 * (extreme - v if sign > 0 else v - extreme) / abs(extreme)
+
+    entry = {"seconds": seconds, "gradient_seconds": r["seconds"]["gradient"],
+             "fe_check_seconds": r["seconds"]["fe_check"], "training_extreme": extreme,
+             "valid_candidates": int(np.isfinite(r["fe"]).sum()), "candidates": len(r["fe"]),
+             "valid_path_points": int(np.isfinite(r["path_fe"]).sum())}  # fmt: skip
     b = r["best"]
-    entry = {
-        "seconds": seconds,
-        "training_extreme": extreme,
-        "valid_candidates": int(np.isfinite(r["fe"]).sum()),
-        "candidates": len(r["fe"]),
-    }
     if b is not None:
-        best_val = float(value(name, r["fe"][b]))
-        entry["best_fe"] = best_val
-        better = best_val - extreme if name.startswith("maximize") else extreme - best_val
-        entry["improvement_percent"] = 100 * better / abs(extreme)  # > 0: beyond the extreme
-        entry["predicted_vs_fe"] = [
-            [float(value(name, p)), None if np.isnan(f) else float(value(name, f))]
-            for p, f in zip(r["predicted"], r["fe"], strict=True)
-        ]
-        along = value(name, path_objective(model, scaler, name, r["path"]))[:, b]
-        steps = np.arange(len(along)) * max(1, P.design_steps // 20)
-        on_path = decode_and_homogenize(model, r["path"][:, b])
-        fe_path = value(name, fe_objective(name, on_path["C"]))
+        T, n, d = r["path"].shape
+        t1 = time.perf_counter()
+        ref = refine(model, name, r["path"].reshape(-1, d), r["path_fe"].ravel(), rng,
+                     rounds=P.design_refine_rounds)  # fmt: skip
+        rb = ref["best"]
+        pred_path = path_objective(model, scaler, name, r["path"])
+        ok = np.isfinite(r["path_fe"])
+        entry.update(
+            refine_seconds=time.perf_counter() - t1,
+            refine_evaluated=ref["evaluated"],
+            gradient_best_fe=float(to_property(name, b["fe"])),
+            gradient_best_iteration=int(r["steps"][b["step"]]),
+            refined_best_fe=float(to_property(name, rb["fe"])),
+            predictor_fe_correlation=float(np.corrcoef(pred_path[ok], r["path_fe"][ok])[0, 1]),
+            predicted_vs_fe=[
+                [float(to_property(name, p)), None if np.isnan(f) else float(to_property(name, f))]
+                for p, f in zip(r["predicted"], r["fe"], strict=True)
+            ],
+        )
+        # the paper's reading: the best among the end points of the 100 paths (None if all
+        # of them decode to invalid trusses)
+        fb = r["final_best"]
+        entry["final_step_best_fe"] = None if fb is None else float(to_property(name, fb["fe"]))
+        for key in ("gradient_best", "final_step_best", "refined_best"):
+            v = entry[f"{key}_fe"]
+            entry[f"{key}_improvement_percent"] = None if v is None else beyond(v)
+        overall = rb if rb["fe"] < b["fe"] else b
+        entry["best_fe"] = float(to_property(name, overall["fe"]))
+        entry["improvement_percent"] = beyond(entry["best_fe"])
+        runs[name] = {"r": r, "refined": ref, "overall": overall}
+
+        # Fig. 4a-c: the path that ends best (the paper's reading); the best point on any
+        # path (diamond) and the refined optimum (star) marked
+        steps = r["steps"]
+        k = (r["final_best"] or b)["candidate"]
+        path_C = r["path_C"][:, k]
         ax = axes[0, col]
-        ax.plot(steps, along, label="predictor")
-        ax.plot(steps, fe_path, "o", ms=3, label="FE")
+        ax.plot(steps, to_property(name, pred_path[:, k]), label="predictor")
+        ax.plot(steps, fe_property(prop, path_C), "o", ms=3, label="FE")
+        ax.plot(steps[b["step"]], entry["gradient_best_fe"], "D", ms=6, c="C1", mec="k",
+                label="best on any path")  # fmt: skip
+        ax.plot(steps[-1], entry["refined_best_fe"], "*", ms=12, c="C3", label="FE-refined")
         ax.axhline(extreme, ls="--", c="k", lw=0.8, label="training extreme")
         ax.set_xlabel("iteration")
-        ax.set_ylabel(label)
+        ax.set_ylabel(LABELS[prop])
         ax.legend(frameon=False, fontsize=7)
-        cons = constants(on_path["C"])
         ax = axes[1, col]
-        ax.scatter(xprop(data)[train], prop(data)[train], s=1, c="0.85")
-        ax.plot(xprop(cons), prop(cons), "o-", ms=3, c="C3")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(label)
-        start = (
-            render.snapshot(render.plot_truss(on_path["trusses"][0]))
-            if on_path["valid"][0]
-            else None
-        )
-        best_t = r["result"]["trusses"][b]
-        end = render.snapshot(render.plot_truss(best_t, color="#dd8452"))
-        surf = render.snapshot(
-            render.plot_elastic_surface(r["result"]["C"][b], resolution=P.surface_resolution)
-        )
-        strip = np.concatenate([im for im in (start, end, surf) if im is not None], axis=1)
-        axes[2, col].imshow(strip)
+        ax.scatter(fe_property(xprop, C_train), train_vals, s=1, c="0.85", rasterized=True)
+        ok_k = np.isfinite(path_C).all(axis=(1, 2))
+        ax.plot(fe_property(xprop, path_C[ok_k]), fe_property(prop, path_C[ok_k]), "o-", ms=3)
+        for d_, mk, c in ((b, "D", "C1"), (rb, "*", "C3")):
+            ax.plot(fe_property(xprop, d_["C"][None]), fe_property(prop, d_["C"][None]), mk,
+                    ms=10, c=c, mec="k" if mk == "D" else None)  # fmt: skip
+        ax.set_xlabel(LABELS[xprop])
+        ax.set_ylabel(LABELS[prop])
+        start = decode_and_homogenize(model, r["path"][0, k])
+        shots = [render.plot_truss(start["trusses"][0])] if start["valid"][0] else []
+        shots += [
+            render.plot_truss(b["truss"], color="#dd8452"),
+            render.plot_truss(rb["truss"], color="#c44e52"),
+            render.plot_elastic_surface(overall["C"], resolution=P.surface_resolution),
+        ]
+        axes[2, col].imshow(np.concatenate([render.snapshot(s) for s in shots], axis=1))
         axes[2, col].set_axis_off()
-        axes[2, col].set_title(f"start | optimum ({label} = {best_val:.3g}) | E(d)", fontsize=8)
+        axes[2, col].set_title(
+            f"start | gradient ({entry['gradient_best_fe']:.3g}) | refined "
+            f"({entry['refined_best_fe']:.3g}) | E(d)",
+            fontsize=8,
+        )
         out = build_dir() / "designs" / scale
         out.mkdir(parents=True, exist_ok=True)
-        entry["stl"] = str(truss_stl(best_t, out / f"{name.replace('/', '_')}.stl", n=2))
-        # Supp. Fig. 12b: neighbourhood of the optimum, by FE
-        near = decode_and_homogenize(
-            model, neighbourhood(r["path"][-1, b], 0.05, 6, np.random.default_rng(seed))
+        stem = out / name.replace("/", "_")
+        entry["stl"] = str(truss_stl(overall["truss"], stem.with_suffix(".stl"), n=2))
+        truss_json(overall["truss"], stem.with_suffix(".json"), relative_density=0.15)
+        entry["json"] = str(stem.with_suffix(".json"))
+        # conditioning of the optimum's stiffness: far from a mechanism (0) it is not a
+        # numerical artefact of a nearly singular C
+        ev = np.linalg.eigvalsh(overall["C"])
+        entry["best_eigenvalue_ratio"] = float(ev[0] / ev[-1])
+    else:
+        for ax in axes[:, col]:
+            ax.set_axis_off()
+        axes[1, col].text(
+            0.5, 0.5, "no decoded truss is valid", ha="center", transform=axes[1, col].transAxes
         )
-        entry["neighbourhood_fe"] = [
-            None if np.isnan(v) else float(v) for v in value(name, fe_objective(name, near["C"]))
-        ]
     axes[0, col].set_title(name)
     summary[name] = entry
+    pct = {
+        k: entry.get(f"{k}_improvement_percent", np.nan) for k in ("gradient_best", "refined_best")
+    }
     print(
-        f"{name}: {entry.get('best_fe')} vs training extreme {extreme:.4g} "
-        f"({entry.get('improvement_percent', float('nan')):+.1f}%), {seconds:.1f} s"
+        f"{name}: training extreme {extreme:.4g}; gradient {entry.get('gradient_best_fe')} "
+        f"({pct['gradient_best']:+.1f}%), refined {entry.get('refined_best_fe')} "
+        f"({pct['refined_best']:+.1f}%); {seconds:.1f} s + {entry.get('refine_seconds', 0):.1f} s"
     )
 fig.tight_layout()
 savefig(fig, "zheng2023_fig4_inverse_design", figures_dir, scale)
+
+# %% [markdown]
+# ## Along the path and around the optimum (Supp. Fig. 12, minimize $\nu_{21}$)
+# (a) Structures and FE elastic surfaces at five recorded steps of the path of Fig. 4b (the
+# one that ends best). (b) Neighbourhood samples $z^* + 0.05\,\varepsilon$ of the overall optimum
+# (Supplementary eq. 11), each homogenized by FE: similar structures with similar properties,
+# some of them better, as the paper notes. The neighbourhoods of all three optima are recorded.
+
+# %%
+for name, run in runs.items():
+    near = decode_and_homogenize(
+        model, neighbourhood(run["overall"]["z"], 0.05, 6, np.random.default_rng(seed))
+    )
+    vals = fe_property(split_objective(name)[0], near["C"])
+    summary[name]["neighbourhood_fe"] = [None if np.isnan(v) else float(v) for v in vals]
+    if name == "minimize-nu21":
+        r = run["r"]
+        k = (r["final_best"] or r["best"])["candidate"]  # the path of Fig. 4b
+        rows = np.unique(np.linspace(0, len(r["steps"]) - 1, 5).round().astype(int))
+        along = decode_and_homogenize(model, r["path"][rows, k])
+        nu = fe_property("nu21", along["C"])
+        titles = [f"it {r['steps'][i]}: {v:.3g}" for i, v in zip(rows, nu, strict=True)]
+        fig = render.design_strip(along["trusses"], along["C"], titles, P.surface_resolution)
+        fig.suptitle(r"(a) along the path, $\nu_{21}$ by FE", y=1.02)
+        savefig(fig, "zheng2023_suppfig12a_nu21_path", figures_dir, scale)
+        titles = [f"{v:.3g}" for v in vals]
+        fig = render.design_strip(near["trusses"], near["C"], titles, P.surface_resolution)
+        fig.suptitle(r"(b) neighbourhood of the optimum ($\beta$ = 0.05), $\nu_{21}$ by FE", y=1.02)
+        savefig(fig, "zheng2023_suppfig12b_nu21_neighbourhood", figures_dir, scale)
 rec["designs"] = summary

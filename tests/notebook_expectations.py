@@ -1,5 +1,7 @@
 """What each notebook must record at scale="ci": (key, op, value) or (key, callable, None)."""
 
+import os
+
 import numpy as np
 
 
@@ -19,6 +21,30 @@ def _paper_ranges(r):
     """moduli in (0, 0.25) as in the paper; auxetic and positive Poisson's ratios present"""
     return all(0 < r[k][0] < r[k][1] < 0.25 for k in ("E11_rel", "E22_rel")) and all(
         r[k][0] < -0.5 and r[k][1] > 0.8 for k in ("nu12", "nu21")
+    )
+
+
+def _design_consistent(name, v):
+    """refinement starts from the FE-checked path, so it is never worse; the reported best is
+    the better of the two; its neighbourhood was sampled, its STL written, and its exported
+    JSON homogenizes (through the ``homogenize`` CLI's code) to the reported property"""
+    from trussdesign.cli import homogenize_records
+    from trussdesign.inverse import fe_property, split_objective
+    from trussdesign.structures import load_structures
+
+    sign = 1.0 if name.startswith("maximize") else -1.0
+    g, r = v["gradient_best_fe"], v["refined_best_fe"]
+    (rec,) = homogenize_records(load_structures(v["json"]))
+    again = fe_property(split_objective(name)[0], np.array(rec["C"])[None])[0]
+    return (
+        sign * (r - g) >= -1e-6 * abs(g)
+        and v["best_fe"] == (r if sign * (r - g) > 0 else g)
+        and abs(again - v["best_fe"]) <= 1e-9 * abs(v["best_fe"])
+        and not rec["mechanism"]
+        and 0 < v["best_eigenvalue_ratio"] < 1
+        and len(v["neighbourhood_fe"]) == 6
+        and v["refine_evaluated"] > 0
+        and os.path.getsize(v["stl"]) > 0
     )
 
 
@@ -135,6 +161,8 @@ EXPECTATIONS = {
                     v["candidates"] == 8 and 0 <= v["valid_candidates"] <= 8 for v in d.values()
                 )
                 and all(np.isfinite(v["training_extreme"]) for v in d.values())
+                and any("best_fe" in v for v in d.values())  # the FE checks and plots ran
+                and all(_design_consistent(k, v) for k, v in d.items() if "best_fe" in v)
             ),
             None,
         ),

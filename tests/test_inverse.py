@@ -48,28 +48,116 @@ def test_objectives_match_numpy_engineering_constants():
     assert float(objective("match", el.orthotropic_components(C))(s9)[0]) == pytest.approx(0)
     with pytest.raises(ValueError, match="unknown objective"):
         objective("make-it-blue")
+    with pytest.raises(ValueError, match="unknown objective"):
+        objective("maximize-E44")
+    with pytest.raises(ValueError, match="9 stiffness components"):
+        objective("match")
 
 
-def test_optimization_loop_and_fe_check(tmp_path):
+def test_every_property_has_both_objectives_and_matches_numpy():
+    from trussdesign.inverse import PROPERTIES, fe_property, split_objective, to_property
+
+    C = el.isotropic_stiffness(1.0, 0.2)
+    C[1, 1] += 0.3
+    C[3, 3] *= 0.5
+    C = np.stack([C, np.full((6, 6), np.nan)])  # the second design is invalid
+    ec, (KV, GV) = el.engineering_constants(C[:1]), el.voigt_moduli(C[:1])
+    ref = {"E11": ec["E"][0, 0], "E22": ec["E"][0, 1], "E33": ec["E"][0, 2], "KV": KV[0],
+           "GV": GV[0], "KV/GV": KV[0] / GV[0],
+           **{k: ec["nu"][0, i] for i, k in enumerate(("nu12", "nu13", "nu23", "nu21", "nu31",
+                                                       "nu32"))}}  # fmt: skip
+    assert set(PROPERTIES) == set(ref)
+    for prop, value in ref.items():
+        got = fe_property(prop, C)
+        assert got[0] == pytest.approx(value, rel=1e-12) and np.isnan(got[1])
+        for sense in ("maximize", "minimize"):
+            name = f"{sense}-{prop}"
+            assert split_objective(name)[0] == prop
+            np.testing.assert_allclose(to_property(name, fe_objective(name, C)), got)
+
+
+@pytest.fixture(scope="module")
+def tiny_vae(tmp_path_factory):
+    """A 120-truss dataset and a 10-epoch VAE whose decoded trusses are valid: enough to
+    exercise the loops, not to design."""
     from trussdesign.generative import train_vae
     from trussdesign.truss.dataset import build_dataset, load_dataset
 
-    folder = tmp_path / "ds"
+    folder = tmp_path_factory.mktemp("inverse") / "ds"
     build_dataset(folder, 120, seed=1, chains=10, shard_size=60, workers=1, progress=False)
     data = {**load_dataset(folder), "folder": folder}
-    model, scaler, info = train_vae(data, (2, 4, 2), 2, 0.05, progress=False)
-    r = optimize(model, scaler, data, "maximize-E22", n_init=5, steps=6, lr=0.05, record_every=2)
+    model, scaler, info = train_vae(
+        data, (2, 4, 2), 10, 0.1, progress=False, batch_size=32, lr=2e-3
+    )
+    return data, model, scaler, info
+
+
+def test_optimization_loop_and_fe_check(tiny_vae):
+    from trussdesign.inverse import path_objective
+    from trussdesign.latent import decode_and_homogenize
+
+    data, model, scaler, _ = tiny_vae
+    r = optimize(model, scaler, data, "maximize-E22", n_init=5, steps=7, lr=0.05, record_every=3)
+    # recorded: the start, every 3 steps and the end
+    assert r["steps"].tolist() == [0, 3, 6, 7]
     assert r["path"].shape == (4, 5, 8) and r["predicted"].shape == (5,) and r["fe"].shape == (5,)
     # the initial guesses are the training structures with the largest FE-labelled E22
     E22 = el.engineering_constants(el.from_orthotropic_components(data["stiffness"]))["E"][:, 1]
     assert set(r["initial_index"]) == set(np.argsort(-E22)[:5])
-    from trussdesign.inverse import path_objective
-
     along = path_objective(model, scaler, "maximize-E22", r["path"])
     assert along.shape == (4, 5)
     np.testing.assert_allclose(along[-1], r["predicted"], rtol=1e-5)
     ok = r["result"]["valid"]
     assert np.isfinite(r["fe"][ok]).all() and np.isnan(r["fe"][~ok]).all()
+    np.testing.assert_array_equal(r["path_fe"][-1], r["fe"])
+    # the result is the best by FE over the whole path, and its record is self-consistent
+    b = r["best"]
+    assert b["fe"] == np.nanmin(r["path_fe"]) == r["path_fe"][b["step"], b["candidate"]]
+    assert r["final_best"]["fe"] == np.nanmin(r["fe"]) >= b["fe"]
+    np.testing.assert_array_equal(b["z"], r["path"][b["step"], b["candidate"]])
+    again = decode_and_homogenize(model, b["z"])
+    # (a single point decodes like a batch up to float32 rounding)
+    np.testing.assert_allclose(fe_objective("maximize-E22", again["C"]), [b["fe"]], rtol=1e-6)
+    assert -b["fe"] == pytest.approx(el.engineering_constants(b["C"])["E"][1])
+    with pytest.raises(ValueError, match="positive"):
+        optimize(model, scaler, data, "maximize-E22", n_init=5, steps=0)
+
+
+def test_fe_guided_refinement_only_improves_and_is_seeded(tiny_vae):
+    from trussdesign.inverse import refine
+    from trussdesign.latent import decode_and_homogenize
+
+    data, model, scaler, _ = tiny_vae
+    r = optimize(model, scaler, data, "minimize-nu21", n_init=4, steps=4, record_every=2)
+    z, fe = r["path"].reshape(-1, 8), r["path_fe"].ravel()
+    kw = dict(betas=(0.5, 0.1), rounds=2, parents=3, children=4)
+    a = refine(model, "minimize-nu21", z, fe, np.random.default_rng(3), **kw)
+    b = refine(model, "minimize-nu21", z, fe, np.random.default_rng(3), **kw)
+    assert a["evaluated"] == 2 * 2 * 3 * 4 and len(a["history"]) == 4
+    np.testing.assert_array_equal(a["fe"], b["fe"])  # same seed, same search
+    assert (np.diff(a["history"]) <= 0).all() and a["history"][0] <= np.nanmin(fe)
+    best = a["best"]
+    assert (
+        best["fe"] == pytest.approx(a["fe"].min(), rel=1e-6) and a["fe"].min() == a["history"][-1]
+    )
+    nu21 = el.engineering_constants(decode_and_homogenize(model, best["z"])["C"])["nu"][0, 3]
+    assert nu21 == pytest.approx(best["fe"], rel=1e-6)
+    with pytest.raises(ValueError, match="valid"):
+        refine(model, "minimize-nu21", z[:2], [np.nan, np.nan], np.random.default_rng(0))
+
+
+def test_design_cli_reports_gradient_and_refined_designs(tiny_vae, monkeypatch, capsys, tmp_path):
+    import trussdesign.generative as gen
+    from trussdesign.cli import main
+
+    monkeypatch.setattr(gen, "preset_vae", lambda scale, seed, progress=False: tiny_vae)
+    args = ["design", "--target", "maximize-KV/GV", "--scale", "ci", "--n-init", "3"]
+    assert main([*args, "--steps", "2", "--refine", "1", "--stl", str(tmp_path / "b.stl")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # 3 radii x 1 round x at most 10 parents x 20 children (fewer parents while the pool is small)
+    assert len(out["candidates"]) == 3 and 0 < out["refined"]["evaluated"] <= 3 * 10 * 20
+    assert out["best"]["fe"] == min(out["gradient_best"]["fe"], out["refined"]["fe"])
+    assert "octant" in out["best"]["structure"] and (tmp_path / "b.stl").stat().st_size > 0
 
 
 def test_exports(tmp_path):
@@ -90,7 +178,5 @@ def test_exports(tmp_path):
 def test_design_cli_rejects_unknown_objective(capsys):
     from trussdesign.cli import main
 
-    assert (
-        main(["design", "--target", "bogus", "--scale", "ci", "--n-init", "2", "--steps", "1"]) == 2
-    )
+    assert main(["design", "--target", "bogus", "--scale", "ci"]) == 2  # before any training
     assert "unknown objective" in capsys.readouterr().err

@@ -14,8 +14,9 @@
 ``trussdesign train vae --scale S [--latent 8 32 8] [--epochs N] [--device cuda]``
     Train (or resume, or load) the truss VAE on the scale's dataset; prints test metrics.
 
-``trussdesign design --target maximize-E22 [--scale S] [--stl best.stl]``
-    Latent-space inverse design (100 initial guesses, Adam), every candidate checked by FE.
+``trussdesign design --target maximize-E22 [--scale S] [--refine R] [--stl best.stl]``
+    Latent-space inverse design (100 initial guesses, Adam), every point of the path checked by
+    FE, then FE-guided refinement (``--refine 0``: the paper's gradient search only).
 
 ``trussdesign homogenize IN.json [-o OUT.json]``
     Effective stiffness of the structures in IN.json (format: :mod:`trussdesign.structures`).
@@ -247,23 +248,17 @@ def _cmd_train(args) -> int:
 def _cmd_design(args) -> int:
     from .export import truss_json, truss_stl
     from .generative import preset_vae
-    from .inverse import optimize
+    from .inverse import objective, optimize, refine
+    from .presets import preset
 
-    data, model, scaler, info = preset_vae(args.scale, args.seed, progress=True)
     try:
-        r = optimize(
-            model,
-            scaler,
-            data,
-            args.target,
-            n_init=args.n_init,
-            steps=args.steps,
-            lr=args.lr,
-            train_index=info["split"]["train"],
-        )
+        objective(args.target)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    data, model, scaler, info = preset_vae(args.scale, args.seed, progress=True)
+    r = optimize(model, scaler, data, args.target, n_init=args.n_init, steps=args.steps,
+                 lr=args.lr, train_index=info["split"]["train"])  # fmt: skip
     out = {
         "target": args.target,
         "initial_best_fe": float(np.nanmin(r["initial_fe"])),
@@ -272,11 +267,20 @@ def _cmd_design(args) -> int:
             for p, f in zip(r["predicted"], r["fe"], strict=True)
         ],
     }
-    if r["best"] is not None:
-        best = r["result"]["trusses"][r["best"]]
-        out["best"] = {"fe": float(r["fe"][r["best"]]), "structure": truss_json(best)}
+    best = r["best"]
+    if best is not None:
+        out["gradient_best"] = {"fe": best["fe"], "iteration": int(r["steps"][best["step"]])}
+        rounds = preset(args.scale).design_refine_rounds if args.refine is None else args.refine
+        if rounds > 0:
+            P, F = r["path"].reshape(-1, r["path"].shape[-1]), r["path_fe"].ravel()
+            rng = np.random.default_rng(args.seed)
+            ref = refine(model, args.target, P, F, rng, rounds=rounds, progress=True)
+            out["refined"] = {"fe": ref["best"]["fe"], "evaluated": ref["evaluated"]}
+            if ref["best"]["fe"] < best["fe"]:
+                best = ref["best"]
+        out["best"] = {"fe": best["fe"], "structure": truss_json(best["truss"])}
         if args.stl:
-            truss_stl(best, args.stl, n=args.tessellate)
+            truss_stl(best["truss"], args.stl, n=args.tessellate)
     print(json.dumps(out, indent=1))
     return 0
 
@@ -384,6 +388,13 @@ def main(argv=None) -> int:
     de.add_argument("--n-init", type=int, default=100)
     de.add_argument("--steps", type=int, default=200)
     de.add_argument("--lr", type=float, default=0.05)
+    de.add_argument(
+        "--refine",
+        type=int,
+        default=None,
+        help="rounds of FE-guided refinement per radius (0: the paper's gradient search only; "
+        "default: the preset's)",
+    )
     de.add_argument("--stl", default=None, help="write the best design as STL here")
     de.add_argument("--tessellate", type=int, default=1, help="n x n x n unit cells in the STL")
     de.set_defaults(func=_cmd_design)

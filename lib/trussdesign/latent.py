@@ -74,7 +74,7 @@ def axis_groups(config) -> dict:
 
 def decode_and_homogenize(model, z, relative_density: float = 0.15) -> dict:
     """Decode latent points, repair them (:func:`trussdesign.generative.repair`), keep the
-    valid ones that span the cell, and homogenize those by FE.
+    valid ones that span the cell, and homogenize those by FE; mechanisms count as invalid.
 
     Returns
     -------
@@ -91,10 +91,13 @@ def decode_and_homogenize(model, z, relative_density: float = 0.15) -> dict:
     C = np.full((len(z), 6, 6), np.nan)
     radius = np.full(len(z), np.nan)
     if ok.any():
-        res = homogenize(
-            [fixed[i] for i in np.flatnonzero(ok)], relative_density, on_mechanism="ignore"
-        )
-        C[ok], radius[ok] = res.C, res.radius
+        idx = np.flatnonzero(ok)
+        res = homogenize([fixed[i] for i in idx], relative_density, on_mechanism="ignore")
+        C[idx], radius[idx] = res.C, res.radius
+        # a mechanism (singular C) is not a design, as in the dataset; spans_cell() already
+        # excludes most, this catches the rest
+        C[idx[res.mechanism]] = np.nan
+        ok[idx[res.mechanism]] = False
     return {
         "trusses": [t if v else None for t, v in zip(fixed, ok, strict=True)],
         "valid": ok,

@@ -44,7 +44,10 @@ class Preset:
     #: VAE batch size and Adam learning rate (paper: 512 and 5e-4). Smaller scales have 10x
     #: (default) to 3,000x (ci) fewer trusses; a quarter of the batch at twice the rate gives
     #: them 4x the optimizer steps per epoch at about 60% of the throughput (measured on
-    #: 20,000 trusses, 40 epochs: strut-pair accuracy 63 -> 70%)
+    #: 20,000 trusses, 40 epochs: strut-pair accuracy 63 -> 70%). At ``ci`` (300 trusses),
+    #: batch 32 at 2e-3 for 30 epochs is the least training after which encoded trusses decode
+    #: to valid ones (10 epochs decode every truss to the same 8 struts), so that the ci runs
+    #: of notebooks 04-06 exercise their FE checks
     vae_batch_size: int
     vae_lr: float
     #: prior samples decoded for the validity score (paper: 1,000)
@@ -52,6 +55,9 @@ class Preset:
     #: inverse design: initial guesses and Adam steps (paper: 100 initial guesses)
     design_init: int
     design_steps: int
+    #: FE-guided refinement after the gradient search (:func:`trussdesign.inverse.refine`,
+    #: not in the paper): rounds at each of its three neighbourhood radii
+    design_refine_rounds: int
     #: points along latent traversals and interpolations (Fig. 3)
     path_points: int
     #: random-network unit cells per Z_g group before undersampling (paper: 1.2 million)
@@ -88,13 +94,14 @@ _PRESETS = {
         surface_resolution=24,
         dataset_size=300,
         property_cloud=300,
-        vae_epochs=3,
+        vae_epochs=30,
         vae_width=0.25,
-        vae_batch_size=128,
-        vae_lr=1e-3,
+        vae_batch_size=32,
+        vae_lr=2e-3,
         vae_prior_samples=100,
         design_init=8,
         design_steps=10,
+        design_refine_rounds=2,
         path_points=3,
         randomnet_per_group=500,
         randomnet_balanced=1_000,
@@ -123,6 +130,7 @@ _PRESETS = {
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=200,
+        design_refine_rounds=20,
         path_points=7,
         randomnet_per_group=20_000,
         randomnet_balanced=10_000,
@@ -151,6 +159,7 @@ _PRESETS = {
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=500,
+        design_refine_rounds=40,
         path_points=9,
         randomnet_per_group=1_200_000,
         randomnet_balanced=81_569,

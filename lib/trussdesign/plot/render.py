@@ -22,6 +22,7 @@ __all__ = [
     "plot_candidate_nodes",
     "plot_elastic_surface",
     "snapshot",
+    "design_strip",
     "NODE_TYPE_COLORS",
 ]
 
@@ -207,3 +208,33 @@ def snapshot(plotter, close: bool = True) -> np.ndarray:
     if close:
         plotter.close()
     return np.asarray(img)
+
+
+def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: float = 1.8):
+    """Designs side by side: structures (top row) and their elastic surfaces (bottom row).
+
+    Parameters
+    ----------
+    trusses : list of n trusses, None for an invalid design (left blank)
+    C : (n, 6, 6) their stiffness (FE), NaN rows for invalid designs
+    titles : n titles of the columns
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .charts import image_grid
+
+    tops, bots = [], []
+    for tr, Ci in zip(trusses, C, strict=True):
+        ok = tr is not None and np.isfinite(Ci).all()
+        tops.append(snapshot(plot_truss(tr)) if ok else None)
+        bots.append(snapshot(plot_elastic_surface(Ci, resolution=resolution)) if ok else None)
+    ref = next((im for im in tops if im is not None), np.full((420, 420, 3), 255, np.uint8))
+    blank = np.full_like(ref, 255)
+    tops = [blank if im is None else im for im in tops]
+    bots = [blank if im is None else im for im in bots]
+    titles = list(titles) if titles is not None else [""] * len(tops)
+    return image_grid(
+        tops + bots, titles + [""] * len(bots), ncols=len(tops), panel_size=panel_size
+    )
