@@ -180,3 +180,19 @@ def test_design_cli_rejects_unknown_objective(capsys):
 
     assert main(["design", "--target", "bogus", "--scale", "ci"]) == 2  # before any training
     assert "unknown objective" in capsys.readouterr().err
+
+
+def test_design_cli_matches_a_stiffness_vector(tiny_vae, monkeypatch, capsys):
+    import trussdesign.generative as gen
+    from trussdesign.cli import main
+
+    data, _, _, info = tiny_vae
+    monkeypatch.setattr(gen, "preset_vae", lambda scale, seed, progress=False: tiny_vae)
+    target = data["stiffness"][info["split"]["train"][7]]
+    args = ["design", "--target", "match", "--stiffness", *map(str, target), "--scale", "ci"]
+    assert main([*args, "--n-init", "2", "--steps", "2", "--refine", "0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # the closest training truss is the target itself; no refinement was asked for
+    assert out["initial_best_fe"] == pytest.approx(0.0, abs=1e-12) and "refined" not in out
+    assert main(["design", "--target", "match", "--scale", "ci"]) == 2
+    assert "9 stiffness components" in capsys.readouterr().err

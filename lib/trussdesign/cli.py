@@ -16,7 +16,8 @@
 
 ``trussdesign design --target maximize-E22 [--scale S] [--refine R] [--stl best.stl]``
     Latent-space inverse design (100 initial guesses, Adam), every point of the path checked by
-    FE, then FE-guided refinement (``--refine 0``: the paper's gradient search only).
+    FE, then FE-guided refinement (``--refine 0``: the paper's gradient search only);
+    ``--target match --stiffness C1111 ... C1212`` for a given stiffness vector.
 
 ``trussdesign homogenize IN.json [-o OUT.json]``
     Effective stiffness of the structures in IN.json (format: :mod:`trussdesign.structures`).
@@ -251,14 +252,15 @@ def _cmd_design(args) -> int:
     from .inverse import objective, optimize, refine
     from .presets import preset
 
+    stiffness = args.stiffness
     try:
-        objective(args.target)
+        objective(args.target, stiffness)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     data, model, scaler, info = preset_vae(args.scale, args.seed, progress=True)
     r = optimize(model, scaler, data, args.target, n_init=args.n_init, steps=args.steps,
-                 lr=args.lr, train_index=info["split"]["train"])  # fmt: skip
+                 lr=args.lr, target=stiffness, train_index=info["split"]["train"])  # fmt: skip
     out = {
         "target": args.target,
         "initial_best_fe": float(np.nanmin(r["initial_fe"])),
@@ -274,7 +276,8 @@ def _cmd_design(args) -> int:
         if rounds > 0:
             P, F = r["path"].reshape(-1, r["path"].shape[-1]), r["path_fe"].ravel()
             rng = np.random.default_rng(args.seed)
-            ref = refine(model, args.target, P, F, rng, rounds=rounds, progress=True)
+            ref = refine(model, args.target, P, F, rng, rounds=rounds, target=stiffness,
+                         progress=True)  # fmt: skip
             out["refined"] = {"fe": ref["best"]["fe"], "evaluated": ref["evaluated"]}
             if ref["best"]["fe"] < best["fe"]:
                 best = ref["best"]
@@ -381,7 +384,17 @@ def main(argv=None) -> int:
     de.add_argument(
         "--target",
         required=True,
-        help="maximize-E11|E22|E33, minimize-/maximize-nu12 ..., maximize-KV/GV",
+        help="maximize-E11|E22|E33, minimize-/maximize-nu12 ..., maximize-KV/GV, or match "
+        "(with --stiffness)",
+    )
+    de.add_argument(
+        "--stiffness",
+        type=float,
+        nargs=9,
+        default=None,
+        metavar="C",
+        help="the 9 orthotropic components C1111 C1122 C1133 C2222 C2233 C3333 C2323 C3131 "
+        "C1212 to match (units of E_s)",
     )
     de.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     de.add_argument("--seed", type=int, default=0)
