@@ -186,8 +186,8 @@ def optimize(
 
     Every recorded point of the path (the start, every ``record_every`` steps, and the end) is
     decoded, repaired and homogenized: the decoded trusses along the way are designs the
-    search proposed too, and FE checks of all of them cost a few seconds
-    (``(steps // record_every + 1) * n_init`` trusses). ``best`` is the best of them by FE.
+    search proposed too, and FE checks of all ``T * n_init`` of them cost a few seconds (6 s
+    for 2,100 on 2 cores). ``best`` is the best of them by FE.
 
     Returns
     -------
@@ -198,9 +198,9 @@ def optimize(
         FE (NaN where the decoded truss is invalid); ``path_fe`` (T, n_init) FE along the path
         and ``path_C`` (T, n_init, 6, 6) the stiffness behind it;
         ``result`` :func:`trussdesign.latent.decode_and_homogenize` of the end points;
-        ``best`` dict (``z``, ``fe``, ``truss``, ``C``, ``step`` row of the path, ``candidate``)
-        or None if no decoded truss is valid; ``final_best`` the same among the end points only
-        (the paper's reading);
+        ``best`` dict (``z`` latent point, ``fe`` its objective by FE, ``truss``, ``C``,
+        ``step`` row of the path, ``candidate``) or None if no decoded truss is valid;
+        ``final_best`` the same among the end points only (the paper's reading);
         ``initial_index`` (n_init,) dataset indices of the initial guesses, ``initial_fe``
         their FE-labelled objective; ``seconds`` wall times of the gradient search
         (``gradient``) and of the FE check of the path (``fe_check``).
@@ -253,7 +253,7 @@ def optimize(
         "best": _fe_best(name, path.reshape(-1, d), checked, target, step=rows, candidate=cand),
         "final_best": _fe_best(
             name, path[-1], result, target, step=np.full(n, T - 1), candidate=np.arange(n)
-        ),  # fmt: skip
+        ),
         "initial_index": init,
         "initial_fe": labels[order],
         "seconds": {"gradient": t_opt - t0, "fe_check": time.perf_counter() - t_opt},
