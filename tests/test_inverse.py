@@ -196,3 +196,13 @@ def test_design_cli_matches_a_stiffness_vector(tiny_vae, monkeypatch, capsys):
     assert out["initial_best_fe"] == pytest.approx(0.0, abs=1e-12) and "refined" not in out
     assert main(["design", "--target", "match", "--scale", "ci"]) == 2
     assert "9 stiffness components" in capsys.readouterr().err
+
+
+def test_design_benchmark_reports_its_parts(tiny_vae, monkeypatch, capsys):
+    import trussdesign.generative as gen
+    from trussdesign.bench import main
+
+    monkeypatch.setattr(gen, "preset_vae", lambda scale, seed, progress=False: tiny_vae)
+    assert main(["design", "--scale", "ci", "--n-init", "3", "--steps", "4"]) == 0
+    out = capsys.readouterr().out
+    assert "gradient search" in out and "15 points" in out and "per 1,000 FE checks" in out

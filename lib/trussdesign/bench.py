@@ -11,6 +11,11 @@
     target (paper: 5.7 s) and the paper's 196-target sweep at one size (1.96e7 candidates;
     paper: 38 min on an 18-core workstation).
 
+``python -m trussdesign.bench design [--scale S] [--target T] [--n-init N] [--steps K]``
+    Latent-space inverse design with the scale's VAE: the gradient search of ``N`` initial
+    guesses (paper: 100 guesses in 5 min on 30 cores), the FE check of every recorded path
+    point, and FE-guided refinement per 1,000 FE checks.
+
 ``python -m trussdesign.bench homogenize [--count N] [--seed S]``
     Times the batched octant homogenization on a fixed, seeded set of random octant trusses
     with 10-60 struts, and the general sparse path on a subset, and prints trusses per second
@@ -29,6 +34,7 @@ __all__ = [
     "bench_specimen",
     "bench_dataset",
     "bench_deepdram",
+    "bench_design",
     "main",
     "PAPER_TRUSSES_PER_CORE_SECOND",
 ]
@@ -165,6 +171,40 @@ def bench_deepdram(
     }
 
 
+def bench_design(scale: str = "default", target: str = "maximize-E22", n_init: int = 100,
+                 steps: int = 200, seed: int = 0, refine_rounds: int = 2) -> dict:  # fmt: skip
+    """Seconds of one inverse design (:func:`trussdesign.inverse.optimize`, lr 0.05, 21 recorded
+    points per path) and of FE-guided refinement (``refine_rounds`` per radius) with the
+    scale's VAE (trained once per scale)."""
+    import numpy as np
+
+    from .generative import preset_vae
+    from .inverse import optimize, refine
+
+    data, model, scaler, info = preset_vae(scale, seed)
+    r = optimize(model, scaler, data, target, n_init=n_init, steps=steps, lr=0.05,
+                 train_index=info["split"]["train"], record_every=max(1, steps // 20))  # fmt: skip
+    z = r["path"].reshape(-1, r["path"].shape[-1])
+    t0 = time.perf_counter()
+    ref = refine(model, target, z, r["path_fe"].ravel(), np.random.default_rng(seed),
+                 rounds=refine_rounds)  # fmt: skip
+    t_ref = time.perf_counter() - t0
+    return {
+        "scale": scale,
+        "target": target,
+        "n_init": n_init,
+        "steps": steps,
+        "gradient_seconds": r["seconds"]["gradient"],
+        "path_points": int(r["path_fe"].size),
+        "fe_check_seconds": r["seconds"]["fe_check"],
+        "refine_evaluated": ref["evaluated"],
+        "refine_seconds_per_1000": 1000 * t_ref / max(ref["evaluated"], 1),
+        "paper_seconds": 5 * 60,
+        "paper_cores": 30,
+        "cores": default_workers(),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m trussdesign.bench", description=__doc__)
     sub = ap.add_subparsers(dest="what", required=True)
@@ -183,7 +223,24 @@ def main(argv=None) -> int:
     dd.add_argument("--candidates", type=int, default=100_000)
     dd.add_argument("--size", type=int, nargs=2, default=(4, 4))
     dd.add_argument("--seed", type=int, default=0)
+    de = sub.add_parser("design", help="latent-space inverse design of trusses with FE checks")
+    de.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    de.add_argument("--target", default="maximize-E22")
+    de.add_argument("--n-init", type=int, default=100)
+    de.add_argument("--steps", type=int, default=200)
+    de.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    if args.what == "design":
+        r = bench_design(args.scale, args.target, args.n_init, args.steps, args.seed)
+        print(
+            f"{r['target']}, {r['n_init']} initial guesses, {r['steps']} Adam steps ({r['scale']})"
+        )
+        print(f"gradient search     : {r['gradient_seconds']:7.1f} s on {r['cores']} cores "
+              f"(paper: {r['paper_seconds']} s on {r['paper_cores']} cores)")  # fmt: skip
+        print(
+            f"FE check of the path: {r['fe_check_seconds']:7.1f} s for {r['path_points']:,} points"
+        )
+        print(f"FE-guided refinement: {r['refine_seconds_per_1000']:7.1f} s per 1,000 FE checks")
     if args.what == "deepdram":
         r = bench_deepdram(args.scale, args.candidates, args.size, args.seed)
         print(f"{r['candidates']:,} CVAE candidates : {r['generate_seconds']:7.1f} s (paper 5.7 s)")
