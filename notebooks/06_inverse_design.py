@@ -60,7 +60,7 @@ from trussdesign.inverse import (
 from trussdesign.latent import decode_and_homogenize
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
-from trussdesign.plot import render, savefig
+from trussdesign.plot import charts, render, savefig
 
 rec, P = setup(scale, results_path)
 data, model, scaler, info = preset_vae(scale, seed)
@@ -137,7 +137,7 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
         overall = rb if rb["fe"] < b["fe"] else b
         entry["best_fe"] = float(to_property(name, overall["fe"]))
         entry["improvement_percent"] = beyond(entry["best_fe"])
-        runs[name] = {"r": r, "refined": ref, "overall": overall}
+        runs[name] = {"r": r, "refined": ref, "overall": overall, "predicted": pred_path}
 
         # Fig. 4a-c: the path that ends best (the paper's reading); the best point on any
         # path (diamond) and the refined optimum (star) marked
@@ -205,6 +205,27 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
     )
 fig.tight_layout()
 savefig(fig, "zheng2023_fig4_inverse_design", figures_dir, scale)
+
+# %% [markdown]
+# ## Predictor vs FE along the paths
+# Every recorded point of the 100 paths: the predictor's property of the decoded truss
+# (through decode -> re-encode -> predict) against its FE value; dotted lines are the training
+# extreme. Where the two disagree, the gradient follows the predictor and the FE check decides.
+
+# %%
+fig, axes = plt.subplots(1, len(runs), figsize=(3.6 * max(len(runs), 1), 3.4), squeeze=False)
+for ax, (name, run) in zip(axes[0], runs.items(), strict=True):
+    prop = split_objective(name)[0]
+    fe_v, pr_v = to_property(name, run["r"]["path_fe"]), to_property(name, run["predicted"])
+    ok = np.isfinite(fe_v)
+    charts.parity(fe_v[ok], pr_v[ok], ax=ax, s=3)
+    ax.set_title(f"{LABELS[prop]}: r = {summary[name]['predictor_fe_correlation']:.2f}")
+    ax.axvline(summary[name]["training_extreme"], ls=":", c="C3", lw=0.8)
+    ax.axhline(summary[name]["training_extreme"], ls=":", c="C3", lw=0.8)
+    ax.set_xlabel("FE")
+    ax.set_ylabel("predictor")
+fig.tight_layout()
+savefig(fig, "zheng2023_fig4_predictor_vs_fe", figures_dir, scale)
 
 # %% [markdown]
 # ## Along the path and around the optimum (Supp. Fig. 12, minimize $\nu_{21}$)
