@@ -83,7 +83,6 @@ LABELS = {"E22": "$E_{22}$", "E11": "$E_{11}$", "nu21": r"$\nu_{21}$", "nu12": r
 # (`build/designs/`).
 
 # %%
-rng = np.random.default_rng(seed)
 summary, runs = {}, {}
 fig, axes = plt.subplots(3, 3, figsize=(13, 10.5), gridspec_kw={"height_ratios": (1, 1, 0.6)})
 for col, (name, xprop) in enumerate(TARGETS.items()):
@@ -110,6 +109,7 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
     if b is not None:
         T, n, d = r["path"].shape
         t1 = time.perf_counter()
+        rng = np.random.default_rng(seed)  # per target, as `trussdesign design` does
         ref = refine(model, name, r["path"].reshape(-1, d), r["path_fe"].ravel(), rng,
                      rounds=P.design_refine_rounds)  # fmt: skip
         rb = ref["best"]
@@ -231,8 +231,10 @@ savefig(fig, "zheng2023_fig4_predictor_vs_fe", figures_dir, scale)
 # ## Along the path and around the optimum (Supp. Fig. 12, minimize $\nu_{21}$)
 # (a) Structures and FE elastic surfaces at five recorded steps of the path of Fig. 4b (the
 # one that ends best). (b) Neighbourhood samples $z^* + 0.05\,\varepsilon$ of the overall optimum
-# (Supplementary eq. 11), each homogenized by FE: similar structures with similar properties,
-# some of them better, as the paper notes. The neighbourhoods of all three optima are recorded.
+# (Supplementary eq. 11), each homogenized by FE. The paper finds similar structures with
+# similar properties, some better; how many of ours keep the property measures how sharp the
+# optimum is (an optimum found by FE-guided search can sit where the property changes fast).
+# The neighbourhoods of all three optima are recorded.
 
 # %%
 for name, run in runs.items():

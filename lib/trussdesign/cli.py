@@ -249,7 +249,7 @@ def _cmd_train(args) -> int:
 def _cmd_design(args) -> int:
     from .export import truss_json, truss_stl
     from .generative import preset_vae
-    from .inverse import objective, optimize, refine
+    from .inverse import objective, optimize, refine, to_property
     from .presets import preset
 
     stiffness = args.stiffness
@@ -282,6 +282,8 @@ def _cmd_design(args) -> int:
             if ref["best"]["fe"] < best["fe"]:
                 best = ref["best"]
         out["best"] = {"fe": best["fe"], "structure": truss_json(best["truss"])}
+        if args.target != "match":  # the property itself (fe is the objective, maximize: -P)
+            out["best"]["property"] = float(to_property(args.target, best["fe"]))
         if args.stl:
             truss_stl(best["truss"], args.stl, n=args.tessellate)
     print(json.dumps(out, indent=1))
