@@ -26,9 +26,10 @@
 # inverse design goes, at the edges of the training data. `inverse.refine` therefore continues
 # from the FE-checked path with a small elitist evolution strategy in the latent space whose
 # oracle is the FE itself: the best points so far spawn neighbourhood samples
-# $z + \beta\varepsilon$ (Supplementary eq. 11, $\beta$ = 0.3, 0.15, 0.05), which are decoded and
-# homogenized. Both results are reported: the gradient search alone (the paper's method) and
-# after refinement.
+# $z + \beta\varepsilon$ (Supplementary eq. 11, $\beta$ = 0.5, 0.3, 0.15, 0.05), which are
+# decoded and homogenized. Both results are reported: the gradient search alone (the paper's
+# method) and after refinement. The refinement is a local search whose result depends on its
+# seed; the README gives the spread over five seeds.
 #
 # The model is the one of notebook 03 (loaded from the cache, or trained here). Its quality at
 # the preset's scale bounds what the gradient search can find: read the numbers with notebook

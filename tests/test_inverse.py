@@ -154,8 +154,8 @@ def test_design_cli_reports_gradient_and_refined_designs(tiny_vae, monkeypatch, 
     args = ["design", "--target", "maximize-KV/GV", "--scale", "ci", "--n-init", "3"]
     assert main([*args, "--steps", "2", "--refine", "1", "--stl", str(tmp_path / "b.stl")]) == 0
     out = json.loads(capsys.readouterr().out)
-    # 3 radii x 1 round x at most 10 parents x 20 children (fewer parents while the pool is small)
-    assert len(out["candidates"]) == 3 and 0 < out["refined"]["evaluated"] <= 3 * 10 * 20
+    # 4 radii x 1 round x at most 10 parents x 20 children (fewer parents while the pool is small)
+    assert len(out["candidates"]) == 3 and 0 < out["refined"]["evaluated"] <= 4 * 10 * 20
     assert out["best"]["fe"] == min(out["gradient_best"]["fe"], out["refined"]["fe"])
     assert out["best"]["property"] == -out["best"]["fe"]  # K_V/G_V itself
     assert "octant" in out["best"]["structure"] and (tmp_path / "b.stl").stat().st_size > 0

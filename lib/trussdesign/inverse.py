@@ -266,7 +266,7 @@ def refine(
     z,
     fe,
     rng: np.random.Generator,
-    betas=(0.3, 0.15, 0.05),
+    betas=(0.5, 0.3, 0.15, 0.05),
     rounds: int = 20,
     parents: int = 10,
     children: int = 20,
@@ -279,7 +279,10 @@ def refine(
     Each round takes the ``parents`` best FE-checked points so far, draws ``children``
     neighbourhood samples ``z + beta * eps`` around each (Supplementary eq. 11), decodes,
     repairs and homogenizes them, and adds the valid ones to the pool; ``rounds`` rounds at
-    each ``beta`` of ``betas`` (coarse to fine). Started from the FE-checked path of
+    each ``beta`` of ``betas`` (coarse to fine). The default schedule was chosen among three
+    (0.3/0.15/0.05 x 20 rounds, 0.15/0.05 x 30, this one x 15: the same 12,000 FE checks) by
+    the spread over seeds 0-4 at ``default``: it was the only one whose K_V/G_V optimum
+    passed the training extreme for every seed. Started from the FE-checked path of
     :func:`optimize`, it corrects what the predictor gets wrong about the decoded trusses
     (its error grows toward the property extremes, where the training data is sparse), at a
     cost of at most ``len(betas) * rounds * parents * children`` FE solves (fewer parents while

@@ -56,7 +56,7 @@ class Preset:
     design_init: int
     design_steps: int
     #: FE-guided refinement after the gradient search (:func:`trussdesign.inverse.refine`,
-    #: not in the paper): rounds at each of its three neighbourhood radii
+    #: not in the paper): rounds at each of its four neighbourhood radii
     design_refine_rounds: int
     #: points along latent traversals and interpolations (Fig. 3)
     path_points: int
@@ -130,7 +130,7 @@ _PRESETS = {
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=200,
-        design_refine_rounds=20,
+        design_refine_rounds=15,
         path_points=7,
         randomnet_per_group=20_000,
         randomnet_balanced=10_000,
@@ -159,7 +159,7 @@ _PRESETS = {
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=500,
-        design_refine_rounds=40,
+        design_refine_rounds=30,
         path_points=9,
         randomnet_per_group=1_200_000,
         randomnet_balanced=81_569,
