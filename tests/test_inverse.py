@@ -207,3 +207,26 @@ def test_design_benchmark_reports_its_parts(tiny_vae, monkeypatch, capsys):
     assert main(["design", "--scale", "ci", "--n-init", "3", "--steps", "4"]) == 0
     out = capsys.readouterr().out
     assert "gradient search" in out and "15 points" in out and "per 1,000 FE checks" in out
+
+
+def test_decoded_mechanisms_are_invalid(tiny_vae, monkeypatch):
+    import dataclasses
+
+    import trussdesign.fem as fem
+    from trussdesign.latent import decode_and_homogenize
+
+    _, model, _, _ = tiny_vae
+    z = np.random.default_rng(0).standard_normal((3, 8)) * 0.1
+    real = fem.homogenize
+    before = decode_and_homogenize(model, z)
+    assert before["valid"].all()
+
+    def flag_first(trusses, *args, **kw):  # the FE says the first design is a mechanism
+        res = real(trusses, *args, **kw)
+        return dataclasses.replace(res, mechanism=np.arange(len(trusses)) == 0)
+
+    monkeypatch.setattr(fem, "homogenize", flag_first)
+    after = decode_and_homogenize(model, z)
+    assert after["valid"].tolist() == [False, True, True] and after["trusses"][0] is None
+    assert np.isnan(after["C"][0]).all() and np.isnan(after["radius"][0])
+    np.testing.assert_array_equal(after["C"][1:], before["C"][1:])

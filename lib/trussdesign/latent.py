@@ -96,7 +96,7 @@ def decode_and_homogenize(model, z, relative_density: float = 0.15) -> dict:
         C[idx], radius[idx] = res.C, res.radius
         # a mechanism (singular C) is not a design, as in the dataset; spans_cell() already
         # excludes most, this catches the rest
-        C[idx[res.mechanism]] = np.nan
+        C[idx[res.mechanism]] = radius[idx[res.mechanism]] = np.nan
         ok[idx[res.mechanism]] = False
     return {
         "trusses": [t if v else None for t, v in zip(fixed, ok, strict=True)],
