@@ -164,8 +164,8 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
                     ms=10, c=c, mec="k" if mk == "D" else None)  # fmt: skip
         ax.set_xlabel(LABELS[xprop])
         ax.set_ylabel(LABELS[prop])
-        start = decode_and_homogenize(model, r["path"][0, k])
-        shots = [render.plot_truss(start["trusses"][0])] if start["valid"][0] else []
+        start = r["path_trusses"][0][k]
+        shots = [render.plot_truss(start)] if start is not None else []
         shots += [
             render.plot_truss(b["truss"], color="#dd8452"),
             render.plot_truss(rb["truss"], color="#c44e52"),
@@ -248,10 +248,10 @@ for name, run in runs.items():
         r = run["r"]
         k = (r["final_best"] or r["best"])["candidate"]  # the path of Fig. 4b
         rows = np.unique(np.linspace(0, len(r["steps"]) - 1, 5).round().astype(int))
-        along = decode_and_homogenize(model, r["path"][rows, k])
-        nu = fe_property("nu21", along["C"])
+        along_t, along_C = [r["path_trusses"][i][k] for i in rows], r["path_C"][rows, k]
+        nu = fe_property("nu21", along_C)
         titles = [f"it {r['steps'][i]}: {v:.3g}" for i, v in zip(rows, nu, strict=True)]
-        fig = render.design_strip(along["trusses"], along["C"], titles, P.surface_resolution)
+        fig = render.design_strip(along_t, along_C, titles, P.surface_resolution)
         fig.suptitle(r"(a) along the path, $\nu_{21}$ by FE", y=1.02)
         savefig(fig, "zheng2023_suppfig12a_nu21_path", figures_dir, scale)
         titles = [f"{v:.3g}" for v in vals]

@@ -110,6 +110,9 @@ def test_optimization_loop_and_fe_check(tiny_vae):
     ok = r["result"]["valid"]
     assert np.isfinite(r["fe"][ok]).all() and np.isnan(r["fe"][~ok]).all()
     np.testing.assert_array_equal(r["path_fe"][-1], r["fe"])
+    assert [t is not None for t in r["path_trusses"][-1]] == ok.tolist()
+    b_t = r["path_trusses"][r["best"]["step"]][r["best"]["candidate"]]
+    assert b_t is r["best"]["truss"]
     # the result is the best by FE over the whole path, and its record is self-consistent
     b = r["best"]
     assert b["fe"] == np.nanmin(r["path_fe"]) == r["path_fe"][b["step"], b["candidate"]]

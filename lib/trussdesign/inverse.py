@@ -196,7 +196,8 @@ def optimize(
         ``steps`` (T,) the iteration of each recorded row;
         ``predicted`` (n_init,) objective by the predictor at the end and ``fe`` (n_init,) by
         FE (NaN where the decoded truss is invalid); ``path_fe`` (T, n_init) FE along the path
-        and ``path_C`` (T, n_init, 6, 6) the stiffness behind it;
+        with ``path_C`` (T, n_init, 6, 6) the stiffness and ``path_trusses`` (T lists of
+        n_init, None where invalid) the repaired trusses behind it;
         ``result`` :func:`trussdesign.latent.decode_and_homogenize` of the end points;
         ``best`` dict (``z`` latent point, ``fe`` its objective by FE, ``truss``, ``C``,
         ``step`` row of the path, ``candidate``) or None if no decoded truss is valid;
@@ -249,6 +250,7 @@ def optimize(
         "fe": path_fe[-1],
         "path_fe": path_fe,
         "path_C": checked["C"].reshape(T, n, 6, 6),
+        "path_trusses": [checked["trusses"][i * n : (i + 1) * n] for i in range(T)],
         "result": result,
         "best": _fe_best(name, path.reshape(-1, d), checked, target, step=rows, candidate=cand),
         "final_best": _fe_best(
