@@ -108,7 +108,7 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
              "valid_path_points": int(np.isfinite(r["path_fe"]).sum())}  # fmt: skip
     b = r["best"]
     if b is not None:
-        T, n, d = r["path"].shape
+        d = r["path"].shape[-1]
         t1 = time.perf_counter()
         rng = np.random.default_rng(seed)  # per target, as `trussdesign design` does
         ref = refine(model, name, r["path"].reshape(-1, d), r["path_fe"].ravel(), rng,
@@ -138,7 +138,7 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
         overall = rb if rb["fe"] < b["fe"] else b
         entry["best_fe"] = float(to_property(name, overall["fe"]))
         entry["improvement_percent"] = beyond(entry["best_fe"])
-        runs[name] = {"r": r, "refined": ref, "overall": overall, "predicted": pred_path}
+        runs[name] = {"r": r, "overall": overall, "predicted": pred_path}
 
         # Fig. 4a-c: the path that ends best (the paper's reading); the best point on any
         # path (diamond) and the refined optimum (star) marked

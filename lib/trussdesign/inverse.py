@@ -269,7 +269,7 @@ def refine(
     fe,
     rng: np.random.Generator,
     betas=(0.5, 0.3, 0.15, 0.05),
-    rounds: int = 20,
+    rounds: int = 15,
     parents: int = 10,
     children: int = 20,
     target=None,
