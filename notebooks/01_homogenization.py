@@ -16,10 +16,12 @@
 # Zheng, Kumar & Kochmann (2023) label every truss of their design space with the effective
 # stiffness from periodic FE homogenization, each strut a Timoshenko beam with a circular
 # section, the radius set so the relative density is $\rho = 0.15$ ($E_s = 1$, $\nu_s = 0.3$).
-# This notebook shows our engine (`trussdesign.fem`) and validates it.
+# This notebook shows our engine (`trussdesign.core.homogenize`, with the batched octant
+# solver of `trussdesign.trusses.fem`) and validates it.
 #
-# **Choices made where the paper is silent** (also in the docstrings of `trussdesign.fem` and
-# `trussdesign.beams`): Cowper's shear coefficient $k = 6(1+\nu)/(7+6\nu)$ for a circle;
+# **Choices made where the paper is silent** (also in the docstrings of
+# `trussdesign.core.homogenize` and `trussdesign.core.beams`): Cowper's shear coefficient
+# $k = 6(1+\nu)/(7+6\nu)$ for a circle;
 # node overlaps are ignored in the density (as in the paper); a strut shared by neighbouring
 # cells counts once; the octant problem is solved exactly with symmetric/antisymmetric mirror
 # conditions per load parity, and checked against a general periodic solver on the full cell.
@@ -33,13 +35,13 @@ results_path = None
 # %%
 import numpy as np
 
-from trussdesign import elasticity as el
 from trussdesign.bench import PAPER_TRUSSES_PER_CORE_SECOND, bench_homogenize
-from trussdesign.fem import homogenize
+from trussdesign.core import elasticity as el
+from trussdesign.core.homogenize import homogenize
+from trussdesign.core.validation import affine_stiffness, density_sweep, fit_power_law
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, render, savefig
-from trussdesign.truss import ELEMENTARY_LATTICES, elementary, random_trusses
-from trussdesign.validation import affine_stiffness, density_sweep, fit_power_law
+from trussdesign.trusses import ELEMENTARY_LATTICES, elementary, random_trusses
 
 rec, P = setup(scale, results_path)
 

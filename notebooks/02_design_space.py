@@ -19,7 +19,7 @@
 # library trusses gives the dataset. Every truss must be one connected component, have no
 # strut longer than $\sqrt3/2$ and no dangling node; crossing struts are split by a node.
 #
-# **Choices made here** (`trussdesign.truss.design_space`): a node used by both parents takes
+# **Choices made here** (`trussdesign.trusses.design_space`): a node used by both parents takes
 # the mean of their offsets; a crossing is split by the free candidate node of the matching
 # type, otherwise the truss is rejected; and a truss must touch all six octant faces, since
 # otherwise its mirrored lattice has zero stiffness in some mode (a mechanism) that no label
@@ -38,10 +38,11 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from trussdesign.elasticity import from_orthotropic_components
+from trussdesign.core.elasticity import from_orthotropic_components
 from trussdesign.notebooks import setup
+from trussdesign.pipelines import truss_dataset
 from trussdesign.plot import charts, render, savefig
-from trussdesign.truss.dataset import dataset_info, truss_dataset, trusses_of
+from trussdesign.trusses.dataset import dataset_info, trusses_of
 
 rec, P = setup(scale, results_path)
 rng = np.random.default_rng(seed)

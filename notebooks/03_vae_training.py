@@ -23,7 +23,7 @@
 # (smaller scales, with 10x to 3,000x fewer trusses: batch 128 at 1e-3, four times the
 # optimizer steps per epoch).
 #
-# **Choices** (`trussdesign.generative`): adjacency reconstruction as binary cross-entropy (the
+# **Choices** (`trussdesign.vae.training`): adjacency reconstruction as binary cross-entropy (the
 # Bernoulli likelihood of 0/1 data) instead of the squared error the paper writes; stiffness
 # standardized per component (they span orders of magnitude and can be negative, so no log);
 # hidden widths scaled by the preset's `vae_width` (1.0 = Supplementary Table 1). Node features
@@ -45,13 +45,14 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from trussdesign.elasticity import ORTHOTROPIC_COMPONENTS
-from trussdesign.generative import evaluate_vae, preset_vae
+from trussdesign.core.elasticity import ORTHOTROPIC_COMPONENTS
 from trussdesign.notebooks import setup
+from trussdesign.pipelines import preset_vae
 from trussdesign.plot import charts, render, savefig
-from trussdesign.truss import Truss
-from trussdesign.truss.dataset import trusses_of
-from trussdesign.truss.octant import NODES
+from trussdesign.trusses import Truss
+from trussdesign.trusses.dataset import trusses_of
+from trussdesign.trusses.octant import NODES
+from trussdesign.vae.evaluate import evaluate_vae
 
 rec, P = setup(scale, results_path)
 

@@ -36,10 +36,13 @@ import torch
 from sklearn.decomposition import PCA
 from sklearn.manifold import TSNE
 
-from trussdesign.generative import neighbourhood, preset_vae, prior_samples, tensors
-from trussdesign.latent import decode_and_homogenize
 from trussdesign.notebooks import setup
+from trussdesign.pipelines import preset_vae
 from trussdesign.plot import charts, render, savefig
+from trussdesign.vae.decode import decode_and_homogenize
+from trussdesign.vae.evaluate import prior_samples
+from trussdesign.vae.latent import neighbourhood
+from trussdesign.vae.training import tensors
 
 rec, P = setup(scale, results_path)
 rng = np.random.default_rng(seed)
@@ -120,7 +123,7 @@ rec["pca_explained"] = pca.explained_variance_ratio_.tolist()
 z0 = mu[0]
 zs = neighbourhood(z0, 0.05, 6, rng)
 near = decode_and_homogenize(model, zs)
-ok = [t for t in near["trusses"] if t is not None]
+ok = [t for t in near.trusses if t is not None]
 rec["neighbourhood_valid"] = len(ok)
 fig = plt.figure(figsize=(12, 5))
 ax = fig.add_subplot(1, 4, 1)
@@ -130,7 +133,7 @@ ax.scatter(p[:, 0], p[:, 1], s=12, c="C0")
 ax.scatter(*pca.transform(z0[None])[0], s=30, c="C3")
 ax.set_title(r"$z_0$ (red) and samples, $\beta = 0.05$")
 if ok:
-    C_ok = near["C"][near["valid"]]
+    C_ok = near.C[near.valid]
     imgs = [render.snapshot(render.plot_truss(t)) for t in ok[:3]]
     imgs += [render.snapshot(render.plot_elastic_surface(C, resolution=P.surface_resolution))
              for C in C_ok[:3]]  # fmt: skip

@@ -33,18 +33,13 @@ results_path = None
 import numpy as np
 import torch
 
-from trussdesign import elasticity as el
-from trussdesign.generative import preset_vae, tensors
-from trussdesign.latent import (
-    axis_groups,
-    decode_and_homogenize,
-    lerp,
-    path_roughness,
-    slerp,
-    traverse,
-)
+from trussdesign.core import elasticity as el
 from trussdesign.notebooks import setup
+from trussdesign.pipelines import preset_vae
 from trussdesign.plot import render, savefig
+from trussdesign.vae.decode import decode_and_homogenize
+from trussdesign.vae.latent import axis_groups, lerp, path_roughness, slerp, traverse
+from trussdesign.vae.training import tensors
 
 rec, P = setup(scale, results_path)
 data, model, scaler, info = preset_vae(scale, seed)
@@ -57,8 +52,8 @@ n = P.path_points
 
 def strip(res, title):
     """Structures (top) and FE elastic surfaces (bottom) along a path."""
-    titles = [f"{title} {k}" for k in range(len(res["C"]))]
-    return render.design_strip(res["trusses"], res["C"], titles, P.surface_resolution)
+    titles = [f"{title} {k}" for k in range(len(res))]
+    return render.design_strip(res.trusses, res.C, titles, P.surface_resolution)
 
 
 # %% [markdown]
@@ -76,8 +71,8 @@ for g, idx in groups.items():
     res = decode_and_homogenize(model, traverse(z0, ax, step, (n - 1) // 2))
     trav[g] = {
         "axis": ax,
-        "valid": int(res["valid"].sum()),
-        "E11": [None if np.isnan(v) else float(v) for v in res["C"][:, 0, 0]],
+        "valid": int(res.valid.sum()),
+        "E11": [None if np.isnan(v) else float(v) for v in res.C[:, 0, 0]],
     }
     savefig(strip(res, f"{g} axis {ax}:"), f"zheng2023_fig3a_traversal_{g}", figures_dir, scale)
 rec["traversals"] = trav
@@ -98,10 +93,10 @@ for key, vals, prop in (
     i, j = int(np.argmax(vals)), int(np.argmin(vals))
     for method, fn in (("slerp", slerp), ("lerp", lerp)):
         res = decode_and_homogenize(model, fn(mu[i], mu[j], n))
-        ok = res["valid"]
+        ok = res.valid
         p = np.full(n, np.nan)
         if ok.any():
-            p[ok] = prop(res["C"][ok])
+            p[ok] = prop(res.C[ok])
         rough[f"{key}_{method}"] = {
             "roughness": path_roughness(p),
             "valid": int(ok.sum()),

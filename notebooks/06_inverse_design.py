@@ -42,26 +42,17 @@ figures_dir = None
 results_path = None
 
 # %%
-import time
-
 import matplotlib.pyplot as plt
 import numpy as np
 
-from trussdesign.elasticity import from_orthotropic_components
-from trussdesign.export import truss_json, truss_stl
-from trussdesign.generative import neighbourhood, preset_vae
-from trussdesign.inverse import (
-    fe_property,
-    optimize,
-    path_objective,
-    refine,
-    split_objective,
-    to_property,
-)
-from trussdesign.latent import decode_and_homogenize
+from trussdesign.core.elasticity import from_orthotropic_components
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
+from trussdesign.pipelines import preset_vae
 from trussdesign.plot import charts, render, savefig
+from trussdesign.vae.decode import decode_and_homogenize
+from trussdesign.vae.inverse import fe_property, inverse_design, path_objective, to_property
+from trussdesign.vae.latent import neighbourhood
 
 rec, P = setup(scale, results_path)
 data, model, scaler, info = preset_vae(scale, seed)
@@ -87,89 +78,58 @@ LABELS = {"E22": "$E_{22}$", "E11": "$E_{11}$", "nu21": r"$\nu_{21}$", "nu12": r
 summary, runs = {}, {}
 fig, axes = plt.subplots(3, 3, figsize=(13, 10.5), gridspec_kw={"height_ratios": (1, 1, 0.6)})
 for col, (name, xprop) in enumerate(TARGETS.items()):
-    prop, sign = split_objective(name)
-    t0 = time.perf_counter()
-    r = optimize(model, scaler, data, name, n_init=P.design_init, steps=P.design_steps,
-                 lr=0.05, train_index=train, record_every=max(1, P.design_steps // 20))  # fmt: skip
-    seconds = time.perf_counter() - t0
-    train_vals = fe_property(prop, C_train)
-    extreme = float(np.nanmax(train_vals) if sign < 0 else np.nanmin(train_vals))
-
-    def beyond(v, extreme=extreme, sign=sign):
-        """Percent beyond the training extreme (> 0: a design outside the training data);
-        None where the extreme is 0 (a tiny training set can have min nu21 = 0)."""
-        if extreme == 0:
-            return None
-        return 100 * (extreme - v if sign > 0 else v - extreme) / abs(extreme)
-
-    entry = {"seconds": seconds, "gradient_seconds": r["seconds"]["gradient"],
-             "fe_check_seconds": r["seconds"]["fe_check"], "training_extreme": extreme,
-             "valid_candidates": int(np.isfinite(r["fe"]).sum()), "candidates": len(r["fe"]),
-             "valid_path_points": int(np.isfinite(r["path_fe"]).sum())}  # fmt: skip
-    b = r["best"]
+    res = inverse_design(
+        model, scaler, data, name, train, n_init=P.design_init, steps=P.design_steps,
+        refine_rounds=P.design_refine_rounds, seed=seed,
+    )  # fmt: skip
+    r, prop, extreme = res.search, res.property, res.training_extreme
+    entry = res.summary()
+    entry["seconds"] = entry.pop("total_seconds")
+    b = r.best
     if b is not None:
-        d = r["path"].shape[-1]
-        t1 = time.perf_counter()
-        rng = np.random.default_rng(seed)  # per target, as `trussdesign design` does
-        ref = refine(model, name, r["path"].reshape(-1, d), r["path_fe"].ravel(), rng,
-                     rounds=P.design_refine_rounds)  # fmt: skip
-        rb = ref["best"]
-        pred_path = path_objective(model, scaler, name, r["path"])
-        ok = np.isfinite(r["path_fe"])
+        rb = res.refinement.best
+        pred_path = path_objective(model, scaler, name, r.path)
+        ok = np.isfinite(r.path_fe)
         entry.update(
-            refine_seconds=time.perf_counter() - t1,
-            refine_evaluated=ref["evaluated"],
-            gradient_best_fe=float(to_property(name, b["fe"])),
-            gradient_best_iteration=int(r["steps"][b["step"]]),
-            refined_best_fe=float(to_property(name, rb["fe"])),
-            predictor_fe_correlation=float(np.corrcoef(pred_path[ok], r["path_fe"][ok])[0, 1]),
+            predictor_fe_correlation=float(np.corrcoef(pred_path[ok], r.path_fe[ok])[0, 1]),
             predicted_vs_fe=[
                 [float(to_property(name, p)), None if np.isnan(f) else float(to_property(name, f))]
-                for p, f in zip(r["predicted"], r["fe"], strict=True)
+                for p, f in zip(r.predicted, r.fe, strict=True)
             ],
         )
-        # the paper's reading: the best among the end points of the 100 paths (None if all
-        # of them decode to invalid trusses)
-        fb = r["final_best"]
-        entry["final_step_best_fe"] = None if fb is None else float(to_property(name, fb["fe"]))
-        for key in ("gradient_best", "final_step_best", "refined_best"):
-            v = entry[f"{key}_fe"]
-            entry[f"{key}_improvement_percent"] = None if v is None else beyond(v)
-        overall = rb if rb["fe"] < b["fe"] else b
-        entry["best_fe"] = float(to_property(name, overall["fe"]))
-        entry["improvement_percent"] = beyond(entry["best_fe"])
-        runs[name] = {"r": r, "overall": overall, "predicted": pred_path}
+        entry["improvement_percent"] = entry["best_improvement_percent"]
+        runs[name] = {"res": res, "predicted": pred_path}
 
         # Fig. 4a-c: the path that ends best (the paper's reading); the best point on any
         # path (diamond) and the refined optimum (star) marked
-        steps = r["steps"]
-        k = (r["final_best"] or b)["candidate"]
-        path_C = r["path_C"][:, k]
+        k = (r.final_best or b).candidate
+        path_C = r.path_C[:, k]
         ax = axes[0, col]
-        ax.plot(steps, to_property(name, pred_path[:, k]), label="predictor")
-        ax.plot(steps, fe_property(prop, path_C), "o", ms=3, label="FE")
-        ax.plot(steps[b["step"]], entry["gradient_best_fe"], "D", ms=6, c="C1", mec="k",
+        ax.plot(r.steps, to_property(name, pred_path[:, k]), label="predictor")
+        ax.plot(r.steps, fe_property(prop, path_C), "o", ms=3, label="FE")
+        ax.plot(r.steps[b.step], entry["gradient_best_fe"], "D", ms=6, c="C1", mec="k",
                 label="best on any path")  # fmt: skip
-        ax.plot(steps[-1], entry["refined_best_fe"], "*", ms=12, c="C3", label="FE-refined")
+        ax.plot(r.steps[-1], entry["refined_best_fe"], "*", ms=12, c="C3", label="FE-refined")
         ax.axhline(extreme, ls="--", c="k", lw=0.8, label="training extreme")
         ax.set_xlabel("iteration")
         ax.set_ylabel(LABELS[prop])
         ax.legend(frameon=False, fontsize=7)
         ax = axes[1, col]
-        ax.scatter(fe_property(xprop, C_train), train_vals, s=1, c="0.85", rasterized=True)
+        ax.scatter(fe_property(xprop, C_train), fe_property(prop, C_train), s=1, c="0.85",
+                   rasterized=True)  # fmt: skip
         ok_k = np.isfinite(path_C).all(axis=(1, 2))
         ax.plot(fe_property(xprop, path_C[ok_k]), fe_property(prop, path_C[ok_k]), "o-", ms=3)
         for d_, mk, c in ((b, "D", "C1"), (rb, "*", "C3")):
-            ax.plot(fe_property(xprop, d_["C"][None]), fe_property(prop, d_["C"][None]), mk,
+            ax.plot(fe_property(xprop, d_.C[None]), fe_property(prop, d_.C[None]), mk,
                     ms=10, c=c, mec="k" if mk == "D" else None)  # fmt: skip
         ax.set_xlabel(LABELS[xprop])
         ax.set_ylabel(LABELS[prop])
-        start = r["path_trusses"][0][k]
+        start = r.path_trusses(0)[k]
         shots = [render.plot_truss(start)] if start is not None else []
         shots += [
-            render.plot_truss(b["truss"], color="#dd8452"),
-            render.plot_truss(rb["truss"], color="#c44e52"),
-            render.plot_elastic_surface(overall["C"], resolution=P.surface_resolution),
+            render.plot_truss(b.truss, color="#dd8452"),
+            render.plot_truss(rb.truss, color="#c44e52"),
+            render.plot_elastic_surface(res.best.C, resolution=P.surface_resolution),
         ]
         axes[2, col].imshow(np.concatenate([render.snapshot(s) for s in shots], axis=1))
         axes[2, col].set_axis_off()
@@ -178,15 +138,11 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
             f"({entry['refined_best_fe']:.3g}) | E(d)",
             fontsize=8,
         )
-        out = build_dir() / "designs" / scale
-        out.mkdir(parents=True, exist_ok=True)
-        stem = out / name.replace("/", "_")
-        entry["stl"] = str(truss_stl(overall["truss"], stem.with_suffix(".stl"), n=2))
-        truss_json(overall["truss"], stem.with_suffix(".json"), relative_density=0.15)
-        entry["json"] = str(stem.with_suffix(".json"))
+        files = res.export(build_dir() / "designs" / scale / name.replace("/", "_"), n=2)
+        entry.update(stl=str(files["stl"]), json=str(files["json"]))
         # conditioning of the optimum's stiffness: far from a mechanism (0) it is not a
         # numerical artefact of a nearly singular C
-        ev = np.linalg.eigvalsh(overall["C"])
+        ev = np.linalg.eigvalsh(res.best.C)
         entry["best_eigenvalue_ratio"] = float(ev[0] / ev[-1])
     else:
         for ax in axes[:, col]:
@@ -196,13 +152,11 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
         )
     axes[0, col].set_title(name)
     summary[name] = entry
-    pct = {
-        k: entry.get(f"{k}_improvement_percent", np.nan) for k in ("gradient_best", "refined_best")
-    }
+    pct = {k: entry[f"{k}_improvement_percent"] for k in ("gradient_best", "refined_best")}
     print(
-        f"{name}: training extreme {extreme:.4g}; gradient {entry.get('gradient_best_fe')} "
-        f"({pct['gradient_best']:+.1f}%), refined {entry.get('refined_best_fe')} "
-        f"({pct['refined_best']:+.1f}%); {seconds:.1f} s + {entry.get('refine_seconds', 0):.1f} s"
+        f"{name}: training extreme {extreme:.4g} (N = {res.n_training}); gradient "
+        f"{entry['gradient_best_fe']} ({pct['gradient_best']}%), refined "
+        f"{entry['refined_best_fe']} ({pct['refined_best']}%); {entry['seconds']:.1f} s"
     )
 fig.tight_layout()
 savefig(fig, "zheng2023_fig4_inverse_design", figures_dir, scale)
@@ -216,8 +170,9 @@ savefig(fig, "zheng2023_fig4_inverse_design", figures_dir, scale)
 # %%
 fig, axes = plt.subplots(1, len(runs), figsize=(3.6 * max(len(runs), 1), 3.4), squeeze=False)
 for ax, (name, run) in zip(axes[0], runs.items(), strict=True):
-    prop = split_objective(name)[0]
-    fe_v, pr_v = to_property(name, run["r"]["path_fe"]), to_property(name, run["predicted"])
+    prop = run["res"].property
+    fe_v = to_property(name, run["res"].search.path_fe)
+    pr_v = to_property(name, run["predicted"])
     ok = np.isfinite(fe_v)
     charts.parity(fe_v[ok], pr_v[ok], ax=ax, s=3)
     ax.set_title(f"{LABELS[prop]}: r = {summary[name]['predictor_fe_correlation']:.2f}")
@@ -239,23 +194,24 @@ savefig(fig, "zheng2023_fig4_predictor_vs_fe", figures_dir, scale)
 
 # %%
 for name, run in runs.items():
+    res = run["res"]
     near = decode_and_homogenize(
-        model, neighbourhood(run["overall"]["z"], 0.05, 6, np.random.default_rng(seed))
+        model, neighbourhood(res.best.z, 0.05, 6, np.random.default_rng(seed))
     )
-    vals = fe_property(split_objective(name)[0], near["C"])
+    vals = fe_property(res.property, near.C)
     summary[name]["neighbourhood_fe"] = [None if np.isnan(v) else float(v) for v in vals]
     if name == "minimize-nu21":
-        r = run["r"]
-        k = (r["final_best"] or r["best"])["candidate"]  # the path of Fig. 4b
-        rows = np.unique(np.linspace(0, len(r["steps"]) - 1, 5).round().astype(int))
-        along_t, along_C = [r["path_trusses"][i][k] for i in rows], r["path_C"][rows, k]
+        r = res.search
+        k = (r.final_best or r.best).candidate  # the path of Fig. 4b
+        rows = np.unique(np.linspace(0, len(r.steps) - 1, 5).round().astype(int))
+        along_t, along_C = [r.path_trusses(i)[k] for i in rows], r.path_C[rows, k]
         nu = fe_property("nu21", along_C)
-        titles = [f"it {r['steps'][i]}: {v:.3g}" for i, v in zip(rows, nu, strict=True)]
+        titles = [f"it {r.steps[i]}: {v:.3g}" for i, v in zip(rows, nu, strict=True)]
         fig = render.design_strip(along_t, along_C, titles, P.surface_resolution)
         fig.suptitle(r"(a) along the path, $\nu_{21}$ by FE", y=1.02)
         savefig(fig, "zheng2023_suppfig12a_nu21_path", figures_dir, scale)
         titles = [f"{v:.3g}" for v in vals]
-        fig = render.design_strip(near["trusses"], near["C"], titles, P.surface_resolution)
+        fig = render.design_strip(near.trusses, near.C, titles, P.surface_resolution)
         fig.suptitle(r"(b) neighbourhood of the optimum ($\beta$ = 0.05), $\nu_{21}$ by FE", y=1.02)
         savefig(fig, "zheng2023_suppfig12b_nu21_neighbourhood", figures_dir, scale)
 rec["designs"] = summary

@@ -19,7 +19,7 @@
 # specimen is tested by beam FE under 5% strain: clamped at one edge, displaced at the
 # opposite edge. D1 x D2 specimens are tiled by "repeat flipping" (mirror every other cell).
 #
-# **Readings we chose** (documented in `trussdesign.randomnet.specimen`): $E_{11}$ is the
+# **Readings we chose** (documented in `trussdesign.networks.specimen`): $E_{11}$ is the
 # total reaction force on the displaced edge over its cross-section (the paper says "mean
 # nodal force", but only the total gives its range $E/E_b \in (0, 0.25)$); Poisson's ratios
 # use the mean transverse displacement of both free edges, corners excluded; struts are exact
@@ -38,9 +38,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.bench import bench_specimen
-from trussdesign.notebooks import setup
-from trussdesign.plot import charts, savefig
-from trussdesign.randomnet import (
+from trussdesign.networks import (
     EDGES,
     PROPERTY_LABELS,
     PROPERTY_NAMES,
@@ -53,7 +51,10 @@ from trussdesign.randomnet import (
     tile,
     validity,
 )
-from trussdesign.randomnet.datasets import large_size_limit, tiling_dataset, unit_cell_dataset
+from trussdesign.networks.datasets import large_size_limit
+from trussdesign.notebooks import setup
+from trussdesign.pipelines import tiling_dataset, unit_cell_dataset
+from trussdesign.plot import charts, savefig
 
 rec, P = setup(scale, results_path, render3d=False)
 rng = np.random.default_rng(seed)
@@ -136,17 +137,7 @@ vmax = max(float(bal["max_von_mises_1"].max()), float(bal["max_von_mises_2"].max
 for col, (name, k) in enumerate(picks.items()):
     r = specimen_test(from_design(bal["design"][k]))
     for row in range(2):
-        ax = axes[row, col]
-        charts.plot_network(
-            r.network.nodes,
-            r.network.edges,
-            ax=ax,
-            displacement=r.displacement[row],
-            values=r.von_mises[row],
-            vmin=0,
-            vmax=vmax,
-            lw=2.2,
-        )
+        charts.plot_specimen(r, row, ax=axes[row, col], vmin=0, vmax=vmax, lw=2.2)
     axes[0, col].set_title(
         f"{name}\nE11={r.E11_rel:.3f} E22={r.E22_rel:.3f}\nnu12={r.nu12:.2f} nu21={r.nu21:.2f}",
         fontsize=7,
@@ -233,15 +224,7 @@ design = bal["design"][cells[0]]
 fig, axes = plt.subplots(1, 3, figsize=(11, 4.2))
 for ax, (d1, d2) in zip(axes, ((4, 4), (4, 10), (10, 10)), strict=True):
     r = specimen_test(tile(design, d1, d2))
-    charts.plot_network(
-        r.network.nodes,
-        r.network.edges,
-        ax=ax,
-        displacement=r.displacement[0],
-        values=r.von_mises[0],
-        lw=0.8,
-        undeformed=False,
-    )
+    charts.plot_specimen(r, 0, ax=ax, lw=0.8, undeformed=False)
     ax.set_title(f"{d1} x {d2}: E11={r.E11_rel:.3f}, nu12={r.nu12:.2f}")
 savefig(fig, "pahlavani2023_deformed_tilings", figures_dir, scale)
 

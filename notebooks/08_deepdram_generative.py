@@ -20,7 +20,7 @@
 # properties and the frozen forward model's prediction on the reconstruction (eqs. 3-5).
 # Every design reported here is checked by our FE.
 #
-# **Choices** (docstrings of `trussdesign.randomnet.deepdram` and `trussdesign.models.deepdram`):
+# **Choices** (docstrings of `trussdesign.deepdram.training` and `trussdesign.deepdram.models`):
 # linear output layers where the paper lists ReLU; the forward model trains on all unit cells
 # of the preset (our balanced undersample is about 10x smaller than the paper's 81,569) with
 # learning rate 1e-3 for its shorter training, on the 8 mirror/rotation images of every cell
@@ -40,28 +40,24 @@ import numpy as np
 import torch
 from sklearn.manifold import TSNE
 
-from trussdesign.notebooks import setup
-from trussdesign.plot import charts, savefig
-from trussdesign.randomnet import (
+from trussdesign.deepdram.training import best_of, generate, predict
+from trussdesign.ml.metrics import regression_metrics
+from trussdesign.networks import (
     PROPERTY_LABELS,
     PROPERTY_NAMES,
     from_design,
     specimen_test,
     unit_cell_properties,
 )
-from trussdesign.randomnet.deepdram import (
-    best_of,
-    deepdram_models,
-    generate,
-    predict,
-    regression_metrics,
-)
+from trussdesign.notebooks import setup
+from trussdesign.pipelines import deepdram_models
+from trussdesign.plot import charts, savefig
 
 rec, P = setup(scale, results_path, render3d=False)
 rng = np.random.default_rng(seed)
 M = deepdram_models(scale, seed)
-fwd, scaler, cvae = M["forward"], M["scaler"], M["cvae"]
-bal = M["data"]["balanced"]
+fwd, scaler, cvae = M.forward, M.scaler, M.cvae
+bal = M.cells["balanced"]
 LABELS = [PROPERTY_LABELS[k] for k in PROPERTY_NAMES]
 
 
@@ -75,13 +71,13 @@ def props(d):
 # $> 0.993$ for the Poisson's ratios, 0.997 overall.
 
 # %%
-t = M["forward_info"]["test"]
+t = M.forward_info["test"]
 rec["forward_r2"] = t["r2"]
 rec["forward_r2_overall"] = t["r2_overall"]
 rec["forward_mae"] = t["mae"]
 rec["forward_mse"] = t["mse"]
-full = M["data"]["all"]
-test = M["forward_info"]["split"]["test"]
+full = M.cells["all"]
+test = M.forward_info["split"]["test"]
 pred = predict(fwd, scaler, full["design"][test].astype(np.float32))
 fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))
 for k, ax in enumerate(axes):
@@ -98,7 +94,7 @@ print("forward model R^2:", np.round(t["r2"], 4), "overall", round(t["r2_overall
 # the fraction of generated designs that are valid networks.
 
 # %%
-ctest = M["cvae_info"]["eval_index"][: P.cvae_eval_targets]
+ctest = M.cvae_info["eval_index"][: P.cvae_eval_targets]
 targets = props(bal)[ctest]
 designs, valid = generate(cvae, scaler, targets, 100, seed=seed)
 best, pred_best, mse = best_of(fwd, scaler, targets, designs, valid)
@@ -108,7 +104,7 @@ fe = unit_cell_properties(best[ok])
 fe = np.column_stack([fe[k] for k in PROPERTY_NAMES])
 rec["cvae"] = {
     "valid_fraction": float(valid.mean()),
-    "reconstruction_f1": M["cvae_info"]["reconstruction_f1"],
+    "reconstruction_f1": M.cvae_info["reconstruction_f1"],
     "r2_one_shot": regression_metrics(targets[ok1], pred_one[ok1])["r2_overall"]
     if ok1.any()
     else None,
@@ -171,14 +167,7 @@ fig, axes = plt.subplots(
 for col, design in enumerate(picked):
     r = specimen_test(from_design(design))
     for row in range(2):
-        charts.plot_network(
-            r.network.nodes,
-            r.network.edges,
-            ax=axes[row, col],
-            displacement=r.displacement[row],
-            values=r.von_mises[row],
-            lw=2,
-        )
+        charts.plot_specimen(r, row, ax=axes[row, col], lw=2)
     axes[0, col].set_title(f"nu12={r.nu12:.2f} nu21={r.nu21:.2f}\nE11={r.E11_rel:.3f}", fontsize=7)
 savefig(fig, "pahlavani2023_fig2c_generated_cells", figures_dir, scale)
 rec["novel_distance"] = float(np.sort(dist)[-1]) if len(dist) else 0.0

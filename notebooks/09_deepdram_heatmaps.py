@@ -22,7 +22,7 @@
 # 14 x 14 grid $-1.0, -0.8, \dots, 1.6$ at two size groups; grey cells have no design with
 # MSE $\le 0.1$.
 #
-# **Choices** (docstrings of `trussdesign.randomnet.design` and `.deepdram`): the MSE is taken
+# **Choices** (docstrings of `trussdesign.deepdram.design` and `.training`): the MSE is taken
 # over the four properties in their own units (moduli as $E/E_b$), so the 0.1 threshold is an
 # RMS error of 0.32; the size-agnostic model is trained on the preset's random (cell, size)
 # tilings *plus* all unit cells as the $1 \times 1$ member of the family (the paper tiles all
@@ -41,20 +41,21 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from trussdesign.notebooks import setup
-from trussdesign.plot import charts, savefig
-from trussdesign.randomnet import PROPERTY_LABELS, PROPERTY_NAMES
-from trussdesign.randomnet.deepdram import generate, predict_sizes
-from trussdesign.randomnet.design import (
+from trussdesign.deepdram.analysis import heatmap_fe_check
+from trussdesign.deepdram.design import (
     MSE_THRESHOLD,
     design_tiling,
     fe_check,
     heatmap_sizes,
     heatmap_targets,
-    pipeline_models,
     sweep,
     tiling_mse,
 )
+from trussdesign.deepdram.training import generate, predict_sizes
+from trussdesign.networks import PROPERTY_LABELS, PROPERTY_NAMES
+from trussdesign.notebooks import setup
+from trussdesign.pipelines import pipeline_models
+from trussdesign.plot import charts, savefig
 
 rec, P = setup(scale, results_path, render3d=False)
 rng = np.random.default_rng(seed)
@@ -68,11 +69,11 @@ LABELS = [PROPERTY_LABELS[k] for k in PROPERTY_NAMES]
 # Test set: 10% of the tilings, never seen in training. Paper: overall $R^2 = 0.995$.
 
 # %%
-info, tl = models["size_info"], models["tilings"]
+info, tl = models.size_info, models.tilings
 test = info["split"]["test"]
 pred = predict_sizes(
-    models["size_model"],
-    models["size_scalers"],
+    models.size_model,
+    models.size_scalers,
     tl["design"][test],
     tl["D1"][test],
     tl["D2"][test],
@@ -102,26 +103,26 @@ print(
 
 # %%
 t = time.perf_counter()
-generate(models["cvae"], models["scaler"], np.array([[0.03, 0.03, 0.2, 0.2]]), 100_000, seed)
+generate(models.cvae, models.scaler, np.array([[0.03, 0.03, 0.2, 0.2]]), 100_000, seed)
 rec["generate_1e5_seconds"] = time.perf_counter() - t
 target = np.array([0.03, 0.03, -0.2, 0.2])
 one = design_tiling(models, target, 4, 4, n=P.deepdram_candidates, seed=seed)
-fe_one = fe_check(one["designs"][:5], 4, 4)
+fe_one = fe_check(one.designs[:5], 4, 4)
 rec["single_design"] = {
-    "candidates": one["generated"],
-    "valid": one["valid"],
-    "distinct": one["distinct"],
-    "seconds": one["seconds"],
-    "mse_model": one["mse"][:5].tolist(),
+    "candidates": one.generated,
+    "valid": one.valid,
+    "distinct": one.distinct,
+    "seconds": one.seconds,
+    "mse_model": one.mse[:5].tolist(),
     "mse_fe": tiling_mse(fe_one, target).tolist(),
 }
 print(
     f"10^5 candidates in {rec['generate_1e5_seconds']:.2f} s;",
-    f"{one['distinct']} distinct valid of {one['generated']} for {target.tolist()}",
+    f"{one.distinct} distinct valid of {one.generated} for {target.tolist()}",
 )
 print(
     "best 5: model MSE",
-    np.round(one["mse"][:5], 4),
+    np.round(one.mse[:5], 4),
     "FE MSE",
     np.round(tiling_mse(fe_one, target), 4),
 )
@@ -138,20 +139,20 @@ sizes = list(dict.fromkeys(groups["square"] + groups["slender"]))
 sw = sweep(models, targets, sizes, n=P.deepdram_candidates, seed=seed, progress=True)
 K = len(nu)
 rec["sweep"] = {
-    "seconds": sw["seconds"],
+    "seconds": sw.seconds,
     "targets": len(targets),
     "sizes": len(sizes),
-    "generated": sw["generated"],
-    "valid": sw["valid"],
-    "distinct": sw["distinct"],
-    "predictions": sw["predictions"],
-    "designs_ranked": int(sw["distinct"] * len(sizes)),
+    "generated": sw.generated,
+    "valid": sw.valid,
+    "distinct": sw.distinct,
+    "predictions": sw.predictions,
+    "designs_ranked": int(sw.distinct * len(sizes)),
 }
-accepted = (sw["mse"] <= MSE_THRESHOLD).mean(1)
+accepted = (sw.mse <= MSE_THRESHOLD).mean(1)
 rec["accepted_fraction"] = {f"{a}x{b}": float(f) for (a, b), f in zip(sizes, accepted, strict=True)}
 print(
-    f"sweep: {len(targets)} targets x {len(sizes)} sizes, {sw['generated']:,} candidates,"
-    f" {sw['distinct']:,} distinct valid, {sw['seconds']:.0f} s"
+    f"sweep: {len(targets)} targets x {len(sizes)} sizes, {sw.generated:,} candidates,"
+    f" {sw.distinct:,} distinct valid, {sw.seconds:.0f} s"
 )
 
 # %%
@@ -164,7 +165,7 @@ fig, axes = plt.subplots(
 )
 for row, name in enumerate(("square", "slender")):
     for col, s in enumerate(groups[name]):
-        m = sw["mse"][sizes.index(s)].reshape(K, K)
+        m = sw.mse[sizes.index(s)].reshape(K, K)
         charts.mse_heatmap(nu, m, ax=axes[row, col], title=f"{s[0]} x {s[1]}")
         if col:
             axes[row, col].set_ylabel("")
@@ -181,7 +182,7 @@ savefig(fig, "pahlavani2023_fig5b_mse_heatmaps", figures_dir, scale)
 
 # %%
 def mirror_agreement(s):
-    ok = (sw["mse"][sizes.index(s)] <= MSE_THRESHOLD).reshape(K, K)
+    ok = (sw.mse[sizes.index(s)] <= MSE_THRESHOLD).reshape(K, K)
     return float((ok == ok.T).mean())
 
 
@@ -198,15 +199,7 @@ print(rec["mirror_agreement"])
 # the FE MSE beside the model's.
 
 # %%
-rows = []
-for si, (D1, D2) in enumerate(sizes):
-    ok = np.flatnonzero(sw["mse"][si] <= MSE_THRESHOLD)
-    pick = rng.choice(ok, size=min(P.heatmap_fe_checks, len(ok)), replace=False) if len(ok) else []
-    if len(pick):
-        fe = fe_check(sw["design"][si, pick], D1, D2)
-        for j, t in enumerate(pick):
-            rows.append((D1, D2, t, sw["mse"][si, t], float(tiling_mse(fe[j], targets[t]))))
-rows = np.array(rows, float).reshape(-1, 5)
+rows = heatmap_fe_check(sw, targets, P.heatmap_fe_checks, rng)  # (D1, D2, target, model, FE)
 rec["fe_check"] = {
     "n": int(len(rows)),
     "median_mse_model": float(np.median(rows[:, 3])) if len(rows) else None,

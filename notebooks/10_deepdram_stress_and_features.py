@@ -42,18 +42,14 @@ results_path = None
 import matplotlib.pyplot as plt
 import numpy as np
 
-from trussdesign.export import network_stl
+from trussdesign.deepdram.analysis import double_auxetic_designs, stress_study
+from trussdesign.networks import EDGES, MATERIAL, node_positions, specimen_test, tile
+from trussdesign.networks.export import network_stl
+from trussdesign.networks.features import dominant_structures, peak_stress_extremes
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
+from trussdesign.pipelines import pipeline_models
 from trussdesign.plot import charts, savefig
-from trussdesign.randomnet import EDGES, MATERIAL, node_positions, specimen_test, tile, validity
-from trussdesign.randomnet.design import (
-    MSE_THRESHOLD,
-    design_tiling,
-    pipeline_models,
-    window_designs,
-)
-from trussdesign.randomnet.specimen import specimen_properties
 
 rec, P = setup(scale, results_path, render3d=False)
 rng = np.random.default_rng(seed)
@@ -67,72 +63,51 @@ def cap(D):
 
 # %% [markdown]
 # ## Peak-stress filtering (Fig. 6)
+# Per request, `stress_designs` of the accepted designs (`deepdram.analysis.stress_study`),
+# their tilings through the FE; marked: two designs of similar model MSE (the middle third of
+# the group's range) with the lowest and the highest peak stresses
+# (`networks.features.peak_stress_extremes`).
 
 # %%
 groups = [((4, 4), (-0.2, 0.2)), ((10, 4), (0.5, 0.5)), ((10, 10), (-0.2, -0.2))]
-study = []
-for (D1, D2), nu in groups:
-    D1, D2 = cap(D1), cap(D2)
-    target = np.array([0.03, 0.03, *nu])
-    r = design_tiling(models, target, D1, D2, n=P.deepdram_candidates, seed=seed)
-    ok = np.flatnonzero(r["mse"] < MSE_THRESHOLD)
-    # fewer accepted designs than requested (small presets): the best ones by MSE instead
-    pool = ok if len(ok) >= P.stress_designs else np.arange(min(P.stress_designs, len(r["mse"])))
-    pick = np.sort(rng.choice(pool, size=min(P.stress_designs, len(pool)), replace=False))
-    fe = specimen_properties(r["designs"][pick], D1, D2)
-    peaks = np.column_stack([fe["max_von_mises_1"], fe["max_von_mises_2"]]) / SIGMA0
-    study.append(
-        {
-            "size": (D1, D2),
-            "target": target,
-            "designs": r["designs"][pick],
-            "mse": r["mse"][pick],
-            "peaks": peaks,
-            "accepted": len(ok),
-        }
-    )
-
-
-def extremes(g):
-    """Two designs of about the same model MSE (the middle third of the group's MSE range)
-    with the smallest and the largest distance of their peak-stress pair from the origin."""
-    m = g["mse"]
-    lo, hi = np.quantile(m, [1 / 3, 2 / 3]) if len(m) > 3 else (m.min(), m.max())
-    band = np.flatnonzero((m >= lo) & (m <= hi))
-    dist = np.linalg.norm(g["peaks"][band], axis=1)
-    return band[np.argmin(dist)], band[np.argmax(dist)]
-
-
+study = [
+    stress_study(
+        models,
+        [0.03, 0.03, *nu],
+        cap(D1),
+        cap(D2),
+        P.stress_designs,
+        rng,
+        n=P.deepdram_candidates,
+        seed=seed,
+        stress_scale=SIGMA0,
+    )  # fmt: skip
+    for (D1, D2), nu in groups
+]
+pairs = [peak_stress_extremes(g.mse, g.peaks) for g in study]
+vmax_mse = max(0.1, max(float(g.mse.max()) for g in study))
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
 rec["stress"] = []
-for ax, g in zip(axes, study, strict=True):
-    sc = ax.scatter(
-        g["peaks"][:, 0],
-        g["peaks"][:, 1],
-        c=g["mse"],
-        s=8,
-        cmap="viridis",
-        vmin=0,
-        vmax=max(MSE_THRESHOLD, max(float(h["mse"].max()) for h in study)),
-    )
-    a, b = extremes(g)
+for ax, g, (a, b) in zip(axes, study, pairs, strict=True):
+    sc = ax.scatter(g.peaks[:, 0], g.peaks[:, 1], c=g.mse, s=8, cmap="viridis", vmin=0,
+                    vmax=vmax_mse)  # fmt: skip
     for k, lab in ((a, "1"), (b, "2")):
-        ax.annotate(lab, g["peaks"][k], fontsize=9, color="C3", weight="bold")
+        ax.annotate(lab, g.peaks[k], fontsize=9, color="C3", weight="bold")
     ax.set_xlabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, load 1")
     ax.set_ylabel("load 2")
-    D1, D2 = g["size"]
-    ax.set_title(f"{D1} x {D2}, nu = ({g['target'][2]}, {g['target'][3]})", fontsize=8)
-    na, nb = np.linalg.norm(g["peaks"][a]), np.linalg.norm(g["peaks"][b])
+    D1, D2 = g.size
+    ax.set_title(f"{D1} x {D2}, nu = ({g.target[2]}, {g.target[3]})", fontsize=8)
+    na, nb = np.linalg.norm(g.peaks[a]), np.linalg.norm(g.peaks[b])
     rec["stress"].append(
         {
             "size": [D1, D2],
-            "accepted": int(g["accepted"]),
-            "analysed": int(len(g["mse"])),
+            "accepted": int(g.accepted),
+            "analysed": int(len(g.mse)),
             "peak_norm_low": float(na),
             "peak_norm_high": float(nb),
             "difference_percent": float(100 * (nb - na) / na),
-            "mse_low": float(g["mse"][a]),
-            "mse_high": float(g["mse"][b]),
+            "mse_low": float(g.mse[a]),
+            "mse_high": float(g.mse[b]),
         }
     )
 fig.colorbar(sc, ax=axes, label="MSE (model)", shrink=0.8)
@@ -150,30 +125,21 @@ for s in rec["stress"]:
 
 # %%
 fig, axes = plt.subplots(2, 3, figsize=(10, 6.4), squeeze=False)
-for col, g in enumerate(study):
-    pair = extremes(g)
-    res = [specimen_test(tile(g["designs"][k], *g["size"])) for k in pair]
+for col, (g, pair) in enumerate(zip(study, pairs, strict=True)):
+    res = [specimen_test(tile(g.designs[k], *g.size)) for k in pair]
     vmax = max(float(r.von_mises[0].max()) for r in res) / SIGMA0
     for row, (k, r) in enumerate(zip(pair, res, strict=True)):
-        charts.plot_network(
-            r.network.nodes,
-            r.network.edges,
-            ax=axes[row, col],
-            displacement=r.displacement[0],
-            values=r.von_mises[0] / SIGMA0,
-            vmin=0,
-            vmax=vmax,
-            lw=1.0,
-        )
+        charts.plot_specimen(r, 0, ax=axes[row, col], stress_scale=SIGMA0, vmin=0, vmax=vmax,
+                             lw=1.0)  # fmt: skip
         axes[row, col].set_title(
-            f"specimen {2 * col + row + 1}: peak {g['peaks'][k, 0]:.1f}, MSE {g['mse'][k]:.3f}",
+            f"specimen {2 * col + row + 1}: peak {g.peaks[k, 0]:.1f}, MSE {g.mse[k]:.3f}",
             fontsize=8,
         )
 savefig(fig, "pahlavani2023_fig6cd_stress_maps", figures_dir, scale)
 out = build_dir() / "designs"
 out.mkdir(parents=True, exist_ok=True)
-low = study[0]["designs"][extremes(study[0])[0]]
-stl = network_stl(tile(low, *study[0]["size"]), out / "deepdram_low_peak_stress.stl")
+low = study[0].designs[pairs[0][0]]
+stl = network_stl(tile(low, *study[0].size), out / "deepdram_low_peak_stress.stl")
 rec["stl_bytes"] = stl.stat().st_size
 
 # %% [markdown]
@@ -181,7 +147,7 @@ rec["stl_bytes"] = stl.stat().st_size
 # Requests over the double-auxetic quadrant at three moduli in $(0, 1/30)$; the candidates are
 # ranked by the size-agnostic model's distance to the window $\nu_{12}, \nu_{21} \in
 # -0.4 \pm 0.1$, $E_{11}, E_{22} \in (0, 1/30)$ and FE-checked until `feature_designs` are
-# confirmed (at most 8x that many checks).
+# confirmed (at most 8x that many checks; `deepdram.analysis.double_auxetic_designs`).
 #
 # **Where the window is (nearly) empty.** Double-auxetic *tilings* are rare in our design space:
 # of 12,000 random tilings only 2 have both ratios below -0.3, and cells that are double-auxetic
@@ -203,38 +169,18 @@ req = np.array(
 features, summary = {}, {}
 for D in (4, 10):
     D = cap(D)
-    lower, upper = [0.0, 0.0, -0.5, -0.5], [E_max, E_max, -0.3, -0.3]
-    w = window_designs(
-        models,
-        req,
-        D,
-        D,
-        lower,
-        upper,
-        n=P.deepdram_candidates,
-        want=P.feature_designs,
-        max_checks=8 * P.feature_designs,
-        seed=seed,
-    )
-    f = {"designs": w["designs"], "fe": w["fe"], "selection": "window -0.4 +- 0.1"}
-    if len(w["designs"]) < min(30, P.feature_designs):
-        fe = w["checked_fe"]
-        soft = np.flatnonzero((fe[:, :2] > 0).all(1) & (fe[:, :2] < E_max).all(1))
-        best = soft[np.argsort(fe[soft, 2:].max(1), kind="stable")[: P.feature_designs]]
-        f = {
-            "designs": w["checked_designs"][best],
-            "fe": fe[best],
-            "selection": "most double-auxetic found",
-        }
-    nu_hi = f["fe"][:, 2:].max(1) if len(f["fe"]) else np.zeros(0)
+    f = double_auxetic_designs(models, req, D, D, [0.0, 0.0, -0.5, -0.5],
+                               [E_max, E_max, -0.3, -0.3], want=P.feature_designs,
+                               n=P.deepdram_candidates, seed=seed)  # fmt: skip
+    nu_hi = f.fe[:, 2:].max(1) if len(f.fe) else np.zeros(0)
     features[D] = f
     summary[f"{D}x{D}"] = {
-        "candidates": w["candidates"],
-        "predicted_inside": w["predicted_inside"],
-        "checked": w["checked"],
-        "confirmed_in_window": int(len(w["designs"])),
-        "selection": f["selection"],
-        "used": int(len(f["designs"])),
+        "candidates": f.candidates,
+        "predicted_inside": f.predicted_inside,
+        "checked": f.checked,
+        "confirmed_in_window": f.confirmed,
+        "selection": f.selection,
+        "used": int(len(f.designs)),
         "max_nu_range": [float(nu_hi.min()), float(nu_hi.max())] if len(nu_hi) else None,
         "double_auxetic_used": int((nu_hi < 0).sum()),
     }
@@ -242,8 +188,9 @@ for D in (4, 10):
 rec["features"] = summary
 
 # %% [markdown]
-# Zones by modulus (Fig. 7c), the probability maps per zone (Fig. 7b,d) and the dominant
-# structures with their FE properties (Fig. 7f).
+# Zones by modulus (Fig. 7c: the terciles of $(E_{11} + E_{22})/2$), the probability maps per
+# zone (Fig. 7b,d) and the dominant structures with their FE properties (Fig. 7f;
+# `networks.features.dominant_structures`).
 
 # %%
 nodes = node_positions()
@@ -251,46 +198,31 @@ fig_h, ax_h = plt.subplots(figsize=(3.6, 3.0))
 fig, axes = plt.subplots(2 * len(features), 3, figsize=(7.2, 4.8 * len(features)), squeeze=False)
 dominants = {}
 for i, (D, f) in enumerate(features.items()):
-    if len(f["designs"]) < 3:
+    if len(f.designs) < 3:
         continue
-    Emean = f["fe"][:, :2].mean(1)
-    edges_z = np.quantile(Emean, [1 / 3, 2 / 3])
-    zone = np.digitize(Emean, edges_z)
-    ax_h.hist(Emean, bins=20, alpha=0.6, label=f"{D}x{D}")
-    dominant = []
-    for z in range(3):
-        sel = f["designs"][zone == z].astype(float)
-        prob = sel.mean(0)
+    ax_h.hist(f.fe[:, :2].mean(1), bins=20, alpha=0.6, label=f"{D}x{D}")
+    zones = dominant_structures(f.designs, f.fe, D, D)
+    for z, entry in enumerate(zones):
         charts.strut_probability(
             nodes,
             EDGES,
-            prob,
+            entry["probability"],
             ax=axes[2 * i, z],
-            title=f"{D}x{D} zone {z + 1} ({len(sel)} designs)",
+            title=f"{D}x{D} zone {z + 1} ({entry['designs']} designs)",
         )
-        k = int(round(sel.sum(1).mean()))
-        dom = np.zeros(42, np.uint8)
-        dom[np.argsort(-prob, kind="stable")[:k]] = 1
-        entry = {"struts": k, "valid": bool(validity(dom[None])[0])}
+        ax = axes[2 * i + 1, z]
         if entry["valid"]:
-            r = specimen_test(tile(dom, D, D))
-            entry.update(E11_rel=r.E11_rel, E22_rel=r.E22_rel, nu12=r.nu12, nu21=r.nu21)
-            charts.plot_network(
-                r.network.nodes,
-                r.network.edges,
-                ax=axes[2 * i + 1, z],
-                displacement=r.displacement[0],
-                values=r.von_mises[0],
-                lw=0.8,
-            )
-            axes[2 * i + 1, z].set_title(
-                f"dominant: nu12={r.nu12:.2f} nu21={r.nu21:.2f}\nE11={r.E11_rel:.3f}", fontsize=7
+            charts.plot_specimen(entry["result"], 0, ax=ax, lw=0.8)
+            ax.set_title(
+                f"dominant: nu12={entry['nu12']:.2f} nu21={entry['nu21']:.2f}\n"
+                f"E11={entry['E11_rel']:.3f}",
+                fontsize=7,
             )
         else:
-            charts.plot_network(nodes, EDGES[dom.astype(bool)], ax=axes[2 * i + 1, z])
-            axes[2 * i + 1, z].set_title("dominant: not a connected network", fontsize=7)
-        dominant.append(entry)
-    dominants[f"{D}x{D}"] = dominant
+            charts.plot_network(nodes, EDGES[entry["dominant"].astype(bool)], ax=ax)
+            ax.set_title("dominant: not a connected network", fontsize=7)
+    keys = ("struts", "valid", "E11_rel", "E22_rel", "nu12", "nu21")
+    dominants[f"{D}x{D}"] = [{k: e[k] for k in keys if k in e} for e in zones]
 ax_h.axvline(E_max, color="0.5", lw=0.8)
 ax_h.set_xlabel(r"$(E_{11} + E_{22}) / (2 E_b)$ (FE)")
 ax_h.set_ylabel("designs")

@@ -11,7 +11,7 @@ import pytest
 @pytest.fixture(scope="session")
 def cells():
     """60 random valid Deep-DRAM unit cells per Z_g group with their FE properties."""
-    from trussdesign.randomnet import Z_GROUPS, random_designs, unit_cell_properties
+    from trussdesign.networks import Z_GROUPS, random_designs, unit_cell_properties
 
     rng = np.random.default_rng(0)
     d = np.concatenate([random_designs(rng, e, 60) for e in Z_GROUPS.values()])

@@ -29,8 +29,8 @@ def _design_consistent(name, v):
     the better of the two; its neighbourhood was sampled, its STL written, and its exported
     JSON homogenizes (through the ``homogenize`` CLI's code) to the reported property"""
     from trussdesign.cli import homogenize_records
-    from trussdesign.inverse import fe_property, split_objective
-    from trussdesign.structures import load_structures
+    from trussdesign.trusses.structures import load_structures
+    from trussdesign.vae.inverse import fe_property, split_objective
 
     sign = 1.0 if name.startswith("maximize") else -1.0
     g, r = v["gradient_best_fe"], v["refined_best_fe"]
@@ -161,8 +161,8 @@ EXPECTATIONS = {
                     v["candidates"] == 8 and 0 <= v["valid_candidates"] <= 8 for v in d.values()
                 )
                 and all(np.isfinite(v["training_extreme"]) for v in d.values())
-                and any("best_fe" in v for v in d.values())  # the FE checks and plots ran
-                and all(_design_consistent(k, v) for k, v in d.items() if "best_fe" in v)
+                and any(v["best_fe"] is not None for v in d.values())  # FE checks, plots ran
+                and all(_design_consistent(k, v) for k, v in d.items() if v["best_fe"] is not None)
             ),
             None,
         ),

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from trussdesign.beams import (
+from trussdesign.core.beams import (
     circle_section,
     frame2d_stiffness,
     frame3d_stiffness,

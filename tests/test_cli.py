@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from trussdesign.cli import main
-from trussdesign.fem import homogenize
-from trussdesign.truss import elementary
+from trussdesign.core.homogenize import homogenize
+from trussdesign.trusses import elementary
 
 SC = {
     "cell": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],

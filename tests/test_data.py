@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from trussdesign.data import ShardedStore, StoreError, run_shards
-from trussdesign.randomnet.datasets import balanced_undersample, build_unit_cells
+from trussdesign.io import ShardedStore, StoreError, run_shards
+from trussdesign.networks.datasets import balanced_undersample, build_unit_cells
 
 
 def _task(shard, fail_on=None):

@@ -8,17 +8,17 @@ import pytest
 import scipy.sparse
 
 from trussdesign.cli import main
-from trussdesign.data import ETHFormatError, read_eth, write_eth
-from trussdesign.fem import homogenize
-from trussdesign.truss import Truss, elementary
-from trussdesign.truss.dataset import build_dataset, load_dataset, trusses_of
-from trussdesign.truss.design_space import (
+from trussdesign.core.homogenize import homogenize
+from trussdesign.trusses import Truss, elementary
+from trussdesign.trusses.dataset import build_dataset, load_dataset, trusses_of
+from trussdesign.trusses.design_space import (
     build_library,
     generate,
     rejection_reason,
     split_intersections,
     superpose,
 )
+from trussdesign.trusses.eth import ETHFormatError, read_eth, write_eth
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +107,7 @@ def test_eth_round_trip_and_swapped_order(tmp_path):
     np.testing.assert_allclose(back["positions"], X)
     np.testing.assert_allclose(back["stiffness"], S)
     # hand-made file in the authors' other ordering: x and y swapped in every layer
-    from trussdesign.truss.octant import NODES
+    from trussdesign.trusses.octant import NODES
 
     swapped = {tuple(NODES[k][[1, 0, 2]].tolist()): k for k in range(27)}
     perm = np.array([swapped[tuple(v)] for v in NODES.tolist()])  # their row r = our node perm[r]

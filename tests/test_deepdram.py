@@ -4,18 +4,17 @@ import numpy as np
 import pytest
 import torch
 
-from trussdesign.models.deepdram import CVAE, forward_model, size_agnostic_model
-from trussdesign.randomnet import PROPERTY_NAMES
-from trussdesign.randomnet.deepdram import (
+from trussdesign.deepdram.models import CVAE, forward_model, size_agnostic_model
+from trussdesign.deepdram.training import (
     best_of,
-    f1_score,
     generate,
-    regression_metrics,
     split,
     train_cvae,
     train_forward,
     train_size_agnostic,
 )
+from trussdesign.ml.metrics import bit_f1, regression_metrics
+from trussdesign.networks import PROPERTY_NAMES
 
 
 def test_architectures_match_the_paper():
@@ -34,7 +33,7 @@ def test_metrics():
     y = np.random.default_rng(0).normal(size=(100, 4))
     m = regression_metrics(y, y)
     assert m["r2"] == pytest.approx([1] * 4) and m["mse"] == pytest.approx([0] * 4)
-    assert f1_score([[1, 0, 1]], [[1, 0, 1]]) == 1.0 and f1_score([[1, 0]], [[0, 1]]) == 0.0
+    assert bit_f1([[1, 0, 1]], [[1, 0, 1]]) == 1.0 and bit_f1([[1, 0]], [[0, 1]]) == 0.0
     s = split(100, 1)
     assert len(s["test"]) == 10 and set(s["test"]).isdisjoint(s["train"])
 

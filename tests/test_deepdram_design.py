@@ -6,17 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from trussdesign.export import network_mesh, network_stl
-from trussdesign.randomnet import PROPERTY_NAMES, unit_cell_properties
-from trussdesign.randomnet.datasets import _Triples, build_tiling_samples, sample_tilings
-from trussdesign.randomnet.deepdram import (
-    predict_sizes,
-    train_cvae,
-    train_forward,
-    train_size_agnostic,
-)
-from trussdesign.randomnet.design import (
+from trussdesign.deepdram.design import (
     MSE_THRESHOLD,
+    DeepDRAMModels,
     design_tiling,
     fe_check,
     heatmap_targets,
@@ -25,8 +17,18 @@ from trussdesign.randomnet.design import (
     tiling_mse,
     unpack,
 )
-from trussdesign.randomnet.network import from_design, tile
-from trussdesign.randomnet.specimen import specimen_properties
+from trussdesign.deepdram.training import (
+    predict_sizes,
+    train_cvae,
+    train_forward,
+    train_size_agnostic,
+)
+from trussdesign.io.mesh import network_mesh
+from trussdesign.networks import PROPERTY_NAMES, unit_cell_properties
+from trussdesign.networks.datasets import _Triples, build_tiling_samples, sample_tilings
+from trussdesign.networks.export import network_stl
+from trussdesign.networks.network import from_design, tile
+from trussdesign.networks.specimen import specimen_properties
 
 
 @pytest.fixture(scope="module")
@@ -47,14 +49,7 @@ def models(cells, tmp_path_factory):
     )
     tl = store.read()
     sm, ss, info = train_size_agnostic(tl, root / "s", epochs=3, width=0.2, lr=1e-3, cells=cells)
-    return {
-        "cvae": cv,
-        "scaler": sc,
-        "size_model": sm,
-        "size_scalers": ss,
-        "info": info,
-        "tilings": tl,
-    }
+    return DeepDRAMModels(fwd, sc, cv, size_model=sm, size_scalers=ss, size_info=info, tilings=tl)
 
 
 def test_pack_roundtrip():
@@ -102,29 +97,29 @@ def test_tiling_samples_match_direct_fe_and_resume(cells, tmp_path):
 
 
 def test_size_agnostic_with_unit_cells(models):
-    info, tl = models["info"], models["tilings"]
-    xs, ys = models["size_scalers"]
+    info, tl = models.size_info, models.tilings
+    xs, ys = models.size_scalers
     assert xs.data_min_[42] == 1 and xs.data_max_[42] == 4  # unit cells enter as 1 x 1
     assert len(info["split"]["test"]) == 4  # 10% of the 40 tilings, tilings only
-    p = predict_sizes(models["size_model"], models["size_scalers"], tl["design"][:3], 2, 2)
+    p = predict_sizes(models.size_model, models.size_scalers, tl["design"][:3], 2, 2)
     assert p.shape == (3, 4) and np.isfinite(p).all()
 
 
 def test_sweep_agrees_with_single_designs(models):
     target = np.array([0.03, 0.03, 0.2, 0.2])
     one = design_tiling(models, target, 4, 2, n=300, seed=5)
-    assert np.all(np.diff(one["mse"]) >= 0) and one["distinct"] == len(one["designs"])
-    np.testing.assert_allclose(one["mse"], tiling_mse(one["predicted"], target))
+    assert np.all(np.diff(one.mse) >= 0) and one.distinct == len(one.designs)
+    np.testing.assert_allclose(one.mse, tiling_mse(one.predicted, target))
     targets = np.array([target, [0.03, 0.03, -0.4, -0.4]])
     sw = sweep(models, targets, [(2, 2), (4, 2)], n=300, seed=5, block=1, keep=3)
-    assert sw["mse"].shape == (2, 2) and sw["design"].shape == (2, 2, 42)
+    assert sw.mse.shape == (2, 2) and sw.design.shape == (2, 2, 42)
     # block=1 and seed + 0 for the first target: the same candidates as design_tiling
-    assert sw["mse"][1, 0] == pytest.approx(one["mse"][0])
-    np.testing.assert_array_equal(sw["design"][1, 0], one["designs"][0])
-    assert sw["n_below"][1, 0] == int((one["mse"] < MSE_THRESHOLD).sum())
-    top = sw["top_mse"][1, 0]
-    assert top[0] == sw["mse"][1, 0] and np.all(np.diff(top[np.isfinite(top)]) >= 0)
-    assert sw["predictions"] <= 2 * sw["distinct"]
+    assert sw.mse[1, 0] == pytest.approx(one.mse[0])
+    np.testing.assert_array_equal(sw.design[1, 0], one.designs[0])
+    assert sw.n_below[1, 0] == int((one.mse < MSE_THRESHOLD).sum())
+    top = sw.top_mse[1, 0]
+    assert top[0] == sw.mse[1, 0] and np.all(np.diff(top[np.isfinite(top)]) >= 0)
+    assert sw.predictions <= 2 * sw.distinct
 
 
 def test_fe_check_and_2p5d_stl(cells, tmp_path):
@@ -191,7 +186,7 @@ def test_deepdram_cli_rejects_bad_size(capsys):
 
 
 def test_d4_symmetries_are_exact_for_cells_and_transpose_for_tilings(cells):
-    from trussdesign.randomnet.network import symmetry_indices
+    from trussdesign.networks.network import symmetry_indices
 
     idx, tr = symmetry_indices()
     assert len({tuple(r) for r in idx}) == 8 and tr.tolist() == [False, True] * 4
@@ -211,8 +206,8 @@ def test_d4_symmetries_are_exact_for_cells_and_transpose_for_tilings(cells):
 def test_symmetry_augmented_loss_maps_inputs_and_labels():
     import torch
 
-    from trussdesign.randomnet.deepdram import SymmetryAugmentedLoss, symmetric_scaler
-    from trussdesign.randomnet.network import symmetry_indices
+    from trussdesign.deepdram.training import SymmetryAugmentedLoss, symmetric_scaler
+    from trussdesign.networks.network import symmetry_indices
 
     idx, tr = symmetry_indices()
 
@@ -243,8 +238,8 @@ def test_symmetry_augmented_loss_maps_inputs_and_labels():
 
 
 def test_symmetric_prediction_is_exactly_invariant(cells, tmp_path):
-    from trussdesign.randomnet.deepdram import predict
-    from trussdesign.randomnet.network import symmetry_indices
+    from trussdesign.deepdram.training import predict
+    from trussdesign.networks.network import symmetry_indices
 
     idx, tr = symmetry_indices()
     fwd, sc, info = train_forward(cells, tmp_path / "f", epochs=2, width=0.2, augment=True)
@@ -270,16 +265,61 @@ def test_symmetric_prediction_is_exactly_invariant(cells, tmp_path):
 
 
 def test_window_designs_are_fe_confirmed(models):
-    from trussdesign.randomnet.design import window_designs
+    from trussdesign.deepdram.design import window_designs
 
     req = np.array([[0.05, 0.05, 0.3, 0.3]])
     lower, upper = [0.0, 0.0, -1.0, -1.0], [0.25, 0.25, 2.0, 2.0]  # wide: most designs qualify
     w = window_designs(models, req, 2, 2, lower, upper, n=200, want=5, max_checks=40, chunk=10)
-    assert 0 < len(w["designs"]) <= 5 and w["checked"] <= 40
-    np.testing.assert_allclose(w["fe"], fe_check(w["designs"], 2, 2))
-    assert np.all((w["fe"] >= lower) & (w["fe"] <= upper))
+    assert 0 < len(w.designs) <= 5 and w.checked <= 40
+    np.testing.assert_allclose(w.fe, fe_check(w.designs, 2, 2))
+    assert np.all((w.fe >= lower) & (w.fe <= upper))
     none = window_designs(
         models, req, 2, 2, [0, 0, 5, 5], [1, 1, 6, 6], n=50, max_checks=20, chunk=10
     )
-    assert len(none["designs"]) == 0 and none["predicted_inside"] == 0
-    assert none["checked"] == min(20, none["candidates"])
+    assert len(none.designs) == 0 and none.predicted_inside == 0
+    assert none.checked == min(20, none.candidates)
+
+
+def test_heatmap_fe_check_repeats_the_fe_of_accepted_cells(models):
+    from trussdesign.deepdram.analysis import heatmap_fe_check
+
+    targets = np.array([[0.03, 0.03, 0.2, 0.2], [0.03, 0.03, 0.3, 0.1], [0.03, 0.03, 5, 5]])
+    sw = sweep(models, targets, [(2, 2), (4, 2)], n=200, seed=1)
+    rows = heatmap_fe_check(sw, targets, 5, np.random.default_rng(0), threshold=1.0)
+    accepted = (sw.mse <= 1.0).sum()
+    assert len(rows) == accepted and accepted > 0
+    assert 2 not in rows[:, 2]  # nu = 5 is never accepted
+    for D1, D2, t, mse_model, mse_fe in rows:
+        s = [tuple(x) for x in sw.sizes].index((D1, D2))
+        assert mse_model == sw.mse[s, int(t)]
+        fe = fe_check(sw.design[s, int(t)][None], int(D1), int(D2))
+        assert mse_fe == pytest.approx(float(tiling_mse(fe, targets[int(t)])[0]), rel=1e-12)
+    # at most per_size per size, drawn reproducibly
+    few = heatmap_fe_check(sw, targets, 1, np.random.default_rng(0), threshold=1.0)
+    assert len(few) <= 2
+    again = heatmap_fe_check(sw, targets, 1, np.random.default_rng(0), threshold=1.0)
+    np.testing.assert_array_equal(few, again)
+
+
+def test_stress_study_and_double_auxetic_search(models):
+    from trussdesign.deepdram.analysis import double_auxetic_designs, stress_study
+
+    g = stress_study(models, [0.03, 0.03, 0.2, 0.2], 2, 2, 4, np.random.default_rng(0), n=200,
+                     stress_scale=0.03)  # fmt: skip
+    assert g.designs.shape == (4, 42) and g.peaks.shape == (4, 2) and g.size == (2, 2)
+    ref = specimen_properties(g.designs, 2, 2)
+    np.testing.assert_allclose(g.peaks[:, 0], ref["max_von_mises_1"] / 0.03)
+    one = design_tiling(models, np.array([0.03, 0.03, 0.2, 0.2]), 2, 2, n=200)
+    assert g.accepted == int((one.mse < MSE_THRESHOLD).sum())
+    # an impossible window falls back to the most double-auxetic FE-checked designs
+    req = np.array([[0.03, 0.03, -0.4, -0.4]])
+    f = double_auxetic_designs(models, req, 2, 2, [0, 0, -9.0, -9.0], [0.25, 0.25, -8.9, -8.9],
+                               want=3, n=200, max_checks=20)  # fmt: skip
+    assert f.selection == "most double-auxetic found" and f.confirmed == 0
+    assert len(f.designs) <= 3 and f.checked <= 20
+    nu_max = f.fe[:, 2:].max(1)
+    assert np.all(np.diff(nu_max) >= 0)  # the most negative max(nu12, nu21) first
+    np.testing.assert_allclose(f.fe, fe_check(f.designs, 2, 2))
+    wide = double_auxetic_designs(models, req, 2, 2, [0, 0, -2, -2], [0.25, 0.25, 3, 3],
+                                  want=3, n=200, max_checks=20)  # fmt: skip
+    assert wide.selection == "window" and len(wide.designs) == 3

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from trussdesign import elasticity as el
+from trussdesign.core import elasticity as el
 
 
 def test_isotropic_constants_bounds_and_surface():

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from trussdesign import elasticity as el
-from trussdesign.fem import MechanismError, MechanismWarning, homogenize
-from trussdesign.lattice import LatticeError, PeriodicLattice, cubic_lattice
-from trussdesign.truss import DisconnectedTrussError, Truss, elementary, random_trusses
-from trussdesign.validation import affine_stiffness, fit_power_law
+from trussdesign.core import elasticity as el
+from trussdesign.core.homogenize import MechanismError, MechanismWarning, homogenize
+from trussdesign.core.lattice import LatticeError, PeriodicLattice, cubic_lattice
+from trussdesign.core.validation import affine_stiffness, fit_power_law
+from trussdesign.trusses import DisconnectedTrussError, Truss, elementary, random_trusses
 
 
 def test_simple_cubic_axial_stiffness_is_exact():
@@ -163,3 +163,56 @@ def test_disconnected_inputs_are_errors():
         PeriodicLattice(np.eye(3), [[0, 0, 0]], [[0, 5]], [[0, 0, 0]])
     with pytest.raises(ValueError, match="relative_density"):
         homogenize(elementary("sc"), relative_density=1.5)
+
+
+def test_one_strut_radius_for_every_caller():
+    """The radius of a density is one formula: r = sqrt(rho V / (pi L)); the FE, the octant
+    truss (plots, STL) and the general lattice all give it."""
+    from trussdesign.core.lattice import strut_radius
+
+    assert strut_radius(0.1, 2.0, 3.0) == pytest.approx(np.sqrt(0.1 * 3.0 / (np.pi * 2.0)))
+    for t in [elementary(n) for n in ("sc", "bcc", "octet_2x2x2")] + random_trusses(4, 5):
+        r = homogenize(t, relative_density=0.12).radius
+        assert t.radius_for_density(0.12) == pytest.approx(r, rel=1e-14)
+        assert t.to_lattice().radius_for_density(0.12) == pytest.approx(r, rel=1e-12)
+
+
+def test_batched_solves_agree_across_backends(monkeypatch):
+    """torch (when installed) and numpy give the same stiffness; a non-SPD matrix is flagged."""
+    from trussdesign.core.linalg import cholesky_solve
+
+    trusses = random_trusses(seed=7, count=12)
+    monkeypatch.setenv("TRUSSDESIGN_LINALG", "numpy")
+    a = homogenize(trusses).C
+    monkeypatch.setenv("TRUSSDESIGN_LINALG", "auto")
+    b = homogenize(trusses).C
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15 * np.abs(b).max())
+    K = np.stack([np.eye(3) * 2, -np.eye(3), np.diag([1.0, 2.0, 3.0])])
+    B = np.ones((3, 3, 1))
+    for backend in ("numpy", "auto"):
+        X, ok = cholesky_solve(K, B, backend)
+        assert ok.tolist() == [True, False, True]
+        np.testing.assert_allclose(X[2, :, 0], [1, 0.5, 1 / 3])
+        assert (X[1] == 0).all()
+    with pytest.raises(ValueError, match="backend"):
+        cholesky_solve(K, B, "cuda-magic")
+
+
+def test_inputs_stay_the_callers_own():
+    """Constructing a lattice or truss does not make the caller's arrays read-only."""
+    nodes = np.zeros((1, 3))
+    cell = np.eye(3)
+    PeriodicLattice(cell, nodes, [[0, 0]] * 3, np.eye(3, dtype=int))
+    assert nodes.flags.writeable and cell.flags.writeable
+    t = elementary("bcc")
+    off = np.zeros((27, 3))
+    A = t.adjacency.astype(np.int8)
+    Truss(A, off)
+    assert off.flags.writeable and A.flags.writeable
+
+
+def test_unknown_structures_and_beam_names_are_errors():
+    with pytest.raises(TypeError, match="expected PeriodicLattice or Truss"):
+        homogenize([elementary("sc"), "not a lattice"])
+    with pytest.raises(ValueError, match="beam must be one of"):
+        homogenize(elementary("sc"), beam="rubber")

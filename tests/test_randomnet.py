@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from trussdesign.cli import main
-from trussdesign.randomnet import (
+from trussdesign.networks import (
     EDGE_KIND,
     EDGES,
     MATERIAL,
@@ -123,7 +123,7 @@ def test_tilings_batched_path_and_errors(designs):
 
 
 def test_floating_pieces_are_dropped_with_a_warning():
-    from trussdesign.randomnet.network import Network, node_positions
+    from trussdesign.networks.network import Network, node_positions
 
     nodes = node_positions(4, 4)
     edges = [
@@ -169,8 +169,64 @@ def test_specimen_cli(tmp_path, capsys, designs):
 
 
 def test_large_size_limit_recovers_a_one_over_d_law():
-    from trussdesign.randomnet.datasets import large_size_limit
+    from trussdesign.networks.datasets import large_size_limit
 
     D = np.arange(2, 21, 2)
     assert large_size_limit(D, 0.3 + 0.7 / D) == pytest.approx(0.3)
     assert large_size_limit([2, 4], [1.0, 2.0]) == 2.0  # too few sizes: largest one
+
+
+def test_peak_stress_extremes_pick_within_the_middle_mse_band():
+    from trussdesign.networks.features import peak_stress_extremes
+
+    mse = np.array([0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
+    peaks = np.array([[0, 0], [9, 9], [3, 4], [1, 1], [5, 12], [100, 100]], float)
+    # middle third of the MSE range: 0.0267..0.0433 -> designs 2, 3; norms 5 and 1.41
+    assert peak_stress_extremes(mse, peaks) == (3, 2)
+    assert peak_stress_extremes(mse[:2], peaks[:2]) == (0, 1)  # few designs: all of them
+    with pytest.raises(ValueError, match="no designs"):
+        peak_stress_extremes([], np.zeros((0, 2)))
+
+
+def test_zones_probabilities_and_dominant_structures(designs):
+    from trussdesign.networks.features import (
+        dominant_structure,
+        dominant_structures,
+        stiffness_zones,
+        strut_probability,
+    )
+
+    E = np.array([0.05, 0.01, 0.09, 0.03, 0.07, 0.02, 0.08, 0.04, 0.06])
+    fe = np.column_stack([E - 0.005, E + 0.005, E, E])  # mean modulus E
+    assert stiffness_zones(fe).tolist() == [1, 0, 2, 0, 2, 0, 2, 1, 1]  # terciles of E
+    d = np.zeros((4, 42), np.uint8)
+    d[:, :3] = 1
+    d[:2, 5] = 1  # strut 5 in half of the designs, 3.5 struts on average
+    np.testing.assert_allclose(strut_probability(d)[[0, 5, 6]], [1.0, 0.5, 0.0])
+    dom = dominant_structure(d)
+    assert dom.sum() == 4 and dom[[0, 1, 2, 5]].all()  # round(3.5) = 4 most probable struts
+    # on real designs: zones partition them, each valid dominant structure is FE-tested
+    sel = designs[:12]
+    props = unit_cell_properties(sel)
+    fe = np.column_stack([props[k] for k in ("E11_rel", "E22_rel", "nu12", "nu21")])
+    zones = dominant_structures(sel, fe, 2, 2)
+    assert sum(z["designs"] for z in zones) == 12
+    for z in zones:
+        if z["valid"]:
+            ref = specimen_test(tile(z["dominant"], 2, 2))
+            assert z["nu12"] == ref.nu12 and z["E11_rel"] == ref.E11_rel
+
+
+def test_plot_specimen_draws_a_load_case(designs):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from trussdesign.plot.charts import plot_specimen
+
+    r = specimen_test(from_design(designs[0]))
+    fig = plot_specimen(r, 1, stress_scale=0.03, vmin=0)
+    lines = fig.axes[0].collections[-1]
+    np.testing.assert_allclose(lines.get_array(), r.von_mises[1] / 0.03)
+    r.displacement[0] = None
+    with pytest.raises(ValueError, match="load case 1"):
+        plot_specimen(r, 0)

@@ -8,7 +8,7 @@ import tomllib
 import pytest
 
 import trussdesign as td
-from trussdesign.cache import ArtifactCache, atomic_write_json, content_key
+from trussdesign.io.cache import ArtifactCache, atomic_write_json, content_key
 from trussdesign.paths import repo_root
 
 ROOT = repo_root()
@@ -22,10 +22,38 @@ def _name(req: str) -> str:
     return re.split(r"[<>=!~\[ ;]", req.strip(), maxsplit=1)[0].lower().replace("_", "-")
 
 
+def _installed_requirements(proj) -> list[str]:
+    """What `make test` installs: the base dependencies, the `all` extra (expanded) and
+    `test`."""
+    extras = proj["optional-dependencies"]
+    todo, seen, reqs = ["all", "test"], set(), list(proj["dependencies"])
+    while todo:
+        extra = todo.pop()
+        if extra in seen:
+            continue
+        seen.add(extra)
+        for r in extras[extra]:
+            if r.startswith("trussdesign["):
+                todo += r.split("[", 1)[1].rstrip("]").split(",")
+            else:
+                reqs.append(r)
+    return reqs
+
+
+def test_extras_follow_the_layers():
+    """The base install is the FE core (no torch, no plotting); `all` holds every layer."""
+    proj = _pyproject()["project"]
+    base = {_name(r) for r in proj["dependencies"]}
+    assert {"numpy", "scipy"} <= base and not base & {"torch", "matplotlib", "pyvista"}
+    extras = proj["optional-dependencies"]
+    assert {"torch", "scikit-learn"} <= {_name(r) for r in extras["ml"]}
+    assert {"matplotlib", "pyvista"} <= {_name(r) for r in extras["plot"]}
+    assert "ml" in extras["all"][0] and "cluster" in extras["all"][0]
+
+
 def test_environment_yml_names_the_same_packages_as_pyproject():
     proj = _pyproject()["project"]
-    wanted = {_name(r) for r in proj["dependencies"]}
-    wanted |= {_name(r) for r in proj["optional-dependencies"]["test"]}
+    wanted = {_name(r) for r in _installed_requirements(proj)}
     text = (ROOT / "environment.yml").read_text()
     names = set()
     deps = text.split("dependencies:", 1)[1]
@@ -44,7 +72,7 @@ def test_constraints_pin_every_dependency_exactly():
             name, _, version = line.partition("==")
             pins[_name(name)] = version
     proj = _pyproject()["project"]
-    for req in proj["dependencies"] + proj["optional-dependencies"]["test"]:
+    for req in _installed_requirements(proj):
         assert _name(req) in pins, f"{req} not pinned in constraints.txt"
     assert pins["torch"] == "2.13.0"
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from trussdesign.truss import (
+from trussdesign.trusses import (
     ELEMENTARY_LATTICES,
     FEATURE_INDEX,
     NODE_TYPE,
@@ -124,7 +124,7 @@ def test_bad_arrays_are_errors():
 
 
 def test_full_degree_formula_matches_mirrored_lattice():
-    from trussdesign.truss import ELEMENTARY_LATTICES, random_trusses
+    from trussdesign.trusses import ELEMENTARY_LATTICES, random_trusses
 
     trusses = [elementary(n) for n in ELEMENTARY_LATTICES] + random_trusses(seed=4, count=20)
     for t in trusses:

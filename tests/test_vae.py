@@ -6,27 +6,23 @@ import numpy as np
 import pytest
 import torch
 
-from trussdesign.generative import (
-    dataset_split,
-    decode_trusses,
-    evaluate_vae,
-    load_vae,
-    neighbourhood,
-    r2_score,
-    repair,
-    train_vae,
+from trussdesign.ml.data import (
+    fit_standard_scaler,
+    scaler_from_dict,
+    scaler_inverse,
+    scaler_to_dict,
 )
-from trussdesign.models import (
-    PropertyScaler,
-    TrussVAE,
-    VAEConfig,
-    feature_mask,
-    kl_divergence,
-    node_presence,
-)
-from trussdesign.train import cyclical_beta
-from trussdesign.truss import Truss, elementary
-from trussdesign.truss.dataset import build_dataset, load_dataset
+from trussdesign.ml.metrics import r2_columns
+from trussdesign.ml.nn import kl_divergence
+from trussdesign.ml.train import cyclical_beta
+from trussdesign.pipelines import cached_vae
+from trussdesign.trusses import Truss, elementary
+from trussdesign.trusses.dataset import build_dataset, load_dataset
+from trussdesign.vae.decode import decode_trusses, repair
+from trussdesign.vae.evaluate import evaluate_vae
+from trussdesign.vae.latent import neighbourhood
+from trussdesign.vae.model import TrussVAE, VAEConfig, feature_mask, node_presence
+from trussdesign.vae.training import LAMBDA_X, dataset_split, load_vae, vae_loss
 
 
 def test_overlapping_embedding_follows_eq3():
@@ -54,8 +50,7 @@ def test_overlapping_embedding_follows_eq3():
 def test_features_of_absent_nodes_are_ignored():
     """Node presence is read off the adjacency; offsets of nodes without struts change neither
     the latent nor the loss."""
-    from trussdesign.generative import vae_loss
-    from trussdesign.truss.octant import FEATURE_INDEX
+    from trussdesign.trusses.octant import FEATURE_INDEX
 
     t = elementary("octet")
     assert 0 < t.used.sum() < 27
@@ -105,15 +100,21 @@ def test_cyclical_schedule():
 
 def test_scaler_round_trip_and_r2():
     S = np.random.default_rng(0).normal(size=(50, 9)) * np.logspace(-4, -1, 9)
-    sc = PropertyScaler.fit(S)
-    np.testing.assert_allclose(sc.inverse(sc.transform(S)), S)
+    sc = fit_standard_scaler(S)
+    np.testing.assert_allclose(scaler_inverse(sc, sc.transform(S)), S)
     np.testing.assert_allclose(sc.transform(S).std(0), 1.0)
-    assert r2_score(S, S) == pytest.approx(np.ones(9))
-    assert r2_score(S[:, :1], np.full((50, 1), S[:, 0].mean()))[0] == pytest.approx(0.0)
+    # the torch inverse (used in the gradient search) is the same map, and the scaler
+    # survives its JSON form in model.json
+    Zt = torch.as_tensor(sc.transform(S), dtype=torch.float64)
+    np.testing.assert_allclose(scaler_inverse(sc, Zt).numpy(), S, rtol=1e-12)
+    back = scaler_from_dict(json.loads(json.dumps(scaler_to_dict(sc))))
+    np.testing.assert_array_equal(back.transform(S), sc.transform(S))
+    assert r2_columns(S, S) == pytest.approx(np.ones(9))
+    assert r2_columns(S[:, :1], np.full((50, 1), S[:, 0].mean()))[0] == pytest.approx(0.0)
 
 
 def test_repair_and_neighbourhood():
-    from trussdesign.truss import ELEMENTARY_LATTICES
+    from trussdesign.trusses import ELEMENTARY_LATTICES
 
     # the body node lies on no mirror plane: one strut there is a dangling strut
     t = Truss.from_edges(ELEMENTARY_LATTICES["sc_2x2x2"] + [(0, 13)])
@@ -141,7 +142,7 @@ def test_train_resume_safe_load_and_evaluate(tiny):
     split = dataset_split(tiny["folder"], len(tiny["stiffness"]), seed=0)
     again = dataset_split(tiny["folder"], len(tiny["stiffness"]), seed=0)
     assert set(split["test"]).isdisjoint(split["train"]) and (split["test"] == again["test"]).all()
-    model, scaler, info = train_vae(tiny, (2, 4, 2), epochs=3, width=0.05, preset_name="t",
+    model, scaler, info = cached_vae(tiny, (2, 4, 2), epochs=3, width=0.05, preset_name="t",
                                     progress=False)  # fmt: skip
     run = info["run"]
     meta = json.loads((run / "model.json").read_text())
@@ -152,11 +153,11 @@ def test_train_resume_safe_load_and_evaluate(tiny):
     x = torch.rand(3, 27) - 0.5
     torch.testing.assert_close(loaded.encode(a, x)[0], model.encode(a, x)[0])
     # a second call loads the finished run instead of training again
-    _, _, info2 = train_vae(tiny, (2, 4, 2), epochs=3, width=0.05, preset_name="t", progress=False)
+    _, _, info2 = cached_vae(tiny, (2, 4, 2), epochs=3, width=0.05, preset_name="t", progress=False)
     assert info2["metrics"] == meta["metrics"]
     # an interrupted run (model.json missing) resumes from last.pt at the saved epoch
     (run / "model.json").unlink()
-    _, _, info3 = train_vae(tiny, (2, 4, 2), epochs=5, width=0.05, preset_name="t", progress=False)
+    _, _, info3 = cached_vae(tiny, (2, 4, 2), epochs=5, width=0.05, preset_name="t", progress=False)
     assert info3["metrics"]["epochs_run"] == 5
     ev = evaluate_vae(model, scaler, tiny, split["test"], n_prior=10)
     assert 0 <= ev["adjacency_accuracy_all_pairs"] <= 1 and len(ev["r2_stiffness"]) == 9
@@ -167,11 +168,10 @@ def test_train_resume_safe_load_and_evaluate(tiny):
 def test_offset_weight_decides_whether_the_geometry_is_encoded(tiny):
     """Eq. 4's unit-weight squared error (a decoder std of 0.71 against offsets of std 0.15)
     leaves the node offsets mostly unencoded; the default LAMBDA_X encodes them."""
-    from trussdesign.generative import LAMBDA_X
 
     r2 = {}
     for lam in (1.0, LAMBDA_X):
-        model, scaler, info = train_vae(tiny, (2, 8, 4), epochs=40, width=0.1,
+        model, scaler, info = cached_vae(tiny, (2, 8, 4), epochs=40, width=0.1,
                                         preset_name="g", progress=False, lambda_x=lam,
                                         batch_size=32, lr=2e-3)  # fmt: skip
         ev = evaluate_vae(model, scaler, tiny, info["split"]["train"], n_prior=1)
@@ -201,7 +201,6 @@ def test_train_cli_parses(monkeypatch):
 
 
 def test_calibrated_feature_likelihood_closed_form():
-    from trussdesign.generative import vae_loss
 
     torch.manual_seed(0)
     model = TrussVAE(VAEConfig(width=0.05)).eval()

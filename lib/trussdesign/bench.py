@@ -27,7 +27,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from .data.parallel import default_workers
+from .io.parallel import default_workers
 
 __all__ = [
     "bench_homogenize",
@@ -55,8 +55,8 @@ def bench_homogenize(count: int = 2000, seed: int = 0, general: int = 50, repeat
     """
     import numpy as np
 
-    from .fem import homogenize
-    from .truss.generate import random_trusses
+    from .core.homogenize import homogenize
+    from .trusses.generate import random_trusses
 
     trusses = random_trusses(seed=seed, count=count, n_struts=(10, 60))
     homogenize(trusses[:8])  # warm-up: imports, allocator
@@ -89,8 +89,8 @@ def bench_specimen(cells: int = 20_000, tilings: int = 5, seed: int = 0) -> dict
     """Unit cells per second (batched dense path) and 20 x 20 tilings per second (sparse)."""
     import numpy as np
 
-    from .randomnet.network import Z_GROUPS, random_designs
-    from .randomnet.specimen import specimen_properties, unit_cell_properties
+    from .networks.network import Z_GROUPS, random_designs
+    from .networks.specimen import specimen_properties, unit_cell_properties
 
     rng = np.random.default_rng(seed)
     per = max(1, cells // len(Z_GROUPS))
@@ -119,8 +119,8 @@ def bench_dataset(count: int = 2000, seed: int = 0, chains: int = 100) -> dict:
 
     import numpy as np
 
-    from .truss.dataset import label
-    from .truss.design_space import build_library, generate
+    from .trusses.dataset import label
+    from .trusses.design_space import build_library, generate
 
     t0 = time.perf_counter()
     library = build_library(np.random.default_rng([seed, 0]), chains)
@@ -148,13 +148,14 @@ def bench_deepdram(
     Fig. 5b at one size with ``candidates`` per target (models trained once per scale)."""
     import numpy as np
 
-    from .randomnet.deepdram import generate
-    from .randomnet.design import heatmap_targets, pipeline_models, sweep
+    from .deepdram.design import heatmap_targets, sweep
+    from .deepdram.training import generate
+    from .pipelines import pipeline_models
 
     models = pipeline_models(scale, seed)
-    generate(models["cvae"], models["scaler"], np.array([[0.03, 0.03, 0.0, 0.0]]), 1000, seed)
+    generate(models.cvae, models.scaler, np.array([[0.03, 0.03, 0.0, 0.0]]), 1000, seed)
     t0 = time.perf_counter()
-    generate(models["cvae"], models["scaler"], np.array([[0.03, 0.03, 0.2, 0.2]]), candidates)
+    generate(models.cvae, models.scaler, np.array([[0.03, 0.03, 0.2, 0.2]]), candidates)
     t_gen = time.perf_counter() - t0
     _, targets = heatmap_targets()
     sw = sweep(models, targets, [tuple(size)], n=candidates, seed=seed, progress=True)
@@ -162,9 +163,9 @@ def bench_deepdram(
         "scale": scale,
         "candidates": candidates,
         "generate_seconds": t_gen,
-        "sweep_seconds": sw["seconds"],
-        "sweep_candidates": sw["generated"],
-        "sweep_distinct": sw["distinct"],
+        "sweep_seconds": sw.seconds,
+        "sweep_candidates": sw.generated,
+        "sweep_distinct": sw.distinct,
         "paper_generate_seconds": 5.7,
         "paper_sweep_seconds": 38 * 60,
         "cores": default_workers(),
@@ -173,32 +174,27 @@ def bench_deepdram(
 
 def bench_design(scale: str = "default", target: str = "maximize-E22", n_init: int = 100,
                  steps: int = 200, seed: int = 0, refine_rounds: int = 2) -> dict:  # fmt: skip
-    """Seconds of one inverse design (:func:`trussdesign.inverse.optimize`, lr 0.05, 21 recorded
-    points per path) and of FE-guided refinement (``refine_rounds`` per radius) with the
-    scale's VAE (trained once per scale)."""
-    import numpy as np
-
-    from .generative import preset_vae
-    from .inverse import optimize, refine
+    """Seconds of one inverse design (:func:`trussdesign.vae.inverse.inverse_design`: the
+    gradient search, the FE check of its 21 recorded points per path, and ``refine_rounds``
+    rounds of FE-guided refinement per radius) with the scale's VAE (trained once per
+    scale)."""
+    from .pipelines import preset_vae
+    from .vae.inverse import inverse_design
 
     data, model, scaler, info = preset_vae(scale, seed)
-    r = optimize(model, scaler, data, target, n_init=n_init, steps=steps, lr=0.05,
-                 train_index=info["split"]["train"], record_every=max(1, steps // 20))  # fmt: skip
-    z = r["path"].reshape(-1, r["path"].shape[-1])
-    t0 = time.perf_counter()
-    ref = refine(model, target, z, r["path_fe"].ravel(), np.random.default_rng(seed),
-                 rounds=refine_rounds)  # fmt: skip
-    t_ref = time.perf_counter() - t0
+    r = inverse_design(model, scaler, data, target, info["split"]["train"], n_init=n_init,
+                       steps=steps, refine_rounds=refine_rounds, seed=seed)  # fmt: skip
+    evaluated = r.refinement.evaluated if r.refinement is not None else 0
     return {
         "scale": scale,
         "target": target,
         "n_init": n_init,
         "steps": steps,
-        "gradient_seconds": r["seconds"]["gradient"],
-        "path_points": int(r["path_fe"].size),
-        "fe_check_seconds": r["seconds"]["fe_check"],
-        "refine_evaluated": ref["evaluated"],
-        "refine_seconds_per_1000": 1000 * t_ref / max(ref["evaluated"], 1),
+        "gradient_seconds": r.seconds["gradient"],
+        "path_points": int(r.search.path_fe.size),
+        "fe_check_seconds": r.seconds["fe_check"],
+        "refine_evaluated": evaluated,
+        "refine_seconds_per_1000": 1000 * r.seconds.get("refine", 0.0) / max(evaluated, 1),
         "paper_seconds": 5 * 60,
         "paper_cores": 30,
         "cores": default_workers(),

@@ -20,7 +20,8 @@
     ``--target match --stiffness C1111 ... C1212`` for a given stiffness vector.
 
 ``trussdesign homogenize IN.json [-o OUT.json]``
-    Effective stiffness of the structures in IN.json (format: :mod:`trussdesign.structures`).
+    Effective stiffness of the structures in IN.json (format:
+    :mod:`trussdesign.trusses.structures`).
     OUT.json is a list, one entry per structure: ``C`` (6x6), ``radius``, ``E`` [E1, E2, E3],
     ``G`` [G23, G31, G12], ``nu`` [nu12, nu13, nu23, nu21, nu31, nu32], ``K_V``, ``G_V``,
     ``A_U``, ``mechanism``. Engineering constants are ``null`` for a mechanism (singular C).
@@ -44,7 +45,7 @@ def _emit(records, output) -> None:
     """Write JSON records to ``output`` atomically, or to stdout."""
     text = json.dumps(records, indent=1)
     if output:
-        from .cache import atomic_write_text
+        from .io.cache import atomic_write_text
 
         atomic_write_text(output, text + "\n")
     else:
@@ -53,8 +54,8 @@ def _emit(records, output) -> None:
 
 def homogenize_records(structures) -> list[dict]:
     """Homogenize parsed structures (grouped by options into batched calls) into JSON records."""
-    from .elasticity import engineering_constants, universal_anisotropy, voigt_moduli
-    from .fem import MechanismWarning, homogenize
+    from .core.elasticity import engineering_constants, universal_anisotropy, voigt_moduli
+    from .core.homogenize import MechanismWarning, homogenize
 
     groups: dict[tuple, list[int]] = {}
     for k, s in enumerate(structures):
@@ -90,9 +91,9 @@ def homogenize_records(structures) -> list[dict]:
 
 
 def _cmd_homogenize(args) -> int:
-    from .lattice import LatticeError
-    from .structures import StructureError, load_structures
-    from .truss.octant import TrussError
+    from .core.lattice import LatticeError
+    from .trusses.octant import TrussError
+    from .trusses.structures import StructureError, load_structures
 
     try:
         structures = load_structures(args.input)
@@ -111,9 +112,9 @@ _SPECIMEN_PARAMS = ("strain", "E", "nu", "t", "T", "beam")
 _SPECIMEN_KEYS = {"design", "grid", "edges", "tiling", "name", *_SPECIMEN_PARAMS}
 
 
-def parse_specimen(obj, index: int = 0):
+def parse_specimen(obj, index: int = 0) -> tuple:
     """One ``trussdesign specimen`` input -> ``(Network, params, name)``; errors name it."""
-    from .randomnet.network import SPACING, Network, design_from_edges, from_design, tile
+    from .networks.network import SPACING, Network, design_from_edges, from_design, tile
 
     where = f"structure {index}"
     if not isinstance(obj, dict):
@@ -148,7 +149,7 @@ def parse_specimen(obj, index: int = 0):
                     raise ValueError("tiling needs a 4x4 grid (a unit cell)")
                 net = tile(design_from_edges(edges), *tiling)
             else:
-                from .randomnet.network import node_positions
+                from .networks.network import node_positions
 
                 net = Network(node_positions(nx, ny, SPACING), edges, grid=(nx, ny))
         else:
@@ -159,7 +160,7 @@ def parse_specimen(obj, index: int = 0):
 
 
 def _cmd_specimen(args) -> int:
-    from .randomnet.specimen import SpecimenError, specimen_test
+    from .networks.specimen import SpecimenError, specimen_test
 
     try:
         data = json.loads(Path(args.input).read_text())
@@ -189,8 +190,8 @@ def _cmd_specimen(args) -> int:
 
 
 def _cmd_dataset(args) -> int:
-    from .data import StoreError
-    from .truss.dataset import build_dataset, dataset_info
+    from .io.store import StoreError
+    from .trusses.dataset import build_dataset, dataset_info
 
     try:
         if args.action == "build":
@@ -216,13 +217,14 @@ def _cmd_dataset(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from .generative import LAMBDA_X, evaluate_vae, train_vae
+    from .pipelines import cached_vae, truss_dataset
     from .presets import preset
-    from .truss.dataset import truss_dataset
+    from .vae.evaluate import evaluate_vae
+    from .vae.training import LAMBDA_X
 
     P = preset(args.scale)
     data = truss_dataset(args.scale, args.seed)
-    model, scaler, info = train_vae(
+    model, scaler, info = cached_vae(
         data,
         tuple(args.latent),
         args.epochs or P.vae_epochs,
@@ -247,10 +249,10 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    from .export import truss_json, truss_stl
-    from .generative import preset_vae
-    from .inverse import objective, optimize, refine, to_property
+    from .pipelines import preset_vae
     from .presets import preset
+    from .trusses.export import truss_json
+    from .vae.inverse import DEFAULT_LR, inverse_design, objective
 
     stiffness = args.stiffness
     try:
@@ -259,42 +261,44 @@ def _cmd_design(args) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     data, model, scaler, info = preset_vae(args.scale, args.seed, progress=True)
-    r = optimize(model, scaler, data, args.target, n_init=args.n_init, steps=args.steps,
-                 lr=args.lr, target=stiffness, train_index=info["split"]["train"])  # fmt: skip
+    rounds = preset(args.scale).design_refine_rounds if args.refine is None else args.refine
+    res = inverse_design(
+        model, scaler, data, args.target, info["split"]["train"], n_init=args.n_init,
+        steps=args.steps, lr=DEFAULT_LR if args.lr is None else args.lr,
+        refine_rounds=rounds, seed=args.seed, target=stiffness, progress=True,
+    )  # fmt: skip
+    s = res.search
+    summary = res.summary()
     out = {
         "target": args.target,
-        "initial_best_fe": float(np.nanmin(r["initial_fe"])),
+        "initial_best_fe": summary["initial_best_fe"],
+        "training_extreme": res.training_extreme,
         "candidates": [
             {"predicted": float(p), "fe": None if np.isnan(f) else float(f)}
-            for p, f in zip(r["predicted"], r["fe"], strict=True)
+            for p, f in zip(s.predicted, s.fe, strict=True)
         ],
     }
-    best = r["best"]
-    if best is not None:
-        out["gradient_best"] = {"fe": best["fe"], "iteration": int(r["steps"][best["step"]])}
-        rounds = preset(args.scale).design_refine_rounds if args.refine is None else args.refine
-        if rounds > 0:
-            P, F = r["path"].reshape(-1, r["path"].shape[-1]), r["path_fe"].ravel()
-            rng = np.random.default_rng(args.seed)
-            ref = refine(model, args.target, P, F, rng, rounds=rounds, target=stiffness,
-                         progress=True)  # fmt: skip
-            out["refined"] = {"fe": ref["best"]["fe"], "evaluated": ref["evaluated"]}
-            if ref["best"]["fe"] < best["fe"]:
-                best = ref["best"]
-        out["best"] = {"fe": best["fe"], "structure": truss_json(best["truss"])}
+    if s.best is not None:
+        out["gradient_best"] = {"fe": s.best.fe, "iteration": summary["gradient_best_iteration"]}
+        if res.refinement is not None:
+            out["refined"] = {"fe": res.refinement.best.fe, "evaluated": res.refinement.evaluated}
+        out["best"] = {"fe": res.best.fe, "structure": truss_json(res.best.truss)}
         if args.target != "match":  # the property itself (fe is the objective, maximize: -P)
-            out["best"]["property"] = float(to_property(args.target, best["fe"]))
+            out["best"]["property"] = res.value(res.best)
+            out["best"]["beyond_training_percent"] = res.beyond_percent(res.best)
         if args.stl:
-            truss_stl(best["truss"], args.stl, n=args.tessellate)
+            paths = res.export(Path(args.stl).with_suffix(""), n=args.tessellate)
+            out["best"]["stl"] = str(paths["stl"])
     print(json.dumps(out, indent=1))
     return 0
 
 
 def _cmd_deepdram(args) -> int:
-    from .export import network_stl
-    from .randomnet.design import design_tiling, fe_check, pipeline_models, tiling_mse
-    from .randomnet.network import tile
-    from .randomnet.specimen import PROPERTY_NAMES
+    from .deepdram.design import design_tiling, fe_check, tiling_mse
+    from .networks.export import network_stl
+    from .networks.network import tile
+    from .networks.specimen import PROPERTY_NAMES
+    from .pipelines import pipeline_models
 
     D1, D2 = args.size
     if D1 < 1 or D2 < 1:
@@ -306,20 +310,20 @@ def _cmd_deepdram(args) -> int:
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    k = min(args.fe, len(r["mse"]))
-    fe = fe_check(r["designs"][:k], D1, D2)
+    k = min(args.fe, len(r.mse))
+    fe = fe_check(r.designs[:k], D1, D2)
     out = {
         "target": dict(zip(PROPERTY_NAMES, args.target, strict=True)),
         "size": [D1, D2],
-        "generated": r["generated"],
-        "valid": r["valid"],
-        "distinct": r["distinct"],
-        "seconds": r["seconds"],
+        "generated": r.generated,
+        "valid": r.valid,
+        "distinct": r.distinct,
+        "seconds": r.seconds,
         "best": [
             {
-                "design": r["designs"][i].astype(int).tolist(),
-                "predicted": dict(zip(PROPERTY_NAMES, r["predicted"][i].tolist(), strict=True)),
-                "mse_predicted": float(r["mse"][i]),
+                "design": r.designs[i].astype(int).tolist(),
+                "predicted": dict(zip(PROPERTY_NAMES, r.predicted[i].tolist(), strict=True)),
+                "mse_predicted": float(r.mse[i]),
                 "fe": dict(zip(PROPERTY_NAMES, fe[i].tolist(), strict=True)),
                 "mse_fe": float(tiling_mse(fe[i], args.target)),
             }
@@ -328,7 +332,7 @@ def _cmd_deepdram(args) -> int:
     }
     if args.stl and k:
         best = int(np.argmin(tiling_mse(fe, args.target)))
-        network_stl(tile(r["designs"][best], D1, D2), args.stl)
+        network_stl(tile(r.designs[best], D1, D2), args.stl)
         out["stl"] = {"path": args.stl, "design_rank": best}
     print(json.dumps(out, indent=1))
     return 0
@@ -377,7 +381,7 @@ def main(argv=None) -> int:
         "--lambda-x",
         type=float,
         default=None,
-        help="weight of the node-offset squared error (default: generative.LAMBDA_X)",
+        help="weight of the node-offset squared error (default: vae.training.LAMBDA_X)",
     )
     v.add_argument("--patience", type=int, default=None, help="early stopping (epochs)")
     v.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
@@ -402,7 +406,7 @@ def main(argv=None) -> int:
     de.add_argument("--seed", type=int, default=0)
     de.add_argument("--n-init", type=int, default=100)
     de.add_argument("--steps", type=int, default=200)
-    de.add_argument("--lr", type=float, default=0.05)
+    de.add_argument("--lr", type=float, default=None, help="Adam step (default: DEFAULT_LR)")
     de.add_argument(
         "--refine",
         type=int,
@@ -432,8 +436,8 @@ def main(argv=None) -> int:
     dd.add_argument("--stl", default=None, help="write the FE-best tiling as a 2.5D STL here")
     dd.set_defaults(func=_cmd_deepdram)
     args = ap.parse_args(argv)
-    np.seterr(all="raise")
-    return args.func(args)
+    with np.errstate(all="raise"):  # a silent NaN in a command is a bug; no global change
+        return args.func(args)
 
 
 if __name__ == "__main__":

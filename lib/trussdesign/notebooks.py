@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .cache import atomic_write_json
+from .io.cache import atomic_write_json
 from .paths import build_dir, figures_dir, notebooks_dir, repo_root
 from .presets import SCALES
 
@@ -91,7 +91,7 @@ def _jsonable(v):
     return v
 
 
-def setup(scale: str, results_path=None, render3d: bool = True):
+def setup(scale: str, results_path=None, render3d: bool = True) -> tuple:
     """The common first lines of every notebook: house style, the 3D backend (trame when
     interactive, static in batch runs), the recorder of key numbers and the scale's preset.
 

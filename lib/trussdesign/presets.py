@@ -43,11 +43,10 @@ class Preset:
     vae_width: float
     #: VAE batch size and Adam learning rate (paper: 512 and 5e-4). Smaller scales have 10x
     #: (default) to 3,000x (ci) fewer trusses; a quarter of the batch at twice the rate gives
-    #: them 4x the optimizer steps per epoch at about 60% of the throughput (measured on
-    #: 20,000 trusses, 40 epochs: strut-pair accuracy 63 -> 70%). At ``ci`` (300 trusses),
-    #: batch 32 at 2e-3 for 30 epochs is the least training after which encoded trusses decode
-    #: to valid ones (10 epochs decode every truss to the same 8 struts), so that the ci runs
-    #: of notebooks 04-06 exercise their FE checks
+    #: them 4x the optimizer steps per epoch (the README gives the measured effect). At ``ci``
+    #: (300 trusses), batch 32 at 2e-3 for 30 epochs is the least training after which encoded
+    #: trusses decode to valid ones (10 epochs decode every truss to the same 8 struts), so
+    #: that the ci runs of notebooks 04-06 exercise their FE checks
     vae_batch_size: int
     vae_lr: float
     #: prior samples decoded for the validity score (paper: 1,000)
@@ -55,7 +54,7 @@ class Preset:
     #: inverse design: initial guesses and Adam steps (paper: 100 initial guesses)
     design_init: int
     design_steps: int
-    #: FE-guided refinement after the gradient search (:func:`trussdesign.inverse.refine`,
+    #: FE-guided refinement after the gradient search (:func:`trussdesign.vae.inverse.refine`,
     #: not in the paper): rounds at each of its four neighbourhood radii
     design_refine_rounds: int
     #: points along latent traversals and interpolations (Fig. 3)

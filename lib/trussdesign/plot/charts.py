@@ -9,10 +9,18 @@ __all__ = [
     "image_grid",
     "loglog_scaling",
     "plot_network",
+    "plot_specimen",
     "parity",
     "mse_heatmap",
     "strut_probability",
 ]
+
+
+def _figure_axes(ax, figsize):
+    """``(figure, axes)``: a new figure of ``figsize`` (inches) when ``ax`` is None."""
+    if ax is None:
+        return plt.subplots(figsize=figsize)
+    return ax.figure, ax
 
 
 def image_grid(images, titles=None, ncols=None, panel_size=2.2, suptitle=None):
@@ -46,10 +54,7 @@ def loglog_scaling(rho, series, ax=None, title=None, ylabel="stiffness / $E_s$")
         ``"reference": (n,) array`` (drawn dashed, e.g. the affine stretch limit) and
         ``"slope": float`` (added to the label).
     """
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(3.6, 3.2))
-    else:
-        fig = ax.figure
+    fig, ax = _figure_axes(ax, (3.6, 3.2))
     for s in series:
         label = s["label"] + (f" (slope {s['slope']:.2f})" if "slope" in s else "")
         (line,) = ax.loglog(rho, s["y"], marker="o", ms=3, label=label, **s.get("style", {}))
@@ -90,10 +95,7 @@ def plot_network(
     """
     from matplotlib.collections import LineCollection
 
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(3, 3))
-    else:
-        fig = ax.figure
+    fig, ax = _figure_axes(ax, (3, 3))
     nodes = np.asarray(nodes, float)
     edges = np.asarray(edges, int)
     if displacement is not None and undeformed:
@@ -113,12 +115,47 @@ def plot_network(
     return fig
 
 
+def plot_specimen(
+    result,
+    load_case: int = 0,
+    ax=None,
+    stress_scale: float = 1.0,
+    vmin=None,
+    vmax=None,
+    lw: float = 1.5,
+    undeformed: bool = True,
+    cmap="magma",
+):
+    """A tested Deep-DRAM specimen, deformed under one load case and coloured by the von Mises
+    stress of each strut.
+
+    Parameters
+    ----------
+    result : :class:`~trussdesign.networks.specimen.SpecimenResult`
+    load_case : 0 (strain along 1) or 1 (strain along 2)
+    stress_scale : the stresses (MPa) are divided by it (e.g. ``E_b * strain``)
+    vmin, vmax : colour limits in the scaled stress (default: the specimen's range)
+    """
+    if result.displacement[load_case] is None:
+        raise ValueError(f"load case {load_case + 1} of this specimen is undefined: "
+                         f"{result.errors.get(load_case + 1)}")  # fmt: skip
+    return plot_network(
+        result.network.nodes,
+        result.network.edges,
+        ax=ax,
+        displacement=result.displacement[load_case],
+        values=result.von_mises[load_case] / stress_scale,
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        lw=lw,
+        undeformed=undeformed,
+    )
+
+
 def parity(y, yhat, ax=None, label=None, r2=None, s=2, color="C0"):
     """Predicted-versus-true scatter with the identity line and R^2 in the title."""
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(2.6, 2.6))
-    else:
-        fig = ax.figure
+    fig, ax = _figure_axes(ax, (2.6, 2.6))
     y, yhat = np.asarray(y), np.asarray(yhat)
     ax.scatter(y, yhat, s=s, color=color, alpha=0.5, rasterized=True)
     lo, hi = float(min(y.min(), yhat.min())), float(max(y.max(), yhat.max()))
@@ -143,10 +180,7 @@ def mse_heatmap(nu, mse, ax=None, threshold=0.1, title=None, colorbar=False):
     """
     import matplotlib as mpl
 
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(2.6, 2.4))
-    else:
-        fig = ax.figure
+    fig, ax = _figure_axes(ax, (2.6, 2.4))
     nu = np.asarray(nu, float)
     data = np.ma.masked_where(~(np.asarray(mse) <= threshold), mse)
     cmap = mpl.colormaps["viridis"].copy()
@@ -175,10 +209,7 @@ def strut_probability(nodes, edges, probability, ax=None, cmap="Reds", lw=3.0, t
     occurrence (Fig. 7 probability maps)."""
     from matplotlib.collections import LineCollection
 
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(2.4, 2.4))
-    else:
-        fig = ax.figure
+    fig, ax = _figure_axes(ax, (2.4, 2.4))
     nodes = np.asarray(nodes, float)
     p = np.asarray(probability, float)
     order = np.argsort(p)  # likely struts on top

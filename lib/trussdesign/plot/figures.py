@@ -13,7 +13,7 @@ from pathlib import Path
 
 import matplotlib
 
-from ..cache import atomic_path
+from ..io.cache import atomic_path
 from ..paths import figures_dir as _figures_dir
 
 __all__ = ["savefig", "resolve_figures_dir", "use_style", "is_batch"]
@@ -26,7 +26,9 @@ def is_batch() -> bool:
     return os.environ.get("TRUSSDESIGN_BATCH") == "1"
 
 
-def resolve_figures_dir(figures_dir: str | os.PathLike | None = None, scale: str = "default"):
+def resolve_figures_dir(
+    figures_dir: str | os.PathLike | None = None, scale: str = "default"
+) -> Path:
     """``figures_dir`` if given (relative paths are taken from the repository root), else the
     scale's default."""
     from ..paths import repo_root
@@ -37,7 +39,9 @@ def resolve_figures_dir(figures_dir: str | os.PathLike | None = None, scale: str
     return p if p.is_absolute() else repo_root() / p
 
 
-def savefig(fig, name: str, figures_dir=None, scale: str = "default", formats=("png", "pdf")):
+def savefig(
+    fig, name: str, figures_dir=None, scale: str = "default", formats=("png", "pdf")
+) -> list[Path]:
     """Write ``fig`` (matplotlib figure) as ``<figures_dir>/<name>.{png,pdf}``.
 
     Parameters
@@ -68,7 +72,7 @@ def savefig(fig, name: str, figures_dir=None, scale: str = "default", formats=("
     return written
 
 
-def use_style():
+def use_style() -> None:
     """A compact, print-friendly matplotlib style used by every notebook."""
     matplotlib.rcParams.update(
         {

@@ -1,9 +1,10 @@
 """3D views with pyvista: truss tubes, candidate nodes, elastic surfaces.
 
-Compute and draw stay apart: :func:`tube_mesh` returns a mesh (also used for STL export);
-``plot_*`` functions draw into a ``pyvista.Plotter`` (a new off-screen one when ``plotter`` is
-None) and return it. :func:`snapshot` turns a scene into an RGB array, so figures can be laid
-out with matplotlib and written by :func:`trussdesign.plot.savefig`.
+Compute and draw stay apart: meshes come from :mod:`trussdesign.io.mesh` (also used for STL
+export), strut radii from the truss itself; ``plot_*`` functions draw into a
+``pyvista.Plotter`` (a new off-screen one when ``plotter`` is None) and return it.
+:func:`snapshot` turns a scene into an RGB array, so figures can be laid out with matplotlib
+and written by :func:`trussdesign.plot.savefig`.
 
 Interactive Jupyter sessions get pyvista's trame backend when the ``jupyter`` extra is
 installed (:func:`setup_notebook`); batch runs render off-screen (EGL/OSMesa, no X server).
@@ -15,9 +16,10 @@ import os
 
 import numpy as np
 
+from ..io.mesh import tube_mesh
+
 __all__ = [
     "setup_notebook",
-    "tube_mesh",
     "plot_truss",
     "plot_candidate_nodes",
     "plot_elastic_surface",
@@ -76,46 +78,6 @@ def _new_plotter(plotter, window_size=(420, 420)):
     return plotter
 
 
-def tube_mesh(nodes, edges, radius: float, n_sides: int = 16, joints: bool = True):
-    """A watertight-looking tube mesh of struts (cylinders) with spherical joints.
-
-    Parameters
-    ----------
-    nodes : (n, 3) array
-    edges : (m, 2) int array
-    radius : float
-        Strut radius (same unit as ``nodes``).
-    """
-    pv = _pv()
-    nodes = np.asarray(nodes, float)
-    edges = np.asarray(edges, int)
-    parts = []
-    for a, b in edges:
-        p, q = nodes[a], nodes[b]
-        L = np.linalg.norm(q - p)
-        parts.append(
-            pv.Cylinder(
-                center=(p + q) / 2,
-                direction=q - p,
-                radius=radius,
-                height=L,
-                resolution=n_sides,
-                capping=True,
-            ).triangulate()
-        )
-    if joints:
-        for k in np.unique(edges):
-            parts.append(
-                pv.Sphere(
-                    radius=radius,
-                    center=nodes[k],
-                    theta_resolution=n_sides,
-                    phi_resolution=max(8, n_sides // 2),
-                )
-            )
-    return pv.merge(parts) if parts else pv.PolyData()
-
-
 def plot_truss(
     truss,
     plotter=None,
@@ -126,12 +88,11 @@ def plot_truss(
     relative_density=0.15,
     window_size=(420, 420),
 ):
-    """Draw a :class:`~trussdesign.truss.Truss` (its mirrored unit cell by default) as tubes.
+    """Draw a :class:`~trussdesign.trusses.Truss` (its mirrored unit cell by default) as tubes.
 
-    ``radius`` defaults to the strut radius at ``relative_density`` (octant units).
+    ``radius`` defaults to the strut radius at ``relative_density`` (octant units,
+    :meth:`~trussdesign.trusses.Truss.radius_for_density`).
     """
-    from ..fem import homogenize
-
     pl = _new_plotter(plotter, window_size)
     if mirrored:
         nodes, edges = truss.mirrored()
@@ -140,7 +101,7 @@ def plot_truss(
         nodes, edges = truss.positions, truss.edges
         bounds = (0, 1, 0, 1, 0, 1)
     if radius is None:
-        radius = _radius_at(truss, relative_density, homogenize)
+        radius = truss.radius_for_density(relative_density)
     pl.add_mesh(tube_mesh(nodes, edges, radius), color=color, smooth_shading=True)
     if show_cell:
         pv = _pv()
@@ -149,18 +110,11 @@ def plot_truss(
     return pl
 
 
-def _radius_at(truss, rho, homogenize):
-    w = truss.strut_weights
-    P = truss.positions[truss.edges]
-    L = np.linalg.norm(P[:, 1] - P[:, 0], axis=1)
-    return float(np.sqrt(rho / (np.pi * (w * L).sum())))
-
-
 def plot_candidate_nodes(plotter=None, truss=None, window_size=(420, 420), point_size=0.045):
     """The octant with its 27 candidate nodes coloured by type (vertex/edge/face/body), the
     free directions drawn as short arrows, and optionally a truss inside it."""
     pv = _pv()
-    from ..truss.octant import FREE, NODE_TYPE, NODES
+    from ..trusses.octant import FREE, NODE_TYPE, NODES
 
     pl = _new_plotter(plotter, window_size)
     pl.add_mesh(pv.Box((0, 1, 0, 1, 0, 1)).extract_all_edges(), color="grey", line_width=1)
@@ -189,7 +143,7 @@ def plot_elastic_surface(
 ):
     """The elastic surface ``E(d) d`` of a stiffness ``C``, coloured by ``E(d)``."""
     pv = _pv()
-    from ..elasticity import elastic_surface
+    from ..core.elasticity import elastic_surface
 
     xyz, E = elastic_surface(C, resolution)
     grid = pv.StructuredGrid(xyz[..., 0], xyz[..., 1], xyz[..., 2])

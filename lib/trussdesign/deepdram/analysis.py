@@ -1,0 +1,147 @@
+"""The Deep-DRAM studies of Figs. 5b-7 (Pahlavani et al. 2023) as library functions: the FE
+check of the heat maps, the peak-stress study of the accepted designs, and the search for
+FE-confirmed double-auxetic designs behind the probability maps.
+
+Choices (documented, tested): where fewer designs are accepted (MSE < threshold) than asked
+for, the study takes the best ones by MSE; the accepted designs analysed are a seeded random
+sample of the accepted ones; where the double-auxetic window holds too few FE-confirmed
+designs, the maps are made from the FE-checked designs with the most negative
+``max(nu12, nu21)`` and moduli in the window, and the selection is recorded as such.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..networks.specimen import specimen_properties
+from .design import (
+    MSE_THRESHOLD,
+    DeepDRAMModels,
+    Sweep,
+    design_tiling,
+    fe_check,
+    tiling_mse,
+    window_designs,
+)
+
+__all__ = [
+    "StressStudy",
+    "stress_study",
+    "FeatureDesigns",
+    "double_auxetic_designs",
+    "heatmap_fe_check",
+]
+
+
+@dataclass
+class StressStudy:
+    """Accepted designs of one request, analysed by FE (Fig. 6).
+
+    Attributes
+    ----------
+    size : (D1, D2); target : (4,) the request
+    designs : (n, 42) the analysed designs, ``mse`` (n,) their model MSE
+    peaks : (n, 2) peak von Mises stress per load case divided by ``stress_scale``
+    accepted : designs with model MSE below the threshold (before sampling)
+    """
+
+    size: tuple
+    target: np.ndarray
+    designs: np.ndarray
+    mse: np.ndarray
+    peaks: np.ndarray
+    accepted: int
+
+
+def stress_study(
+    models: DeepDRAMModels,
+    target,
+    D1: int,
+    D2: int,
+    count: int,
+    rng: np.random.Generator,
+    n: int = 100_000,
+    seed: int = 0,
+    stress_scale: float = 1.0,
+    threshold: float = MSE_THRESHOLD,
+) -> StressStudy:
+    """Generate for ``target`` at ``D1 x D2`` (``n`` candidates,
+    :func:`~trussdesign.deepdram.design.design_tiling`), take ``count`` of the accepted
+    designs (a sample drawn with ``rng``; the best ``count`` by MSE when fewer are accepted)
+    and FE-analyse their tilings."""
+    target = np.asarray(target, float)
+    r = design_tiling(models, target, D1, D2, n=n, seed=seed)
+    ok = np.flatnonzero(r.mse < threshold)
+    pool = ok if len(ok) >= count else np.arange(min(count, len(r.mse)))
+    pick = np.sort(rng.choice(pool, size=min(count, len(pool)), replace=False))
+    fe = specimen_properties(r.designs[pick], D1, D2)
+    peaks = np.column_stack([fe["max_von_mises_1"], fe["max_von_mises_2"]]) / stress_scale
+    return StressStudy((D1, D2), target, r.designs[pick], r.mse[pick], peaks, len(ok))
+
+
+@dataclass
+class FeatureDesigns:
+    """FE-checked designs of a property window (Fig. 7).
+
+    Attributes
+    ----------
+    designs : (m, 42), fe : (m, 4) their FE properties
+    selection : ``"window"`` (confirmed inside the window) or ``"most double-auxetic found"``
+    candidates, predicted_inside, checked, confirmed : the counts of the search
+    """
+
+    designs: np.ndarray
+    fe: np.ndarray
+    selection: str
+    candidates: int
+    predicted_inside: int
+    checked: int
+    confirmed: int
+
+
+def double_auxetic_designs(models: DeepDRAMModels, requests, D1: int, D2: int, lower, upper,
+                           want: int, n: int = 100_000, max_checks: int | None = None,
+                           seed: int = 0, min_confirmed: int = 30) -> FeatureDesigns:  # fmt: skip
+    """Designs whose ``D1 x D2`` tilings lie in the window ``[lower, upper]`` by FE
+    (:func:`~trussdesign.deepdram.design.window_designs`, at most ``max_checks`` FE checks,
+    default ``8 * want``). When fewer than ``min(min_confirmed, want)`` are confirmed, the
+    ``want`` FE-checked designs with moduli inside the window and the most negative
+    ``max(nu12, nu21)`` instead."""
+    max_checks = 8 * want if max_checks is None else max_checks
+    w = window_designs(models, requests, D1, D2, lower, upper, n=n, want=want,
+                       max_checks=max_checks, seed=seed)  # fmt: skip
+    counts = dict(candidates=w.candidates, predicted_inside=w.predicted_inside,
+                  checked=w.checked, confirmed=int(len(w.designs)))  # fmt: skip
+    if len(w.designs) >= min(min_confirmed, want):
+        return FeatureDesigns(w.designs, w.fe, "window", **counts)
+    fe = w.checked_fe
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    soft = np.flatnonzero((fe[:, :2] > lo[:2]).all(1) & (fe[:, :2] < hi[:2]).all(1))
+    best = soft[np.argsort(fe[soft, 2:].max(1), kind="stable")[:want]]
+    return FeatureDesigns(w.checked_designs[best], fe[best], "most double-auxetic found",
+                          **counts)  # fmt: skip
+
+
+def heatmap_fe_check(sweep: Sweep, targets, per_size: int, rng: np.random.Generator,
+                     threshold: float = MSE_THRESHOLD) -> np.ndarray:  # fmt: skip
+    """FE check of the accepted cells of a :func:`~trussdesign.deepdram.design.sweep`: at every
+    size, up to ``per_size`` accepted targets (model MSE <= ``threshold``, drawn with ``rng``)
+    have their best design's tiling homogenized by FE.
+
+    Returns
+    -------
+    (K, 5) array of rows ``(D1, D2, target index, model MSE, FE MSE)``
+    """
+    targets = np.atleast_2d(np.asarray(targets, float))
+    rows = []
+    for si, (D1, D2) in enumerate(sweep.sizes):
+        ok = np.flatnonzero(sweep.mse[si] <= threshold)
+        if not len(ok):
+            continue
+        pick = rng.choice(ok, size=min(per_size, len(ok)), replace=False)
+        fe = fe_check(sweep.design[si, pick], int(D1), int(D2))
+        for j, t in enumerate(pick):
+            rows.append((D1, D2, t, sweep.mse[si, t], float(tiling_mse(fe[j], targets[t]))))
+    return np.array(rows, float).reshape(-1, 5)

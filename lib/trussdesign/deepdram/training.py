@@ -1,0 +1,351 @@
+"""Training and evaluating the Deep-DRAM models on our FE data (Pahlavani et al. 2023).
+
+* :func:`train_forward` - the unit-cell elastic properties model (MinMaxScaler on the targets).
+* :func:`train_cvae` - the CVAE with the frozen forward model in its loss (paper eqs. 3-5):
+  reconstruction (binary cross entropy over the 42 bits) + KL + MSE between the requested
+  properties and the forward model's prediction on the (soft) reconstructed design.
+* :func:`train_size_agnostic` - (design, D1, D2) -> tiling properties; :func:`predict_sizes`.
+* :func:`generate` - designs for requested properties: ``z ~ N(0, I)``, decode, threshold at 0.5,
+  keep valid designs; :func:`best_of` ranks candidates by the forward model.
+* metrics from :mod:`trussdesign.ml.metrics` (scikit-learn); the per-scale cached models
+  are in :mod:`trussdesign.pipelines`.
+
+Splits are seeded (10% test, 10% validation); the test set is never used in training.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from sklearn.preprocessing import MinMaxScaler
+
+from ..ml.data import seeded_split
+from ..ml.metrics import bit_f1, regression_metrics
+from ..ml.nn import kl_divergence
+from ..ml.train import TrainConfig, fit
+from ..networks.network import symmetry_indices, validity
+from ..networks.specimen import PROPERTY_NAMES
+from .models import CVAE, forward_model, size_agnostic_model
+
+__all__ = [
+    "split",
+    "train_forward",
+    "train_cvae",
+    "train_size_agnostic",
+    "SymmetryAugmentedLoss",
+    "symmetric_scaler",
+    "size_inputs",
+    "predict_sizes",
+    "predict",
+    "generate",
+    "best_of",
+]
+
+
+def split(n: int, seed: int = 0, fraction: float = 0.1) -> dict:
+    """Seeded test/validation/train indices, ``fraction`` of the records each for test and
+    validation (:func:`trussdesign.ml.data.seeded_split` with stream ``[seed, 11]``)."""
+    k = max(1, int(round(fraction * n)))
+    return seeded_split(n, k, k, [seed, 11])
+
+
+def _props(data):
+    return np.column_stack([data[k] for k in PROPERTY_NAMES])
+
+
+def _t(a):
+    return torch.as_tensor(np.asarray(a), dtype=torch.float32)
+
+
+def _mse_loss(model, batch, epoch):
+    loss = ((model(batch["x"]) - batch["y"]) ** 2).mean()
+    return loss, {"mse": float(loss.detach())}
+
+
+_SWAP_Y = [1, 0, 3, 2]  # E11 <-> E22, nu12 <-> nu21
+
+
+class SymmetryAugmentedLoss:
+    """MSE on training batches whose designs are mapped by a random symmetry per record.
+
+    Unit cells (``batch["cell"]`` True, or every record when there is no such key) draw from
+    all 8 elements of D4, tilings from {identity, transpose} only
+    (:func:`~trussdesign.networks.network.symmetry_indices`); a transposing element also swaps
+    the property pairs and ``D1 <-> D2``. The FE labels are exactly invariant under these maps,
+    so this is data, not regularisation: 8x (cells) or 2x (tilings) the designs at no FE cost.
+    The draws come from a generator seeded by ``(seed, epoch)``, so a resumed run repeats them.
+    Validation batches are left alone. Needs scalers that treat each swapped pair alike
+    (:func:`symmetric_scaler`) and unscaled design bits.
+    """
+
+    def __init__(self, seed: int = 0):
+        idx, tr = symmetry_indices()
+        self.index = torch.as_tensor(idx)
+        self.transposed = torch.as_tensor(tr)
+        self.seed = seed
+        self._epoch, self._gen = None, None
+
+    def __call__(self, model, batch, epoch):
+        x, y = batch["x"], batch["y"]
+        if model.training:
+            if epoch != self._epoch:
+                self._epoch = epoch
+                self._gen = torch.Generator().manual_seed(self.seed * 100_003 + epoch)
+            g = torch.randint(0, 8, (len(x),), generator=self._gen).to(x.device)
+            if "cell" in batch:
+                g = torch.where(batch["cell"], g, g & 1)
+            t = self.transposed.to(x.device)[g][:, None]
+            bits = torch.gather(x[:, :42], 1, self.index.to(x.device)[g])
+            rest = x[:, 42:]
+            if rest.shape[1]:
+                rest = torch.where(t, rest[:, [1, 0]], rest)
+            x = torch.cat([bits, rest], dim=1)
+            y = torch.where(t, y[:, _SWAP_Y], y)
+        loss = ((model(x) - y) ** 2).mean()
+        return loss, {"mse": float(loss.detach())}
+
+
+def symmetric_scaler(Y, swap) -> MinMaxScaler:
+    """MinMaxScaler fitted on ``Y`` and its column-swapped copy ``Y[:, swap]``, so swapped
+    columns share one scale (and swapping commutes with scaling)."""
+    Y = np.asarray(Y)
+    return MinMaxScaler().fit(np.concatenate([Y, Y[:, swap]]))
+
+
+def train_forward(
+    data: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False, lr=1e-4, augment=False
+) -> tuple:
+    """Forward model on unit-cell records (``design`` + the four properties).
+
+    ``augment``: train on the D4 images of the designs (:class:`SymmetryAugmentedLoss`); the
+    target scaler is then symmetric in the swapped pairs.
+
+    Returns ``(model, scaler, info)`` with test metrics in original units.
+    """
+    X = data["design"].astype(np.float32)
+    Y = _props(data)
+    sp = split(len(X), seed)
+    if augment:
+        scaler = symmetric_scaler(Y[sp["train"]], _SWAP_Y)
+    else:
+        scaler = MinMaxScaler().fit(Y[sp["train"]])
+    Ys = scaler.transform(Y)
+    torch.manual_seed(seed)
+    model = forward_model(width)
+    tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
+    va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
+    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
+    loss = SymmetryAugmentedLoss(seed) if augment else _mse_loss
+    describe = {"model": "forward", "seed": seed, "augment": bool(augment)}
+    res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
+    model.eval()
+    model.symmetric = bool(augment)
+    pred = predict(model, scaler, X[sp["test"]])
+    return model, scaler, {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
+
+
+@torch.no_grad()
+def predict(model, scaler, X) -> np.ndarray:
+    """Properties (original units) of designs (B, 42).
+
+    A model trained with ``augment=True`` (``model.symmetric``) predicts the mean over the
+    8 symmetry images of each design, so its prediction is exactly invariant, as the FE is.
+    """
+    X = np.asarray(X, np.float32)
+    if not getattr(model, "symmetric", False):
+        return scaler.inverse_transform(model(_t(X)).numpy())
+    idx, tr = symmetry_indices()
+    out = np.zeros((len(X), 4))
+    for g in range(8):
+        p = scaler.inverse_transform(model(_t(X[:, idx[g]])).numpy())
+        out += p[:, _SWAP_Y] if tr[g] else p
+    return out / 8
+
+
+def train_cvae(
+    data: dict,
+    forward,
+    scaler,
+    run_dir,
+    epochs=200,
+    width=1.0,
+    seed=0,
+    progress=False,
+    lr=1e-4,
+    latent=8,
+    lambda_prop=1.0,
+) -> tuple:
+    """The CVAE conditioned on the scaled properties, with the frozen forward model."""
+    X = data["design"].astype(np.float32)
+    Ys = scaler.transform(_props(data))
+    sp = split(len(X), seed)
+    for p in forward.parameters():
+        p.requires_grad_(False)
+    torch.manual_seed(seed)
+    model = CVAE(latent=latent, width=width)
+
+    def loss_fn(m, b, epoch):
+        out = m(b["x"], b["y"])
+        rec = F.binary_cross_entropy_with_logits(out["logits"], b["x"], reduction="none")
+        rec = rec.sum(-1).mean()
+        kl = kl_divergence(out["mu"], out["logvar"]).mean()
+        prop = ((forward(torch.sigmoid(out["logits"])) - b["y"]) ** 2).sum(-1).mean()
+        loss = rec + kl + lambda_prop * prop
+        return loss, {
+            "recon": float(rec.detach()),
+            "kl": float(kl.detach()),
+            "property": float(prop.detach()),
+        }
+
+    tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
+    va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
+    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
+    res = fit(model, loss_fn, tr, va, cfg, Path(run_dir), {"model": "cvae", "seed": seed})
+    model.eval()
+    with torch.no_grad():
+        mu, _ = model.encode(_t(X[sp["test"]]), _t(Ys[sp["test"]]))
+        bits = (torch.sigmoid(model.decode(mu, _t(Ys[sp["test"]]))) > 0.5).numpy()
+    return model, {"split": sp, **res, "reconstruction_f1": bit_f1(X[sp["test"]], bits)}
+
+
+@torch.no_grad()
+def generate(
+    cvae, scaler, targets, per_target: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate designs for each target property vector.
+
+    Returns
+    -------
+    designs : (T, per_target, 42) uint8
+    valid : (T, per_target) bool
+    """
+    y = _t(scaler.transform(np.atleast_2d(targets)))
+    T = len(y)
+    g = torch.Generator().manual_seed(seed)
+    z = torch.randn(T * per_target, cvae.latent, generator=g)
+    yy = y.repeat_interleave(per_target, dim=0)
+    bits = (torch.sigmoid(cvae.decode(z, yy)) > 0.5).numpy().astype(np.uint8)
+    ok = validity(bits)
+    return bits.reshape(T, per_target, 42), ok.reshape(T, per_target)
+
+
+def best_of(forward, scaler, targets, designs, valid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per target, the valid candidate whose forward-model prediction is closest (MSE in the
+    scaled space) to the target. Returns ``(best designs (T, 42), predictions (T, 4), mse (T,))``;
+    targets without a valid candidate get NaN."""
+    T, n, _ = designs.shape
+    pred = predict(forward, scaler, designs.reshape(-1, 42)).reshape(T, n, 4)
+    ts = scaler.transform(np.atleast_2d(targets))
+    ps = scaler.transform(pred.reshape(-1, 4)).reshape(T, n, 4)
+    mse = ((ps - ts[:, None]) ** 2).mean(-1)
+    mse = np.where(valid, mse, np.inf)
+    k = mse.argmin(1)
+    best = designs[np.arange(T), k]
+    out_pred = pred[np.arange(T), k]
+    m = mse[np.arange(T), k]
+    bad = ~np.isfinite(m)
+    out_pred[bad] = np.nan
+    m[bad] = np.nan
+    return best, out_pred, m
+
+
+def size_inputs(designs, D1, D2) -> np.ndarray:
+    """The size-agnostic model's raw input: ``[42 bits, D1, D2]`` per row, (B, 44) float32;
+    ``D1``, ``D2`` scalars or (B,) arrays."""
+    designs = np.atleast_2d(np.asarray(designs, np.float32))
+    B = len(designs)
+    d1 = np.broadcast_to(np.asarray(D1, np.float32), (B,))
+    d2 = np.broadcast_to(np.asarray(D2, np.float32), (B,))
+    return np.column_stack([designs, d1, d2])
+
+
+def train_size_agnostic(
+    tilings: dict,
+    run_dir,
+    epochs=200,
+    width=1.0,
+    seed=0,
+    progress=False,
+    lr=1e-4,
+    cells: dict | None = None,
+    augment: bool = False,
+) -> tuple:
+    """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled.
+
+    Parameters
+    ----------
+    tilings : dict
+        Records with ``design`` (N, 42), ``D1``, ``D2`` (N,) and the four properties.
+    cells : dict, optional
+        Unit-cell records, added to the training and validation sets as the 1 x 1 member of
+        the family (``D1 = D2 = 1``). The paper trains on all 100 sizes of all 81,569 cells;
+        with our far fewer tilings the plentiful unit cells teach the design -> property map
+        and the tilings its size dependence. The test set holds tilings only.
+    augment : bool
+        Train on symmetry images (:class:`SymmetryAugmentedLoss`: D4 for the unit cells, the
+        transpose for tilings); the scalers are then symmetric in the swapped pairs.
+
+    Returns
+    -------
+    model, (input scaler, target scaler), info
+        ``info["test"]`` has the regression metrics on the test tilings, ``info["split"]`` the
+        tiling indices per split.
+    """
+    X = size_inputs(tilings["design"], tilings["D1"], tilings["D2"])
+    Y = _props(tilings)
+    sp = split(len(X), seed)
+    Xtr, Ytr, Xva, Yva = X[sp["train"]], Y[sp["train"]], X[sp["val"]], Y[sp["val"]]
+    if cells is not None:
+        Xc, Yc = size_inputs(cells["design"], 1, 1), _props(cells)
+        cs = split(len(Xc), seed)
+        Xtr, Ytr = np.concatenate([Xtr, Xc[cs["train"]]]), np.concatenate([Ytr, Yc[cs["train"]]])
+        Xva, Yva = np.concatenate([Xva, Xc[cs["val"]]]), np.concatenate([Yva, Yc[cs["val"]]])
+    if augment:
+        xs = symmetric_scaler(Xtr, [*range(42), 43, 42])
+        ys = symmetric_scaler(Ytr, _SWAP_Y)
+        if not (np.allclose(xs.data_min_[:42], 0) and np.allclose(xs.data_max_[:42], 1)):
+            raise ValueError("every design bit must take both values in the training set")
+    else:
+        xs = MinMaxScaler().fit(Xtr)
+        ys = MinMaxScaler().fit(Ytr)
+    torch.manual_seed(seed)
+    model = size_agnostic_model(width)
+    is_cell = (Xtr[:, 42] == 1) & (Xtr[:, 43] == 1)
+    tr = {"x": _t(xs.transform(Xtr)), "y": _t(ys.transform(Ytr)), "cell": torch.from_numpy(is_cell)}
+    va = {"x": _t(xs.transform(Xva)), "y": _t(ys.transform(Yva))}
+    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
+    loss = SymmetryAugmentedLoss(seed) if augment else _mse_loss
+    describe = {"model": "size-agnostic", "augment": bool(augment)}
+    res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
+    model.eval()
+    model.symmetric = bool(augment)
+    te = sp["test"]
+    pred = predict_sizes(
+        model, (xs, ys), tilings["design"][te], tilings["D1"][te], tilings["D2"][te]
+    )
+    return model, (xs, ys), {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
+
+
+@torch.no_grad()
+def predict_sizes(model, scalers, designs, D1, D2, batch: int = 65_536) -> np.ndarray:
+    """Size-agnostic prediction of the four properties (original units), (B, 4), batched.
+
+    A model trained with ``augment=True`` averages the prediction of each tiling and of its
+    transpose (the transposed cell at ``D2 x D1``, properties swapped back): exact invariance.
+    """
+    xs, ys = scalers
+    X = size_inputs(designs, D1, D2)
+    views = [(X, False)]
+    if getattr(model, "symmetric", False):
+        idx, _ = symmetry_indices()
+        views.append((np.column_stack([X[:, idx[1]], X[:, 43], X[:, 42]]), True))
+    out = np.zeros((len(X), 4))
+    for V, swapped in views:
+        for i in range(0, len(V), batch):
+            xb = xs.transform(V[i : i + batch]).astype(np.float32)
+            p = ys.inverse_transform(model(torch.from_numpy(xb)).numpy())
+            out[i : i + batch] += p[:, _SWAP_Y] if swapped else p
+    return out / len(views)

@@ -1,0 +1,28 @@
+"""Network pieces shared by every model of the package (torch)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+__all__ = ["mlp", "kl_divergence", "scaled_widths"]
+
+
+def scaled_widths(hidden, width: float) -> tuple:
+    """Hidden-layer widths multiplied by ``width`` (rounded, at least 8 each)."""
+    return tuple(max(8, int(round(h * width))) for h in hidden)
+
+
+def mlp(n_in: int, hidden, n_out: int) -> nn.Sequential:
+    """Fully connected ReLU network ``n_in -> hidden... -> n_out`` (linear output)."""
+    layers, prev = [], n_in
+    for h in hidden:
+        layers += [nn.Linear(prev, h), nn.ReLU()]
+        prev = h
+    layers.append(nn.Linear(prev, n_out))
+    return nn.Sequential(*layers)
+
+
+def kl_divergence(mu, logvar) -> torch.Tensor:
+    """``KL(N(mu, diag(exp(logvar))) || N(0, I))`` per sample (Zheng et al. eq. 5): (B,)."""
+    return 0.5 * (logvar.exp() + mu**2 - 1.0 - logvar).sum(dim=-1)

@@ -1,0 +1,178 @@
+"""One training loop for every model: epochs, validation, early stopping, checkpoints, resume,
+a per-epoch metrics log, tqdm progress, safe saving and loading.
+
+A run folder holds::
+
+    last.pt          state to resume from (model, optimizer, epoch, best, RNG states)
+    best.pt          weights of the best validation epoch (``torch.load(weights_only=True)``)
+    metrics.jsonl    one JSON line per epoch
+    model.json       what the weights are: config, preset, data checksum, seed, code version,
+                     final metrics
+
+All files are written atomically, so an interrupted run resumes from its last finished epoch.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..io.cache import atomic_path, atomic_write_json
+
+__all__ = ["TrainConfig", "fit", "pick_device", "save_weights", "load_weights", "cyclical_beta"]
+
+
+def pick_device(device: str | None = None) -> torch.device:
+    """``device`` if given, else CUDA when available, else CPU."""
+    if device:
+        return torch.device(device)
+    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+
+
+def cyclical_beta(
+    epoch: int, epochs: int, cycles: int = 4, ratio: float = 0.5, warmup: float = 0.0
+) -> float:
+    """Cyclical KL annealing (Fu et al. 2019; Supplementary Fig. 3): training is split into
+    ``cycles``; within each, beta rises linearly from 0 to 1 over the first ``ratio`` of the
+    cycle and stays at 1 for the rest. With ``warmup > 0`` the first ``warmup`` fraction of the
+    epochs runs at beta = 0 (a plain autoencoder) and the cycles share the rest."""
+    w = int(round(warmup * epochs))
+    if epoch < w:
+        return 0.0
+    epoch, epochs = epoch - w, epochs - w
+    period = max(1, epochs / cycles)
+    t = (epoch % period) / period
+    return float(min(1.0, t / ratio))
+
+
+@dataclass
+class TrainConfig:
+    epochs: int = 200
+    batch_size: int = 512
+    lr: float = 5e-4
+    patience: int | None = None  # early stopping on validation loss; None: no stopping
+    seed: int = 0
+    device: str | None = None
+    progress: bool = True
+    extra: dict = field(default_factory=dict)
+
+
+def save_weights(model: torch.nn.Module, path) -> None:
+    with atomic_path(path) as tmp:
+        torch.save(model.state_dict(), tmp)
+
+
+def load_weights(model: torch.nn.Module, path) -> torch.nn.Module:
+    state = torch.load(path, map_location="cpu", weights_only=True)
+    model.load_state_dict(state)
+    return model
+
+
+def _batches(n, batch_size, generator):
+    perm = torch.randperm(n, generator=generator)
+    return [perm[i : i + batch_size] for i in range(0, n, batch_size)]
+
+
+def fit(
+    model: torch.nn.Module,
+    loss_fn: Callable,
+    train: dict,
+    val: dict,
+    cfg: TrainConfig,
+    run_dir,
+    describe: dict | None = None,
+) -> dict:
+    """Train ``model`` on tensors ``train`` (dict of equal-length tensors) with
+    ``loss_fn(model, batch, epoch) -> (loss, {name: float})``; validate on ``val``.
+
+    Resumes from ``run_dir/last.pt`` when present. Returns the final metrics dict (best epoch,
+    best validation loss, samples/s, wall seconds).
+    """
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    device = pick_device(cfg.device)
+    model.to(device)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    start, best, best_epoch, history, wall = 0, np.inf, -1, [], 0.0
+    last = run_dir / "last.pt"
+    if last.is_file():
+        state = torch.load(last, map_location="cpu", weights_only=True)
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["optimizer"])
+        gen.set_state(state["generator"])
+        start, best, best_epoch = (
+            int(state["epoch"]),
+            float(state["best"]),
+            int(state["best_epoch"]),
+        )
+        wall = float(state["wall"])
+        log = run_dir / "metrics.jsonl"
+        history = [json.loads(x) for x in log.read_text().splitlines()] if log.is_file() else []
+        history = history[:start]
+    train = {k: v.to(device) for k, v in train.items()}
+    val = {k: v.to(device) for k, v in val.items()}
+    n = len(next(iter(train.values())))
+    bar = None
+    if cfg.progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=cfg.epochs, initial=start, desc="train", unit="epoch")
+    try:
+        for epoch in range(start, cfg.epochs):
+            t0 = time.perf_counter()
+            model.train()
+            sums: dict[str, float] = {}
+            for idx in _batches(n, cfg.batch_size, gen):
+                batch = {k: v[idx] for k, v in train.items()}
+                loss, parts = loss_fn(model, batch, epoch)
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                for k, v in parts.items():
+                    sums[k] = sums.get(k, 0.0) + v * len(idx)
+            model.eval()
+            with torch.no_grad():
+                vloss, vparts = loss_fn(model, val, epoch)
+            dt = time.perf_counter() - t0
+            wall += dt
+            rec = {"epoch": epoch + 1, **{f"train_{k}": v / n for k, v in sums.items()},
+                   **{f"val_{k}": v for k, v in vparts.items()}, "val_loss": float(vloss),
+                   "samples_per_s": n / dt}  # fmt: skip
+            history.append(rec)
+            if float(vloss) < best:
+                best, best_epoch = float(vloss), epoch + 1
+                save_weights(model, run_dir / "best.pt")
+            with atomic_path(run_dir / "metrics.jsonl") as tmp:
+                tmp.write_text("".join(json.dumps(h) + "\n" for h in history))
+            state = {"model": model.state_dict(), "optimizer": opt.state_dict(),
+                     "generator": gen.get_state(), "epoch": epoch + 1, "best": best,
+                     "best_epoch": best_epoch, "wall": wall}  # fmt: skip
+            with atomic_path(last) as tmp:
+                torch.save(state, tmp)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(val_loss=f"{float(vloss):.4g}")
+            if cfg.patience is not None and epoch + 1 - best_epoch >= cfg.patience:
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    load_weights(model, run_dir / "best.pt")
+    model.to("cpu")
+    metrics = {
+        "best_epoch": best_epoch,
+        "best_val_loss": best,
+        "epochs_run": len(history),
+        "wall_seconds": wall,
+        "samples_per_s": float(np.mean([h["samples_per_s"] for h in history])) if history else 0,
+        "device": str(device),
+    }
+    atomic_write_json(run_dir / "model.json", {**(describe or {}), "metrics": metrics})
+    return {"metrics": metrics, "history": history}

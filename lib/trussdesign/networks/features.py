@@ -1,0 +1,107 @@
+"""The analyses of Pahlavani et al. (2023) Figs. 6 and 7 on FE-checked designs: two designs of
+similar error with low and high peak stresses, stiffness zones, per-strut probability maps and
+the dominant structure of each zone.
+
+Choices where the paper is loose (documented, tested): "similar MSE" is the middle third of a
+group's MSE range; the zones are the terciles of the mean modulus ``(E11 + E22) / 2``; the
+dominant structure of a zone takes its most probable struts up to the zone's mean strut count.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .network import N_EDGES, tile, validity
+from .specimen import specimen_test
+
+__all__ = [
+    "peak_stress_extremes",
+    "stiffness_zones",
+    "strut_probability",
+    "dominant_structure",
+    "dominant_structures",
+]
+
+
+def peak_stress_extremes(mse, peaks) -> tuple[int, int]:
+    """Two designs of about the same error with the lowest and the highest peak stresses.
+
+    Parameters
+    ----------
+    mse : (n,) error of each design (e.g. the model's MSE to the request)
+    peaks : (n, 2) peak von Mises stress of each design under the two load cases
+
+    Returns
+    -------
+    (low, high) indices: among the designs in the middle third of the MSE range (all of them
+    when there are at most three), those with the smallest and the largest norm of the
+    peak-stress pair
+    """
+    m = np.asarray(mse, float)
+    peaks = np.asarray(peaks, float).reshape(len(m), 2)
+    if len(m) == 0:
+        raise ValueError("no designs to compare")
+    lo, hi = np.quantile(m, [1 / 3, 2 / 3]) if len(m) > 3 else (m.min(), m.max())
+    band = np.flatnonzero((m >= lo) & (m <= hi))
+    dist = np.linalg.norm(peaks[band], axis=1)
+    return int(band[np.argmin(dist)]), int(band[np.argmax(dist)])
+
+
+def stiffness_zones(fe, zones: int = 3) -> np.ndarray:
+    """(n,) zone 0 .. zones-1 of each design by the quantiles of its mean modulus
+    ``(E11 + E22) / 2`` (``fe`` (n, 4) in the order E11, E22, nu12, nu21)."""
+    E = np.asarray(fe, float)[:, :2].mean(1)
+    return np.digitize(E, np.quantile(E, np.arange(1, zones) / zones))
+
+
+def strut_probability(designs) -> np.ndarray:
+    """(42,) fraction of the designs (n, 42) that contain each candidate strut."""
+    d = np.atleast_2d(np.asarray(designs, float))
+    if d.shape[1] != N_EDGES:
+        raise ValueError(f"designs must have {N_EDGES} bits, got shape {d.shape}")
+    return d.mean(0)
+
+
+def dominant_structure(designs) -> np.ndarray:
+    """(42,) uint8: the most probable struts of ``designs`` (n, 42), as many as the designs'
+    mean strut count (ties broken by strut index)."""
+    d = np.atleast_2d(np.asarray(designs, float))
+    prob = strut_probability(d)
+    k = int(round(d.sum(1).mean()))
+    dom = np.zeros(N_EDGES, np.uint8)
+    dom[np.argsort(-prob, kind="stable")[:k]] = 1
+    return dom
+
+
+def dominant_structures(designs, fe, D1: int, D2: int, zones: int = 3) -> list[dict]:
+    """Per stiffness zone (:func:`stiffness_zones`): the designs' count, the strut
+    probabilities, the dominant structure and, when it is a connected network, its
+    ``D1 x D2`` tiling's FE properties.
+
+    Returns
+    -------
+    list of ``zones`` dicts with ``designs`` (count), ``probability`` (42,), ``dominant``
+    (42,) bits, ``struts``, ``valid`` and, if valid, ``E11_rel``, ``E22_rel``, ``nu12``,
+    ``nu21`` and ``result`` (the :class:`~trussdesign.networks.specimen.SpecimenResult`)
+    """
+    designs = np.atleast_2d(np.asarray(designs))
+    zone = stiffness_zones(fe, zones)
+    out = []
+    for z in range(zones):
+        sel = designs[zone == z]
+        if len(sel) == 0:
+            out.append({"designs": 0, "valid": False, "struts": 0})
+            continue
+        dom = dominant_structure(sel)
+        entry = {
+            "designs": int(len(sel)),
+            "probability": strut_probability(sel),
+            "dominant": dom,
+            "struts": int(dom.sum()),
+            "valid": bool(validity(dom)[0]),
+        }
+        if entry["valid"]:
+            r = specimen_test(tile(dom, D1, D2))
+            entry.update(E11_rel=r.E11_rel, E22_rel=r.E22_rel, nu12=r.nu12, nu21=r.nu21, result=r)
+        out.append(entry)
+    return out

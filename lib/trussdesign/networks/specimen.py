@@ -1,0 +1,390 @@
+"""Finite-specimen tests of 2D beam networks (Pahlavani et al. 2023, "Computational Models").
+
+Every strut is a 2D frame element (:func:`trussdesign.core.beams.frame2d_local`: ``u_x, u_y,
+theta`` per node) with a rectangular section: in-plane thickness ``t = 1 mm``, out-of-plane
+depth ``T = 10 mm``, ``E_b = 0.6 MPa``, ``nu_b = 0.3``, Timoshenko shear with ``k = 5/6``. The exact
+two-node Timoshenko element replaces the paper's three-node quadratic elements (for straight,
+end-loaded struts both are exact).
+
+Load case 1: left-edge nodes clamped, right-edge nodes ``u_x = 0.05 W``, ``u_y = theta = 0``.
+Load case 2: bottom nodes clamped, top nodes ``u_y = 0.05 H``, ``u_x = theta = 0``.
+
+Read-outs (choices where the paper is loose, documented here and tested):
+
+* ``E11 = (sum of the x reactions on the right-edge nodes) / (H T) / 0.05``, reported as
+  ``E11 / E_b``; likewise ``E22``. The paper writes "mean nodal force"; the total force is the
+  stress resultant and gives the paper's range ``E/E_b`` in (0, 0.25).
+* ``nu12 = -eps22 / eps11`` in load case 1 with ``eps22 = (mean u_y of the top-edge nodes -
+  mean u_y of the bottom-edge nodes) / H`` over the *free* edge nodes (the corners belong to the
+  gripped edges and are excluded); ``nu21`` likewise from load case 2 with the right and left
+  edges. The paper's formula uses one edge; two edges remove the rigid shift.
+* von Mises stress at both ends of every strut from the axial, bending and shear stresses,
+  ``sqrt((|N|/A + |M| t / (2 I))^2 + 3 (1.5 |V| / A)^2)`` (outer-fibre normal stress combined with
+  the peak shear: conservative), and its peak over the specimen per load case. Units: MPa.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+from scipy.sparse.csgraph import connected_components
+
+from ..core.beams import beam_shear, frame2d_local
+from ..core.linalg import cholesky_solve
+from .network import EDGES, GRID, N_EDGES, N_NODES, SPACING, Network, from_design, tile, validity
+
+__all__ = [
+    "SpecimenError",
+    "SpecimenWarning",
+    "SpecimenResult",
+    "MATERIAL",
+    "specimen_test",
+    "unit_cell_properties",
+    "specimen_properties",
+    "PROPERTY_NAMES",
+    "PROPERTY_LABELS",
+]
+
+#: defaults of the paper: strain, E_b (MPa), nu_b, t (mm), T (mm), k
+MATERIAL = {"strain": 0.05, "E": 0.6, "nu": 0.3, "t": 1.0, "T": 10.0, "k": 5.0 / 6.0}
+PROPERTY_NAMES = ("E11_rel", "E22_rel", "nu12", "nu21")
+#: axis labels (matplotlib mathtext) of the four properties
+PROPERTY_LABELS = {
+    "E11_rel": r"$E_{11}/E_b$",
+    "E22_rel": r"$E_{22}/E_b$",
+    "nu12": r"$\nu_{12}$",
+    "nu21": r"$\nu_{21}$",
+}
+_TOL = 1e-9
+
+
+class SpecimenError(ValueError):
+    """A specimen that cannot be tested (e.g. its gripped edges are not connected)."""
+
+
+class SpecimenWarning(UserWarning):
+    pass
+
+
+@dataclass
+class SpecimenResult:
+    """Properties of one specimen; ``None`` where a load case is undefined (see ``errors``).
+
+    ``displacement[lc]`` is (n, 3) (u_x, u_y, theta) per node in mm/rad, ``von_mises[lc]`` (m,)
+    per strut in MPa, for ``lc`` 0 (load case 1) and 1 (load case 2).
+    """
+
+    E11_rel: float | None
+    E22_rel: float | None
+    nu12: float | None
+    nu21: float | None
+    max_von_mises_1: float | None
+    max_von_mises_2: float | None
+    network: Network
+    errors: dict = field(default_factory=dict)
+    displacement: list = field(default_factory=lambda: [None, None])
+    von_mises: list = field(default_factory=lambda: [None, None])
+
+    def to_record(self) -> dict:
+        rec = {k: getattr(self, k) for k in (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")}
+        if self.errors:
+            rec["error"] = "; ".join(f"load case {k}: {v}" for k, v in sorted(self.errors.items()))
+        return rec
+
+
+def _params(kw):
+    unknown = set(kw) - set(MATERIAL) - {"beam"}
+    if unknown:
+        raise TypeError(f"unknown parameter(s) {sorted(unknown)}")
+    p = {**MATERIAL, **{k: v for k, v in kw.items() if k != "beam"}}
+    p["shear"] = beam_shear(kw.get("beam", "timoshenko"))
+    return p
+
+
+def _element_parts(nodes, edges, p):
+    dx = nodes[edges[:, 1]] - nodes[edges[:, 0]]
+    Kl, T = frame2d_local(dx, p["t"], p["T"], p["E"], p["nu"], p["shear"], p["k"])
+    KlT = Kl @ T
+    Ke = T.transpose(0, 2, 1) @ KlT
+    return Ke, KlT  # global stiffness, global-displacement -> local end forces
+
+
+def _von_mises(f_local, p):
+    """(..., 6) local end forces -> (...,) peak von Mises over both ends."""
+    A = p["t"] * p["T"]
+    I = p["T"] * p["t"] ** 3 / 12.0
+    N = np.abs(f_local[..., 0])
+    V = np.abs(f_local[..., 1])
+    M = np.maximum(np.abs(f_local[..., 2]), np.abs(f_local[..., 5]))
+    sigma = N / A + M * (p["t"] / 2.0) / I
+    tau = 1.5 * V / A
+    return np.sqrt(sigma**2 + 3.0 * tau**2)
+
+
+def specimen_test(network: Network, **params) -> SpecimenResult:
+    """Both load cases on one network (sparse solver; any size).
+
+    Parameters
+    ----------
+    network : Network
+        Nodes in mm; the specimen spans the nodes' bounding box.
+    **params
+        ``strain``, ``E`` (MPa), ``nu``, ``t``, ``T`` (mm), ``k``, ``beam``; defaults
+        :data:`MATERIAL`.
+
+    Raises
+    ------
+    SpecimenError
+        When neither load case is defined (e.g. a network without struts).
+    """
+    p = _params(params)
+    nodes, edges = network.nodes, network.edges
+    if len(edges) == 0:
+        raise SpecimenError("network has no struts")
+    Ke, F = _element_parts(nodes, edges, p)
+    n = len(nodes)
+    dof = np.concatenate([3 * edges[:, :1] + np.arange(3), 3 * edges[:, 1:] + np.arange(3)], 1)
+    rows = np.repeat(dof, 6, axis=1).ravel()
+    cols = np.tile(dof, (1, 6)).ravel()
+    K = scipy.sparse.coo_matrix((Ke.ravel(), (rows, cols)), shape=(3 * n, 3 * n)).tocsr()
+    used = np.zeros(n, bool)
+    used[edges.ravel()] = True
+    ncomp, labels = connected_components(
+        scipy.sparse.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), (n, n)),
+        directed=False,
+    )
+    lo, hi = nodes.min(axis=0), nodes.max(axis=0)
+    size = hi - lo
+    out = {"E": [None, None], "nu": [None, None], "vm": [None, None]}
+    errors: dict[int, str] = {}
+    disp: list = [None, None]
+    vms: list = [None, None]
+    for lc, axis in ((1, 0), (2, 1)):
+        try:
+            u, E_rel, nu, vm = _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p)
+        except SpecimenError as err:
+            errors[lc] = str(err)
+            continue
+        out["E"][axis], out["nu"][axis], out["vm"][axis] = E_rel, nu, float(vm.max())
+        disp[axis], vms[axis] = u.reshape(n, 3), vm
+        if nu is None:
+            errors[lc] = "no free edge nodes to measure the transverse strain"
+    fatal = [v for v in errors.values() if v.startswith("gripped") or "no strut" in v]
+    if len(fatal) == 2:
+        raise SpecimenError("; ".join(f"load case {k}: {v}" for k, v in errors.items()))
+    return SpecimenResult(
+        out["E"][0],
+        out["E"][1],
+        out["nu"][0],
+        out["nu"][1],
+        out["vm"][0],
+        out["vm"][1],
+        network,
+        errors,
+        disp,
+        vms,
+    )
+
+
+def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p):
+    other = 1 - axis
+    x = nodes[:, axis]
+    grip_lo = used & (np.abs(x - lo[axis]) < _TOL * max(1.0, size[axis]))
+    grip_hi = used & (np.abs(x - lo[axis] - size[axis]) < _TOL * max(1.0, size[axis]))
+    names = ("left", "right") if axis == 0 else ("bottom", "top")
+    if not grip_lo.any() or not grip_hi.any():
+        missing = names[0] if not grip_lo.any() else names[1]
+        raise SpecimenError(f"no strut reaches the {missing} edge")
+    if not set(labels[grip_lo]) & set(labels[grip_hi]):
+        raise SpecimenError(
+            f"gripped edges are not connected: no strut path from the {names[0]} to the "
+            f"{names[1]} edge"
+        )
+    keep = used & np.isin(labels, np.unique(labels[grip_lo | grip_hi]))
+    dropped = used & ~keep
+    if dropped.any():
+        warnings.warn(
+            f"{int(dropped.sum())} node(s) in pieces not connected to a gripped edge were dropped",
+            SpecimenWarning,
+            stacklevel=3,
+        )
+    n = len(nodes)
+    u = np.zeros(3 * n)
+    prescribed = np.zeros(3 * n, bool)
+    for g in (grip_lo, grip_hi):
+        prescribed[(3 * np.flatnonzero(g)[:, None] + np.arange(3)).ravel()] = True
+    u[3 * np.flatnonzero(grip_hi) + axis] = p["strain"] * size[axis]
+    free = np.repeat(keep, 3) & ~prescribed
+    if free.any():
+        Kff = K[free][:, free].tocsc()
+        rhs = -(K[free][:, prescribed] @ u[prescribed])
+        try:
+            # Kff is SPD: symmetric ordering on A^T + A, no pivoting (about 2x faster than
+            # the default COLAMD ordering for the large tilings, and half the fill)
+            lu = scipy.sparse.linalg.splu(
+                Kff,
+                permc_spec="MMD_AT_PLUS_A",
+                diag_pivot_thresh=0.0,
+                options={"SymmetricMode": True},
+            )
+            u[free] = lu.solve(rhs)
+        except RuntimeError as err:  # singular: should not happen for a connected frame
+            raise SpecimenError(f"singular stiffness ({err})") from None
+    reaction = K[3 * np.flatnonzero(grip_hi) + axis] @ u
+    E_rel = float(reaction.sum() / (size[other] * p["T"]) / p["strain"] / p["E"])
+    y = nodes[:, other]
+    edge_tol = _TOL * max(1.0, size[other])
+    free_edge = keep & ~grip_lo & ~grip_hi
+    top = free_edge & (np.abs(y - lo[other] - size[other]) < edge_tol)
+    bottom = free_edge & (np.abs(y - lo[other]) < edge_tol)
+    nu = None
+    if top.any() and bottom.any():
+        eps_t = (
+            u[3 * np.flatnonzero(top) + other].mean() - u[3 * np.flatnonzero(bottom) + other].mean()
+        ) / size[other]  # noqa: E501
+        nu = float(-eps_t / p["strain"])
+    d = u[(3 * edges[:, :, None] + np.arange(3)).reshape(len(edges), 6)]
+    vm = _von_mises((F @ d[:, :, None])[..., 0], p)
+    return u, E_rel, nu, vm
+
+
+# ---------------------------------------------------------------------- batched unit cells
+_CACHE: dict = {}
+
+
+def _unit_cell_operators(p):
+    """Per candidate strut, the blocks of the partitioned unit-cell problem of both load cases."""
+    key = tuple(sorted((k, v) for k, v in p.items()))
+    if key in _CACHE:
+        return _CACHE[key]
+    nodes = from_design(np.ones(N_EDGES)).nodes
+    Ke, F = _element_parts(nodes, EDGES, p)
+    dof = np.concatenate([3 * EDGES[:, :1] + np.arange(3), 3 * EDGES[:, 1:] + np.arange(3)], 1)
+    full = np.zeros((N_EDGES, 3 * N_NODES, 3 * N_NODES))
+    for e in range(N_EDGES):
+        full[e][np.ix_(dof[e], dof[e])] = Ke[e]
+    j, i = np.divmod(np.arange(N_NODES), GRID)
+    ops = []
+    for axis in (0, 1):
+        c = i if axis == 0 else j  # coordinate index along the load
+        o = j if axis == 0 else i
+        lo_n, hi_n = c == 0, c == GRID - 1
+        prescribed = np.repeat(lo_n | hi_n, 3)
+        up = np.zeros(3 * N_NODES)
+        up[3 * np.flatnonzero(hi_n) + axis] = p["strain"] * SPACING * (GRID - 1)
+        fr = ~prescribed
+        r = 3 * np.flatnonzero(hi_n) + axis
+        Kff = full[:, fr][:, :, fr]
+        g = full[:, fr][:, :, prescribed] @ up[prescribed]
+        h = full[:, r][:, :, fr].sum(axis=1)
+        c0 = (full[:, r][:, :, prescribed] @ up[prescribed]).sum(axis=1)
+        free_edge = ~(lo_n | hi_n)
+        top = np.flatnonzero(free_edge & (o == GRID - 1))
+        bot = np.flatnonzero(free_edge & (o == 0))
+        ops.append(
+            dict(
+                Kff=Kff.reshape(N_EDGES, -1),
+                g=g,
+                h=h,
+                c0=c0,
+                free=fr,
+                up=up,
+                top=top,
+                bot=bot,
+                other=1 - axis,
+            )
+        )
+    # nodal displacements (48) -> local end forces of every candidate strut (42 x 6)
+    M = np.zeros((3 * N_NODES, N_EDGES, 6))
+    for e in range(N_EDGES):
+        M[dof[e], e, :] = F[e].T
+    _CACHE[key] = (ops, M.reshape(3 * N_NODES, -1), dof)
+    return _CACHE[key]
+
+
+def unit_cell_properties(designs, return_fields: bool = False, **params) -> dict:
+    """Both load cases for a batch of valid 42-bit unit-cell designs (dense, vectorized).
+
+    Parameters
+    ----------
+    designs : (B, 42) array of 0/1
+        Valid designs (all 16 nodes connected); invalid ones raise ``SpecimenError``.
+    return_fields : bool
+        Also return ``displacement`` (2, B, 16, 3) and ``von_mises`` (2, B, 42).
+
+    Returns
+    -------
+    dict of (B,) arrays
+        ``E11_rel``, ``E22_rel``, ``nu12``, ``nu21``, ``max_von_mises_1``, ``max_von_mises_2``.
+    """
+    p = _params(params)
+    D = np.atleast_2d(np.asarray(designs, dtype=float))
+    if D.shape[1] != N_EDGES:
+        raise ValueError(f"designs must have {N_EDGES} bits, got shape {D.shape}")
+    ok = validity(D)
+    if not ok.all():
+        bad = np.flatnonzero(~ok)
+        raise SpecimenError(
+            f"{len(bad)} design(s) are not connected networks of all 16 nodes (first: index "
+            f"{int(bad[0])}); test them with specimen_test(from_design(d)) instead"
+        )
+    ops, force_map, dof = _unit_cell_operators(p)
+    B = len(D)
+    size = SPACING * (GRID - 1)
+    res: dict = {}
+    fields_u, fields_vm = [], []
+    for axis, op in enumerate(ops):
+        nf = int(op["free"].sum())
+        Kff = (D @ op["Kff"]).reshape(B, nf, nf)
+        rhs = -(D @ op["g"])[..., None]
+        uf, solved = cholesky_solve(Kff, rhs)
+        if not solved.all():  # cannot happen for connected frames; keep it loud
+            bad = int(np.flatnonzero(~solved)[0])
+            raise SpecimenError(f"singular unit-cell stiffness for design {bad}")
+        uf = uf[..., 0]
+        reaction = ((D @ op["h"]) * uf).sum(axis=1) + D @ op["c0"]
+        E_rel = reaction / (size * p["T"]) / p["strain"] / p["E"]
+        u = np.broadcast_to(op["up"], (B, 3 * N_NODES)).copy()
+        u[:, op["free"]] = uf
+        o = op["other"]
+        eps = (u[:, 3 * op["top"] + o].mean(1) - u[:, 3 * op["bot"] + o].mean(1)) / size
+        forces = (u @ force_map).reshape(B, N_EDGES, 6)
+        vm = _von_mises(forces, p) * D
+        name = ("E11_rel", "E22_rel")[axis]
+        res[name] = E_rel
+        res[("nu12", "nu21")[axis]] = -eps / p["strain"]
+        res[f"max_von_mises_{axis + 1}"] = vm.max(axis=1)
+        fields_u.append(u.reshape(B, N_NODES, 3))
+        fields_vm.append(vm)
+    if return_fields:
+        res["displacement"] = np.stack(fields_u)
+        res["von_mises"] = np.stack(fields_vm)
+    return res
+
+
+def specimen_properties(
+    designs, D1: int = 1, D2: int = 1, progress: bool = False, **params
+) -> dict:
+    """Properties of the D1 x D2 tilings of a batch of designs: the vectorized unit-cell path
+    for 1 x 1, the sparse solver per tiling otherwise. Returns dict of (B,) arrays."""
+    D = np.atleast_2d(np.asarray(designs))
+    if (D1, D2) == (1, 1):
+        return unit_cell_properties(D, **params)
+    keys = (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")
+    out = {k: np.full(len(D), np.nan) for k in keys}
+    it = range(len(D))
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(it, desc=f"specimens {D1}x{D2}", unit="spec")
+    for b in it:
+        r = specimen_test(tile(D[b], D1, D2), **params)
+        if r.errors:
+            raise SpecimenError(f"design {b} at {D1}x{D2}: {r.to_record()['error']}")
+        for k in keys:
+            out[k][b] = getattr(r, k)
+    return out

@@ -1,0 +1,33 @@
+"""Every per-scale, cached dataset and model: the only layer that knows presets and cache
+keys. A notebook or command asks for "the dataset of scale S" or "the VAE of scale S" here
+and gets it built once (resumably) or loaded.
+
+* :mod:`.trusses` - the truss dataset (Zheng et al.);
+* :mod:`.vae` - the truss VAE;
+* :mod:`.deepdram` - the Deep-DRAM unit cells, tilings and models;
+* :mod:`.artifacts` - where an artifact lives (the key of its parameters).
+"""
+
+from .deepdram import (
+    deepdram_models,
+    pipeline_models,
+    size_agnostic_models,
+    tiling_dataset,
+    tiling_sample_dataset,
+    unit_cell_dataset,
+)
+from .trusses import dataset_folder, truss_dataset
+from .vae import cached_vae, preset_vae
+
+__all__ = [
+    "deepdram_models",
+    "pipeline_models",
+    "size_agnostic_models",
+    "tiling_dataset",
+    "tiling_sample_dataset",
+    "unit_cell_dataset",
+    "dataset_folder",
+    "truss_dataset",
+    "cached_vae",
+    "preset_vae",
+]

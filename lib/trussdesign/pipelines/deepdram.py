@@ -1,0 +1,161 @@
+"""The Deep-DRAM datasets and models of each scale preset, built once and cached under
+``data/<scale>/`` (resumable), then loaded."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+
+from ..deepdram.design import DeepDRAMModels
+from ..deepdram.training import train_cvae, train_forward, train_size_agnostic
+from ..networks.datasets import (
+    TILING_SAMPLES_VERSION,
+    TILINGS_VERSION,
+    UNIT_CELLS_VERSION,
+    balanced_undersample,
+    build_tiling_samples,
+    build_tilings,
+    build_unit_cells,
+    even_sizes,
+    sample_tilings,
+)
+from ..networks.specimen import PROPERTY_NAMES
+from ..presets import preset
+from .artifacts import artifact_folder
+
+__all__ = [
+    "unit_cell_dataset",
+    "tiling_sample_dataset",
+    "tiling_dataset",
+    "deepdram_models",
+    "size_agnostic_models",
+    "pipeline_models",
+]
+
+
+def unit_cell_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:
+    """The unit-cell dataset of a scale preset, built once under ``data/<scale>/`` (resumable)
+    and loaded, with its balanced undersample: ``{"all": {...}, "balanced": {...},
+    "balanced_index": (M,) int, "folder": Path}``."""
+
+    P = preset(scale)
+    params = {"per_group": P.randomnet_per_group, "seed": seed}
+    folder = artifact_folder(scale, "randomnet-unitcells", "u", params, UNIT_CELLS_VERSION)
+    shard = min(10_000, P.randomnet_per_group)
+    store = build_unit_cells(folder, P.randomnet_per_group, seed, shard, progress=progress, **kw)
+    data = store.read()
+    props = np.column_stack([data[k] for k in PROPERTY_NAMES])
+    idx = balanced_undersample(props, P.randomnet_balanced, np.random.default_rng([seed, 1]))
+    return {
+        "all": data,
+        "balanced": {k: v[idx] for k, v in data.items()},
+        "balanced_index": idx,
+        "folder": folder,
+    }
+
+
+def tiling_sample_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:
+    """The size-agnostic model's tilings of a scale preset: ``tiling_samples`` (design, size)
+    pairs of the balanced unit cells at the even sizes up to ``tiling_max``, built once under
+    ``data/<scale>/`` (resumable). Returns ``{field: array}`` plus ``"folder"``."""
+
+    P = preset(scale)
+    designs = unit_cell_dataset(scale, seed, progress=progress)["balanced"]["design"]
+    sizes = even_sizes(P.tiling_max)
+    triples = sample_tilings(
+        len(designs), sizes, P.tiling_samples, np.random.default_rng([seed, 7])
+    )
+    params = {
+        "designs": hashlib.sha256(designs.tobytes()).hexdigest(),
+        "triples": hashlib.sha256(triples.tobytes()).hexdigest(),
+    }
+    folder = artifact_folder(scale, "randomnet-tilings", "s", params, TILING_SAMPLES_VERSION)
+    store = build_tiling_samples(folder, designs, triples, sizes, progress=progress, **kw)
+    return {**store.read(), "folder": folder}
+
+
+def tiling_dataset(scale: str, designs, progress: bool = True, **kw) -> dict:
+    """The combinatorial dataset of ``designs`` at the scale's sizes, cached like
+    :func:`unit_cell_dataset`. Returns ``{field: array}`` plus ``"folder"``."""
+
+    P = preset(scale)
+    designs = np.asarray(designs, np.uint8)
+    params = {"designs": hashlib.sha256(designs.tobytes()).hexdigest(), "max": P.tiling_max}
+    folder = artifact_folder(scale, "randomnet-tilings", "t", params, TILINGS_VERSION)
+    chunk = max(1, min(64, len(designs)))
+    store = build_tilings(folder, designs, even_sizes(P.tiling_max), chunk, progress=progress, **kw)
+    return {**store.read(), "folder": folder}
+
+
+def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> DeepDRAMModels:
+    """The forward model and CVAE of a scale preset, trained once under
+    ``data/<scale>/deepdram/`` (resumed or loaded afterwards).
+
+    The forward model trains on *all* unit cells of the preset (at our scales the balanced
+    undersample is ~10x smaller than the paper's 81,569 and too small for the Poisson's ratios),
+    with learning rate 1e-3 (the paper's 1e-4 needs its 200 epochs), on the D4 symmetry images
+    of the cells (:class:`~trussdesign.deepdram.training.SymmetryAugmentedLoss`, with symmetric
+    prediction). The CVAE also trains on all cells (the paper: on its 81,569 balanced cells;
+    ours are 10,000, too few; the README gives both measurements). It is evaluated
+    on the balanced cells in its test split (``cvae_info["eval_index"]``), so the targets keep
+    the flattened distribution of the paper's test set. The size-agnostic fields stay None
+    (:func:`pipeline_models` fills them).
+    """
+
+    P = preset(scale)
+    ds = unit_cell_dataset(scale, seed, progress=progress)
+    params = {"seed": seed, "e": P.deepdram_epochs, "c": P.cvae_epochs, "folder": ds["folder"].name}
+    root = artifact_folder(scale, "deepdram", "deepdram", params, "deepdram-3")
+    fwd, scaler, finfo = train_forward(
+        ds["all"],
+        root / "forward",
+        P.deepdram_epochs,
+        seed=seed,
+        progress=progress,
+        lr=1e-3,
+        augment=True,
+    )
+    cvae, cinfo = train_cvae(
+        ds["all"], fwd, scaler, root / "cvae", P.cvae_epochs, seed=seed, progress=progress
+    )
+    # evaluation targets: balanced cells (the paper's flattened property distribution) whose
+    # records are in the CVAE's test split; indices into ds["balanced"]
+    cinfo["eval_index"] = np.flatnonzero(np.isin(ds["balanced_index"], cinfo["split"]["test"]))
+    return DeepDRAMModels(fwd, scaler, cvae, finfo, cinfo, cells=ds)
+
+
+def size_agnostic_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
+    """The size-agnostic model of a scale preset, trained once under ``data/<scale>/deepdram/``
+    on the preset's tiling samples plus all its unit cells (see :func:`train_size_agnostic`),
+    with their symmetry images (D4 for cells, the transpose for tilings), learning rate 1e-3
+    for the shorter training (paper: 1e-4, 200 epochs)."""
+
+    P = preset(scale)
+    cells = unit_cell_dataset(scale, seed, progress=progress)["all"]
+    tl = tiling_sample_dataset(scale, seed, progress=progress)
+    params = {"seed": seed, "e": P.deepdram_epochs, "folder": tl["folder"].name}
+    root = artifact_folder(scale, "deepdram", "size-agnostic", params, "size-agnostic-2")
+    model, scalers, info = train_size_agnostic(
+        tl,
+        root,
+        P.deepdram_epochs,
+        seed=seed,
+        progress=progress,
+        lr=1e-3,
+        cells=cells,
+        augment=True,
+    )
+    return {"model": model, "scalers": scalers, "info": info, "tilings": tl}
+
+
+def pipeline_models(scale: str, seed: int = 0, progress: bool = False) -> DeepDRAMModels:
+    """The CVAE, forward model and size-agnostic model of a scale preset (trained once, then
+    loaded from ``data/<scale>/deepdram/``), as used by
+    :func:`~trussdesign.deepdram.design.design_tiling` and
+    :func:`~trussdesign.deepdram.design.sweep`."""
+    M = deepdram_models(scale, seed, progress=progress)
+    S = size_agnostic_models(scale, seed, progress=progress)
+    M.size_model, M.size_scalers = S["model"], S["scalers"]
+    M.size_info, M.tilings = S["info"], S["tilings"]
+    return M

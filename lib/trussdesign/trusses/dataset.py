@@ -1,0 +1,186 @@
+"""The labelled truss dataset: generation (:mod:`.design_space`) + FE labels, sharded on disk.
+
+Folder layout (see :class:`trussdesign.io.store.ShardedStore`)::
+
+    DIR/manifest.json     meta (version, seed, size, ...), finished shards, counts
+    DIR/library.npz       the preliminary library every shard draws from (written atomically)
+    DIR/shards/*.zarr     per truss: adjacency (27,27) bool, offsets (27,3), positions (27,3),
+                          stiffness (9: C1111, C1122, C1133, C2222, C2233, C3333, C2323, C3131,
+                          C1212), radius, E (3), G (3), nu (6), K_V, G_V, A_U, n_struts,
+                          n_nodes, parents (2, library indices), key_hash
+
+Labels: :data:`trussdesign.core.homogenize.DEFAULT_OPTIONS` (relative density 0.15, E_s = 1,
+nu_s = 0.3, Timoshenko beams). The per-scale cached dataset is
+:func:`trussdesign.pipelines.truss_dataset`.
+Randomness: the library from ``default_rng([seed, 0])``, shard ``s`` from
+``default_rng([seed, 1, s])``: one seed fixes the dataset wherever its shards run.
+Duplicates: removed within a shard while generating and across shards when loading (the first
+occurrence in shard order is kept; their count is in the manifest).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from ..core.elasticity import (
+    engineering_constants,
+    orthotropic_components,
+    universal_anisotropy,
+    voigt_moduli,
+)
+from ..core.homogenize import DEFAULT_OPTIONS, homogenize
+from ..io.cache import atomic_path
+from ..io.parallel import run_shards
+from ..io.store import ShardedStore
+from .design_space import GENERATOR_VERSION, build_library, generate
+from .octant import Truss
+
+__all__ = [
+    "DATASET_VERSION",
+    "build_dataset",
+    "load_dataset",
+    "dataset_info",
+    "trusses_of",
+    "label",
+]
+
+DATASET_VERSION = f"zheng2023-dataset-1/{GENERATOR_VERSION}/fem-1"
+
+
+def _key_hash(t: Truss) -> np.uint64:
+    return np.frombuffer(hashlib.blake2b(t.key(), digest_size=8).digest(), dtype="<u8")[0]
+
+
+def label(trusses, stats=None) -> tuple[dict, np.ndarray]:
+    """FE labels of a list of trusses as dataset arrays (mechanisms dropped and counted)."""
+    res = homogenize(trusses, on_mechanism="ignore", **DEFAULT_OPTIONS)
+    keep = ~res.mechanism
+    if stats is not None:
+        stats["rejected_mechanism_fe"] += int((~keep).sum())
+    C = res.C[keep]
+    ts = [t for t, k in zip(trusses, keep, strict=True) if k]
+    ec = engineering_constants(C)
+    KV, GV = voigt_moduli(C)
+    return {
+        "adjacency": np.stack([t.adjacency for t in ts]).astype(bool),
+        "offsets": np.stack([t.offsets for t in ts]),
+        "positions": np.stack([t.positions for t in ts]),
+        "stiffness": orthotropic_components(C),
+        "radius": res.radius[keep],
+        "E": ec["E"],
+        "G": ec["G"],
+        "nu": ec["nu"],
+        "K_V": KV,
+        "G_V": GV,
+        "A_U": universal_anisotropy(C),
+        "n_struts": np.array([t.n_struts for t in ts]),
+        "n_nodes": np.array([int(t.used.sum()) for t in ts]),
+        "key_hash": np.array([_key_hash(t) for t in ts], dtype=np.uint64),
+    }, keep
+
+
+def _shard_task(shard, lib_adj, lib_off, seed, shard_size, size):
+    library = [Truss(a, o) for a, o in zip(lib_adj, lib_off, strict=True)]
+    n = min(shard_size, size - shard * shard_size)
+    rng = np.random.default_rng([seed, 1, shard])
+    stats = Counter()
+    trusses, parents = generate(rng, library, n, stats)
+    arrays, keep = label(trusses, stats)
+    arrays["parents"] = parents[keep]
+    return arrays, {"stats": dict(stats)}
+
+
+def _library(store: ShardedStore, seed: int, chains: int):
+    path = store.root / "library.npz"
+    if path.is_file():
+        with np.load(path) as z:
+            return z["adjacency"], z["offsets"]
+    stats = Counter()
+    lib = build_library(np.random.default_rng([seed, 0]), chains, stats=stats)
+    adj = np.stack([t.adjacency for t in lib])
+    off = np.stack([t.offsets for t in lib])
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, adjacency=adj, offsets=off)
+    store.set_info(library=dict(stats))
+    return adj, off
+
+
+def build_dataset(
+    out,
+    size: int,
+    seed: int = 0,
+    chains: int | None = None,
+    shard_size: int = 1000,
+    scheduler=None,
+    workers=None,
+    progress: bool = True,
+) -> ShardedStore:
+    """Generate and label ``size`` trusses into folder ``out`` (resumable).
+
+    Parameters
+    ----------
+    size : int
+        Trusses generated (before cross-shard de-duplication).
+    chains : int, optional
+        Perturbation chains in the preliminary library (default ``max(20, size // 50)``).
+    scheduler : str, optional
+        Dask scheduler address (or ``"local-cluster"``); default: local process pool.
+    """
+    chains = chains or max(20, size // 50)
+    shard_size = min(shard_size, size)
+    meta = {
+        "kind": "zheng2023-trusses",
+        "version": DATASET_VERSION,
+        "seed": seed,
+        "size": size,
+        "chains": chains,
+        "shard_size": shard_size,
+        **DEFAULT_OPTIONS,
+    }
+    store = ShardedStore(out, meta)
+    adj, off = _library(store, seed, chains)
+    task = functools.partial(
+        _shard_task, lib_adj=adj, lib_off=off, seed=seed, shard_size=shard_size, size=size
+    )
+    n_shards = -(-size // shard_size)
+    run_shards(task, range(n_shards), store, scheduler, workers, progress, "trusses")
+    if len(store.done()) == n_shards:
+        hashes = store.read(["key_hash"])["key_hash"]
+        _, first = np.unique(hashes, return_index=True)
+        stats = Counter()
+        for s in store.manifest["shards"].values():
+            stats.update(s.get("stats", {}))
+        store.set_info(
+            stats=dict(stats),
+            cross_shard_duplicates=int(len(hashes) - len(first)),
+            unique=int(len(first)),
+        )
+    return store
+
+
+def load_dataset(folder, fields=None, drop_duplicates: bool = True) -> dict:
+    """The dataset's records as ``{field: array}`` (cross-shard duplicates removed)."""
+    store = ShardedStore(Path(folder))
+    names = None if fields is None else sorted(set(fields) | {"key_hash"})
+    data = store.read(names)
+    if drop_duplicates:
+        _, first = np.unique(data["key_hash"], return_index=True)
+        keep = np.sort(first)
+        data = {k: v[keep] for k, v in data.items()}
+    return data
+
+
+def dataset_info(folder) -> dict:
+    return ShardedStore(Path(folder)).summary()
+
+
+def trusses_of(data: dict, index=None) -> list[Truss]:
+    """:class:`Truss` objects of loaded records (all, or those at ``index``)."""
+    idx = range(len(data["adjacency"])) if index is None else np.atleast_1d(index)
+    return [Truss(data["adjacency"][i], data["offsets"][i]) for i in idx]

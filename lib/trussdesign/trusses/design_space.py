@@ -1,0 +1,279 @@
+"""The design-space generator of Zheng et al. (2023), Supplementary Note 1.
+
+1. **Perturbation** (:func:`perturb_chain`). Start from an elementary lattice; each of 10
+   iterations applies one random topology move (insert a node, connected to its nearest used
+   neighbours; remove a node with its struts; add a strut; remove a strut) and re-draws the
+   offsets ``lambda ~ U(-0.5, 0.5)`` of a random 30% of the nodes along their free
+   directions. A move is kept only when the truss stays valid; a rejected move is re-drawn (up
+   to 10 times per iteration). Every kept state joins the *preliminary library*.
+2. **Superposition** (:func:`superpose`). Two library trusses (repetition allowed) are merged:
+   adjacency = element-wise OR; a node used by both parents takes the *mean* of their offsets
+   (natural coordinates, so it stays in its range; symmetric in the parents), a node used by
+   one parent keeps that parent's offset.
+3. **Intersections** (:func:`split_intersections`). Struts that cross are split at the crossing
+   by the free candidate node of the matching type (a point with two coordinates on the octant
+   boundary is an edge node, one a face node, none the body node), placed exactly there; a
+   strut whose end lies inside another splits that one at the end node; collinear overlapping
+   struts are chained through their end nodes. No free candidate at a crossing: rejected.
+4. Every kept truss passes :meth:`Truss.problems` (connected, struts <= sqrt(3)/2, no dangling
+   node, no crossings). **Our addition**: it must also span the cell (touch all six octant
+   faces); otherwise its mirrored lattice is not connected in all three directions and has zero
+   stiffness in some mode (a mechanism), which no stiffness label can describe.
+5. Duplicates (same :meth:`Truss.key`: adjacency + offsets rounded to 1e-6) are dropped.
+
+All randomness comes from the generator passed in.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from .octant import (
+    ELEMENTARY_LATTICES,
+    FREE,
+    N_NODES,
+    NODE_INDEX,
+    NODES,
+    CoincidentNodesError,
+    CrossingStrutsError,
+    DanglingNodeError,
+    DisconnectedTrussError,
+    StrutTooLongError,
+    Truss,
+    elementary,
+    segment_distance,
+)
+
+__all__ = [
+    "GENERATOR_VERSION",
+    "perturb_chain",
+    "build_library",
+    "superpose",
+    "split_intersections",
+    "rejection_reason",
+    "generate",
+]
+
+GENERATOR_VERSION = "zheng2023-generator-1"
+_REASONS = {
+    DisconnectedTrussError: "disconnected",
+    StrutTooLongError: "strut_too_long",
+    DanglingNodeError: "dangling_node",
+    CrossingStrutsError: "crossing_struts",
+    CoincidentNodesError: "coincident_nodes",
+}
+
+
+def rejection_reason(t: Truss) -> str | None:
+    """The first violated constraint as a short name, or None if the truss is kept."""
+    deg = t.full_degrees()
+    if (deg[t.used] < 2).any():
+        return "dangling_node"
+    probs = t.problems()
+    if probs:
+        return _REASONS.get(type(probs[0]), "invalid")
+    if not t.spans_cell():
+        return "mechanism_not_spanning"
+    return None
+
+
+def _random_offsets(rng, offsets, fraction=0.3):
+    new = offsets.copy()
+    redraw = rng.random(N_NODES) < fraction
+    lam = rng.uniform(-0.5, 0.5, size=(N_NODES, 3))
+    new[redraw] = np.where(FREE[redraw], lam[redraw], 0.0)
+    return new
+
+
+def _move(rng, t: Truss) -> Truss:
+    A = t.adjacency.astype(np.int8).copy()
+    off = t.offsets
+    used = np.flatnonzero(t.used)
+    unused = np.flatnonzero(~t.used)
+    P = t.positions
+    op = rng.choice(["insert_node", "remove_node", "add_strut", "remove_strut"])
+    if op == "insert_node" and len(unused):
+        k = int(rng.choice(unused))
+        off = off.copy()
+        off[k] = np.where(FREE[k], rng.uniform(-0.5, 0.5, 3), 0.0)
+        d = np.linalg.norm(P[used] - (NODES[k] + off[k]), axis=1)
+        near = used[np.argsort(d)][: int(rng.integers(1, 4))]
+        A[k, near] = A[near, k] = 1
+    elif op == "remove_node" and len(used) > 2:
+        k = int(rng.choice(used))
+        A[k, :] = A[:, k] = 0
+    elif op == "add_strut" and len(used) > 1:
+        a, b = rng.choice(used, size=2, replace=False)
+        A[a, b] = A[b, a] = 1
+    elif op == "remove_strut" and t.n_struts > 1:
+        a, b = t.edges[int(rng.integers(t.n_struts))]
+        A[a, b] = A[b, a] = 0
+    return Truss(A, _random_offsets(rng, off))
+
+
+def perturb_chain(
+    rng: np.random.Generator, start: Truss, iterations: int = 10, stats=None, attempts: int = 10
+):
+    """The kept states of one perturbation chain (list of :class:`Truss`).
+
+    Each iteration proposes random moves until one keeps the truss valid (at most
+    ``attempts``; if none does, the chain stays where it is for that iteration).
+    """
+    out = []
+    t = start
+    for _ in range(iterations):
+        for _ in range(attempts):
+            cand = _move(rng, t)
+            reason = rejection_reason(cand)
+            if stats is not None:
+                stats["perturbations"] += 1
+                stats[f"perturb_rejected_{reason}" if reason else "perturb_kept"] += 1
+            if reason is None:
+                t = cand
+                out.append(t)
+                break
+    return out
+
+
+def build_library(rng: np.random.Generator, chains: int, iterations: int = 10, stats=None):
+    """The preliminary library: ``chains`` perturbation chains, each from a random elementary
+    lattice, plus the elementary lattices themselves; de-duplicated, in generation order."""
+    stats = stats if stats is not None else Counter()
+    names = list(ELEMENTARY_LATTICES)
+    lib = [elementary(n) for n in names]
+    for _ in range(chains):
+        lib += perturb_chain(
+            rng, elementary(names[int(rng.integers(len(names)))]), iterations, stats
+        )
+    seen, unique = set(), []
+    for t in lib:
+        if t.key() not in seen:
+            seen.add(t.key())
+            unique.append(t)
+    stats["library_duplicates"] += len(lib) - len(unique)
+    stats["library"] = len(unique)
+    return unique
+
+
+def superpose(a: Truss, b: Truss) -> Truss:
+    """Element-wise OR of the adjacencies; shared nodes take the mean offset."""
+    A = a.adjacency | b.adjacency
+    both = a.used & b.used
+    off = np.where(a.used[:, None], a.offsets, b.offsets)
+    off[both] = 0.5 * (a.offsets[both] + b.offsets[both])
+    return Truss(A.astype(np.int8), off)
+
+
+def _candidate_at(x):
+    """Candidate node whose type matches point ``x`` (coordinates at 0/1 are fixed), and the
+    offsets placing it exactly at ``x``."""
+    x = np.where(np.abs(x) < 1e-9, 0.0, np.where(np.abs(x - 1) < 1e-9, 1.0, x))
+    nominal = np.where((x == 0) | (x == 1), x, 0.5)
+    k = NODE_INDEX[tuple(nominal.tolist())]
+    return k, np.where(FREE[k], x - 0.5, 0.0)
+
+
+def _on_segment(p, a, b, tol=1e-7):
+    return segment_distance(p[None], p[None], a[None], b[None])[0] < tol
+
+
+def split_intersections(t: Truss, max_rounds: int = 30) -> Truss | None:
+    """Resolve crossing/overlapping struts by inserting nodes; None if impossible."""
+    for _ in range(max_rounds):
+        pairs = t.crossing_pairs()
+        if not len(pairs):
+            return t
+        A = t.adjacency.astype(np.int8).copy()
+        off = t.offsets.copy()
+        P = t.positions
+        (a, b), (c, d) = t.edges[pairs[0, 0]], t.edges[pairs[0, 1]]
+        ends = {a, b} & {c, d}
+        if ends:  # collinear overlap from a shared node: chain the shorter into the longer
+            s = ends.pop()
+            u = b if a == s else a
+            v = d if c == s else c
+            if np.linalg.norm(P[u] - P[s]) > np.linalg.norm(P[v] - P[s]):
+                u, v = v, u
+            if not _on_segment(P[u], P[s], P[v]):
+                return None
+            A[s, v] = A[v, s] = 0
+            A[u, v] = A[v, u] = 1
+        else:
+            # an end node lying inside the other strut: split that strut there
+            split = None
+            for node, (p, q) in ((c, (a, b)), (d, (a, b)), (a, (c, d)), (b, (c, d))):
+                if _on_segment(P[node], P[p], P[q]):
+                    split = (node, p, q)
+                    break
+            if split is not None:
+                node, p, q = split
+                A[p, q] = A[q, p] = 0
+                A[p, node] = A[node, p] = A[node, q] = A[q, node] = 1
+            else:
+                x = _crossing_point(P[a], P[b], P[c], P[d])
+                k, ok = _candidate_at(x)
+                if t.used[k]:
+                    return None  # the candidate node of that type is taken
+                off[k] = ok
+                A[a, b] = A[b, a] = A[c, d] = A[d, c] = 0
+                for e in (a, b, c, d):
+                    A[e, k] = A[k, e] = 1
+        try:
+            t = Truss(A, off)
+        except ValueError:
+            return None
+    return None
+
+
+def _crossing_point(p1, q1, p2, q2):
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, b = d1 @ d1, d2 @ d2, d1 @ d2
+    c, f = d1 @ r, d2 @ r
+    den = a * e - b * b
+    s = np.clip((b * f - c * e) / den, 0, 1) if den > 1e-14 else 0.0
+    tt = np.clip((b * s + f) / e, 0, 1)
+    return 0.5 * ((p1 + s * d1) + (p2 + tt * d2))
+
+
+def generate(rng: np.random.Generator, library, count: int, stats=None, max_tries=None):
+    """``count`` valid, distinct superposed trusses (fewer if ``max_tries`` runs out).
+
+    Returns
+    -------
+    trusses : list of Truss
+    parents : (n, 2) int array of library indices
+    """
+    stats = stats if stats is not None else Counter()
+    max_tries = max_tries or 50 * count
+    out, parents, seen = [], [], set()
+    tries = 0
+    while len(out) < count and tries < max_tries:
+        tries += 1
+        i, j = (int(v) for v in rng.integers(len(library), size=2))
+        stats["generated"] += 1
+        try:
+            t = superpose(library[i], library[j])
+        except ValueError:
+            stats["rejected_invalid"] += 1
+            continue
+        if len(t.crossing_pairs()):
+            stats["had_intersections"] += 1
+            t = split_intersections(t)
+            if t is None:
+                stats["rejected_unresolvable_intersection"] += 1
+                continue
+        reason = rejection_reason(t)
+        if reason is not None:
+            stats[f"rejected_{reason}"] += 1
+            continue
+        key = t.key()
+        if key in seen:
+            stats["duplicates"] += 1
+            continue
+        seen.add(key)
+        out.append(t)
+        parents.append((i, j))
+    stats["kept"] += len(out)
+    return out, np.array(parents, dtype=np.int64).reshape(-1, 2)

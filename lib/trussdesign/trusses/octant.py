@@ -1,0 +1,563 @@
+"""The 27-node octant representation of Zheng, Kumar & Kochmann (2023).
+
+A truss is defined in the octant ``[0, 1]^3`` and mirrored about the planes ``x = 0``,
+``y = 0``, ``z = 0`` into the unit cell ``[-1, 1]^3``, which tiles space periodically. Lengths
+are in units of the octant side (the unit cell has side 2; stiffness does not depend on the
+unit).
+
+Candidate nodes (the authors' numbering, ``shared/reference/zheng2023/nodes_init.csv``):
+within each z-layer ``z = 0, 0.5, 1`` the nine nodes run (0,0) (.5,0) (1,0) (1,.5) (.5,.5)
+(0,.5) (0,1) (.5,1) (1,1). A node's *free directions* are the axes along which its nominal
+coordinate is 0.5: 8 vertex nodes (none), 12 edge nodes (one), 6 face nodes (two), 1 body node
+(node 13, three). Its position is ``0.5 + offset`` along each free direction, with the offset
+in natural coordinates, ``-0.5 <= offset <= 0.5``.
+
+* ``adjacency``: (27, 27) symmetric 0/1, zero diagonal; the encoder reads its upper triangle
+  *with* the diagonal, row-major (``numpy.triu_indices(27)``): 378 values.
+* ``offsets``: (27, 3), zero along fixed directions.
+* node features ``x``: the 27 free offsets in node order, axes x, y, z within a node
+  (12 edge + 2 x 6 face + 3 body).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..core.lattice import PeriodicLattice, strut_radius
+
+__all__ = [
+    "NODES",
+    "NODE_TYPE",
+    "FREE",
+    "FEATURE_INDEX",
+    "NODE_INDEX",
+    "N_NODES",
+    "N_FEATURES",
+    "TRIU",
+    "MAX_STRUT_LENGTH",
+    "ELEMENTARY_LATTICES",
+    "Truss",
+    "TrussError",
+    "DisconnectedTrussError",
+    "DanglingNodeError",
+    "StrutTooLongError",
+    "OffsetRangeError",
+    "CrossingStrutsError",
+    "CoincidentNodesError",
+    "elementary",
+    "features_to_offsets",
+    "segment_distance",
+]
+
+_LAYER = np.array(
+    [[0, 0], [0.5, 0], [1, 0], [1, 0.5], [0.5, 0.5], [0, 0.5], [0, 1], [0.5, 1], [1, 1]]
+)
+#: (27, 3) nominal candidate node positions in the authors' order
+NODES = np.array([[x, y, z] for z in (0.0, 0.5, 1.0) for x, y in _LAYER])
+NODES.setflags(write=False)
+N_NODES = 27
+#: (27, 3) bool: the node's free directions (nominal coordinate 0.5)
+FREE = NODES == 0.5
+FREE.setflags(write=False)
+#: "vertex", "edge", "face" or "body" per node
+NODE_TYPE = tuple(("vertex", "edge", "face", "body")[k] for k in FREE.sum(axis=1))
+#: nominal position (a tuple of 0, 0.5, 1) -> candidate node index: the one node-index table
+NODE_INDEX = {tuple(v): k for k, v in enumerate(NODES.tolist())}
+#: (27, 2) (node, axis) of each of the 27 node features, in order
+FEATURE_INDEX = np.argwhere(FREE)
+N_FEATURES = len(FEATURE_INDEX)
+#: row and column indices of the 378 upper-triangle (with diagonal) adjacency entries
+TRIU = np.triu_indices(N_NODES)
+#: longest strut allowed (Supplementary Note 1): the BCC half-diagonal of the octant
+MAX_STRUT_LENGTH = np.sqrt(3.0) / 2.0
+
+_VERTICES = [0, 2, 6, 8, 18, 20, 24, 26]
+_FACES = [4, 10, 12, 14, 16, 22]
+
+#: The elementary lattices (Supplementary Fig. 2) as octant edge lists. ``sc``, ``sc_2x2x2``,
+#: ``bcc`` and ``octet`` equal the authors' ``sc_A``, ``sc_A_S``, ``bcc_A_S`` and ``fcc_A_S``;
+#: ``1x1x1`` means one cubic cell over the mirrored cell [-1, 1]^3, ``2x2x2`` one per octant.
+ELEMENTARY_LATTICES: dict[str, list[tuple[int, int]]] = {
+    "sc": [(8, 17), (17, 26), (20, 21), (21, 26), (24, 25), (25, 26)],
+    "sc_2x2x2": [
+        (0, 1),
+        (1, 2),
+        (2, 3),
+        (3, 8),
+        (8, 7),
+        (7, 6),
+        (6, 5),
+        (5, 0),
+        (18, 19),
+        (19, 20),
+        (20, 21),
+        (21, 26),
+        (26, 25),
+        (25, 24),
+        (24, 23),
+        (23, 18),
+        (0, 9),
+        (9, 18),
+        (2, 11),
+        (11, 20),
+        (6, 15),
+        (15, 24),
+        (8, 17),
+        (17, 26),
+    ],
+    "bcc": [(0, 13), (13, 26)],
+    "bcc_2x2x2": [(13, v) for v in _VERTICES],
+    "octet": [
+        (2, 4),
+        (4, 6),
+        (2, 10),
+        (10, 18),
+        (2, 12),
+        (12, 26),
+        (6, 14),
+        (14, 18),
+        (6, 16),
+        (16, 26),
+        (18, 22),
+        (22, 26),
+    ],
+    "octet_2x2x2": [
+        (f, v)
+        for f in _FACES
+        for v in _VERTICES
+        if np.count_nonzero(NODES[f] == NODES[v]) == 1 and np.abs(NODES[f] - NODES[v]).max() <= 0.5
+    ]
+    + [
+        (f, g)
+        for a, f in enumerate(_FACES)
+        for g in _FACES[a + 1 :]
+        if np.count_nonzero(NODES[f] != NODES[g]) == 2
+    ],
+}
+
+
+class TrussError(ValueError):
+    """An octant truss that violates a constraint; subclasses name which."""
+
+
+class DisconnectedTrussError(TrussError):
+    pass
+
+
+class DanglingNodeError(TrussError):
+    pass
+
+
+class StrutTooLongError(TrussError):
+    pass
+
+
+class OffsetRangeError(TrussError):
+    pass
+
+
+class CrossingStrutsError(TrussError):
+    pass
+
+
+class CoincidentNodesError(TrussError):
+    pass
+
+
+def _node_name(k: int) -> str:
+    return f"node {k} ({NODE_TYPE[k]} at {tuple(float(v) for v in NODES[k])})"
+
+
+@dataclass(frozen=True, eq=False)
+class Truss:
+    """An octant truss: which candidate nodes are joined, and where the nodes sit.
+
+    Parameters
+    ----------
+    adjacency : (27, 27) array of 0/1, symmetric, zero diagonal
+    offsets : (27, 3) array, optional
+        Natural-coordinate offsets in ``[-0.5, 0.5]`` along free directions, 0 elsewhere.
+        Default: all nodes at their nominal positions.
+    """
+
+    adjacency: np.ndarray
+    offsets: np.ndarray | None = None
+
+    def __post_init__(self):
+        A = np.array(self.adjacency)  # a copy: freezing must not touch the caller's array
+        if A.shape != (N_NODES, N_NODES):
+            raise TrussError(f"adjacency must be 27x27, got {A.shape}")
+        if not np.isin(A, (0, 1)).all():
+            raise TrussError("adjacency entries must be 0 or 1")
+        A = A.astype(bool)
+        if not (A == A.T).all():
+            raise TrussError("adjacency must be symmetric")
+        if A.diagonal().any():
+            k = int(np.flatnonzero(A.diagonal())[0])
+            raise TrussError(f"adjacency has a self-loop at {_node_name(k)}")
+        off = np.zeros((N_NODES, 3)) if self.offsets is None else np.array(self.offsets, float)
+        if off.shape != (N_NODES, 3):
+            raise TrussError(f"offsets must be 27x3, got {off.shape}")
+        if not np.isfinite(off).all():
+            raise OffsetRangeError("offsets must be finite")
+        fixed = ~FREE & (off != 0)
+        if fixed.any():
+            k, ax = np.argwhere(fixed)[0]
+            movable = ", ".join("xyz"[a] for a in np.flatnonzero(FREE[k])) or "none"
+            raise OffsetRangeError(
+                f"{_node_name(int(k))} has offset {off[k, ax]:g} along fixed axis "
+                f"{'xyz'[ax]} (movable: {movable})"
+            )
+        out = np.abs(off) > 0.5 + 1e-12
+        if out.any():
+            k, ax = np.argwhere(out)[0]
+            raise OffsetRangeError(
+                f"{_node_name(int(k))} offset {off[k, ax]:g} along {'xyz'[ax]} is outside "
+                "[-0.5, 0.5]"
+            )
+        A.setflags(write=False)
+        off.setflags(write=False)
+        object.__setattr__(self, "adjacency", A)
+        object.__setattr__(self, "offsets", off)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_edges(cls, edges, offsets=None) -> Truss:
+        """From an edge list of candidate node indices ``[(i, j), ...]``."""
+        edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        if len(edges) and (edges.min() < 0 or edges.max() >= N_NODES):
+            raise TrussError(f"edge references node {int(edges.max())}; nodes are 0..26")
+        A = np.zeros((N_NODES, N_NODES), dtype=np.int8)
+        A[edges[:, 0], edges[:, 1]] = 1
+        A[edges[:, 1], edges[:, 0]] = 1
+        if (edges[:, 0] == edges[:, 1]).any():
+            raise TrussError("an edge joins a node to itself")
+        return cls(A, offsets)
+
+    @classmethod
+    def from_positions(cls, nodes, edges) -> Truss:
+        """From node positions in ``[0, 1]^3`` and an edge list into them.
+
+        Each position is assigned to the candidate node of its type: a coordinate equal to 0 or 1
+        is fixed there, any other coordinate is a free direction (offset = coordinate - 0.5).
+        """
+        P = np.asarray(nodes, dtype=float).reshape(-1, 3)
+        tol = 1e-9
+        if ((P < -tol) | (P > 1 + tol)).any():
+            k = int(np.argwhere((P < -tol) | (P > 1 + tol))[0, 0])
+            raise OffsetRangeError(f"node {k} at {P[k].tolist()} lies outside the octant [0,1]^3")
+        P = np.clip(P, 0.0, 1.0)
+        nominal = np.where(np.abs(P) < tol, 0.0, np.where(np.abs(P - 1) < tol, 1.0, 0.5))
+        cand = np.array([NODE_INDEX[tuple(v)] for v in nominal.tolist()], dtype=np.int64)
+        uniq, counts = np.unique(cand, return_counts=True)
+        if (counts > 1).any():
+            c = int(uniq[counts > 1][0])
+            who = np.flatnonzero(cand == c).tolist()
+            raise TrussError(f"input nodes {who} all map to candidate {_node_name(c)}")
+        offsets = np.zeros((N_NODES, 3))
+        offsets[cand] = np.where(FREE[cand], P - 0.5, 0.0)
+        edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        if len(edges) and (edges.min() < 0 or edges.max() >= len(P)):
+            raise TrussError(f"edge references node {int(edges.max())}; there are {len(P)} nodes")
+        return cls.from_edges(cand[edges], offsets)
+
+    @classmethod
+    def from_features(cls, adjacency, features) -> Truss:
+        """From an adjacency and the 27-vector of node features."""
+        return cls(adjacency, features_to_offsets(features))
+
+    @classmethod
+    def from_vectors(cls, adjacency_vector, features, threshold: float = 0.5) -> Truss:
+        """From the 378-vector adjacency upper triangle (with diagonal; probabilities allowed,
+        thresholded at ``threshold``; the diagonal is ignored) and the node features."""
+        a = np.asarray(adjacency_vector, dtype=float).reshape(-1)
+        if a.shape != (len(TRIU[0]),):
+            raise TrussError(f"adjacency vector must have {len(TRIU[0])} entries, got {a.size}")
+        A = np.zeros((N_NODES, N_NODES), dtype=np.int8)
+        A[TRIU] = a > threshold
+        np.fill_diagonal(A, 0)
+        A = A | A.T
+        return cls(A, features_to_offsets(features))
+
+    # ------------------------------------------------------------------ views
+    @cached_property
+    def edges(self) -> np.ndarray:
+        """(M, 2) candidate node pairs ``i < j``."""
+        return np.argwhere(np.triu(self.adjacency, 1))
+
+    @property
+    def n_struts(self) -> int:
+        return len(self.edges)
+
+    @cached_property
+    def positions(self) -> np.ndarray:
+        """(27, 3) node positions in the octant."""
+        return NODES + self.offsets
+
+    @cached_property
+    def used(self) -> np.ndarray:
+        """(27,) bool: nodes that carry at least one strut."""
+        return self.adjacency.any(axis=1)
+
+    @property
+    def node_features(self) -> np.ndarray:
+        """The 27 node features ``x`` (free offsets in node order)."""
+        return self.offsets[FEATURE_INDEX[:, 0], FEATURE_INDEX[:, 1]].copy()
+
+    @property
+    def adjacency_vector(self) -> np.ndarray:
+        """The 378 upper-triangle (with diagonal) entries of the adjacency, float."""
+        return self.adjacency[TRIU].astype(float)
+
+    @cached_property
+    def strut_weights(self) -> np.ndarray:
+        """(M,) ``1 / 2^k`` where ``k`` counts the mirror planes (x, y, z = 0 or 1) that
+        contain the strut: the share of the strut that belongs to this octant."""
+        P = self.positions[self.edges]
+        a, b = P[:, 0], P[:, 1]
+        on = (np.abs(a - b) < 1e-12) & ((np.abs(a) < 1e-12) | (np.abs(a - 1) < 1e-12))
+        return 0.5 ** on.sum(axis=1)
+
+    def radius_for_density(self, relative_density: float) -> float:
+        """The strut radius (octant units) at which the mirrored lattice has
+        ``relative_density``: the octant's strut length, each strut weighted by its share
+        :attr:`strut_weights`, fills the fraction of the unit octant
+        (:func:`trussdesign.core.lattice.strut_radius`; the FE uses the same radius)."""
+        L = np.linalg.norm(np.diff(self.positions[self.edges], axis=1)[:, 0], axis=1)
+        return float(strut_radius(relative_density, (self.strut_weights * L).sum()))
+
+    def key(self, decimals: int = 6) -> bytes:
+        """A canonical key (adjacency bits + rounded offsets of used nodes) for de-duplication."""
+        off = np.where(self.used[:, None], np.round(self.offsets, decimals), 0.0) + 0.0
+        return np.packbits(self.adjacency[TRIU]).tobytes() + off.astype("<f8").tobytes()
+
+    def to_dict(self) -> dict:
+        """``{"octant": {"nodes": ..., "edges": ...}}`` of the used nodes (CLI JSON format)."""
+        used = np.flatnonzero(self.used)
+        remap = -np.ones(N_NODES, dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        return {
+            "octant": {
+                "nodes": self.positions[used].tolist(),
+                "edges": remap[self.edges].tolist(),
+            }
+        }
+
+    # ------------------------------------------------------------------ mirroring
+    def to_lattice(self) -> PeriodicLattice:
+        """The mirrored periodic lattice: cell ``2 I`` (``[-1, 1]^3``), nodes merged across mirror
+        planes and periodic faces, each strut of the infinite lattice listed once."""
+        P = self.positions
+        e = self.edges
+        signs = np.array([[sx, sy, sz] for sx in (1, -1) for sy in (1, -1) for sz in (1, -1)])
+        a = (P[e[:, 0]][None] * signs[:, None]).reshape(-1, 3)
+        b = (P[e[:, 1]][None] * signs[:, None]).reshape(-1, 3)
+        ends = np.concatenate([a, b])
+        wrap = np.floor((ends + 1.0) / 2.0 + 1e-12).astype(np.int64)
+        exact = ends - 2.0 * wrap
+        # merge on a rounded key, keep the exact coordinates (rounding would move nodes)
+        _, first, inv = np.unique(
+            np.round(exact, 9) + 0.0, axis=0, return_index=True, return_inverse=True
+        )
+        nodes = exact[first]
+        inv = inv.reshape(-1)
+        m = len(a)
+        edges = np.column_stack([inv[:m], inv[m:]])
+        images = wrap[m:] - wrap[:m]
+        return PeriodicLattice(2.0 * np.eye(3), nodes, edges, images).canonical()
+
+    def mirrored(self) -> tuple[np.ndarray, np.ndarray]:
+        """Nodes ``(n, 3)`` and edges ``(m, 2)`` of the mirrored unit cell on ``[-1, 1]^3`` for
+        drawing (nodes on opposite cell faces kept apart; coincident mirror nodes merged)."""
+        P = self.positions
+        e = self.edges
+        signs = np.array([[sx, sy, sz] for sx in (1, -1) for sy in (1, -1) for sz in (1, -1)])
+        pts = np.round((P[None] * signs[:, None]).reshape(-1, 3), 10) + 0.0
+        nodes, inv = np.unique(pts, axis=0, return_inverse=True)
+        inv = inv.reshape(len(signs), N_NODES)
+        edges = np.concatenate([inv[s][e] for s in range(len(signs))])
+        edges = np.unique(np.sort(edges, axis=1), axis=0)
+        used = np.unique(edges)
+        remap = -np.ones(len(nodes), dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        return nodes[used], remap[edges]
+
+    def spans_cell(self) -> bool:
+        """True when used nodes touch all six octant faces, the condition for the mirrored
+        lattice of a connected octant truss to be one network connected in all three
+        directions (otherwise it has zero stiffness in some mode: a mechanism)."""
+        P = self.positions[self.used]
+        lo = (np.abs(P) < 1e-12).any(axis=0)
+        hi = (np.abs(P - 1) < 1e-12).any(axis=0)
+        return bool(lo.all() and hi.all())
+
+    # ------------------------------------------------------------------ validity
+    def full_degrees(self) -> np.ndarray:
+        """(27,) strut count at each node in the mirrored lattice (mirror images included).
+
+        A strut from node ``k`` to ``m`` appears ``2^s`` times at ``k``, where ``s`` counts the
+        mirror planes through ``k`` that do not contain ``m`` (each reflection in such a plane
+        maps the strut to a distinct one through ``k``).
+        """
+        P = self.positions
+        on = (np.abs(P) < 1e-12) | (np.abs(P - 1.0) < 1e-12)  # (27, 3) node on plane of axis
+        off_plane = on[:, None, :] & (np.abs(P[:, None, :] - P[None, :, :]) > 1e-12)
+        images = 2 ** off_plane.sum(axis=2)
+        return (self.adjacency * images).sum(axis=1)
+
+    def _full_degrees_from_lattice(self) -> np.ndarray:
+        """Reference implementation of :meth:`full_degrees` through :meth:`to_lattice`."""
+        lat = self.to_lattice()
+        deg_lat = np.bincount(lat.edges.ravel(), minlength=len(lat.nodes))
+        P = self.positions
+        wrap = np.floor((P + 1.0) / 2.0 + 1e-12)
+        canon = np.round(P - 2.0 * wrap, 9) + 0.0
+        lookup = {tuple(v): k for k, v in enumerate((np.round(lat.nodes, 9) + 0.0).tolist())}
+        deg = np.zeros(N_NODES, dtype=np.int64)
+        for k in np.flatnonzero(self.used):
+            deg[k] = deg_lat[lookup[tuple(canon[k].tolist())]]
+        return deg
+
+    def crossing_pairs(self, tol: float = 1e-6) -> np.ndarray:
+        """(K, 2) strut index pairs that cross, touch or overlap away from a shared node."""
+        e = self.edges
+        m = len(e)
+        if m < 2:
+            return np.zeros((0, 2), dtype=np.int64)
+        P = self.positions
+        i, j = np.triu_indices(m, 1)
+        shared = (e[i][:, :, None] == e[j][:, None, :]).any(axis=(1, 2))
+        p1, q1 = P[e[i, 0]], P[e[i, 1]]
+        p2, q2 = P[e[j, 0]], P[e[j, 1]]
+        dist = segment_distance(p1, q1, p2, q2)
+        bad = ~shared & (dist < tol)
+        # struts sharing one node overlap when they leave it in the same direction
+        s = np.flatnonzero(shared)
+        if len(s):
+            ea, eb = e[i[s]], e[j[s]]
+            common = np.where((ea[:, :1] == eb).any(axis=1), ea[:, 0], ea[:, 1])
+            oa = np.where(ea[:, 0] == common, ea[:, 1], ea[:, 0])
+            ob = np.where(eb[:, 0] == common, eb[:, 1], eb[:, 0])
+            u = P[oa] - P[common]
+            v = P[ob] - P[common]
+            cos = (u * v).sum(1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+            bad[s] = cos > 1 - 1e-9
+        return np.column_stack([i[bad], j[bad]])
+
+    def problems(self, check_crossings: bool = True) -> list[TrussError]:
+        """Every violated constraint of Supplementary Note 1, as exceptions (not raised)."""
+        out: list[TrussError] = []
+        used = np.flatnonzero(self.used)
+        if len(used) == 0:
+            return [DisconnectedTrussError("truss has no struts")]
+        P = self.positions
+        d = np.linalg.norm(P[used][:, None] - P[used][None], axis=-1)
+        np.fill_diagonal(d, np.inf)
+        if (d < 1e-9).any():
+            a, b = used[np.argwhere(d < 1e-9)[0]]
+            out.append(CoincidentNodesError(f"{_node_name(a)} and {_node_name(b)} coincide"))
+            return out
+        from scipy.sparse.csgraph import connected_components
+
+        ncomp, labels = connected_components(self.adjacency[np.ix_(used, used)], directed=False)
+        if ncomp > 1:
+            sizes = np.bincount(labels).tolist()
+            out.append(
+                DisconnectedTrussError(
+                    f"truss has {ncomp} connected components (node counts {sizes}); "
+                    "exactly one is required"
+                )
+            )
+        L = np.linalg.norm(P[self.edges[:, 1]] - P[self.edges[:, 0]], axis=1)
+        long = np.flatnonzero(L > MAX_STRUT_LENGTH + 1e-9)
+        if len(long):
+            a, b = self.edges[long[0]]
+            out.append(
+                StrutTooLongError(
+                    f"strut {a}-{b} has length {L[long[0]]:.4f} > sqrt(3)/2 "
+                    f"({len(long)} struts too long)"
+                )
+            )
+        deg = self.full_degrees()
+        dangling = used[deg[used] < 2]
+        if len(dangling):
+            out.append(
+                DanglingNodeError(
+                    f"{_node_name(int(dangling[0]))} has {int(deg[dangling[0]])} strut in the "
+                    f"mirrored lattice (needs >= 2); dangling nodes: {dangling.tolist()}"
+                )
+            )
+        if check_crossings:
+            cross = self.crossing_pairs()
+            if len(cross):
+                (a, b), (c, d2) = self.edges[cross[0, 0]], self.edges[cross[0, 1]]
+                out.append(
+                    CrossingStrutsError(
+                        f"struts {a}-{b} and {c}-{d2} cross or overlap ({len(cross)} such pairs)"
+                    )
+                )
+        return out
+
+    def check_connected(self) -> Truss:
+        """Raise :class:`DisconnectedTrussError` unless the used nodes form one component."""
+        for p in self.problems(check_crossings=False):
+            if isinstance(p, DisconnectedTrussError | CoincidentNodesError):
+                raise p
+        return self
+
+    def validate(self, check_crossings: bool = True) -> Truss:
+        """Raise the first violated constraint (a :class:`TrussError` subclass); return self."""
+        probs = self.problems(check_crossings)
+        if probs:
+            raise probs[0]
+        return self
+
+    @property
+    def is_valid(self) -> bool:
+        return not self.problems()
+
+    def __repr__(self) -> str:
+        return f"Truss({self.n_struts} struts, {int(self.used.sum())} nodes)"
+
+
+def features_to_offsets(features) -> np.ndarray:
+    """The (27, 3) offsets of a 27-vector of node features (clipped to [-0.5, 0.5])."""
+    x = np.asarray(features, dtype=float).reshape(-1)
+    if x.shape != (N_FEATURES,):
+        raise TrussError(f"node features must have {N_FEATURES} entries, got {x.size}")
+    off = np.zeros((N_NODES, 3))
+    off[FEATURE_INDEX[:, 0], FEATURE_INDEX[:, 1]] = np.clip(x, -0.5, 0.5)
+    return off
+
+
+def elementary(name: str) -> Truss:
+    """One of :data:`ELEMENTARY_LATTICES` as a :class:`Truss` (nodes at nominal positions)."""
+    try:
+        return Truss.from_edges(ELEMENTARY_LATTICES[name])
+    except KeyError:
+        raise ValueError(
+            f"unknown elementary lattice {name!r}; choose from {list(ELEMENTARY_LATTICES)}"
+        ) from None
+
+
+def segment_distance(p1, q1, p2, q2) -> np.ndarray:
+    """Shortest distance between segments p1q1 and p2q2 (vectorized, Ericson 2005, 5.1.9)."""
+    d1 = q1 - p1
+    d2 = q2 - p2
+    r = p1 - p2
+    a = (d1 * d1).sum(1)
+    e = (d2 * d2).sum(1)
+    f = (d2 * r).sum(1)
+    c = (d1 * r).sum(1)
+    b = (d1 * d2).sum(1)
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-14 * a * e, np.clip((b * f - c * e) / denom, 0, 1), 0.0)
+        t = (b * s + f) / e
+        s = np.where(t < 0, np.clip(-c / a, 0, 1), np.where(t > 1, np.clip((b - c) / a, 0, 1), s))
+        t = np.clip(t, 0, 1)
+    diff = (p1 + d1 * s[:, None]) - (p2 + d2 * t[:, None])
+    return np.linalg.norm(diff, axis=1)

@@ -1,0 +1,135 @@
+"""The JSON structure format shared by the CLI and exporters.
+
+One structure is either an octant truss::
+
+    {"octant": {"nodes": [[x, y, z], ...], "edges": [[i, j], ...]}}
+
+with coordinates in the octant ``[0, 1]^3`` (mirrored into ``[-1, 1]^3``), or a general periodic
+lattice::
+
+    {"cell": [[a1x, a1y, a1z], [a2...], [a3...]], "nodes": [[x, y, z], ...],
+     "edges": [[i, j, [ox, oy, oz]], ...]}
+
+in Cartesian coordinates, the image offset optional (default ``[0, 0, 0]``). Optional keys:
+``relative_density`` (0.15), ``E`` (1), ``nu`` (0.3), ``beam`` (``"timoshenko"`` or
+``"euler-bernoulli"``), ``name``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..core.beams import beam_shear
+from ..core.homogenize import DEFAULT_OPTIONS
+from ..core.lattice import LatticeError, PeriodicLattice
+from .octant import Truss, TrussError
+
+__all__ = ["StructureError", "Structure", "parse_structure", "load_structures"]
+
+_GEOMETRY_KEYS = {"octant", "cell", "nodes", "edges"}
+_ALLOWED = _GEOMETRY_KEYS | set(DEFAULT_OPTIONS) | {"name"}
+
+
+class StructureError(ValueError):
+    """Malformed structure input; the message names the structure and the problem."""
+
+
+@dataclass
+class Structure:
+    geometry: Truss | PeriodicLattice
+    options: dict
+    name: str | None = None
+
+
+def _array(value, shape_tail, what, dtype=float):
+    try:
+        arr = np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError):
+        raise StructureError(
+            f"{what} must be a list of numbers with shape (n, {shape_tail})"
+        ) from None
+    if arr.ndim != 2 or arr.shape[1] != shape_tail:
+        raise StructureError(f"{what} must have shape (n, {shape_tail}), got {arr.shape}")
+    return arr
+
+
+def parse_structure(obj, index: int = 0) -> Structure:
+    """Parse one structure dict; raise :class:`StructureError` naming ``structure <index>``."""
+    where = f"structure {index}"
+    try:
+        if not isinstance(obj, dict):
+            raise StructureError(f"expected an object, got {type(obj).__name__}")
+        unknown = set(obj) - _ALLOWED
+        if unknown:
+            raise StructureError(f"unknown key(s) {sorted(unknown)}; allowed: {sorted(_ALLOWED)}")
+        options = dict(DEFAULT_OPTIONS)
+        for key in DEFAULT_OPTIONS:
+            if key in obj:
+                options[key] = obj[key]
+        for key in ("relative_density", "E", "nu"):
+            if not isinstance(options[key], int | float) or isinstance(options[key], bool):
+                raise StructureError(f"{key} must be a number, got {options[key]!r}")
+            options[key] = float(options[key])
+        if not 0 < options["relative_density"] < 1:
+            rho = options["relative_density"]
+            raise StructureError(f"relative_density must be in (0, 1), got {rho}")
+        if options["E"] <= 0 or not -1 < options["nu"] < 0.5:
+            raise StructureError("need E > 0 and -1 < nu < 0.5")
+        try:
+            beam_shear(options["beam"])
+        except ValueError as err:
+            raise StructureError(str(err)) from None
+        if "octant" in obj:
+            if _GEOMETRY_KEYS - {"octant"} & set(obj):
+                raise StructureError("give either 'octant' or 'cell'/'nodes'/'edges', not both")
+            oct_ = obj["octant"]
+            if not isinstance(oct_, dict) or set(oct_) != {"nodes", "edges"}:
+                raise StructureError("'octant' must be an object with keys 'nodes' and 'edges'")
+            nodes = _array(oct_["nodes"], 3, "octant nodes")
+            edges = _array(oct_["edges"], 2, "octant edges", dtype=float)
+            if not np.all(edges == np.round(edges)):
+                raise StructureError("octant edges must be integer node indices")
+            geometry = Truss.from_positions(nodes, edges.astype(np.int64))
+        else:
+            missing = {"cell", "nodes", "edges"} - set(obj)
+            if missing:
+                raise StructureError(
+                    f"missing key(s) {sorted(missing)} (or give an 'octant' truss)"
+                )
+            cell = np.asarray(obj["cell"], dtype=float)
+            nodes = _array(obj["nodes"], 3, "nodes")
+            pairs, images = [], []
+            for k, e in enumerate(obj["edges"]):
+                if not isinstance(e, list | tuple) or len(e) not in (2, 3):
+                    raise StructureError(f"edge {k} must be [i, j] or [i, j, [ox, oy, oz]]")
+                if not all(isinstance(v, int) and not isinstance(v, bool) for v in e[:2]):
+                    raise StructureError(f"edge {k}: node indices must be integers")
+                im = e[2] if len(e) == 3 else [0, 0, 0]
+                if len(im) != 3 or not all(isinstance(v, int) for v in im):
+                    raise StructureError(f"edge {k}: image offset must be 3 integers")
+                pairs.append(e[:2])
+                images.append(im)
+            geometry = PeriodicLattice(cell, nodes, pairs, images).canonical()
+        geometry.check_connected()
+    except (StructureError, TrussError, LatticeError) as err:
+        raise StructureError(f"{where}: {err}") from None
+    return Structure(geometry, options, obj.get("name"))
+
+
+def load_structures(path: str | Path) -> list[Structure]:
+    """Read a JSON file holding one structure or a list of them."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise StructureError(f"{path}: no such file") from None
+    except json.JSONDecodeError as err:
+        raise StructureError(f"{path}: malformed JSON ({err})") from None
+    items = data if isinstance(data, list) else [data]
+    if not items:
+        raise StructureError(f"{path}: no structures")
+    return [parse_structure(obj, k) for k, obj in enumerate(items)]

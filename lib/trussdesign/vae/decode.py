@@ -1,0 +1,106 @@
+"""From latent points to checked designs: decode, repair, validate, homogenize by FE.
+
+Shapes: latent points ``z`` (B, d); adjacency probabilities (B, 378); node features (B, 27).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from scipy.sparse.csgraph import connected_components
+
+from ..core.homogenize import DEFAULT_OPTIONS, homogenize
+from ..trusses.octant import MAX_STRUT_LENGTH, Truss
+
+__all__ = ["decode", "decode_trusses", "repair", "Decoded", "decode_and_homogenize"]
+
+
+@torch.no_grad()
+def decode(model, z, threshold: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """Latent points (B, d) -> adjacency probabilities (B, 378) and node features (B, 27)."""
+    z = torch.as_tensor(z, dtype=torch.float32)
+    logits, feats = model.decode(z)
+    return torch.sigmoid(logits).numpy(), feats.numpy()
+
+
+def decode_trusses(model, z, threshold: float = 0.5) -> list[Truss]:
+    """Decoded trusses (adjacency thresholded at ``threshold``; diagonal ignored)."""
+    p, x = decode(model, z)
+    return [Truss.from_vectors(pi, xi, threshold) for pi, xi in zip(p, x, strict=True)]
+
+
+def repair(t: Truss) -> Truss | None:
+    """Light post-processing: drop struts longer than ``sqrt(3)/2`` (the design space's length
+    limit, broken when decoded offsets stretch a decoded strut), then keep the largest connected
+    component and drop dangling struts (nodes with fewer than two struts in the mirrored
+    lattice), repeatedly; None if nothing is left."""
+    A = t.adjacency.astype(np.int8).copy()
+    e = t.edges
+    long = np.linalg.norm(t.positions[e[:, 1]] - t.positions[e[:, 0]], axis=1) > MAX_STRUT_LENGTH
+    A[e[long, 0], e[long, 1]] = A[e[long, 1], e[long, 0]] = 0
+    for _ in range(30):
+        cur = Truss(A, t.offsets)
+        used = np.flatnonzero(cur.used)
+        if len(used) == 0:
+            return None
+        _, lab = connected_components(A[np.ix_(used, used)], directed=False)
+        big = used[lab == np.bincount(lab).argmax()]
+        drop = np.setdiff1d(used, big)
+        deg = cur.full_degrees()
+        drop = np.union1d(drop, used[deg[used] < 2])
+        if len(drop) == 0:
+            return cur
+        A[drop, :] = 0
+        A[:, drop] = 0
+    return None
+
+
+@dataclass
+class Decoded:
+    """Decoded, repaired and FE-checked latent points (:func:`decode_and_homogenize`).
+
+    Attributes
+    ----------
+    trusses : list of n repaired trusses, None where invalid
+    valid : (n,) bool, valid after repair, spanning the cell and not a mechanism by FE
+    C : (n, 6, 6) FE stiffness (units of E_s), NaN where invalid
+    radius : (n,) strut radius (octant units), NaN where invalid
+    """
+
+    trusses: list
+    valid: np.ndarray
+    C: np.ndarray
+    radius: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.valid)
+
+    def take(self, index) -> Decoded:
+        """The points at ``index`` (a slice or integer array)."""
+        idx = np.arange(len(self))[index]
+        return Decoded([self.trusses[i] for i in idx], self.valid[idx], self.C[idx],
+                       self.radius[idx])  # fmt: skip
+
+
+def decode_and_homogenize(
+    model, z, relative_density: float = DEFAULT_OPTIONS["relative_density"]
+) -> Decoded:
+    """Decode latent points ``z`` (n, d), repair them (:func:`repair`), keep the valid ones
+    that span the cell, and homogenize those by FE; mechanisms count as invalid."""
+    z = np.atleast_2d(z)
+    raw = decode_trusses(model, z)
+    fixed = [repair(t) for t in raw]
+    ok = np.array([t is not None and not t.problems() and t.spans_cell() for t in fixed])
+    C = np.full((len(z), 6, 6), np.nan)
+    radius = np.full(len(z), np.nan)
+    if ok.any():
+        idx = np.flatnonzero(ok)
+        res = homogenize([fixed[i] for i in idx], relative_density, on_mechanism="ignore")
+        C[idx], radius[idx] = res.C, res.radius
+        # a mechanism (singular C) is not a design, as in the dataset; spans_cell() already
+        # excludes most, this catches the rest
+        C[idx[res.mechanism]] = radius[idx[res.mechanism]] = np.nan
+        ok[idx[res.mechanism]] = False
+    return Decoded([t if v else None for t, v in zip(fixed, ok, strict=True)], ok, C, radius)

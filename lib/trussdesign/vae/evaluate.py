@@ -1,0 +1,88 @@
+"""Evaluating the truss VAE: reconstruction, stiffness prediction and generation.
+
+:func:`evaluate_vae` reports topology accuracy (all pairs, and pairs that are a strut in truth
+or reconstruction), node-position R^2 (the paper's metric; dominated by the fixed nominal
+coordinates, so also the R^2 of the free offsets alone), stiffness R^2 and the validity of
+prior samples (raw and after :func:`~trussdesign.vae.decode.repair`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from ..ml.data import scaler_inverse
+from ..ml.metrics import r2_columns
+from ..trusses.octant import FREE, NODES, TRIU, features_to_offsets
+from .decode import decode_trusses, repair
+from .training import tensors
+
+__all__ = ["evaluate_vae", "prior_samples"]
+
+
+@torch.no_grad()
+def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0) -> dict:
+    """Reconstruction, prediction and generation metrics on the records ``index``."""
+    t = tensors(data, index, scaler)
+    mu, _ = model.encode(t["a"], t["x"])
+    logits, feats = model.decode(mu)
+    a_hat = (torch.sigmoid(logits) > 0.5).numpy()
+    a = t["a"].numpy() > 0.5
+    off = TRIU[0] != TRIU[1]
+    acc_all = float((a_hat[:, off] == a[:, off]).mean())
+    union = (a | a_hat)[:, off]
+    acc_union = float(((a_hat == a)[:, off] & union).sum() / max(1, union.sum()))
+    # node positions of the nodes used by the true truss
+    off_true = data["offsets"][index]
+    off_hat = np.stack([features_to_offsets(x) for x in feats.numpy()])
+    used = data["adjacency"][index].any(axis=2)
+    pos_true = (NODES[None] + off_true)[used]
+    pos_hat = (NODES[None] + off_hat)[used]
+    r2_pos = r2_columns(pos_true, pos_hat)
+    # the free offsets alone (positions are dominated by the fixed nominal coordinates, so
+    # their R^2 is high even for a poor model): per axis over free coordinates of used nodes
+    r2_feat = []
+    for axis in range(3):
+        free = used & FREE[None, :, axis]
+        r2_feat.append(float(r2_columns(off_true[..., axis][free], off_hat[..., axis][free])[0]))
+    S_hat = scaler_inverse(scaler, model.predict(mu).numpy())
+    r2_S = r2_columns(data["stiffness"][index], S_hat)
+    prior = prior_samples(model, n_prior, seed)
+    return {
+        "adjacency_accuracy_all_pairs": acc_all,
+        "adjacency_accuracy_strut_pairs": acc_union,
+        "r2_positions": r2_pos.tolist(),
+        "r2_offsets": r2_feat,
+        "r2_stiffness": r2_S.tolist(),
+        "validity_raw": float(prior["valid"].mean()),
+        "validity_repaired": float(prior["valid_repaired"].mean()),
+        "valid_and_spanning_repaired": float(prior["spans"].mean()),
+        "predicted_stiffness": S_hat,
+        "reconstructed_offsets": off_hat,
+        "reconstructed_adjacency": a_hat,
+    }
+
+
+@torch.no_grad()
+def prior_samples(model, count: int, seed: int = 0) -> dict:
+    """Decode ``count`` prior samples ``z ~ N(0, I)`` and check them (the validity score).
+
+    Returns
+    -------
+    dict with ``z`` (count, d), ``trusses`` (as decoded), ``repaired`` (:func:`repair`, None where
+    nothing is left), ``valid`` / ``valid_repaired`` (no violated constraint, before / after
+    repair) and ``spans`` (valid after repair and spanning the cell), each (count,) bool
+    """
+    g = torch.Generator().manual_seed(seed)
+    z = torch.randn(count, model.config.d, generator=g)
+    trusses = decode_trusses(model, z)
+    repaired = [repair(t) for t in trusses]
+    valid_rep = np.array([r is not None and not r.problems() for r in repaired])
+    return {
+        "z": z.numpy(),
+        "trusses": trusses,
+        "repaired": repaired,
+        "valid": np.array([not t.problems() for t in trusses]),
+        "valid_repaired": valid_rep,
+        "spans": np.array([v and r.spans_cell() for v, r in zip(valid_rep, repaired, strict=True)]),
+    }

@@ -1,0 +1,147 @@
+"""The truss VAE of Zheng et al. (2023): two encoders, an overlapping latent embedding, two
+decoders and a property predictor on the latent mean (torch modules only).
+
+Shapes: ``a`` (B, 378) adjacency upper triangle with diagonal (0/1), ``x`` (B, 27) node
+features (natural-coordinate offsets in [-0.5, 0.5]), properties (B, 9) standardized per component
+(:func:`trussdesign.ml.data.fit_standard_scaler` on the training split: the components differ
+by orders of magnitude, shear and off-diagonal terms are often 10-100x smaller than C1111, so
+an unscaled squared error would train only the largest; logarithms are no option since
+off-diagonal components can be negative; R^2 is unchanged by the linear map).
+
+Latent layout (main text eq. 3, Supplementary eqs. 7-8): the adjacency encoder outputs
+``d_A = topo + shared`` means and log-sigmas, the node encoder ``d_x = shared + geom``; the
+latent ``z`` (``d = topo + shared + geom``) concatenates the topology-specific part, the mean of
+the two encoders' shared parts, and the geometry-specific part. The adjacency decoder reads
+``z[:topo + shared]``, the node decoder ``z[topo:]``. Default 8 / 32 / 8 (d = 48).
+
+Node features of nodes that carry no strut are undefined (our generator leaves its random
+offset draws there, about half of all features): :meth:`TrussVAE.encode` multiplies the features
+by the node presence read off the adjacency input (:func:`node_presence`; exact for 0/1
+input, soft for decoded probabilities), and the training loss ignores them, so the latent spends
+nothing on geometry that does not exist.
+
+Supplementary Table 1 lists the connectivity input as 278 values; the upper triangle of a 27 x
+27 matrix with its diagonal has 378, which is what we use (the diagonal is always 0 and costs
+nothing).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from ..ml.nn import mlp, scaled_widths
+from ..trusses.octant import FEATURE_INDEX, N_NODES, TRIU
+
+__all__ = ["VAEConfig", "TrussVAE", "node_presence", "feature_mask"]
+
+
+def _row_index() -> np.ndarray:
+    """(27, 26): for each node, the positions in the 378-vector of its pairs with the others."""
+    pos = {(int(i), int(j)): k for k, (i, j) in enumerate(zip(*TRIU, strict=True))}
+    return np.array(
+        [[pos[min(i, j), max(i, j)] for j in range(N_NODES) if j != i] for i in range(N_NODES)]
+    )
+
+
+_ROWS = torch.as_tensor(_row_index())
+_FEATURE_NODE = torch.as_tensor(FEATURE_INDEX[:, 0])
+
+
+def node_presence(a) -> torch.Tensor:
+    """Node presence from an adjacency vector: (B, 378) 0/1 or probabilities -> (B, 27), the
+    largest of each node's 26 pair entries (1 where the node carries a strut, for 0/1 input)."""
+    return a[:, _ROWS.to(a.device)].amax(dim=-1)
+
+
+def feature_mask(a) -> torch.Tensor:
+    """(B, 378) adjacency vector -> (B, 27) presence of the node each node feature belongs to."""
+    return node_presence(a)[:, _FEATURE_NODE.to(a.device)]
+
+
+@dataclass(frozen=True)
+class VAEConfig:
+    """Architecture (Supplementary Table 1 at ``width = 1``)."""
+
+    topo: int = 8
+    shared: int = 32
+    geom: int = 8
+    enc_a: tuple = (512, 512, 512, 128)
+    enc_x: tuple = (640, 640, 640, 512)
+    dec_a: tuple = (128, 512, 512, 512)
+    dec_x: tuple = (256, 512, 640, 640)
+    predictor: tuple = (400, 800, 1000, 400, 400, 200)
+    width: float = 1.0
+    n_adjacency: int = 378
+    n_features: int = 27
+    n_properties: int = 9
+
+    @property
+    def d(self) -> int:
+        return self.topo + self.shared + self.geom
+
+    def scaled(self, dims) -> tuple:
+        return scaled_widths(dims, self.width)
+
+    def to_dict(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> VAEConfig:
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+
+class TrussVAE(nn.Module):
+    def __init__(self, config: VAEConfig = VAEConfig()):
+        super().__init__()
+        c = self.config = config
+        d_a, d_x = c.topo + c.shared, c.shared + c.geom
+        self.enc_a = mlp(c.n_adjacency, c.scaled(c.enc_a), 2 * d_a)
+        self.enc_x = mlp(c.n_features, c.scaled(c.enc_x), 2 * d_x)
+        self.dec_a = mlp(d_a, c.scaled(c.dec_a), c.n_adjacency)
+        self.dec_x = mlp(d_x, c.scaled(c.dec_x), c.n_features)
+        self.predictor = mlp(c.d, c.scaled(c.predictor), c.n_properties)
+
+    # -------------------------------------------------------------- encoder / latent
+    def encode(self, a, x):
+        """``mu, logvar`` of the overlapping embedding, each (B, d); features of absent nodes
+        are zeroed first (:func:`feature_mask`)."""
+        c = self.config
+        mu_a, lv_a = self.enc_a(a).chunk(2, dim=-1)
+        mu_x, lv_x = self.enc_x(x * feature_mask(a)).chunk(2, dim=-1)
+
+        def merge(pa, px):
+            return torch.cat(
+                [pa[:, : c.topo], 0.5 * (pa[:, c.topo :] + px[:, : c.shared]), px[:, c.shared :]],
+                dim=-1,
+            )
+
+        return merge(mu_a, mu_x), merge(lv_a, lv_x)
+
+    @staticmethod
+    def reparameterize(mu, logvar, generator: torch.Generator | None = None):
+        """``z = mu + eps * sigma``, one epsilon per latent dimension (main text eq. 2)."""
+        eps = torch.randn(mu.shape, generator=generator, dtype=mu.dtype, device=mu.device)
+        return mu + eps * torch.exp(0.5 * logvar)
+
+    # -------------------------------------------------------------- decoder / predictor
+    def decode(self, z):
+        """``adjacency logits`` (B, 378) and node features (B, 27) in [-0.5, 0.5]."""
+        c = self.config
+        logits = self.dec_a(z[:, : c.topo + c.shared])
+        feats = 0.5 * torch.tanh(self.dec_x(z[:, c.topo :]))
+        return logits, feats
+
+    def predict(self, mu):
+        """Scaled stiffness predicted from the latent (mean)."""
+        return self.predictor(mu)
+
+    def forward(self, a, x, generator=None):
+        mu, logvar = self.encode(a, x)
+        z = self.reparameterize(mu, logvar, generator) if self.training else mu
+        logits, feats = self.decode(z)
+        return {"mu": mu, "logvar": logvar, "z": z, "logits": logits, "features": feats,
+                "properties": self.predict(mu)}  # fmt: skip

@@ -1,0 +1,55 @@
+"""Shared ML pieces: the seeded split, scalers with a torch inverse, metrics (closed forms)."""
+
+import numpy as np
+import pytest
+import torch
+from sklearn.preprocessing import MinMaxScaler
+
+from trussdesign.ml.data import fit_standard_scaler, scaler_inverse, seeded_split
+from trussdesign.ml.metrics import bit_f1, r2_columns, regression_metrics
+from trussdesign.ml.nn import kl_divergence, mlp, scaled_widths
+
+
+def test_seeded_split_is_a_cut_permutation():
+    s = seeded_split(50, 5, 7, [3, 7])
+    perm = np.random.default_rng([3, 7]).permutation(50)
+    np.testing.assert_array_equal(s["test"], np.sort(perm[:5]))
+    np.testing.assert_array_equal(s["val"], np.sort(perm[5:12]))
+    assert len(s["train"]) == 38
+    assert set(s["test"]) | set(s["val"]) | set(s["train"]) == set(range(50))
+    np.testing.assert_array_equal(seeded_split(50, 5, 7, [3, 7])["val"], s["val"])
+    with pytest.raises(ValueError, match="cannot split"):
+        seeded_split(5, 3, 3, 0)
+
+
+def test_metrics_pin_closed_forms():
+    y = np.array([[0.0, 1.0], [1.0, 3.0], [2.0, 5.0]])
+    yhat = y + np.array([[0.5, 0.0], [-0.5, 0.0], [0.0, 2.0]])
+    # SS_tot = (2, 8); SS_res = (0.5, 4)
+    np.testing.assert_allclose(r2_columns(y, yhat), [1 - 0.5 / 2, 1 - 4 / 8])
+    m = regression_metrics(y, yhat)
+    assert m["r2_overall"] == pytest.approx(1 - 4.5 / 10)  # variance-weighted
+    assert m["mae"] == pytest.approx([1 / 3, 2 / 3]) and m["mse"] == pytest.approx([1 / 6, 4 / 3])
+    # F1 = 2 TP / (2 TP + FP + FN): TP 2, FP 1, FN 1
+    assert bit_f1([[1, 1, 0, 1]], [[1, 1, 1, 0]]) == pytest.approx(4 / 6)
+
+
+def test_scalers_invert_in_numpy_and_torch():
+    X = np.random.default_rng(0).normal(size=(40, 3)) * [1, 10, 0.1]
+    for sc in (fit_standard_scaler(X), MinMaxScaler().fit(X)):
+        Z = sc.transform(X)
+        np.testing.assert_allclose(scaler_inverse(sc, Z), X)
+        Zt = torch.tensor(Z, dtype=torch.float64, requires_grad=True)
+        back = scaler_inverse(sc, Zt)
+        np.testing.assert_allclose(back.detach().numpy(), X, rtol=1e-12)
+        back.sum().backward()
+        assert Zt.grad is not None
+
+
+def test_network_pieces():
+    assert scaled_widths((500, 10), 0.5) == (250, 8)
+    m = mlp(3, (4, 5), 2)
+    assert [layer.out_features for layer in m if isinstance(layer, torch.nn.Linear)] == [4, 5, 2]
+    mu, logvar = torch.zeros(2, 3), torch.zeros(2, 3)
+    assert kl_divergence(mu, logvar).tolist() == [0.0, 0.0]  # N(0, I) against itself
+    assert float(kl_divergence(torch.ones(1, 2), torch.zeros(1, 2))[0]) == pytest.approx(1.0)
