@@ -52,8 +52,9 @@ from trussdesign.networks import (
     validity,
 )
 from trussdesign.networks.datasets import large_size_limit
+from trussdesign.networks.envelope import PAPER_ENVELOPES, envelope, envelope_growth
 from trussdesign.notebooks import setup
-from trussdesign.pipelines import tiling_dataset, unit_cell_dataset
+from trussdesign.pipelines import tiling_dataset, tiling_sample_dataset, unit_cell_dataset
 from trussdesign.plot import charts, savefig
 
 rec, P = setup(scale, results_path, render3d=False)
@@ -148,26 +149,24 @@ savefig(fig, "pahlavani2023_fig1c_extreme_cells_deformed", figures_dir, scale)
 
 # %% [markdown]
 # ## Combinatorial designs: D1 x D2 tilings (Fig. 3b)
-# A seeded sample of the balanced cells, each tiled at every size $D_1, D_2 \in \{2, 4, \dots\}$
-# up to the preset's maximum. Mirroring neighbours and sharing their boundary struts changes the
-# properties: each cell traces a path through property space as it grows. The paper's wider
-# envelope of combinatorial designs comes from tiling all 81,569 cells (`scale="paper"`); at
-# smaller scales only a sample of cells is tiled, so compare paths, not envelopes.
+# The tiling samples the size-agnostic model trains on: (cell, $D_1$, $D_2$) drawn without
+# replacement from the balanced cells and the 100 even sizes up to the preset's maximum
+# (`pipelines.tiling_sample_dataset`; all 8,156,900 at `scale="paper"`). Mirroring neighbours
+# and sharing their boundary struts changes the properties.
 
 # %%
-cells = rng.choice(len(bal["design"]), size=min(P.tiling_cells, len(bal["design"])), replace=False)
 t0 = time.perf_counter()
-tl = tiling_dataset(scale, bal["design"][cells], progress=False)
-rec["tiling_dataset_seconds"] = time.perf_counter() - t0
-rec["n_tilings"] = len(tl["D1"])
+samples = tiling_sample_dataset(scale, seed, progress=False)
+rec["tiling_samples_seconds"] = time.perf_counter() - t0
+rec["n_tiling_samples"] = len(samples["D1"])
 fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.4))
 for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=True):
     ax.scatter(bal[a], bal[b], s=1, c="0.8", label="unit cells", rasterized=True)
     sc = ax.scatter(
-        tl[a],
-        tl[b],
+        samples[a],
+        samples[b],
         s=3,
-        c=tl["D1"] * tl["D2"],
+        c=samples["D1"] * samples["D2"],
         cmap="plasma",
         norm="log",
         label="tilings",
@@ -180,12 +179,72 @@ fig.colorbar(sc, ax=axes, label="$D_1 D_2$")
 savefig(fig, "pahlavani2023_fig3b_combinatorial_envelope", figures_dir, scale)
 
 # %% [markdown]
+# ## Which Poisson's-ratio read-out reproduces the paper? (Figs. 1b, 3b)
+# The paper's Methods read the transverse strain from ONE edge (the top nodes for $\nu_{12}$,
+# the right nodes for $\nu_{21}$); the alternative reads both edges (their difference over the
+# specimen). Both grips fix the transverse displacement, so the one-edge value is not a rigid
+# shift away from the other: for a specimen symmetric about its mid-plane it is exactly half.
+# The one-edge value is also not invariant under mirroring the specimen (a y-mirror moves the
+# top edge to the bottom), so our models learn from the identity and the transpose only under
+# it (`deepdram.training.cell_symmetries`). Each record holds both readings; the table sets them
+# against the paper's published ranges, and the growth of the range with the set size shows
+# where our smaller sets are heading (the paper: 6 million cells, 8.2 million tilings).
+
+# %%
+table = {}
+for kind, recs in (("cells", full), ("tilings", samples)):
+    table[kind] = {ro: envelope(recs, ro) for ro in ("paper", "two-edge")}
+    table[kind]["published"] = PAPER_ENVELOPES[kind]
+rec["envelopes"] = table
+print(f"{'':8s} {'reading':9s} {'N':>8s}  {'E/E_b range':>16s}  {'nu range':>16s}  double-aux.")
+for kind, rows in table.items():
+    for ro, e in rows.items():
+        if ro == "published":
+            print(
+                f"{kind:8s} {'paper pub':9s} {e['n']:8d}  {str(e['E']):>16s}  {str(e['nu']):>16s}"
+            )
+            continue
+        print(
+            f"{kind:8s} {ro:9s} {e['n']:8d}  [{e['E'][0]:.3f}, {e['E'][1]:.3f}]"
+            f"  [{e['nu'][0]:6.2f}, {e['nu'][1]:5.2f}]  {100 * e['double_auxetic']:.2f}%"
+        )
+grow_rng = np.random.default_rng([seed, 2])
+n_cells = len(full["E11_rel"])
+sizes = np.unique(np.geomspace(min(100, n_cells), n_cells, 6).astype(int))
+fig, ax = plt.subplots(figsize=(4.6, 3.4))
+rec["envelope_growth"] = {}
+for ro, c in (("paper", "C0"), ("two-edge", "C3")):
+    g = envelope_growth(full, ro, sizes, grow_rng, repeats=10)
+    rec["envelope_growth"][ro] = {k: np.asarray(v).tolist() for k, v in g.items()}
+    for key in ("nu_min", "nu_max"):
+        ax.fill_between(g["sizes"], g[key][:, 0], g[key][:, 2], color=c, alpha=0.25, lw=0)
+        ax.plot(
+            g["sizes"], g[key][:, 1], "-", c=c, label=f"{ro} read-out" if key == "nu_min" else None
+        )
+for v in PAPER_ENVELOPES["cells"]["nu"]:
+    ax.axhline(v, ls="--", c="k", lw=0.8)
+ax.plot([PAPER_ENVELOPES["cells"]["n"]] * 2, PAPER_ENVELOPES["cells"]["nu"], "k*", ms=8,
+        label="paper (6e6 cells)")  # fmt: skip
+ax.set_xscale("log")
+ax.set_xlabel("cells in the subset")
+ax.set_ylabel(r"range of $\nu_{12}, \nu_{21}$ (10-90% band)")
+ax.legend(frameon=False, fontsize=7)
+savefig(fig, "pahlavani2023_fig1b_envelope_growth", figures_dir, scale)
+
+# %% [markdown]
 # ## One cell at all sizes (Fig. 4a)
-# The four properties of one cell as functions of $D_1$ and $D_2$. Along $D_1 = D_2 = D$ the
+# A seeded sample of the balanced cells is tiled at every size up to the preset's maximum
+# (`pipelines.tiling_dataset`). The four properties of the first as functions of $D_1$ and
+# $D_2$ (paper's read-out). Along $D_1 = D_2 = D$ the
 # properties converge; we estimate the large-size limit by fitting $p(D) = p_\infty + c/D$ to
 # the sizes $D \ge 6$ (boundary effects decay with the perimeter-to-area ratio $\propto 1/D$).
 
 # %%
+cells = rng.choice(len(bal["design"]), size=min(P.tiling_cells, len(bal["design"])), replace=False)
+t0 = time.perf_counter()
+tl = tiling_dataset(scale, bal["design"][cells], progress=False)
+rec["tiling_dataset_seconds"] = time.perf_counter() - t0
+rec["n_tilings"] = len(tl["D1"])
 first = tl["cell"] == tl["cell"][0]
 sizes = np.unique(tl["D1"][first])
 fig, axes = plt.subplots(2, 4, figsize=(12, 5.4))

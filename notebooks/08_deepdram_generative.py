@@ -39,6 +39,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 from sklearn.manifold import TSNE
+from sklearn.metrics import confusion_matrix
 
 from trussdesign.deepdram.training import best_of, generate, predict
 from trussdesign.ml.metrics import regression_metrics
@@ -48,6 +49,7 @@ from trussdesign.networks import (
     from_design,
     specimen_test,
     unit_cell_properties,
+    validity,
 )
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import deepdram_models
@@ -87,6 +89,47 @@ savefig(fig, "pahlavani2023_figs7_forward_model", figures_dir, scale)
 print("forward model R^2:", np.round(t["r2"], 4), "overall", round(t["r2_overall"], 4))
 
 # %% [markdown]
+# **The paper's training set.** The paper trains this model on the balanced undersample
+# (81,569 cells); ours trains on all cells, since our undersample is 10x smaller (a preset
+# size). Both trainings, each on its own test split, and both on the cells that neither has
+# seen in training (the all-cells test split minus the balanced model's training cells).
+# Training curves (Fig. S6): the mean squared error of the scaled properties per epoch.
+
+# %%
+binfo = M.forward_balanced_info
+seen = binfo["balanced_index"][binfo["split"]["train"]]
+common = np.setdiff1d(test, seen)
+truth = props(full)[common]
+rec["forward_trainings"] = {"common_cells": int(len(common))}
+forwards = (
+    ("all_cells", fwd, scaler, M.forward_info),
+    ("balanced", M.forward_balanced, binfo["scaler"], binfo),
+)
+for name, model, model_scaler, info in forwards:
+    pred_common = predict(model, model_scaler, full["design"][common])
+    rec["forward_trainings"][name] = {
+        "n_train": int(len(info["split"]["train"])),
+        "r2": info["test"]["r2"],
+        "r2_common": regression_metrics(truth, pred_common)["r2"],
+    }
+for k in ("all_cells", "balanced"):
+    v = rec["forward_trainings"][k]
+    print(f"{k:10s} n_train {v['n_train']:6d}  R^2 own test {np.round(v['r2'], 3)}  common "
+          f"{np.round(v['r2_common'], 3)}")  # fmt: skip
+fig, axes = plt.subplots(1, 2, figsize=(7.5, 2.8), sharey=True)
+for ax, (name, info) in zip(
+    axes, (("all cells", M.forward_info), ("balanced", binfo)), strict=True
+):
+    h = info["history"]
+    ax.semilogy([r["epoch"] for r in h], [r["train_mse"] for r in h], label="training")
+    ax.semilogy([r["epoch"] for r in h], [r["val_mse"] for r in h], label="validation")
+    ax.set_xlabel("epoch")
+    ax.set_title(f"forward model, {name}")
+axes[0].set_ylabel("MSE (scaled properties)")
+axes[0].legend(frameon=False)
+savefig(fig, "pahlavani2023_figs6_training_curves", figures_dir, scale)
+
+# %% [markdown]
 # ## The CVAE on held-out property vectors
 # For each test property vector: one generated design, and the best of 100 as judged by the
 # forward model (paper: $R^2$ 0.865 and 0.977); then the best designs through our FE (paper:
@@ -102,8 +145,13 @@ one, pred_one, mse_one = best_of(fwd, scaler, targets, designs[:, :1], valid[:, 
 ok, ok1 = np.isfinite(mse), np.isfinite(mse_one)
 fe = unit_cell_properties(best[ok])
 fe = np.column_stack([fe[k] for k in PROPERTY_NAMES])
+n_bits = designs.reshape(-1, 42).sum(1)
 rec["cvae"] = {
     "valid_fraction": float(valid.mean()),
+    "outside_design_space_fraction": float(
+        (validity(designs.reshape(-1, 42)) & ~valid.ravel()).mean()
+    ),
+    "strut_count_range": [int(n_bits.min()), int(n_bits.max())],
     "reconstruction_f1": M.cvae_info["reconstruction_f1"],
     "r2_one_shot": regression_metrics(targets[ok1], pred_one[ok1])["r2_overall"]
     if ok1.any()
@@ -115,6 +163,35 @@ rec["cvae"] = {
 }
 for k, v in rec["cvae"].items():
     print(f"{k:18s} {np.round(v, 3)}")
+
+# %% [markdown]
+# **Classes (Fig. S9).** Each test target and the FE of its best generated cell are classed as
+# auxetic (one ratio negative), conventional (none) or double-auxetic (both), the paper's three
+# classes; the confusion matrix counts how often the generated cell lands in the requested
+# class (rows: requested, columns: FE of the generated cell).
+
+
+# %%
+def classes(p):
+    neg = (p[:, 2] < 0).astype(int) + (p[:, 3] < 0).astype(int)
+    return np.choose(neg, [1, 0, 2])  # 0 auxetic, 1 conventional, 2 double-auxetic
+
+
+NAMES = ("auxetic", "conventional", "double-auxetic")
+cm = confusion_matrix(classes(targets[ok]), classes(fe), labels=[0, 1, 2])
+rec["confusion_matrix"] = cm.tolist()
+rec["class_accuracy"] = float(np.trace(cm) / max(cm.sum(), 1))
+fig, ax = plt.subplots(figsize=(3.6, 3.2))
+im = ax.imshow(cm, cmap="Blues")
+for (i, j), v in np.ndenumerate(cm):
+    ax.text(j, i, str(v), ha="center", va="center", fontsize=8)
+ax.set_xticks(range(3), NAMES, rotation=30, fontsize=7)
+ax.set_yticks(range(3), NAMES, fontsize=7)
+ax.set_xlabel("FE of the generated cell")
+ax.set_ylabel("requested")
+fig.colorbar(im, ax=ax, label="targets", shrink=0.8)
+savefig(fig, "pahlavani2023_figs9_confusion_matrix", figures_dir, scale)
+print("class accuracy", round(rec["class_accuracy"], 3))
 
 # %% [markdown]
 # ## Double-auxetic requests (Fig. 2b)
@@ -147,29 +224,46 @@ print(
 )
 
 # %% [markdown]
-# ## Generated cells, deformed (Fig. 2c)
-# Left: the three generated cells whose FE properties lie farthest from every training cell
-# (in the scaled property space). Right: three different designs generated for one request,
-# with similar properties. 5% strain along x (top) and y (bottom), coloured by von Mises stress.
+# ## Generated cells, deformed (Fig. 2c, Table S10)
+# Left: three distinct generated cells (inside the design space) whose FE properties lie
+# farthest from every training cell (in the scaled property space). Right: three different
+# designs generated for one request, with similar properties. 5% strain along x (top) and y
+# (bottom), coloured by von Mises stress. Table S10's error: the relative FE error averaged
+# over the four properties, $\frac{1}{4}\sum_k |p_k - p^*_k| / |p^*_k|$.
 
 # %%
 train_scaled = scaler.transform(props(bal))
 gen_scaled = scaler.transform(fe2) if len(fe2) else np.zeros((0, 4))
 dist = np.array([np.min(((train_scaled - g) ** 2).sum(1)) for g in gen_scaled])
-novel = b2[ok2][np.argsort(dist)[::-1][:3]] if len(dist) else []
+order = np.argsort(dist)[::-1]
+_, first = np.unique(b2[ok2][order], axis=0, return_index=True)  # distinct designs only
+far = order[np.sort(first)][:3]
+novel = list(b2[ok2][far])
 k0 = int(np.argmin(np.where(ok2, m2, np.inf)))
 cands = d2[k0][v2[k0]]
 cands = np.unique(cands, axis=0)[:3]
-picked = list(novel) + list(cands)
+picked = novel + list(cands)
+requests = [req[ok2][i] for i in far] + [req[k0]] * len(cands)
 fig, axes = plt.subplots(
     2, max(1, len(picked)), figsize=(2.2 * max(1, len(picked)), 4.6), squeeze=False
 )
-for col, design in enumerate(picked):
+table_s10 = []
+for col, (design, want) in enumerate(zip(picked, requests, strict=True)):
     r = specimen_test(from_design(design))
+    got = np.array([getattr(r, k) for k in PROPERTY_NAMES])
+    err = float(100 * np.mean(np.abs(got - want) / np.abs(want)))
+    table_s10.append({"requested": want.tolist(), "fe": got.tolist(), "error_percent": err,
+                      "struts": int(design.sum())})  # fmt: skip
     for row in range(2):
         charts.plot_specimen(r, row, ax=axes[row, col], lw=2)
-    axes[0, col].set_title(f"nu12={r.nu12:.2f} nu21={r.nu21:.2f}\nE11={r.E11_rel:.3f}", fontsize=7)
+    axes[0, col].set_title(
+        f"nu12={r.nu12:.2f} nu21={r.nu21:.2f}\nE11={r.E11_rel:.3f}, error {err:.0f}%", fontsize=7
+    )
 savefig(fig, "pahlavani2023_fig2c_generated_cells", figures_dir, scale)
+rec["table_s10"] = table_s10
+rec["fig2c_distinct"] = len({tuple(d.tolist()) for d in picked}) == len(picked)
+for row in table_s10:
+    print(f"{row['struts']} struts, error {row['error_percent']:.1f}%")
 rec["novel_distance"] = float(np.sort(dist)[-1]) if len(dist) else 0.0
 
 # %% [markdown]

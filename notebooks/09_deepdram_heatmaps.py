@@ -50,6 +50,7 @@ from trussdesign.deepdram.design import (
     heatmap_targets,
     sweep,
     tiling_mse,
+    within_tolerance,
 )
 from trussdesign.deepdram.training import generate, predict_sizes
 from trussdesign.networks import PROPERTY_LABELS, PROPERTY_NAMES
@@ -88,6 +89,15 @@ for k, ax in enumerate(axes):
     charts.parity(true[:, k], pred[:, k], ax=ax, label=LABELS[k], r2=info["test"]["r2"][k], s=2)
 fig.tight_layout()
 savefig(fig, "pahlavani2023_figs12_size_agnostic_model", figures_dir, scale)
+fig, ax = plt.subplots(figsize=(3.8, 2.8))
+h = info["history"]
+ax.semilogy([r["epoch"] for r in h], [r["train_mse"] for r in h], label="training")
+ax.semilogy([r["epoch"] for r in h], [r["val_mse"] for r in h], label="validation")
+ax.set_xlabel("epoch")
+ax.set_ylabel("MSE (scaled properties)")
+ax.set_title("size-agnostic model (Fig. S11)")
+ax.legend(frameon=False)
+savefig(fig, "pahlavani2023_figs11_training_curves", figures_dir, scale)
 print(
     "size-agnostic R^2:",
     np.round(info["test"]["r2"], 4),
@@ -196,15 +206,26 @@ print(rec["mirror_agreement"])
 # %% [markdown]
 # ## FE check of the heat maps
 # For a sample of accepted targets at every size, the best design's tiling through our FE:
-# the FE MSE beside the model's.
+# the FE MSE beside the model's. **Acceptance that means what it says:** an MSE of 0.1 in raw
+# units admits $\nu = (0, 0)$ for a target $(-0.4, -0.4)$, so an accepted auxetic corner of the
+# maps need not hold an auxetic design. Beside the paper's MSE criterion we count the accepted
+# designs whose FE properties lie within per-property tolerances of their target
+# (`deepdram.design.TOLERANCES`: $\pm 0.01/0.6$ in $E/E_b$, $\pm 0.1$ in $\nu$, the paper's
+# own Fig. 7 window).
 
 # %%
-rows = heatmap_fe_check(sw, targets, P.heatmap_fe_checks, rng)  # (D1, D2, target, model, FE)
+rows = heatmap_fe_check(sw, targets, P.heatmap_fe_checks, rng)  # (D1, D2, t, model, FE, within)
 rec["fe_check"] = {
     "n": int(len(rows)),
     "median_mse_model": float(np.median(rows[:, 3])) if len(rows) else None,
     "median_mse_fe": float(np.median(rows[:, 4])) if len(rows) else None,
     "fe_accepted_fraction": float((rows[:, 4] <= MSE_THRESHOLD).mean()) if len(rows) else None,
+    "fe_within_tolerance_fraction": float(rows[:, 5].mean()) if len(rows) else None,
+}
+best_within = within_tolerance(sw.predicted.reshape(-1, 4), np.tile(targets, (len(sizes), 1)))
+rec["model_within_tolerance_fraction"] = {
+    f"{a}x{b}": float(f)
+    for (a, b), f in zip(sizes, best_within.reshape(len(sizes), -1).mean(1), strict=True)
 }
 fig, ax = plt.subplots(figsize=(3.4, 3.2))
 sc = ax.scatter(rows[:, 3], rows[:, 4], c=rows[:, 0] * rows[:, 1], s=12, cmap="plasma")

@@ -108,6 +108,7 @@ for ax, g, (a, b) in zip(axes, study, pairs, strict=True):
             "difference_percent": float(100 * (nb - na) / na),
             "mse_low": float(g.mse[a]),
             "mse_high": float(g.mse[b]),
+            "fe_within_tolerance": int(g.within.sum()),
         }
     )
 fig.colorbar(sc, ax=axes, label="MSE (model)", shrink=0.8)
@@ -115,7 +116,8 @@ savefig(fig, "pahlavani2023_fig6b_peak_stresses", figures_dir, scale)
 for s in rec["stress"]:
     print(
         f"{s['size']}: {s['analysed']} of {s['accepted']} accepted designs analysed; "
-        f"peak-stress difference {s['difference_percent']:.0f}% at similar MSE"
+        f"peak-stress difference {s['difference_percent']:.0f}% at similar MSE; "
+        f"{s['fe_within_tolerance']} within the per-property tolerances by FE"
     )
 
 # %% [markdown]

@@ -24,6 +24,23 @@ def _paper_ranges(r):
     )
 
 
+def _in_design_space(rows):
+    """shown designs have 20-36 struts (Z_g 2.5-4.5) and a finite error"""
+    return len(rows) > 0 and all(
+        20 <= r["struts"] <= 36 and np.isfinite(r["error_percent"]) for r in rows
+    )
+
+
+def _readouts_differ(t):
+    """the two read-outs give the same moduli but different Poisson's ratios"""
+    return all(
+        t[k]["paper"]["E"] == t[k]["two-edge"]["E"]
+        and t[k]["paper"]["nu"] != t[k]["two-edge"]["nu"]
+        and t[k]["paper"]["n"] > 0
+        for k in ("cells", "tilings")
+    )
+
+
 def _design_consistent(name, v):
     """refinement starts from the FE-checked path, so it is never worse; the reported best is
     the better of the two; its neighbourhood was sampled, its STL written, and its exported
@@ -102,6 +119,20 @@ EXPECTATIONS = {
             None,
         ),
         ("double_auxetic_fraction_fe", lambda v: 0 <= v <= 1, None),
+        # the paper's training (balanced cells) and ours (all cells) both ran and were scored
+        (
+            "forward_trainings",
+            lambda f: (
+                f["balanced"]["n_train"] < f["all_cells"]["n_train"]
+                and f["common_cells"] > 0
+                and all(len(f[k]["r2_common"]) == 4 for k in ("balanced", "all_cells"))
+            ),
+            None,
+        ),
+        # every design shown lies in the design space (20-36 struts) and they are distinct
+        ("table_s10", _in_design_space, None),
+        ("fig2c_distinct", "==", True),
+        ("confusion_matrix", lambda m: np.shape(m) == (3, 3) and np.sum(m) > 0, None),
     ],
     "09_deepdram_heatmaps": [
         ("size_agnostic_r2", lambda r: len(r) == 4 and all(v <= 1 for v in r), None),
@@ -120,6 +151,16 @@ EXPECTATIONS = {
         ("accepted_fraction", lambda a: set(a) == {"2x2", "4x4", "6x6", "4x2", "6x2"}, None),
         ("mirror_agreement", lambda m: all(0 <= v <= 1 for v in m.values()), None),
         ("generate_1e5_seconds", ">", 0),
+        # FE within the per-property tolerances implies FE MSE < 0.1 (their MSE is at most
+        # 0.005): the two computations must agree
+        (
+            "fe_check",
+            lambda c: (
+                c["n"] == 0
+                or 0 <= c["fe_within_tolerance_fraction"] <= c["fe_accepted_fraction"] <= 1
+            ),
+            None,
+        ),
     ],
     "10_deepdram_stress_and_features": [
         (
@@ -128,6 +169,7 @@ EXPECTATIONS = {
                 [g["size"] for g in s] == [[4, 4], [6, 4], [6, 6]]  # capped at tiling_max 6
                 and all(g["analysed"] == 12 and g["difference_percent"] >= 0 for g in s)
                 and all(g["peak_norm_high"] >= g["peak_norm_low"] > 0 for g in s)
+                and all(0 <= g["fe_within_tolerance"] <= g["analysed"] for g in s)
             ),
             None,
         ),
@@ -174,6 +216,8 @@ EXPECTATIONS = {
         ("n_balanced", lambda n: 500 <= n <= 1000, None),
         ("property_ranges", _paper_ranges, None),
         ("n_tilings", "==", 3 * 9),
+        ("n_tiling_samples", "==", 300),
+        ("envelopes", _readouts_differ, None),
         ("large_size_limits", lambda d: 0 < d["E11_rel"] < 0.25, None),
     ],
 }

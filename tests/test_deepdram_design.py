@@ -109,6 +109,10 @@ def test_sweep_agrees_with_single_designs(models):
     target = np.array([0.03, 0.03, 0.2, 0.2])
     one = design_tiling(models, target, 4, 2, n=300, seed=5)
     assert np.all(np.diff(one.mse) >= 0) and one.distinct == len(one.designs)
+    # every candidate lies in the design space; connected ones outside it are counted, dropped
+    from trussdesign.networks.network import in_design_space
+
+    assert in_design_space(one.designs).all() and one.valid + one.outside <= one.generated
     np.testing.assert_allclose(one.mse, tiling_mse(one.predicted, target))
     targets = np.array([target, [0.03, 0.03, -0.4, -0.4]])
     sw = sweep(models, targets, [(2, 2), (4, 2)], n=300, seed=5, block=1, keep=3)
@@ -191,12 +195,19 @@ def test_d4_symmetries_are_exact_for_cells_and_transpose_for_tilings(cells):
     idx, tr = symmetry_indices()
     assert len({tuple(r) for r in idx}) == 8 and tr.tolist() == [False, True] * 4
     assert sorted(idx[5]) == list(range(42))  # permutations
+    from trussdesign.deepdram.training import cell_symmetries
+
     d = cells["design"][:6]
-    ref = np.column_stack([unit_cell_properties(d)[k] for k in PROPERTY_NAMES])
-    for g in range(8):
-        p = unit_cell_properties(d[:, idx[g]])
-        p = np.column_stack([p[k] for k in PROPERTY_NAMES])
-        np.testing.assert_allclose(p[:, [1, 0, 3, 2]] if tr[g] else p, ref, atol=1e-12)
+    for readout in ("two-edge", "paper"):
+        ref = unit_cell_properties(d, readout=readout)
+        ref = np.column_stack([ref[k] for k in PROPERTY_NAMES])
+        exact = []
+        for g in range(8):
+            p = unit_cell_properties(d[:, idx[g]], readout=readout)
+            p = np.column_stack([p[k] for k in PROPERTY_NAMES])
+            exact.append(np.allclose(p[:, [1, 0, 3, 2]] if tr[g] else p, ref, atol=1e-12))
+        # the symmetries the training may use are exactly those that hold
+        assert exact == [g < cell_symmetries(readout) for g in range(8)], readout
     t = specimen_properties(d[:2], 4, 2)
     tt = specimen_properties(d[:2, idx[1]], 2, 4)
     np.testing.assert_allclose(tt["nu21"], t["nu12"], atol=1e-12)
@@ -220,7 +231,7 @@ def test_symmetry_augmented_loss_maps_inputs_and_labels():
     x = torch.cat([bits, torch.full((64, 1), 0.25), torch.full((64, 1), 0.75)], 1)
     y = torch.tensor([[0.1, 0.2, 0.3, 0.4]]).repeat(64, 1)
     cell = torch.arange(64) < 32
-    m, loss = Recorder().train(), SymmetryAugmentedLoss(seed=1)
+    m, loss = Recorder().train(), SymmetryAugmentedLoss(seed=1, cell_group=8)
     value, _ = loss(m, {"x": x, "y": y, "cell": cell}, epoch=0)
     seen = m.seen
     for r in range(64):
@@ -242,13 +253,15 @@ def test_symmetric_prediction_is_exactly_invariant(cells, tmp_path):
     from trussdesign.networks.network import symmetry_indices
 
     idx, tr = symmetry_indices()
-    fwd, sc, info = train_forward(cells, tmp_path / "f", epochs=2, width=0.2, augment=True)
-    assert fwd.symmetric and np.allclose(sc.data_min_[[0, 2]], sc.data_min_[[1, 3]])
     d = cells["design"][:5].astype(np.float32)
-    p = predict(fwd, sc, d)
-    for g in (3, 6):
-        q = predict(fwd, sc, d[:, idx[g]])
-        np.testing.assert_allclose(q[:, [1, 0, 3, 2]] if tr[g] else q, p, atol=1e-6)
+    for readout, group in (("two-edge", (1, 3, 6)), ("paper", (1,))):
+        fwd, sc, info = train_forward(cells, tmp_path / f"f-{readout}", epochs=2, width=0.2,
+                                      augment=True, readout=readout)  # fmt: skip
+        assert fwd.symmetric and np.allclose(sc.data_min_[[0, 2]], sc.data_min_[[1, 3]])
+        p = predict(fwd, sc, d)
+        for g in group:
+            q = predict(fwd, sc, d[:, idx[g]])
+            np.testing.assert_allclose(q[:, [1, 0, 3, 2]] if tr[g] else q, p, atol=1e-6)
     tl = {
         "design": np.repeat(cells["design"][:20], 2, axis=0),
         "D1": np.tile([2, 4], 20),
@@ -289,11 +302,19 @@ def test_heatmap_fe_check_repeats_the_fe_of_accepted_cells(models):
     accepted = (sw.mse <= 1.0).sum()
     assert len(rows) == accepted and accepted > 0
     assert 2 not in rows[:, 2]  # nu = 5 is never accepted
-    for D1, D2, t, mse_model, mse_fe in rows:
+    from trussdesign.deepdram.design import TOLERANCES, within_tolerance
+
+    for D1, D2, t, mse_model, mse_fe, within in rows:
         s = [tuple(x) for x in sw.sizes].index((D1, D2))
         assert mse_model == sw.mse[s, int(t)]
         fe = fe_check(sw.design[s, int(t)][None], int(D1), int(D2))
         assert mse_fe == pytest.approx(float(tiling_mse(fe, targets[int(t)])[0]), rel=1e-12)
+        inside = np.all(np.abs(fe[0] - targets[int(t)]) <= TOLERANCES)
+        assert within == float(inside) == float(within_tolerance(fe, targets[int(t)])[0])
+    # the tolerance is what the MSE alone is not: nu = (0, 0) for (-0.4, -0.4) has MSE 0.08
+    far = np.array([[0.03, 0.03, 0.0, 0.0]])
+    assert tiling_mse(far, [0.03, 0.03, -0.4, -0.4])[0] < MSE_THRESHOLD
+    assert not within_tolerance(far, [0.03, 0.03, -0.4, -0.4])[0]
     # at most per_size per size, drawn reproducibly
     few = heatmap_fe_check(sw, targets, 1, np.random.default_rng(0), threshold=1.0)
     assert len(few) <= 2

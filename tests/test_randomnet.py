@@ -72,14 +72,49 @@ def test_closed_form_moduli():
 
 
 def test_symmetries(designs):
+    """Moduli, peak stresses and the two-edge Poisson's ratios are invariant under both
+    mirrors; the paper's one-edge read-out only under the mirror that keeps its edge (nu12 is
+    read at the top edge: x-mirror; nu21 at the right edge: y-mirror); the transpose swaps
+    the directions under both read-outs."""
     base = unit_cell_properties(designs)
-    for axis in ("x", "y"):
+    always = ("E11_rel", "E22_rel", "max_von_mises_1", "max_von_mises_2")
+    for axis, kept in (("x", "nu12_paper"), ("y", "nu21_paper")):
         m = unit_cell_properties(mirror_design(designs, axis))
-        for k in ("E11_rel", "E22_rel", "nu12", "nu21", "max_von_mises_1", "max_von_mises_2"):
+        for k in (*always, "nu12_two_edge", "nu21_two_edge", kept):
             np.testing.assert_allclose(m[k], base[k], rtol=1e-10, atol=1e-14)
+        lost = {"nu12_paper", "nu21_paper"} - {kept}
+        assert not np.allclose(m[lost.pop()], base[{"x": "nu21_paper", "y": "nu12_paper"}[axis]])
     t = unit_cell_properties(transpose_design(designs))
-    for a, b in (("E11_rel", "E22_rel"), ("nu12", "nu21"), ("max_von_mises_1", "max_von_mises_2")):
+    pairs = (("E11_rel", "E22_rel"), ("nu12", "nu21"), ("max_von_mises_1", "max_von_mises_2"),
+             ("nu12_two_edge", "nu21_two_edge"))  # fmt: skip
+    for a, b in pairs:
         np.testing.assert_allclose(t[a], base[b], rtol=1e-10, atol=1e-14)
+
+
+def test_the_two_readouts_and_their_relation(designs):
+    """The paper's one-edge strain of the top edge plus that of the mirrored specimen's top
+    edge (the original bottom edge, sign flipped) is the two-edge strain; a specimen that is
+    its own mirror image reads exactly half; the moduli do not depend on the read-out; an
+    independent sparse FE of each cell gives both read-outs."""
+    base = unit_cell_properties(designs)
+    two = unit_cell_properties(designs, readout="two-edge")
+    np.testing.assert_array_equal(two["nu12"], base["nu12_two_edge"])
+    np.testing.assert_array_equal(base["nu12"], base["nu12_paper"])
+    np.testing.assert_array_equal(two["E11_rel"], base["E11_rel"])
+    my = unit_cell_properties(mirror_design(designs, "y"))
+    np.testing.assert_allclose(base["nu12_paper"] + my["nu12_paper"], base["nu12_two_edge"],
+                               rtol=1e-10, atol=1e-13)  # fmt: skip
+    sym = np.zeros(42, np.uint8)
+    sym[[0, 1, 2, 9, 10, 11, 12, 14, 15, 17, 18, 20, 21, 23]] = 1  # top/bottom rows + verticals
+    sym = np.maximum(sym, mirror_design(sym, "y"))
+    r = specimen_test(from_design(sym))
+    assert r.nu12_paper == pytest.approx(0.5 * r.nu12_two_edge, rel=1e-10, abs=1e-14)
+    for k in range(0, len(designs), 9):
+        s = specimen_test(from_design(designs[k]), readout="two-edge")
+        assert s.nu12 == pytest.approx(base["nu12_two_edge"][k], rel=1e-9, abs=1e-12)
+        assert s.nu21_paper == pytest.approx(base["nu21_paper"][k], rel=1e-9, abs=1e-12)
+    with pytest.raises(ValueError, match="readout"):
+        unit_cell_properties(designs[:1], readout="both")
 
 
 def test_batched_equals_single_and_paper_ranges(designs):
@@ -230,3 +265,41 @@ def test_plot_specimen_draws_a_load_case(designs):
     r.displacement[0] = None
     with pytest.raises(ValueError, match="load case 1"):
         plot_specimen(r, 0)
+
+
+def test_design_space_bounds_and_independent_streams():
+    from trussdesign.networks.datasets import stream
+    from trussdesign.networks.network import in_design_space
+
+    full = np.ones((1, 42), np.uint8)  # the complete grid: 42 struts, connected
+    assert validity(full)[0] and not in_design_space(full)[0]
+    rng = np.random.default_rng(3)
+    d22 = random_designs(rng, 22, 5)  # between the groups (Z_g 2.75)
+    d20 = random_designs(rng, 20, 5)
+    assert in_design_space(d22).all() and not in_design_space(d22, between_groups=False).any()
+    assert in_design_space(d20, between_groups=False).all()
+    sparse = random_designs(rng, 17, 3, valid_only=False)
+    assert not in_design_space(sparse).any()
+    # one seed, independent streams per purpose and shard
+    a, b = stream(0, "unit_cells", 1).random(4), stream(0, "balanced").random(4)
+    assert not np.allclose(a, b)
+    np.testing.assert_array_equal(a, stream(0, "unit_cells", 1).random(4))
+
+
+def test_envelope_reads_both_readouts():
+    from trussdesign.networks.envelope import envelope, envelope_growth
+
+    rec = {
+        "E11_rel": np.array([0.01, 0.02, 0.03]),
+        "E22_rel": np.array([0.02, 0.05, 0.01]),
+        "nu12_paper": np.array([-0.2, 0.1, -0.5]),
+        "nu21_paper": np.array([-0.1, 0.3, 0.2]),
+        "nu12_two_edge": np.array([-0.4, 0.2, -1.0]),
+        "nu21_two_edge": np.array([-0.2, 0.6, 0.4]),
+    }
+    p, t = envelope(rec, "paper"), envelope(rec, "two-edge")
+    assert p["E"] == t["E"] == [0.01, 0.05]
+    assert p["nu"] == [-0.5, 0.3] and t["nu"] == [-1.0, 0.6]
+    assert p["double_auxetic"] == pytest.approx(1 / 3) and p["strongly_double_auxetic"] == 0
+    g = envelope_growth(rec, "paper", [1, 3, 10], np.random.default_rng(0), repeats=4)
+    assert g["sizes"].tolist() == [1, 3] and g["nu_min"][-1].tolist() == [-0.5] * 3

@@ -2,9 +2,11 @@
 
 ``trussdesign specimen IN.json [-o OUT.json]``
     Deep-DRAM specimen tests: ``{"design": [42 bits]}`` or ``{"grid": [nx, ny], "edges": ...}``,
-    optional ``"tiling": [D1, D2]``, ``strain``, ``E``, ``nu``, ``t``, ``T``, ``beam``. OUT.json:
-    ``E11_rel, E22_rel, nu12, nu21, max_von_mises_1, max_von_mises_2`` (null with ``error``
-    where a load case is undefined).
+    optional ``"tiling": [D1, D2]``, ``strain``, ``E``, ``nu``, ``t``, ``T``, ``beam``,
+    ``readout`` (``"paper"``, the default, or ``"two-edge"``). OUT.json: ``E11_rel, E22_rel,
+    nu12, nu21`` (the read-out chosen), ``max_von_mises_1, max_von_mises_2``, both read-outs
+    ``nu12_paper, nu21_paper, nu12_two_edge, nu21_two_edge`` and ``readout`` (null with
+    ``error`` where a load case is undefined).
 
 ``trussdesign dataset build --size N --seed S --out DIR [--scheduler tcp://host:port]``
     Generate and label the truss dataset (resumable; Dask cluster with ``--scheduler``).
@@ -108,7 +110,7 @@ def _cmd_homogenize(args) -> int:
     return 0
 
 
-_SPECIMEN_PARAMS = ("strain", "E", "nu", "t", "T", "beam")
+_SPECIMEN_PARAMS = ("strain", "E", "nu", "t", "T", "beam", "readout")
 _SPECIMEN_KEYS = {"design", "grid", "edges", "tiling", "name", *_SPECIMEN_PARAMS}
 
 
@@ -122,9 +124,11 @@ def parse_specimen(obj, index: int = 0) -> tuple:
     unknown = set(obj) - _SPECIMEN_KEYS
     if unknown:
         raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}")
-    params = {k: obj[k] for k in ("strain", "E", "nu", "t", "T", "beam") if k in obj}
+    params = {k: obj[k] for k in _SPECIMEN_PARAMS if k in obj}
     for k, v in params.items():
-        if k != "beam" and (not isinstance(v, int | float) or isinstance(v, bool) or v <= -1):
+        if k not in ("beam", "readout") and (
+            not isinstance(v, int | float) or isinstance(v, bool) or v <= -1
+        ):
             raise ValueError(f"{where}: {k} must be a number, got {v!r}")
     tiling = obj.get("tiling", [1, 1])
     if (
@@ -160,7 +164,7 @@ def parse_specimen(obj, index: int = 0) -> tuple:
 
 
 def _cmd_specimen(args) -> int:
-    from .networks.specimen import SpecimenError, specimen_test
+    from .networks.specimen import specimen_test
 
     try:
         data = json.loads(Path(args.input).read_text())
@@ -179,7 +183,7 @@ def _cmd_specimen(args) -> int:
                 warnings.simplefilter("ignore")
                 try:
                     rec = specimen_test(net, **params).to_record()
-                except SpecimenError as err:
+                except ValueError as err:  # SpecimenError, or a bad option
                     raise ValueError(f"structure {k}: {err}") from None
             records.append({"name": name, **rec} if name is not None else rec)
     except ValueError as err:

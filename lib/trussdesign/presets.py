@@ -70,6 +70,10 @@ class Preset:
     #: training epochs of the Deep-DRAM forward model and of the CVAE (paper: 200 each)
     deepdram_epochs: int
     cvae_epochs: int
+    #: CVAE learning rate (paper: 1e-4). At ``ci`` (2,500 cells, a few hundred steps) 1e-4
+    #: leaves the decoder at the bits' marginal frequencies, which threshold to the complete
+    #: 42-strut grid, outside the design space; 1e-3 for 20 epochs decodes designs inside it
+    cvae_lr: float
     #: test-set property vectors the CVAE is evaluated on (best of 100 candidates each)
     cvae_eval_targets: int
     #: (design, D1, D2) tiling specimens for the size-agnostic model, drawn without replacement
@@ -107,7 +111,8 @@ _PRESETS = {
         tiling_cells=3,
         tiling_max=6,
         deepdram_epochs=3,
-        cvae_epochs=3,
+        cvae_epochs=20,
+        cvae_lr=1e-3,
         cvae_eval_targets=20,
         tiling_samples=300,
         deepdram_candidates=500,
@@ -137,6 +142,7 @@ _PRESETS = {
         tiling_max=20,
         deepdram_epochs=30,
         cvae_epochs=20,
+        cvae_lr=1e-4,
         cvae_eval_targets=500,
         tiling_samples=12_000,
         deepdram_candidates=10_000,
@@ -166,6 +172,7 @@ _PRESETS = {
         tiling_max=20,
         deepdram_epochs=200,
         cvae_epochs=200,
+        cvae_lr=1e-4,
         cvae_eval_targets=8_157,
         tiling_samples=8_156_900,
         deepdram_candidates=100_000,

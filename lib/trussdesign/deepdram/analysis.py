@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..networks.specimen import specimen_properties
+from ..networks.specimen import PROPERTY_NAMES, specimen_properties
 from .design import (
     MSE_THRESHOLD,
     DeepDRAMModels,
@@ -24,6 +24,7 @@ from .design import (
     fe_check,
     tiling_mse,
     window_designs,
+    within_tolerance,
 )
 
 __all__ = [
@@ -44,6 +45,8 @@ class StressStudy:
     size : (D1, D2); target : (4,) the request
     designs : (n, 42) the analysed designs, ``mse`` (n,) their model MSE
     peaks : (n, 2) peak von Mises stress per load case divided by ``stress_scale``
+    fe : (n, 4) the analysed designs' FE properties; ``within`` (n,) of them within the
+        per-property tolerances of the target (:data:`~trussdesign.deepdram.design.TOLERANCES`)
     accepted : designs with model MSE below the threshold (before sampling)
     """
 
@@ -53,6 +56,8 @@ class StressStudy:
     mse: np.ndarray
     peaks: np.ndarray
     accepted: int
+    fe: np.ndarray | None = None
+    within: np.ndarray | None = None
 
 
 def stress_study(
@@ -78,7 +83,9 @@ def stress_study(
     pick = np.sort(rng.choice(pool, size=min(count, len(pool)), replace=False))
     fe = specimen_properties(r.designs[pick], D1, D2)
     peaks = np.column_stack([fe["max_von_mises_1"], fe["max_von_mises_2"]]) / stress_scale
-    return StressStudy((D1, D2), target, r.designs[pick], r.mse[pick], peaks, len(ok))
+    props = np.column_stack([fe[k] for k in PROPERTY_NAMES])
+    return StressStudy((D1, D2), target, r.designs[pick], r.mse[pick], peaks, len(ok), props,
+                       within_tolerance(props, target))  # fmt: skip
 
 
 @dataclass
@@ -132,7 +139,8 @@ def heatmap_fe_check(sweep: Sweep, targets, per_size: int, rng: np.random.Genera
 
     Returns
     -------
-    (K, 5) array of rows ``(D1, D2, target index, model MSE, FE MSE)``
+    (K, 6) array of rows ``(D1, D2, target index, model MSE, FE MSE, FE within the
+    per-property tolerances (1/0))``
     """
     targets = np.atleast_2d(np.asarray(targets, float))
     rows = []
@@ -142,6 +150,8 @@ def heatmap_fe_check(sweep: Sweep, targets, per_size: int, rng: np.random.Genera
             continue
         pick = rng.choice(ok, size=min(per_size, len(ok)), replace=False)
         fe = fe_check(sweep.design[si, pick], int(D1), int(D2))
+        ok = within_tolerance(fe, targets[pick])
         for j, t in enumerate(pick):
-            rows.append((D1, D2, t, sweep.mse[si, t], float(tiling_mse(fe[j], targets[t]))))
-    return np.array(rows, float).reshape(-1, 5)
+            mse_fe = float(tiling_mse(fe[j], targets[t]))
+            rows.append((D1, D2, t, sweep.mse[si, t], mse_fe, float(ok[j])))
+    return np.array(rows, float).reshape(-1, 6)

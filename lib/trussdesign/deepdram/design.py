@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..networks.network import N_EDGES
+from ..networks.network import N_EDGES, validity
 from ..networks.specimen import PROPERTY_NAMES, specimen_properties
 from .training import generate, predict_sizes
 
@@ -37,6 +37,8 @@ __all__ = [
     "Sweep",
     "WindowSearch",
     "MSE_THRESHOLD",
+    "TOLERANCES",
+    "within_tolerance",
     "pack",
     "unpack",
     "heatmap_targets",
@@ -63,6 +65,9 @@ class DeepDRAMModels:
     cells : the unit-cell dataset (``all``, ``balanced``, ``balanced_index``, ``folder``)
     size_model, size_scalers, size_info, tilings : the size-agnostic model, its (input,
         target) scalers, training record and tiling data; None for the unit-cell models alone
+    forward_balanced, forward_balanced_info : the forward model trained as in the paper, on
+        the balanced undersample (its own split; its target scaler is
+        ``forward_balanced_info["scaler"]``), for comparison
     """
 
     forward: object
@@ -75,6 +80,8 @@ class DeepDRAMModels:
     size_scalers: tuple | None = None
     size_info: dict | None = None
     tilings: dict | None = None
+    forward_balanced: object = None
+    forward_balanced_info: dict | None = None
 
 
 @dataclass
@@ -86,7 +93,8 @@ class TilingDesign:
     designs : (U, 42) the distinct valid candidates, sorted by ``mse``
     predicted : (U, 4) their tilings' properties by the size-agnostic model
     mse : (U,) raw-unit MSE to the target (paper eq. 1)
-    generated, valid, distinct : candidate counts
+    generated, valid, outside, distinct : candidate counts (``outside``: connected but outside
+        the design space, dropped)
     seconds : wall times of ``generate`` and ``predict``
     """
 
@@ -95,6 +103,7 @@ class TilingDesign:
     mse: np.ndarray
     generated: int
     valid: int
+    outside: int
     distinct: int
     seconds: dict
 
@@ -119,6 +128,7 @@ class Sweep:
     n_below: np.ndarray
     generated: int = 0
     valid: int = 0
+    outside: int = 0
     distinct: int = 0
     predictions: int = 0
     seconds: float = 0.0
@@ -149,7 +159,18 @@ class WindowSearch:
 
 #: acceptance threshold of Fig. 5b (raw-unit MSE over the four properties)
 MSE_THRESHOLD = 0.1
+#: per-property acceptance tolerances beside the MSE (our addition; the paper accepts by MSE
+#: alone, which in raw units accepts nu = (0, 0) for a target (-0.4, -0.4)): |E/E_b - E*| <=
+#: 0.01/0.6 and |nu - nu*| <= 0.1, the half-widths of the paper's own Fig. 7 window
+TOLERANCES = np.array([0.01 / 0.6, 0.01 / 0.6, 0.1, 0.1])
 _WEIGHTS = 1 << np.arange(N_EDGES, dtype=np.int64)
+
+
+def within_tolerance(props, target, tolerances=TOLERANCES) -> np.ndarray:
+    """(B,) True where every one of the four properties ``props`` (B, 4) lies within
+    ``tolerances`` of ``target`` (4,) or (B, 4)."""
+    diff = np.abs(np.atleast_2d(props) - np.asarray(target, float))
+    return (diff <= np.asarray(tolerances)).all(axis=-1)
 
 
 def pack(designs) -> np.ndarray:
@@ -187,7 +208,9 @@ def candidates(cvae, scaler, targets, n: int, seed: int = 0) -> tuple[np.ndarray
     -------
     codes : (U,) int64, the distinct designs of all targets together (see :func:`unpack`)
     members : list of T int arrays, the indices into ``codes`` of each target's designs
-    stats : dict with ``generated``, ``valid`` and ``distinct`` counts (summed over targets)
+    stats : dict with ``generated``, ``valid`` (connected and inside the design space),
+        ``outside`` (connected, but with a strut count between or beyond the Z_g groups: dropped)
+        and ``distinct`` counts (summed over targets)
     """
     designs, valid = generate(cvae, scaler, np.atleast_2d(targets), n, seed=seed)
     T = len(designs)
@@ -199,6 +222,7 @@ def candidates(cvae, scaler, targets, n: int, seed: int = 0) -> tuple[np.ndarray
     stats = {
         "generated": int(T * n),
         "valid": int(valid.sum()),
+        "outside": int((validity(designs.reshape(-1, N_EDGES)) & ~valid.ravel()).sum()),
         "distinct": int(sum(len(p) for p in per)),
     }
     return codes, members, stats
@@ -291,6 +315,7 @@ def sweep(
         codes, members, st = candidates(models.cvae, models.scaler, tb, n, seed + b0)
         out.generated += st["generated"]
         out.valid += st["valid"]
+        out.outside += st["outside"]
         out.distinct += st["distinct"]
         if len(codes) == 0:
             continue

@@ -26,8 +26,8 @@ from ..ml.data import seeded_split
 from ..ml.metrics import bit_f1, regression_metrics
 from ..ml.nn import kl_divergence
 from ..ml.train import TrainConfig, fit
-from ..networks.network import symmetry_indices, validity
-from ..networks.specimen import PROPERTY_NAMES
+from ..networks.network import in_design_space, symmetry_indices
+from ..networks.specimen import PROPERTY_NAMES, READOUTS
 from .models import CVAE, forward_model, size_agnostic_model
 
 __all__ = [
@@ -36,6 +36,7 @@ __all__ = [
     "train_cvae",
     "train_size_agnostic",
     "SymmetryAugmentedLoss",
+    "cell_symmetries",
     "symmetric_scaler",
     "size_inputs",
     "predict_sizes",
@@ -68,20 +69,37 @@ def _mse_loss(model, batch, epoch):
 _SWAP_Y = [1, 0, 3, 2]  # E11 <-> E22, nu12 <-> nu21
 
 
+def cell_symmetries(readout: str = "paper") -> int:
+    """How many elements of D4 (in the order of
+    :func:`~trussdesign.networks.network.symmetry_indices`) are exact symmetries of a unit
+    cell's four properties under a read-out: all 8 for ``"two-edge"``; for the paper's one-edge
+    read-out only the identity and the transpose (2), since mirroring in y swaps the top edge,
+    where nu12 is read, with the bottom one (and mirroring in x the right edge of nu21 with the
+    left one). Tilings have 2 under both read-outs."""
+    if readout not in READOUTS:
+        raise ValueError(f"readout must be one of {READOUTS}, got {readout!r}")
+    return 8 if readout == "two-edge" else 2
+
+
 class SymmetryAugmentedLoss:
     """MSE on training batches whose designs are mapped by a random symmetry per record.
 
     Unit cells (``batch["cell"]`` True, or every record when there is no such key) draw from
-    all 8 elements of D4, tilings from {identity, transpose} only
-    (:func:`~trussdesign.networks.network.symmetry_indices`); a transposing element also swaps
-    the property pairs and ``D1 <-> D2``. The FE labels are exactly invariant under these maps,
-    so this is data, not regularisation: 8x (cells) or 2x (tilings) the designs at no FE cost.
+    the first ``cell_group`` elements of D4 (all 8 under the two-edge read-out, identity and
+    transpose under the paper's, :func:`cell_symmetries`), tilings from {identity, transpose}
+    only (:func:`~trussdesign.networks.network.symmetry_indices`); a transposing element also
+    swaps the property pairs and ``D1 <-> D2``. The FE labels are exactly invariant under these
+    maps, so this is data, not regularisation: up to 8x (cells) or 2x (tilings) the designs at
+    no FE cost.
     The draws come from a generator seeded by ``(seed, epoch)``, so a resumed run repeats them.
     Validation batches are left alone. Needs scalers that treat each swapped pair alike
     (:func:`symmetric_scaler`) and unscaled design bits.
     """
 
-    def __init__(self, seed: int = 0):
+    def __init__(self, seed: int = 0, cell_group: int = 8):
+        if cell_group not in (1, 2, 8):
+            raise ValueError(f"cell_group must be 1, 2 or 8, got {cell_group}")
+        self.cell_group = cell_group
         idx, tr = symmetry_indices()
         self.index = torch.as_tensor(idx)
         self.transposed = torch.as_tensor(tr)
@@ -95,6 +113,7 @@ class SymmetryAugmentedLoss:
                 self._epoch = epoch
                 self._gen = torch.Generator().manual_seed(self.seed * 100_003 + epoch)
             g = torch.randint(0, 8, (len(x),), generator=self._gen).to(x.device)
+            g = g % self.cell_group
             if "cell" in batch:
                 g = torch.where(batch["cell"], g, g & 1)
             t = self.transposed.to(x.device)[g][:, None]
@@ -116,12 +135,21 @@ def symmetric_scaler(Y, swap) -> MinMaxScaler:
 
 
 def train_forward(
-    data: dict, run_dir, epochs=200, width=1.0, seed=0, progress=False, lr=1e-4, augment=False
+    data: dict,
+    run_dir,
+    epochs=200,
+    width=1.0,
+    seed=0,
+    progress=False,
+    lr=1e-4,
+    augment=False,
+    readout: str = "paper",
 ) -> tuple:
     """Forward model on unit-cell records (``design`` + the four properties).
 
-    ``augment``: train on the D4 images of the designs (:class:`SymmetryAugmentedLoss`); the
-    target scaler is then symmetric in the swapped pairs.
+    ``augment``: train on the symmetry images of the designs that the labels' ``readout``
+    keeps exact (:func:`cell_symmetries`, :class:`SymmetryAugmentedLoss`); the target scaler is
+    then symmetric in the swapped pairs.
 
     Returns ``(model, scaler, info)`` with test metrics in original units.
     """
@@ -138,11 +166,13 @@ def train_forward(
     tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
     va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
     cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
-    loss = SymmetryAugmentedLoss(seed) if augment else _mse_loss
-    describe = {"model": "forward", "seed": seed, "augment": bool(augment)}
+    group = cell_symmetries(readout) if augment else 1
+    loss = SymmetryAugmentedLoss(seed, group) if augment else _mse_loss
+    describe = {"model": "forward", "seed": seed, "augment": bool(augment), "readout": readout}
     res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
     model.eval()
     model.symmetric = bool(augment)
+    model.cell_group = group
     pred = predict(model, scaler, X[sp["test"]])
     return model, scaler, {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
 
@@ -152,17 +182,19 @@ def predict(model, scaler, X) -> np.ndarray:
     """Properties (original units) of designs (B, 42).
 
     A model trained with ``augment=True`` (``model.symmetric``) predicts the mean over the
-    8 symmetry images of each design, so its prediction is exactly invariant, as the FE is.
+    symmetry images it was trained on (``model.cell_group``: 8 or 2), so its prediction is
+    exactly invariant under them, as the FE is.
     """
     X = np.asarray(X, np.float32)
     if not getattr(model, "symmetric", False):
         return scaler.inverse_transform(model(_t(X)).numpy())
     idx, tr = symmetry_indices()
+    group = getattr(model, "cell_group", 8)
     out = np.zeros((len(X), 4))
-    for g in range(8):
+    for g in range(group):
         p = scaler.inverse_transform(model(_t(X[:, idx[g]])).numpy())
         out += p[:, _SWAP_Y] if tr[g] else p
-    return out / 8
+    return out / group
 
 
 def train_cvae(
@@ -215,12 +247,14 @@ def train_cvae(
 def generate(
     cvae, scaler, targets, per_target: int, seed: int = 0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate designs for each target property vector.
+    """Candidate designs for each target property vector: ``z ~ N(0, I)``, decoded,
+    thresholded at 0.5.
 
     Returns
     -------
     designs : (T, per_target, 42) uint8
-    valid : (T, per_target) bool
+    valid : (T, per_target) bool, a connected network inside the design space (strut count of
+        a Z_g group, :func:`~trussdesign.networks.network.in_design_space`)
     """
     y = _t(scaler.transform(np.atleast_2d(targets)))
     T = len(y)
@@ -228,7 +262,7 @@ def generate(
     z = torch.randn(T * per_target, cvae.latent, generator=g)
     yy = y.repeat_interleave(per_target, dim=0)
     bits = (torch.sigmoid(cvae.decode(z, yy)) > 0.5).numpy().astype(np.uint8)
-    ok = validity(bits)
+    ok = in_design_space(bits)
     return bits.reshape(T, per_target, 42), ok.reshape(T, per_target)
 
 
@@ -272,6 +306,7 @@ def train_size_agnostic(
     lr=1e-4,
     cells: dict | None = None,
     augment: bool = False,
+    readout: str = "paper",
 ) -> tuple:
     """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled.
 
@@ -285,8 +320,9 @@ def train_size_agnostic(
         with our far fewer tilings the plentiful unit cells teach the design -> property map
         and the tilings its size dependence. The test set holds tilings only.
     augment : bool
-        Train on symmetry images (:class:`SymmetryAugmentedLoss`: D4 for the unit cells, the
-        transpose for tilings); the scalers are then symmetric in the swapped pairs.
+        Train on symmetry images (:class:`SymmetryAugmentedLoss`: for the unit cells those the
+        ``readout`` keeps exact, :func:`cell_symmetries`; the transpose for tilings); the
+        scalers are then symmetric in the swapped pairs.
 
     Returns
     -------
@@ -317,8 +353,8 @@ def train_size_agnostic(
     tr = {"x": _t(xs.transform(Xtr)), "y": _t(ys.transform(Ytr)), "cell": torch.from_numpy(is_cell)}
     va = {"x": _t(xs.transform(Xva)), "y": _t(ys.transform(Yva))}
     cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
-    loss = SymmetryAugmentedLoss(seed) if augment else _mse_loss
-    describe = {"model": "size-agnostic", "augment": bool(augment)}
+    loss = SymmetryAugmentedLoss(seed, cell_symmetries(readout)) if augment else _mse_loss
+    describe = {"model": "size-agnostic", "augment": bool(augment), "readout": readout}
     res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
     model.eval()
     model.symmetric = bool(augment)

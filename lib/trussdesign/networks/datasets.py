@@ -2,7 +2,9 @@
 combinatorial D1 x D2 tilings (stored with :mod:`trussdesign.io.store`). The per-scale cached
 datasets are in :mod:`trussdesign.pipelines`.
 
-Randomness: shard ``s`` of a dataset draws from ``numpy.random.default_rng([seed, s])``, so a
+Randomness: every purpose has its own stream of the seed (:func:`stream`, independent
+``numpy.random.SeedSequence`` spawn keys): shard ``s`` of the unit cells draws from
+``stream(seed, "unit_cells", s)``, so a
 (seed, size) pair gives the same dataset on one core, a process pool or a Dask cluster.
 """
 
@@ -17,9 +19,11 @@ import numpy as np
 from ..io.parallel import run_shards
 from ..io.store import ShardedStore
 from .network import N_EDGES, Z_GROUPS, random_designs
-from .specimen import PROPERTY_NAMES, specimen_properties, unit_cell_properties
+from .specimen import RESULT_FIELDS, specimen_properties, unit_cell_properties
 
 __all__ = [
+    "STREAMS",
+    "stream",
     "UNIT_CELLS_VERSION",
     "TILINGS_VERSION",
     "build_unit_cells",
@@ -32,17 +36,30 @@ __all__ = [
     "large_size_limit",
 ]
 
-UNIT_CELLS_VERSION = "randomnet-unitcells-1"
-TILINGS_VERSION = "randomnet-tilings-1"
-TILING_SAMPLES_VERSION = "randomnet-tiling-samples-1"
-_FIELDS = (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")
+UNIT_CELLS_VERSION = "randomnet-unitcells-2"
+TILINGS_VERSION = "randomnet-tilings-2"
+TILING_SAMPLES_VERSION = "randomnet-tiling-samples-2"
+#: every record holds the chosen read-out as nu12/nu21 and both read-outs beside it
+_FIELDS = RESULT_FIELDS
+#: the independent random streams of one seed, by purpose (SeedSequence spawn keys)
+STREAMS = {"unit_cells": 0, "balanced": 1, "tiling_sample": 2}
 
 
-def _unit_cell_shard(shard: int, seed: int, shard_size: int, shards_per_group: int, groups):
+def stream(seed: int, purpose: str, *index: int) -> np.random.Generator:
+    """The generator of ``purpose`` (a key of :data:`STREAMS`; shard ``index``) for ``seed``:
+    ``SeedSequence(seed, spawn_key=(STREAMS[purpose], *index))``, so no two purposes or shards
+    share a stream."""
+    key = (STREAMS[purpose], *(int(i) for i in index))
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+
+
+def _unit_cell_shard(
+    shard: int, seed: int, shard_size: int, shards_per_group: int, groups, readout: str
+):
     group = groups[shard // shards_per_group]
-    rng = np.random.default_rng([seed, shard])
+    rng = stream(seed, "unit_cells", shard)
     designs = random_designs(rng, Z_GROUPS[group], shard_size)
-    props = unit_cell_properties(designs)
+    props = unit_cell_properties(designs, readout=readout)
     arrays = {"design": designs.astype(np.uint8), "z_group": np.full(len(designs), group)}
     arrays.update({k: props[k] for k in _FIELDS})
     return arrays, {"z_group": group}
@@ -56,8 +73,10 @@ def build_unit_cells(
     scheduler=None,
     workers=None,
     progress=True,
+    readout: str = "paper",
 ) -> ShardedStore:
-    """Random valid unit cells, ``per_group`` in each Z_g group, labelled by the specimen FE.
+    """Random valid unit cells, ``per_group`` in each Z_g group, labelled by the specimen FE
+    (``nu12``/``nu21`` by ``readout``, both read-outs stored beside them).
 
     Resumable: re-running with the same arguments completes a partly written folder.
     """
@@ -71,10 +90,16 @@ def build_unit_cells(
         "per_group": spg * shard_size,
         "shard_size": shard_size,
         "groups": list(groups),
+        "readout": readout,
     }
     store = ShardedStore(out, meta)
     task = functools.partial(
-        _unit_cell_shard, seed=seed, shard_size=shard_size, shards_per_group=spg, groups=groups
+        _unit_cell_shard,
+        seed=seed,
+        shard_size=shard_size,
+        shards_per_group=spg,
+        groups=groups,
+        readout=readout,
     )
     run_shards(task, range(spg * len(groups)), store, scheduler, workers, progress, "unit cells")
     return store
@@ -130,11 +155,11 @@ def even_sizes(max_size: int = 20, step: int = 2) -> list[tuple[int, int]]:
     return [(a, b) for a in r for b in r]
 
 
-def _tiling_shard(shard: int, designs: np.ndarray, sizes, chunk: int, n_chunks: int):
+def _tiling_shard(shard: int, designs: np.ndarray, sizes, chunk: int, n_chunks: int, readout: str):
     D1, D2 = sizes[shard // n_chunks]
     k = shard % n_chunks
     sel = np.arange(k * chunk, min(len(designs), (k + 1) * chunk))
-    props = specimen_properties(designs[sel], D1, D2)
+    props = specimen_properties(designs[sel], D1, D2, readout=readout)
     arrays = {
         "cell": sel,
         "design": designs[sel],
@@ -146,7 +171,14 @@ def _tiling_shard(shard: int, designs: np.ndarray, sizes, chunk: int, n_chunks: 
 
 
 def build_tilings(
-    out, designs, sizes, chunk: int = 64, scheduler=None, workers=None, progress=True
+    out,
+    designs,
+    sizes,
+    chunk: int = 64,
+    scheduler=None,
+    workers=None,
+    progress=True,
+    readout: str = "paper",
 ) -> ShardedStore:
     """Every design tiled at every ``(D1, D2)`` in ``sizes`` and tested (sparse FE)."""
     designs = np.asarray(designs, np.uint8).reshape(-1, N_EDGES)
@@ -159,10 +191,16 @@ def build_tilings(
         "n_designs": len(designs),
         "sizes": [list(s) for s in sizes],
         "chunk": chunk,
+        "readout": readout,
     }
     store = ShardedStore(out, meta)
     task = functools.partial(
-        _tiling_shard, designs=designs, sizes=sizes, chunk=chunk, n_chunks=n_chunks
+        _tiling_shard,
+        designs=designs,
+        sizes=sizes,
+        chunk=chunk,
+        n_chunks=n_chunks,
+        readout=readout,
     )
     run_shards(task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings")
     return store
@@ -208,13 +246,13 @@ class _Triples:
         return np.column_stack([d, self.sizes[s]])
 
 
-def _sample_shard(shard: int, designs: np.ndarray, triples: _Triples, chunk: int):
+def _sample_shard(shard: int, designs: np.ndarray, triples: _Triples, chunk: int, readout: str):
     t = triples[slice(shard * chunk, (shard + 1) * chunk)]
     out = {k: np.empty(len(t)) for k in _FIELDS}
     sizes, inv = np.unique(t[:, 1:], axis=0, return_inverse=True)
     for g, (D1, D2) in enumerate(sizes):
         idx = np.flatnonzero(inv.ravel() == g)
-        props = specimen_properties(designs[t[idx, 0]], int(D1), int(D2))
+        props = specimen_properties(designs[t[idx, 0]], int(D1), int(D2), readout=readout)
         for k in _FIELDS:
             out[k][idx] = props[k]
     arrays = {"cell": t[:, 0], "design": designs[t[:, 0]], "D1": t[:, 1], "D2": t[:, 2], **out}
@@ -222,7 +260,15 @@ def _sample_shard(shard: int, designs: np.ndarray, triples: _Triples, chunk: int
 
 
 def build_tiling_samples(
-    out, designs, triples, sizes, chunk: int = 64, scheduler=None, workers=None, progress=True
+    out,
+    designs,
+    triples,
+    sizes,
+    chunk: int = 64,
+    scheduler=None,
+    workers=None,
+    progress=True,
+    readout: str = "paper",
 ) -> ShardedStore:
     """FE of the tilings ``(designs[i], D1, D2)`` for every row ``(i, D1, D2)`` of ``triples``
     (drawn by :func:`sample_tilings` from ``sizes``); resumable shard by shard."""
@@ -237,10 +283,13 @@ def build_tiling_samples(
         "triples": hashlib.sha256(triples.tobytes()).hexdigest()[:16],
         "n": len(triples),
         "chunk": chunk,
+        "readout": readout,
     }
     store = ShardedStore(out, meta)
     rows = _Triples(triples, len(designs), sizes)
-    task = functools.partial(_sample_shard, designs=designs, triples=rows, chunk=chunk)
+    task = functools.partial(
+        _sample_shard, designs=designs, triples=rows, chunk=chunk, readout=readout
+    )
     n_shards = -(-len(triples) // chunk)
     run_shards(task, range(n_shards), store, scheduler, workers, progress, "tilings")
     return store

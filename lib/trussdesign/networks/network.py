@@ -33,6 +33,7 @@ __all__ = [
     "design_count",
     "is_valid",
     "validity",
+    "in_design_space",
     "random_designs",
     "mirror_design",
     "transpose_design",
@@ -105,6 +106,25 @@ def validity(designs) -> np.ndarray:
             break
         reach = new
     return reach == (1 << N_NODES) - 1
+
+
+def in_design_space(designs, between_groups: bool = True) -> np.ndarray:
+    """(B,) bool: a valid network (:func:`validity`) whose strut count lies in the design space.
+
+    The paper samples five Z_g groups (20, 24, 28, 32, 36 struts; its count ``sum_E C(42, E)``
+    of :func:`design_count` is exactly theirs) and does not say whether a generated design may
+    take a count between them. Our reading (``between_groups=True``, the default): the design
+    space spans the connectivity range of the groups, Z_g in [2.5, 4.5], so any count from 20
+    to 36 is in and sparser or denser designs (the complete 42-strut grid, say) are out;
+    ``between_groups=False`` admits the five counts alone."""
+    d = np.atleast_2d(np.asarray(designs)).astype(bool)
+    counts = d.sum(axis=1)
+    groups = list(Z_GROUPS.values())
+    if between_groups:
+        inside = (counts >= min(groups)) & (counts <= max(groups))
+    else:
+        inside = np.isin(counts, groups)
+    return validity(d) & inside
 
 
 def is_valid(design) -> bool:

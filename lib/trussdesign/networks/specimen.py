@@ -14,10 +14,22 @@ Read-outs (choices where the paper is loose, documented here and tested):
 * ``E11 = (sum of the x reactions on the right-edge nodes) / (H T) / 0.05``, reported as
   ``E11 / E_b``; likewise ``E22``. The paper writes "mean nodal force"; the total force is the
   stress resultant and gives the paper's range ``E/E_b`` in (0, 0.25).
-* ``nu12 = -eps22 / eps11`` in load case 1 with ``eps22 = (mean u_y of the top-edge nodes -
-  mean u_y of the bottom-edge nodes) / H`` over the *free* edge nodes (the corners belong to the
-  gripped edges and are excluded); ``nu21`` likewise from load case 2 with the right and left
-  edges. The paper's formula uses one edge; two edges remove the rigid shift.
+* Poisson's ratios ``nu12 = -eps22 / eps11`` (load case 1) and ``nu21 = -eps11 / eps22``
+  (load case 2), with the transverse strain read in one of two ways (``readout``):
+
+  ``"paper"`` (the default): the paper's Methods formula, from ONE edge, ``eps22 = (sum over
+  the n_T top nodes of delta_y_i) / (H n_T)`` in load case 1 and ``eps11 = (sum over the n_R
+  right nodes of delta_x_i) / (W n_R)`` in load case 2;
+
+  ``"two-edge"``: ``eps22 = (mean delta_y of the top nodes - mean delta_y of the bottom
+  nodes) / H``, likewise with the right and left nodes. Both grips fix the transverse
+  displacement, so there is no rigid shift to remove: for a specimen mirror-symmetric about its
+  mid-plane the paper's reading is exactly half of this one.
+
+  Both count the *free* edge nodes only (the corners belong to the gripped edges, whose
+  transverse displacement is zero); both are always computed and reported as
+  ``nu12_paper``, ``nu21_paper``, ``nu12_two_edge``, ``nu21_two_edge``, and ``nu12``, ``nu21``
+  are the chosen reading.
 * von Mises stress at both ends of every strut from the axial, bending and shear stresses,
   ``sqrt((|N|/A + |M| t / (2 I))^2 + 3 (1.5 |V| / A)^2)`` (outer-fibre normal stress combined with
   the peak shear: conservative), and its peak over the specimen per load case. Units: MPa.
@@ -46,12 +58,21 @@ __all__ = [
     "unit_cell_properties",
     "specimen_properties",
     "PROPERTY_NAMES",
+    "READOUTS",
+    "READOUT_FIELDS",
+    "RESULT_FIELDS",
     "PROPERTY_LABELS",
 ]
 
 #: defaults of the paper: strain, E_b (MPa), nu_b, t (mm), T (mm), k
 MATERIAL = {"strain": 0.05, "E": 0.6, "nu": 0.3, "t": 1.0, "T": 10.0, "k": 5.0 / 6.0}
 PROPERTY_NAMES = ("E11_rel", "E22_rel", "nu12", "nu21")
+#: the two transverse-strain read-outs (module docstring)
+READOUTS = ("paper", "two-edge")
+#: both read-outs of both Poisson's ratios, reported beside the chosen ``nu12``, ``nu21``
+READOUT_FIELDS = ("nu12_paper", "nu21_paper", "nu12_two_edge", "nu21_two_edge")
+#: every scalar a specimen test reports, in the order of the datasets' fields
+RESULT_FIELDS = (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2", *READOUT_FIELDS)
 #: axis labels (matplotlib mathtext) of the four properties
 PROPERTY_LABELS = {
     "E11_rel": r"$E_{11}/E_b$",
@@ -74,8 +95,10 @@ class SpecimenWarning(UserWarning):
 class SpecimenResult:
     """Properties of one specimen; ``None`` where a load case is undefined (see ``errors``).
 
-    ``displacement[lc]`` is (n, 3) (u_x, u_y, theta) per node in mm/rad, ``von_mises[lc]`` (m,)
-    per strut in MPa, for ``lc`` 0 (load case 1) and 1 (load case 2).
+    ``nu12``, ``nu21`` are the chosen read-out (``readout``), ``nu12_paper`` ...
+    ``nu21_two_edge`` both read-outs. ``displacement[lc]`` is (n, 3) (u_x, u_y, theta) per node
+    in mm/rad, ``von_mises[lc]`` (m,) per strut in MPa, for ``lc`` 0 (load case 1) and 1 (load
+    case 2).
     """
 
     E11_rel: float | None
@@ -88,20 +111,29 @@ class SpecimenResult:
     errors: dict = field(default_factory=dict)
     displacement: list = field(default_factory=lambda: [None, None])
     von_mises: list = field(default_factory=lambda: [None, None])
+    nu12_paper: float | None = None
+    nu21_paper: float | None = None
+    nu12_two_edge: float | None = None
+    nu21_two_edge: float | None = None
+    readout: str = "paper"
 
     def to_record(self) -> dict:
-        rec = {k: getattr(self, k) for k in (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")}
+        rec = {k: getattr(self, k) for k in RESULT_FIELDS}
+        rec["readout"] = self.readout
         if self.errors:
             rec["error"] = "; ".join(f"load case {k}: {v}" for k, v in sorted(self.errors.items()))
         return rec
 
 
 def _params(kw):
-    unknown = set(kw) - set(MATERIAL) - {"beam"}
+    unknown = set(kw) - set(MATERIAL) - {"beam", "readout"}
     if unknown:
         raise TypeError(f"unknown parameter(s) {sorted(unknown)}")
-    p = {**MATERIAL, **{k: v for k, v in kw.items() if k != "beam"}}
+    p = {**MATERIAL, **{k: v for k, v in kw.items() if k not in ("beam", "readout")}}
     p["shear"] = beam_shear(kw.get("beam", "timoshenko"))
+    p["readout"] = kw.get("readout", "paper")
+    if p["readout"] not in READOUTS:
+        raise ValueError(f"readout must be one of {READOUTS}, got {p['readout']!r}")
     return p
 
 
@@ -134,7 +166,7 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
         Nodes in mm; the specimen spans the nodes' bounding box.
     **params
         ``strain``, ``E`` (MPa), ``nu``, ``t``, ``T`` (mm), ``k``, ``beam``; defaults
-        :data:`MATERIAL`.
+        :data:`MATERIAL`; ``readout`` ``"paper"`` (default) or ``"two-edge"``.
 
     Raises
     ------
@@ -159,7 +191,7 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
     )
     lo, hi = nodes.min(axis=0), nodes.max(axis=0)
     size = hi - lo
-    out = {"E": [None, None], "nu": [None, None], "vm": [None, None]}
+    out = {"E": [None, None], "paper": [None, None], "two-edge": [None, None], "vm": [None, None]}
     errors: dict[int, str] = {}
     disp: list = [None, None]
     vms: list = [None, None]
@@ -169,24 +201,31 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
         except SpecimenError as err:
             errors[lc] = str(err)
             continue
-        out["E"][axis], out["nu"][axis], out["vm"][axis] = E_rel, nu, float(vm.max())
+        out["E"][axis], out["vm"][axis] = E_rel, float(vm.max())
+        out["paper"][axis], out["two-edge"][axis] = nu
         disp[axis], vms[axis] = u.reshape(n, 3), vm
-        if nu is None:
+        if nu[0] is None:
             errors[lc] = "no free edge nodes to measure the transverse strain"
     fatal = [v for v in errors.values() if v.startswith("gripped") or "no strut" in v]
     if len(fatal) == 2:
         raise SpecimenError("; ".join(f"load case {k}: {v}" for k, v in errors.items()))
+    chosen = out[p["readout"]]
     return SpecimenResult(
         out["E"][0],
         out["E"][1],
-        out["nu"][0],
-        out["nu"][1],
+        chosen[0],
+        chosen[1],
         out["vm"][0],
         out["vm"][1],
         network,
         errors,
         disp,
         vms,
+        nu12_paper=out["paper"][0],
+        nu21_paper=out["paper"][1],
+        nu12_two_edge=out["two-edge"][0],
+        nu21_two_edge=out["two-edge"][1],
+        readout=p["readout"],
     )
 
 
@@ -241,12 +280,14 @@ def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p):
     free_edge = keep & ~grip_lo & ~grip_hi
     top = free_edge & (np.abs(y - lo[other] - size[other]) < edge_tol)
     bottom = free_edge & (np.abs(y - lo[other]) < edge_tol)
-    nu = None
-    if top.any() and bottom.any():
-        eps_t = (
-            u[3 * np.flatnonzero(top) + other].mean() - u[3 * np.flatnonzero(bottom) + other].mean()
-        ) / size[other]  # noqa: E501
-        nu = float(-eps_t / p["strain"])
+    # transverse displacements of the far (top / right) and near (bottom / left) free edges
+    far = u[3 * np.flatnonzero(top) + other].mean() if top.any() else None
+    near = u[3 * np.flatnonzero(bottom) + other].mean() if bottom.any() else None
+    nu_paper = None if far is None else float(-far / size[other] / p["strain"])
+    nu_two = None
+    if far is not None and near is not None:
+        nu_two = float(-(far - near) / size[other] / p["strain"])
+    nu = (nu_paper, nu_two)
     d = u[(3 * edges[:, :, None] + np.arange(3)).reshape(len(edges), 6)]
     vm = _von_mises((F @ d[:, :, None])[..., 0], p)
     return u, E_rel, nu, vm
@@ -319,7 +360,8 @@ def unit_cell_properties(designs, return_fields: bool = False, **params) -> dict
     Returns
     -------
     dict of (B,) arrays
-        ``E11_rel``, ``E22_rel``, ``nu12``, ``nu21``, ``max_von_mises_1``, ``max_von_mises_2``.
+        :data:`RESULT_FIELDS`: ``E11_rel``, ``E22_rel``, ``nu12``, ``nu21`` (the chosen
+        ``readout``), ``max_von_mises_1``, ``max_von_mises_2`` and both read-outs.
     """
     p = _params(params)
     D = np.atleast_2d(np.asarray(designs, dtype=float))
@@ -351,12 +393,15 @@ def unit_cell_properties(designs, return_fields: bool = False, **params) -> dict
         u = np.broadcast_to(op["up"], (B, 3 * N_NODES)).copy()
         u[:, op["free"]] = uf
         o = op["other"]
-        eps = (u[:, 3 * op["top"] + o].mean(1) - u[:, 3 * op["bot"] + o].mean(1)) / size
+        far, near = u[:, 3 * op["top"] + o].mean(1), u[:, 3 * op["bot"] + o].mean(1)
         forces = (u @ force_map).reshape(B, N_EDGES, 6)
         vm = _von_mises(forces, p) * D
         name = ("E11_rel", "E22_rel")[axis]
+        nu = ("nu12", "nu21")[axis]
         res[name] = E_rel
-        res[("nu12", "nu21")[axis]] = -eps / p["strain"]
+        res[f"{nu}_paper"] = -far / size / p["strain"]
+        res[f"{nu}_two_edge"] = -(far - near) / size / p["strain"]
+        res[nu] = res[f"{nu}_paper" if p["readout"] == "paper" else f"{nu}_two_edge"]
         res[f"max_von_mises_{axis + 1}"] = vm.max(axis=1)
         fields_u.append(u.reshape(B, N_NODES, 3))
         fields_vm.append(vm)
@@ -374,7 +419,7 @@ def specimen_properties(
     D = np.atleast_2d(np.asarray(designs))
     if (D1, D2) == (1, 1):
         return unit_cell_properties(D, **params)
-    keys = (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2")
+    keys = RESULT_FIELDS
     out = {k: np.full(len(D), np.nan) for k in keys}
     it = range(len(D))
     if progress:

@@ -19,6 +19,7 @@ from ..networks.datasets import (
     build_unit_cells,
     even_sizes,
     sample_tilings,
+    stream,
 )
 from ..networks.specimen import PROPERTY_NAMES
 from ..presets import preset
@@ -34,19 +35,22 @@ __all__ = [
 ]
 
 
-def unit_cell_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:
+def unit_cell_dataset(
+    scale: str, seed: int = 0, progress: bool = True, readout: str = "paper", **kw
+) -> dict:
     """The unit-cell dataset of a scale preset, built once under ``data/<scale>/`` (resumable)
-    and loaded, with its balanced undersample: ``{"all": {...}, "balanced": {...},
-    "balanced_index": (M,) int, "folder": Path}``."""
-
+    and loaded, with its balanced undersample (by the ``readout``'s properties): ``{"all":
+    {...}, "balanced": {...}, "balanced_index": (M,) int, "folder": Path}``."""
     P = preset(scale)
-    params = {"per_group": P.randomnet_per_group, "seed": seed}
+    params = {"per_group": P.randomnet_per_group, "seed": seed, "readout": readout}
     folder = artifact_folder(scale, "randomnet-unitcells", "u", params, UNIT_CELLS_VERSION)
     shard = min(10_000, P.randomnet_per_group)
-    store = build_unit_cells(folder, P.randomnet_per_group, seed, shard, progress=progress, **kw)
+    store = build_unit_cells(
+        folder, P.randomnet_per_group, seed, shard, progress=progress, readout=readout, **kw
+    )
     data = store.read()
     props = np.column_stack([data[k] for k in PROPERTY_NAMES])
-    idx = balanced_undersample(props, P.randomnet_balanced, np.random.default_rng([seed, 1]))
+    idx = balanced_undersample(props, P.randomnet_balanced, stream(seed, "balanced"))
     return {
         "all": data,
         "balanced": {k: v[idx] for k, v in data.items()},
@@ -55,40 +59,52 @@ def unit_cell_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) ->
     }
 
 
-def tiling_sample_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:
+def tiling_sample_dataset(
+    scale: str, seed: int = 0, progress: bool = True, readout: str = "paper", **kw
+) -> dict:
     """The size-agnostic model's tilings of a scale preset: ``tiling_samples`` (design, size)
     pairs of the balanced unit cells at the even sizes up to ``tiling_max``, built once under
     ``data/<scale>/`` (resumable). Returns ``{field: array}`` plus ``"folder"``."""
-
     P = preset(scale)
-    designs = unit_cell_dataset(scale, seed, progress=progress)["balanced"]["design"]
+    cells = unit_cell_dataset(scale, seed, progress=progress, readout=readout)
+    designs = cells["balanced"]["design"]
     sizes = even_sizes(P.tiling_max)
-    triples = sample_tilings(
-        len(designs), sizes, P.tiling_samples, np.random.default_rng([seed, 7])
-    )
+    triples = sample_tilings(len(designs), sizes, P.tiling_samples, stream(seed, "tiling_sample"))
     params = {
         "designs": hashlib.sha256(designs.tobytes()).hexdigest(),
         "triples": hashlib.sha256(triples.tobytes()).hexdigest(),
+        "readout": readout,
     }
     folder = artifact_folder(scale, "randomnet-tilings", "s", params, TILING_SAMPLES_VERSION)
-    store = build_tiling_samples(folder, designs, triples, sizes, progress=progress, **kw)
+    store = build_tiling_samples(
+        folder, designs, triples, sizes, progress=progress, readout=readout, **kw
+    )
     return {**store.read(), "folder": folder}
 
 
-def tiling_dataset(scale: str, designs, progress: bool = True, **kw) -> dict:
+def tiling_dataset(
+    scale: str, designs, progress: bool = True, readout: str = "paper", **kw
+) -> dict:
     """The combinatorial dataset of ``designs`` at the scale's sizes, cached like
     :func:`unit_cell_dataset`. Returns ``{field: array}`` plus ``"folder"``."""
-
     P = preset(scale)
     designs = np.asarray(designs, np.uint8)
-    params = {"designs": hashlib.sha256(designs.tobytes()).hexdigest(), "max": P.tiling_max}
+    params = {
+        "designs": hashlib.sha256(designs.tobytes()).hexdigest(),
+        "max": P.tiling_max,
+        "readout": readout,
+    }
     folder = artifact_folder(scale, "randomnet-tilings", "t", params, TILINGS_VERSION)
     chunk = max(1, min(64, len(designs)))
-    store = build_tilings(folder, designs, even_sizes(P.tiling_max), chunk, progress=progress, **kw)
+    store = build_tilings(
+        folder, designs, even_sizes(P.tiling_max), chunk, progress=progress, readout=readout, **kw
+    )
     return {**store.read(), "folder": folder}
 
 
-def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> DeepDRAMModels:
+def deepdram_models(
+    scale: str, seed: int = 0, progress: bool = False, readout: str = "paper"
+) -> DeepDRAMModels:
     """The forward model and CVAE of a scale preset, trained once under
     ``data/<scale>/deepdram/`` (resumed or loaded afterwards).
 
@@ -99,14 +115,16 @@ def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> DeepDR
     prediction). The CVAE also trains on all cells (the paper: on its 81,569 balanced cells;
     ours are 10,000, too few; the README gives both measurements). It is evaluated
     on the balanced cells in its test split (``cvae_info["eval_index"]``), so the targets keep
-    the flattened distribution of the paper's test set. The size-agnostic fields stay None
-    (:func:`pipeline_models` fills them).
+    the flattened distribution of the paper's test set. The paper's own training, the forward
+    model on the balanced undersample, is trained too (``forward_balanced``, same options) and
+    reported beside it. The size-agnostic fields stay None (:func:`pipeline_models` fills
+    them).
     """
-
     P = preset(scale)
-    ds = unit_cell_dataset(scale, seed, progress=progress)
-    params = {"seed": seed, "e": P.deepdram_epochs, "c": P.cvae_epochs, "folder": ds["folder"].name}
-    root = artifact_folder(scale, "deepdram", "deepdram", params, "deepdram-3")
+    ds = unit_cell_dataset(scale, seed, progress=progress, readout=readout)
+    params = {"seed": seed, "e": P.deepdram_epochs, "c": P.cvae_epochs, "lr_c": P.cvae_lr,
+              "folder": ds["folder"].name}  # fmt: skip
+    root = artifact_folder(scale, "deepdram", "deepdram", params, "deepdram-4")
     fwd, scaler, finfo = train_forward(
         ds["all"],
         root / "forward",
@@ -115,27 +133,43 @@ def deepdram_models(scale: str, seed: int = 0, progress: bool = False) -> DeepDR
         progress=progress,
         lr=1e-3,
         augment=True,
+        readout=readout,
     )
+    fwd_bal, scaler_bal, binfo = train_forward(
+        ds["balanced"],
+        root / "forward-balanced",
+        P.deepdram_epochs,
+        seed=seed,
+        progress=progress,
+        lr=1e-3,
+        augment=True,
+        readout=readout,
+    )
+    binfo["balanced_index"], binfo["scaler"] = ds["balanced_index"], scaler_bal
     cvae, cinfo = train_cvae(
-        ds["all"], fwd, scaler, root / "cvae", P.cvae_epochs, seed=seed, progress=progress
-    )
+        ds["all"], fwd, scaler, root / "cvae", P.cvae_epochs, seed=seed, progress=progress,
+        lr=P.cvae_lr,
+    )  # fmt: skip
     # evaluation targets: balanced cells (the paper's flattened property distribution) whose
     # records are in the CVAE's test split; indices into ds["balanced"]
     cinfo["eval_index"] = np.flatnonzero(np.isin(ds["balanced_index"], cinfo["split"]["test"]))
-    return DeepDRAMModels(fwd, scaler, cvae, finfo, cinfo, cells=ds)
+    return DeepDRAMModels(fwd, scaler, cvae, finfo, cinfo, cells=ds, forward_balanced=fwd_bal,
+                          forward_balanced_info=binfo)  # fmt: skip
 
 
-def size_agnostic_models(scale: str, seed: int = 0, progress: bool = False) -> dict:
+def size_agnostic_models(
+    scale: str, seed: int = 0, progress: bool = False, readout: str = "paper"
+) -> dict:
     """The size-agnostic model of a scale preset, trained once under ``data/<scale>/deepdram/``
     on the preset's tiling samples plus all its unit cells (see :func:`train_size_agnostic`),
     with their symmetry images (D4 for cells, the transpose for tilings), learning rate 1e-3
     for the shorter training (paper: 1e-4, 200 epochs)."""
 
     P = preset(scale)
-    cells = unit_cell_dataset(scale, seed, progress=progress)["all"]
-    tl = tiling_sample_dataset(scale, seed, progress=progress)
+    cells = unit_cell_dataset(scale, seed, progress=progress, readout=readout)["all"]
+    tl = tiling_sample_dataset(scale, seed, progress=progress, readout=readout)
     params = {"seed": seed, "e": P.deepdram_epochs, "folder": tl["folder"].name}
-    root = artifact_folder(scale, "deepdram", "size-agnostic", params, "size-agnostic-2")
+    root = artifact_folder(scale, "deepdram", "size-agnostic", params, "size-agnostic-3")
     model, scalers, info = train_size_agnostic(
         tl,
         root,
@@ -145,17 +179,20 @@ def size_agnostic_models(scale: str, seed: int = 0, progress: bool = False) -> d
         lr=1e-3,
         cells=cells,
         augment=True,
+        readout=readout,
     )
     return {"model": model, "scalers": scalers, "info": info, "tilings": tl}
 
 
-def pipeline_models(scale: str, seed: int = 0, progress: bool = False) -> DeepDRAMModels:
+def pipeline_models(
+    scale: str, seed: int = 0, progress: bool = False, readout: str = "paper"
+) -> DeepDRAMModels:
     """The CVAE, forward model and size-agnostic model of a scale preset (trained once, then
     loaded from ``data/<scale>/deepdram/``), as used by
     :func:`~trussdesign.deepdram.design.design_tiling` and
     :func:`~trussdesign.deepdram.design.sweep`."""
-    M = deepdram_models(scale, seed, progress=progress)
-    S = size_agnostic_models(scale, seed, progress=progress)
+    M = deepdram_models(scale, seed, progress=progress, readout=readout)
+    S = size_agnostic_models(scale, seed, progress=progress, readout=readout)
     M.size_model, M.size_scalers = S["model"], S["scalers"]
     M.size_info, M.tilings = S["info"], S["tilings"]
     return M
