@@ -52,7 +52,7 @@ from trussdesign.networks import (
     validity,
 )
 from trussdesign.networks.datasets import large_size_limit
-from trussdesign.networks.envelope import PAPER_ENVELOPES, envelope, envelope_growth
+from trussdesign.networks.envelope import PAPER_ENVELOPES, READINGS, envelope, envelope_growth
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import tiling_dataset, tiling_sample_dataset, unit_cell_dataset
 from trussdesign.plot import charts, savefig
@@ -184,6 +184,9 @@ savefig(fig, "pahlavani2023_fig3b_combinatorial_envelope", figures_dir, scale)
 # the right nodes for $\nu_{21}$); the alternative reads both edges (their difference over the
 # specimen). Both grips fix the transverse displacement, so the one-edge value is not a rigid
 # shift away from the other: for a specimen symmetric about its mid-plane it is exactly half.
+# Whether the paper's $n_T$ top nodes include the two corners is loose too; they sit on the
+# gripped edges with zero transverse displacement, so counting them scales the one-edge value
+# by $n_{free}/(n_{free}+2)$ (1/2 for a cell): the third reading, `paper-corners`.
 # The one-edge value is also not invariant under mirroring the specimen (a y-mirror moves the
 # top edge to the bottom), so our models learn from the identity and the transpose only under
 # it (`deepdram.training.cell_symmetries`). Each record holds both readings; the table sets them
@@ -193,19 +196,17 @@ savefig(fig, "pahlavani2023_fig3b_combinatorial_envelope", figures_dir, scale)
 # %%
 table = {}
 for kind, recs in (("cells", full), ("tilings", samples)):
-    table[kind] = {ro: envelope(recs, ro) for ro in ("paper", "two-edge")}
+    table[kind] = {ro: envelope(recs, ro) for ro in READINGS}
     table[kind]["published"] = PAPER_ENVELOPES[kind]
 rec["envelopes"] = table
-print(f"{'':8s} {'reading':9s} {'N':>8s}  {'E/E_b range':>16s}  {'nu range':>16s}  double-aux.")
+print(f"{'':8s} {'reading':13s} {'N':>8s}  {'E/E_b range':>16s}  {'nu range':>16s}  double-aux.")
 for kind, rows in table.items():
     for ro, e in rows.items():
         if ro == "published":
-            print(
-                f"{kind:8s} {'paper pub':9s} {e['n']:8d}  {str(e['E']):>16s}  {str(e['nu']):>16s}"
-            )
+            print(f"{kind:8s} {'published':13s} {e['n']:8d}  {e['E']!s:>16s}  {e['nu']!s:>16s}")
             continue
         print(
-            f"{kind:8s} {ro:9s} {e['n']:8d}  [{e['E'][0]:.3f}, {e['E'][1]:.3f}]"
+            f"{kind:8s} {ro:13s} {e['n']:8d}  [{e['E'][0]:.3f}, {e['E'][1]:.3f}]"
             f"  [{e['nu'][0]:6.2f}, {e['nu'][1]:5.2f}]  {100 * e['double_auxetic']:.2f}%"
         )
 grow_rng = np.random.default_rng([seed, 2])
@@ -213,7 +214,7 @@ n_cells = len(full["E11_rel"])
 sizes = np.unique(np.geomspace(min(100, n_cells), n_cells, 6).astype(int))
 fig, ax = plt.subplots(figsize=(4.6, 3.4))
 rec["envelope_growth"] = {}
-for ro, c in (("paper", "C0"), ("two-edge", "C3")):
+for ro, c in (("paper", "C0"), ("paper-corners", "C2"), ("two-edge", "C3")):
     g = envelope_growth(full, ro, sizes, grow_rng, repeats=10)
     rec["envelope_growth"][ro] = {k: np.asarray(v).tolist() for k, v in g.items()}
     for key in ("nu_min", "nu_max"):

@@ -43,6 +43,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.deepdram.analysis import double_auxetic_designs, stress_study
+from trussdesign.deepdram.design import window_designs
 from trussdesign.networks import EDGES, MATERIAL, node_positions, specimen_test, tile
 from trussdesign.networks.export import network_stl
 from trussdesign.networks.features import dominant_structures, peak_stress_extremes
@@ -143,6 +144,37 @@ out.mkdir(parents=True, exist_ok=True)
 low = study[0].designs[pairs[0][0]]
 stl = network_stl(tile(low, *study[0].size), out / "deepdram_low_peak_stress.stl")
 rec["stl_bytes"] = stl.stat().st_size
+
+# %% [markdown]
+# ## Similar rare properties at different sizes (Fig. 4b)
+# The paper shows four designs with a negative $\nu_{12}$ and $E_{11}/E_b = (0.01 \pm
+# 0.01)/0.6$ at $4 \times 4$, $2 \times 6$, $4 \times 10$ and $10 \times 10$ (capped at the
+# preset's largest size). Per size, Deep-DRAM candidates for a few such requests are ranked by
+# the size-agnostic model and FE-checked until one lies in that window by FE
+# (`deepdram.design.window_designs`); drawn under 5% strain along 1.
+
+# %%
+E_win = 0.02 / 0.6
+req4b = np.array([[0.017, e22, -0.3, n21] for e22 in (0.017, 0.05) for n21 in (-0.3, 0.3)])
+lo4b, hi4b = [0.0, 0.0, -5.0, -5.0], [E_win, 1.0, 0.0, 5.0]
+fig, axes = plt.subplots(1, 4, figsize=(12, 3.4), squeeze=False)
+rec["fig4b"] = {}
+for ax, (D1, D2) in zip(axes[0], ((4, 4), (2, 6), (4, 10), (10, 10)), strict=True):
+    D1, D2 = cap(D1), cap(D2)
+    w = window_designs(models, req4b, D1, D2, lo4b, hi4b, n=P.deepdram_candidates, want=1,
+                       max_checks=2 * P.feature_designs, seed=seed)  # fmt: skip
+    entry = {"checked": w.checked, "found": bool(len(w.designs))}
+    if len(w.designs):
+        r = specimen_test(tile(w.designs[0], D1, D2))
+        entry.update(E11_rel=r.E11_rel, nu12=r.nu12, E22_rel=r.E22_rel, nu21=r.nu21)
+        charts.plot_specimen(r, 0, ax=ax, lw=0.8)
+        ax.set_title(f"{D1} x {D2}: E11={r.E11_rel:.3f}, nu12={r.nu12:.2f}", fontsize=8)
+    else:
+        ax.set_axis_off()
+        ax.set_title(f"{D1} x {D2}: none in {w.checked} FE checks", fontsize=8)
+    rec["fig4b"][f"{D1}x{D2}"] = entry
+savefig(fig, "pahlavani2023_fig4b_similar_properties", figures_dir, scale)
+print(rec["fig4b"])
 
 # %% [markdown]
 # ## Recurring features of double-auxetic designs (Fig. 7)

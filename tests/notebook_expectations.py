@@ -31,6 +31,13 @@ def _in_design_space(rows):
     )
 
 
+def _fig4b_in_window(d):
+    """every design shown for Fig. 4b has nu12 < 0 and 0 < E11/E_b < 0.02/0.6 by FE"""
+    return len(d) == 4 and all(
+        not e["found"] or (e["nu12"] < 0 and 0 < e["E11_rel"] < 0.02 / 0.6) for e in d.values()
+    )
+
+
 def _readouts_differ(t):
     """the two read-outs give the same moduli but different Poisson's ratios"""
     return all(
@@ -38,7 +45,7 @@ def _readouts_differ(t):
         and t[k]["paper"]["nu"] != t[k]["two-edge"]["nu"]
         and t[k]["paper"]["n"] > 0
         for k in ("cells", "tilings")
-    )
+    ) and np.allclose(t["cells"]["paper-corners"]["nu"], 0.5 * np.array(t["cells"]["paper"]["nu"]))
 
 
 def _design_consistent(name, v):
@@ -175,6 +182,7 @@ EXPECTATIONS = {
         ),
         ("stl_bytes", ">", 10_000),
         ("features", lambda f: set(f) == {"4x4", "6x6"}, None),
+        ("fig4b", _fig4b_in_window, None),
     ],
     "05_latent_interpolation": [
         (

@@ -301,5 +301,56 @@ def test_envelope_reads_both_readouts():
     assert p["E"] == t["E"] == [0.01, 0.05]
     assert p["nu"] == [-0.5, 0.3] and t["nu"] == [-1.0, 0.6]
     assert p["double_auxetic"] == pytest.approx(1 / 3) and p["strongly_double_auxetic"] == 0
+    c = envelope(rec, "paper-corners")  # 2 free of 4 top nodes: half the one-edge value
+    assert c["nu"] == [-0.25, 0.15] and c["E"] == p["E"]
+    tiled = {**rec, "D1": np.array([2, 2, 4]), "D2": np.array([2, 2, 2])}
+    from trussdesign.networks.envelope import nu_values
+
+    n12, n21 = nu_values(tiled, "paper-corners")
+    np.testing.assert_allclose(n12, rec["nu12_paper"] * [5 / 7, 5 / 7, 11 / 13])
+    np.testing.assert_allclose(n21, rec["nu21_paper"] * 5 / 7)
     g = envelope_growth(rec, "paper", [1, 3, 10], np.random.default_rng(0), repeats=4)
     assert g["sizes"].tolist() == [1, 3] and g["nu_min"][-1].tolist() == [-0.5] * 3
+
+
+def _readouts_by_hand(design, D1, D2):
+    """Both read-outs from first principles: the nodes at the top / bottom / right / left edges
+    by their coordinates, the corners left out, transverse displacements averaged by hand."""
+    net = tile(design, D1, D2) if (D1, D2) != (1, 1) else from_design(design)
+    r = specimen_test(net)
+    x, y = net.nodes[:, 0], net.nodes[:, 1]
+    used = np.zeros(len(x), bool)
+    used[net.edges.ravel()] = True
+    W, H = x.max() - x.min(), y.max() - y.min()
+    out = {}
+    for lc, name, transverse, far_of, near_of, size in (
+        (0, "nu12", 1, y == y.max(), y == y.min(), H),
+        (1, "nu21", 0, x == x.max(), x == x.min(), W),
+    ):
+        grip = (x == x.min()) | (x == x.max()) if lc == 0 else (y == y.min()) | (y == y.max())
+        u = r.displacement[lc][:, transverse]
+        far, near = used & far_of & ~grip, used & near_of & ~grip
+        out[f"{name}_paper"] = -u[far].sum() / (size * far.sum()) / 0.05
+        out[f"{name}_two_edge"] = -(u[far].mean() - u[near].mean()) / size / 0.05
+    return out
+
+
+def test_specimen_cli_reports_both_readouts_like_a_hand_computation(tmp_path, designs):
+    src = tmp_path / "in.json"
+    cases = [(designs[k], (1, 1)) for k in (1, 9, 17)] + [
+        (designs[4], (2, 2)),
+        (designs[12], (4, 2)),
+    ]
+    items = [{"design": d.tolist(), "tiling": list(t)} for d, t in cases]
+    items.append({"design": designs[2].tolist(), "readout": "two-edge"})
+    src.write_text(json.dumps(items))
+    assert main(["specimen", str(src), "-o", str(tmp_path / "o.json")]) == 0
+    out = json.loads((tmp_path / "o.json").read_text())
+    for rec, (d, t) in zip(out, cases, strict=False):
+        ref = _readouts_by_hand(d, *t)
+        for k, v in ref.items():
+            assert rec[k] == pytest.approx(v, rel=1e-6, abs=1e-9), (t, k)
+        assert rec["nu12"] == rec["nu12_paper"] and rec["readout"] == "paper"
+    assert out[-1]["readout"] == "two-edge" and out[-1]["nu21"] == out[-1]["nu21_two_edge"]
+    src.write_text(json.dumps({"design": designs[0].tolist(), "readout": "three-edge"}))
+    assert main(["specimen", str(src)]) == 2

@@ -125,25 +125,10 @@ def deepdram_models(
     params = {"seed": seed, "e": P.deepdram_epochs, "c": P.cvae_epochs, "lr_c": P.cvae_lr,
               "folder": ds["folder"].name}  # fmt: skip
     root = artifact_folder(scale, "deepdram", "deepdram", params, "deepdram-4")
-    fwd, scaler, finfo = train_forward(
-        ds["all"],
-        root / "forward",
-        P.deepdram_epochs,
-        seed=seed,
-        progress=progress,
-        lr=1e-3,
-        augment=True,
-        readout=readout,
-    )
+    options = dict(seed=seed, progress=progress, lr=1e-3, augment=True, readout=readout)
+    fwd, scaler, finfo = train_forward(ds["all"], root / "forward", P.deepdram_epochs, **options)
     fwd_bal, scaler_bal, binfo = train_forward(
-        ds["balanced"],
-        root / "forward-balanced",
-        P.deepdram_epochs,
-        seed=seed,
-        progress=progress,
-        lr=1e-3,
-        augment=True,
-        readout=readout,
+        ds["balanced"], root / "forward-balanced", P.deepdram_epochs, **options
     )
     binfo["balanced_index"], binfo["scaler"] = ds["balanced_index"], scaler_bal
     cvae, cinfo = train_cvae(
