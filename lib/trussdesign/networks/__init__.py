@@ -6,6 +6,7 @@
 * :mod:`.datasets` - the sharded unit-cell and tiling datasets and the balanced undersample;
 * :mod:`.features` - the analysis of Figs. 6-7 (peak-stress extremes, stiffness zones, strut
   probability maps, dominant structures);
+* :mod:`.envelope` - property envelopes under each Poisson read-out against the paper's;
 * :mod:`.export` - 2.5D STL export.
 """
 
