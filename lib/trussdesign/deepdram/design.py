@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..networks.network import N_EDGES, validity
+from ..networks.network import N_EDGES, strut_count_in_space, validity
 from ..networks.specimen import PROPERTY_NAMES, specimen_properties
 from .training import generate, predict_sizes
 
@@ -219,10 +219,14 @@ def candidates(cvae, scaler, targets, n: int, seed: int = 0) -> tuple[np.ndarray
     codes, inv = np.unique(allc, return_inverse=True)
     bounds = np.cumsum([0] + [len(p) for p in per])
     members = [inv[bounds[t] : bounds[t + 1]] for t in range(T)]
+    # connected but dropped: only designs with a count outside the space need the BFS again
+    flat = designs.reshape(-1, N_EDGES)
+    wrong_count = ~strut_count_in_space(flat)
+    outside = int(validity(flat[wrong_count]).sum()) if wrong_count.any() else 0
     stats = {
         "generated": int(T * n),
         "valid": int(valid.sum()),
-        "outside": int((validity(designs.reshape(-1, N_EDGES)) & ~valid.ravel()).sum()),
+        "outside": outside,
         "distinct": int(sum(len(p) for p in per)),
     }
     return codes, members, stats

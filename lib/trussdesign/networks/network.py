@@ -34,6 +34,7 @@ __all__ = [
     "is_valid",
     "validity",
     "in_design_space",
+    "strut_count_in_space",
     "random_designs",
     "mirror_design",
     "transpose_design",
@@ -118,13 +119,17 @@ def in_design_space(designs, between_groups: bool = True) -> np.ndarray:
     to 36 is in and sparser or denser designs (the complete 42-strut grid, say) are out;
     ``between_groups=False`` admits the five counts alone."""
     d = np.atleast_2d(np.asarray(designs)).astype(bool)
-    counts = d.sum(axis=1)
+    return validity(d) & strut_count_in_space(d, between_groups)
+
+
+def strut_count_in_space(designs, between_groups: bool = True) -> np.ndarray:
+    """(B,) bool: the strut count condition of :func:`in_design_space` alone (cheap; no
+    connectivity check)."""
+    counts = np.atleast_2d(np.asarray(designs)).astype(bool).sum(axis=1)
     groups = list(Z_GROUPS.values())
     if between_groups:
-        inside = (counts >= min(groups)) & (counts <= max(groups))
-    else:
-        inside = np.isin(counts, groups)
-    return validity(d) & inside
+        return (counts >= min(groups)) & (counts <= max(groups))
+    return np.isin(counts, groups)
 
 
 def is_valid(design) -> bool:

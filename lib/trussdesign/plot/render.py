@@ -16,6 +16,7 @@ import os
 
 import numpy as np
 
+from ..core.homogenize import DEFAULT_OPTIONS
 from ..io.mesh import tube_mesh
 
 __all__ = [
@@ -85,7 +86,7 @@ def plot_truss(
     color="#4c72b0",
     mirrored=True,
     show_cell=True,
-    relative_density=0.15,
+    relative_density=DEFAULT_OPTIONS["relative_density"],
     window_size=(420, 420),
 ):
     """Draw a :class:`~trussdesign.trusses.Truss` (its mirrored unit cell by default) as tubes.

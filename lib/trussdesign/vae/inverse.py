@@ -37,6 +37,7 @@ from ..core.elasticity import (
     orthotropic_components,
     voigt_moduli,
 )
+from ..core.homogenize import DEFAULT_OPTIONS
 from ..ml.data import scaler_inverse
 from ..trusses.export import truss_json, truss_stl
 from .decode import Decoded, decode_and_homogenize
@@ -488,7 +489,9 @@ class InverseDesign:
             out["refine_evaluated"] = ref.evaluated
         return out
 
-    def export(self, stem, n: int = 1, relative_density: float = 0.15) -> dict:
+    def export(
+        self, stem, n: int = 1, relative_density: float = DEFAULT_OPTIONS["relative_density"]
+    ) -> dict:
         """Write the best design as ``<stem>.stl`` (``n x n x n`` cells) and ``<stem>.json``
         (the ``trussdesign homogenize`` format); returns the two paths."""
         if self.best is None:
