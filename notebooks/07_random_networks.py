@@ -22,7 +22,10 @@
 # **Readings we chose** (documented in `trussdesign.networks.specimen`): $E_{11}$ is the
 # total reaction force on the displaced edge over its cross-section (the paper says "mean
 # nodal force", but only the total gives its range $E/E_b \in (0, 0.25)$); Poisson's ratios
-# use the mean transverse displacement of both free edges, corners excluded; struts are exact
+# follow the paper's Methods formula read literally: the mean transverse displacement of ALL
+# $n_T$ nodes of one edge (the top edge for $\nu_{12}$, the right edge for $\nu_{21}$), the two
+# gripped corners included, over the specimen's size (`readout="paper"`; the measurement
+# below shows that only this reading reproduces the paper's cell envelope); struts are exact
 # two-node Timoshenko beams ($k = 5/6$) rather than three-node quadratic elements.
 
 # %% tags=["parameters"]
@@ -52,7 +55,14 @@ from trussdesign.networks import (
     validity,
 )
 from trussdesign.networks.datasets import large_size_limit
-from trussdesign.networks.envelope import PAPER_ENVELOPES, READINGS, envelope, envelope_growth
+from trussdesign.networks.envelope import (
+    PAPER_ENVELOPES,
+    READINGS,
+    envelope,
+    envelope_growth,
+    loose_place_effects,
+    loose_places,
+)
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import tiling_dataset, tiling_sample_dataset, unit_cell_dataset
 from trussdesign.plot import charts, savefig
@@ -181,17 +191,20 @@ savefig(fig, "pahlavani2023_fig3b_combinatorial_envelope", figures_dir, scale)
 # %% [markdown]
 # ## Which Poisson's-ratio read-out reproduces the paper? (Figs. 1b, 3b)
 # The paper's Methods read the transverse strain from ONE edge (the top nodes for $\nu_{12}$,
-# the right nodes for $\nu_{21}$); the alternative reads both edges (their difference over the
-# specimen). Both grips fix the transverse displacement, so the one-edge value is not a rigid
-# shift away from the other: for a specimen symmetric about its mid-plane it is exactly half.
-# Whether the paper's $n_T$ top nodes include the two corners is loose too; they sit on the
-# gripped edges with zero transverse displacement, so counting them scales the one-edge value
-# by $n_{free}/(n_{free}+2)$ (1/2 for a cell): the third reading, `paper-corners`.
+# the right nodes for $\nu_{21}$): $\varepsilon_{22} = \sum_{i \le n_T} \delta y_i / (L\, n_T)$.
+# Two things are loose. Whether the $n_T$ top nodes include the two corners: they sit on the
+# gripped edges with zero transverse displacement, so counting them (`paper`, the literal
+# formula and our default) scales the free-node value (`paper-free`) by
+# $n_{free}/(n_{free}+2)$: 1/2 for a cell, $(3D-1)/(3D+1)$ for a tiling edge of $D$ cells. And
+# whether one edge or both (`two-edge`: top minus bottom over the height). Both grips fix the
+# transverse displacement, so the one-edge value is not a rigid shift away from the two-edge
+# one: for a specimen symmetric about its mid-plane the free-node value is exactly half.
 # The one-edge value is also not invariant under mirroring the specimen (a y-mirror moves the
 # top edge to the bottom), so our models learn from the identity and the transpose only under
-# it (`deepdram.training.cell_symmetries`). Each record holds both readings; the table sets them
-# against the paper's published ranges, and the growth of the range with the set size shows
-# where our smaller sets are heading (the paper: 6 million cells, 8.2 million tilings).
+# it (`deepdram.training.cell_symmetries`). The FE computes all three for every specimen; the
+# table sets them against the paper's published ranges, and the growth of the range with the
+# set size shows where our smaller sets are heading (the paper: 6 million cells, 8.2 million
+# tilings).
 
 # %%
 table = {}
@@ -214,7 +227,7 @@ n_cells = len(full["E11_rel"])
 sizes = np.unique(np.geomspace(min(100, n_cells), n_cells, 6).astype(int))
 fig, ax = plt.subplots(figsize=(4.6, 3.4))
 rec["envelope_growth"] = {}
-for ro, c in (("paper", "C0"), ("paper-corners", "C2"), ("two-edge", "C3")):
+for ro, c in zip(READINGS, ("C0", "C2", "C3"), strict=True):
     g = envelope_growth(full, ro, sizes, grow_rng, repeats=10)
     rec["envelope_growth"][ro] = {k: np.asarray(v).tolist() for k, v in g.items()}
     for key in ("nu_min", "nu_max"):
@@ -231,6 +244,42 @@ ax.set_xlabel("cells in the subset")
 ax.set_ylabel(r"range of $\nu_{12}, \nu_{21}$ (10-90% band)")
 ax.legend(frameon=False, fontsize=7)
 savefig(fig, "pahlavani2023_fig1b_envelope_growth", figures_dir, scale)
+
+# %% [markdown]
+# ## The paper's other loose places, measured
+# How mirrored neighbours share their boundary struts is not written down: we keep coinciding
+# struts once (two struts of thickness $t$ on one line print as one); keeping both doubles
+# the stiffness of every shared boundary. And the two diagonals of a grid square cross at its
+# centre without a node in the beam model, while a printed specimen fuses them there. The same
+# cells and tiling samples are re-tested under each other reading
+# (`networks.envelope.loose_places`): how far each moves the properties, and whether either
+# widens the envelope towards the paper's tiling range $\nu \in (-2, 3)$.
+
+# %%
+n_loose = P.loose_place_specimens
+cell_idx = rng.choice(len(full["design"]), size=min(n_loose, len(full["design"])), replace=False)
+tile_idx = rng.choice(len(samples["D1"]), size=min(n_loose, len(samples["D1"])), replace=False)
+t0 = time.perf_counter()
+loose = {
+    "cells": loose_place_effects(loose_places(full["design"][cell_idx], 1, 1)),
+    "tilings": loose_place_effects(
+        loose_places(samples["design"][tile_idx], samples["D1"][tile_idx], samples["D2"][tile_idx])
+    ),
+}
+rec["loose_places_seconds"] = time.perf_counter() - t0
+# the sparse re-test "as built" must be the stored labels (a check of both FE codes)
+stored = {
+    "cells": envelope(full, "paper", cell_idx),
+    "tilings": envelope(samples, "paper", tile_idx),
+}
+rec["loose_places"] = {"effects": loose, "stored": stored}
+print(f"{'':8s} {'reading':22s} {'N':>5s}  {'E range':>15s}  {'nu range':>15s}  "
+      f"{'|dE|/E':>7s}  {'|dnu| med/max':>14s}")  # fmt: skip
+for kind, rows in loose.items():
+    for name, e in rows.items():
+        print(f"{kind:8s} {name:22s} {e['n']:5d}  [{e['E'][0]:.3f}, {e['E'][1]:.3f}]  "
+              f"[{e['nu'][0]:6.2f}, {e['nu'][1]:5.2f}]  {100 * e['E_change']:6.1f}%  "
+              f"{e['nu_change']:6.3f}/{e['nu_change_max']:5.2f}")  # fmt: skip
 
 # %% [markdown]
 # ## One cell at all sizes (Fig. 4a)

@@ -240,8 +240,9 @@ _, first = np.unique(b2[ok2][order], axis=0, return_index=True)  # distinct desi
 far = order[np.sort(first)][:3]
 novel = list(b2[ok2][far])
 k0 = int(np.argmin(np.where(ok2, m2, np.inf)))
-cands = d2[k0][v2[k0]]
-cands = np.unique(cands, axis=0)[:3]
+cands = np.unique(d2[k0][v2[k0]], axis=0)
+seen = {tuple(d.tolist()) for d in novel}  # the right-hand three differ from the left too
+cands = [d for d in cands if tuple(d.tolist()) not in seen][:3]
 picked = novel + list(cands)
 requests = [req[ok2][i] for i in far] + [req[k0]] * len(cands)
 fig, axes = plt.subplots(

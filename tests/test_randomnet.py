@@ -12,6 +12,7 @@ from trussdesign.networks import (
     EDGE_KIND,
     EDGES,
     MATERIAL,
+    READOUT_FIELDS,
     Z_GROUPS,
     SpecimenError,
     design_count,
@@ -78,12 +79,14 @@ def test_symmetries(designs):
     the directions under both read-outs."""
     base = unit_cell_properties(designs)
     always = ("E11_rel", "E22_rel", "max_von_mises_1", "max_von_mises_2")
-    for axis, kept in (("x", "nu12_paper"), ("y", "nu21_paper")):
+    for axis, kept in (("x", "nu12"), ("y", "nu21")):
         m = unit_cell_properties(mirror_design(designs, axis))
-        for k in (*always, "nu12_two_edge", "nu21_two_edge", kept):
+        one_edge = [f"{kept}_{r}" for r in ("paper", "paper_free")]
+        for k in (*always, "nu12_two_edge", "nu21_two_edge", *one_edge):
             np.testing.assert_allclose(m[k], base[k], rtol=1e-10, atol=1e-14)
-        lost = {"nu12_paper", "nu21_paper"} - {kept}
-        assert not np.allclose(m[lost.pop()], base[{"x": "nu21_paper", "y": "nu12_paper"}[axis]])
+        lost = {"x": "nu21", "y": "nu12"}[axis]
+        for r in ("paper", "paper_free"):
+            assert not np.allclose(m[f"{lost}_{r}"], base[f"{lost}_{r}"])
     t = unit_cell_properties(transpose_design(designs))
     pairs = (("E11_rel", "E22_rel"), ("nu12", "nu21"), ("max_von_mises_1", "max_von_mises_2"),
              ("nu12_two_edge", "nu21_two_edge"))  # fmt: skip
@@ -91,28 +94,35 @@ def test_symmetries(designs):
         np.testing.assert_allclose(t[a], base[b], rtol=1e-10, atol=1e-14)
 
 
-def test_the_two_readouts_and_their_relation(designs):
-    """The paper's one-edge strain of the top edge plus that of the mirrored specimen's top
+def test_the_readouts_and_their_relation(designs):
+    """The one-edge free-node strain of the top edge plus that of the mirrored specimen's top
     edge (the original bottom edge, sign flipped) is the two-edge strain; a specimen that is
-    its own mirror image reads exactly half; the moduli do not depend on the read-out; an
-    independent sparse FE of each cell gives both read-outs."""
+    its own mirror image reads exactly half; the paper's reading (corners counted: 2 free of 4
+    top nodes) is exactly half the free-node one for every cell; the moduli do not depend on
+    the read-out; an independent sparse FE of each cell gives every read-out."""
     base = unit_cell_properties(designs)
     two = unit_cell_properties(designs, readout="two-edge")
     np.testing.assert_array_equal(two["nu12"], base["nu12_two_edge"])
     np.testing.assert_array_equal(base["nu12"], base["nu12_paper"])
     np.testing.assert_array_equal(two["E11_rel"], base["E11_rel"])
     my = unit_cell_properties(mirror_design(designs, "y"))
-    np.testing.assert_allclose(base["nu12_paper"] + my["nu12_paper"], base["nu12_two_edge"],
-                               rtol=1e-10, atol=1e-13)  # fmt: skip
+    np.testing.assert_allclose(base["nu12_paper_free"] + my["nu12_paper_free"],
+                               base["nu12_two_edge"], rtol=1e-10, atol=1e-13)  # fmt: skip
+    for nu in ("nu12", "nu21"):
+        np.testing.assert_allclose(base[f"{nu}_paper"], 0.5 * base[f"{nu}_paper_free"],
+                                   rtol=1e-12, atol=1e-15)  # fmt: skip
+    free = unit_cell_properties(designs[:5], readout="paper-free")
+    np.testing.assert_array_equal(free["nu21"], base["nu21_paper_free"][:5])
     sym = np.zeros(42, np.uint8)
     sym[[0, 1, 2, 9, 10, 11, 12, 14, 15, 17, 18, 20, 21, 23]] = 1  # top/bottom rows + verticals
     sym = np.maximum(sym, mirror_design(sym, "y"))
     r = specimen_test(from_design(sym))
-    assert r.nu12_paper == pytest.approx(0.5 * r.nu12_two_edge, rel=1e-10, abs=1e-14)
+    assert r.nu12_paper_free == pytest.approx(0.5 * r.nu12_two_edge, rel=1e-10, abs=1e-14)
     for k in range(0, len(designs), 9):
         s = specimen_test(from_design(designs[k]), readout="two-edge")
         assert s.nu12 == pytest.approx(base["nu12_two_edge"][k], rel=1e-9, abs=1e-12)
-        assert s.nu21_paper == pytest.approx(base["nu21_paper"][k], rel=1e-9, abs=1e-12)
+        for f in READOUT_FIELDS:
+            assert getattr(s, f) == pytest.approx(base[f][k], rel=1e-9, abs=1e-12), f
     with pytest.raises(ValueError, match="readout"):
         unit_cell_properties(designs[:1], readout="both")
 
@@ -286,7 +296,7 @@ def test_design_space_bounds_and_independent_streams():
     np.testing.assert_array_equal(a, stream(0, "unit_cells", 1).random(4))
 
 
-def test_envelope_reads_both_readouts():
+def test_envelope_reads_every_readout():
     from trussdesign.networks.envelope import envelope, envelope_growth
 
     rec = {
@@ -294,6 +304,8 @@ def test_envelope_reads_both_readouts():
         "E22_rel": np.array([0.02, 0.05, 0.01]),
         "nu12_paper": np.array([-0.2, 0.1, -0.5]),
         "nu21_paper": np.array([-0.1, 0.3, 0.2]),
+        "nu12_paper_free": np.array([-0.4, 0.2, -1.0]),
+        "nu21_paper_free": np.array([-0.2, 0.6, 0.5]),
         "nu12_two_edge": np.array([-0.4, 0.2, -1.0]),
         "nu21_two_edge": np.array([-0.2, 0.6, 0.4]),
     }
@@ -301,21 +313,17 @@ def test_envelope_reads_both_readouts():
     assert p["E"] == t["E"] == [0.01, 0.05]
     assert p["nu"] == [-0.5, 0.3] and t["nu"] == [-1.0, 0.6]
     assert p["double_auxetic"] == pytest.approx(1 / 3) and p["strongly_double_auxetic"] == 0
-    c = envelope(rec, "paper-corners")  # 2 free of 4 top nodes: half the one-edge value
-    assert c["nu"] == [-0.25, 0.15] and c["E"] == p["E"]
-    tiled = {**rec, "D1": np.array([2, 2, 4]), "D2": np.array([2, 2, 2])}
-    from trussdesign.networks.envelope import nu_values
-
-    n12, n21 = nu_values(tiled, "paper-corners")
-    np.testing.assert_allclose(n12, rec["nu12_paper"] * [5 / 7, 5 / 7, 11 / 13])
-    np.testing.assert_allclose(n21, rec["nu21_paper"] * 5 / 7)
+    assert envelope(rec, "paper-free")["nu"] == [-1.0, 0.6]
+    with pytest.raises(ValueError, match="readout"):
+        envelope(rec, "paper-corners")
     g = envelope_growth(rec, "paper", [1, 3, 10], np.random.default_rng(0), repeats=4)
     assert g["sizes"].tolist() == [1, 3] and g["nu_min"][-1].tolist() == [-0.5] * 3
 
 
 def _readouts_by_hand(design, D1, D2):
-    """Both read-outs from first principles: the nodes at the top / bottom / right / left edges
-    by their coordinates, the corners left out, transverse displacements averaged by hand."""
+    """Every read-out from first principles: the nodes at the top / bottom / right / left edges
+    by their coordinates (the corners counted for the paper's reading, left out for the
+    others), transverse displacements summed by hand."""
     net = tile(design, D1, D2) if (D1, D2) != (1, 1) else from_design(design)
     r = specimen_test(net)
     x, y = net.nodes[:, 0], net.nodes[:, 1]
@@ -330,12 +338,14 @@ def _readouts_by_hand(design, D1, D2):
         grip = (x == x.min()) | (x == x.max()) if lc == 0 else (y == y.min()) | (y == y.max())
         u = r.displacement[lc][:, transverse]
         far, near = used & far_of & ~grip, used & near_of & ~grip
-        out[f"{name}_paper"] = -u[far].sum() / (size * far.sum()) / 0.05
+        edge = used & far_of  # n_T: every node of the top (right) edge, corners included
+        out[f"{name}_paper"] = -u[edge].sum() / (size * edge.sum()) / 0.05
+        out[f"{name}_paper_free"] = -u[far].sum() / (size * far.sum()) / 0.05
         out[f"{name}_two_edge"] = -(u[far].mean() - u[near].mean()) / size / 0.05
     return out
 
 
-def test_specimen_cli_reports_both_readouts_like_a_hand_computation(tmp_path, designs):
+def test_specimen_cli_reports_every_readout_like_a_hand_computation(tmp_path, designs):
     src = tmp_path / "in.json"
     cases = [(designs[k], (1, 1)) for k in (1, 9, 17)] + [
         (designs[4], (2, 2)),
@@ -354,3 +364,51 @@ def test_specimen_cli_reports_both_readouts_like_a_hand_computation(tmp_path, de
     assert out[-1]["readout"] == "two-edge" and out[-1]["nu21"] == out[-1]["nu21_two_edge"]
     src.write_text(json.dumps({"design": designs[0].tolist(), "readout": "three-edge"}))
     assert main(["specimen", str(src)]) == 2
+
+
+def test_loose_places_shared_struts_and_crossing_joints(designs):
+    """The two readings of the paper's loose places: mirrored neighbours' coinciding boundary
+    struts kept once (default) or twice, and crossing diagonals joined at the square's centre.
+    Both only add stiffness (more material, or a constraint), so E never drops; the length of
+    material is conserved by the joint."""
+    from trussdesign.networks import join_crossings
+
+    d = designs[3]
+    merged, doubled = tile(d, 2, 2), tile(d, 2, 2, shared="double")
+    assert len(doubled.edges) == 4 * int(d.sum()) > len(merged.edges)
+    assert len(np.unique(doubled.edges, axis=0)) == len(merged.edges)
+    one = tile(d, 1, 1, shared="double")
+    np.testing.assert_array_equal(np.sort(one.edges, 0), np.sort(tile(d, 1, 1).edges, 0))
+    a, b = specimen_test(merged), specimen_test(doubled)
+    assert b.E11_rel >= a.E11_rel * (1 - 1e-12) and b.E22_rel >= a.E22_rel * (1 - 1e-12)
+    with pytest.raises(ValueError, match="shared"):
+        tile(d, 2, 2, shared="sum")
+
+    x = np.zeros(42, np.uint8)
+    x[24:26] = 1  # the two diagonals of the bottom-left square
+    net = from_design(x)
+    j = join_crossings(net)
+    assert len(j.nodes) == 17 and len(j.edges) == 4
+    np.testing.assert_allclose(j.nodes[16], [3.75, 3.75])
+    for k in range(len(designs)):
+        net = from_design(designs[k])
+        j = join_crossings(net)
+        e = np.sort(net.edges, 1)
+        sq = {}
+        for a_, b_ in e.tolist():
+            (ja, ia), (jb, ib) = divmod(a_, 4), divmod(b_, 4)
+            if abs(ia - ib) == 1 and jb - ja == 1:
+                sq.setdefault((ja, min(ia, ib)), 0)
+                sq[(ja, min(ia, ib))] += 1
+        c = sum(v == 2 for v in sq.values())
+        assert len(j.nodes) == 16 + c and len(j.edges) == len(e) + 2 * c
+
+        def length(n):
+            return np.linalg.norm(n.nodes[n.edges[:, 1]] - n.nodes[n.edges[:, 0]], axis=1).sum()
+
+        assert length(j) == pytest.approx(length(net), rel=1e-12)
+        if c:
+            r0, r1 = specimen_test(net), specimen_test(j)
+            assert r1.E11_rel >= r0.E11_rel * (1 - 1e-9) and r1.E22_rel >= r0.E22_rel * (1 - 1e-9)
+    with pytest.raises(ValueError, match="grid"):
+        join_crossings(type(net)(net.nodes, net.edges))

@@ -79,6 +79,9 @@ class Preset:
     #: (design, D1, D2) tiling specimens for the size-agnostic model, drawn without replacement
     #: from the balanced cells x the even sizes (paper: all 8,156,900 combinations)
     tiling_samples: int
+    #: cells and tiling samples re-tested under the other readings of the paper's loose places
+    #: (shared boundary struts counted twice, crossing diagonals joined; notebook 07)
+    loose_place_specimens: int
     #: CVAE candidates per target in the Deep-DRAM pipeline (paper: 10^5)
     deepdram_candidates: int
     #: best designs per heat-map size re-checked by FE (Fig. 5b)
@@ -115,6 +118,7 @@ _PRESETS = {
         cvae_lr=1e-3,
         cvae_eval_targets=20,
         tiling_samples=300,
+        loose_place_specimens=40,
         deepdram_candidates=500,
         heatmap_fe_checks=2,
         stress_designs=12,
@@ -145,6 +149,7 @@ _PRESETS = {
         cvae_lr=1e-4,
         cvae_eval_targets=500,
         tiling_samples=12_000,
+        loose_place_specimens=400,
         deepdram_candidates=10_000,
         heatmap_fe_checks=10,
         stress_designs=200,
@@ -175,6 +180,7 @@ _PRESETS = {
         cvae_lr=1e-4,
         cvae_eval_targets=8_157,
         tiling_samples=8_156_900,
+        loose_place_specimens=20_000,
         deepdram_candidates=100_000,
         heatmap_fe_checks=30,
         stress_designs=1_000,

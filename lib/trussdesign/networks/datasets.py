@@ -36,9 +36,9 @@ __all__ = [
     "large_size_limit",
 ]
 
-UNIT_CELLS_VERSION = "randomnet-unitcells-2"
-TILINGS_VERSION = "randomnet-tilings-2"
-TILING_SAMPLES_VERSION = "randomnet-tiling-samples-2"
+UNIT_CELLS_VERSION = "randomnet-unitcells-3"
+TILINGS_VERSION = "randomnet-tilings-3"
+TILING_SAMPLES_VERSION = "randomnet-tiling-samples-3"
 #: every record holds the chosen read-out as nu12/nu21 and both read-outs beside it
 _FIELDS = RESULT_FIELDS
 #: the independent random streams of one seed, by purpose (SeedSequence spawn keys)

@@ -1,12 +1,15 @@
 """Property envelopes of Deep-DRAM cells and tilings under each Poisson's-ratio read-out,
 against the paper's published ranges (Pahlavani et al. 2023, Figs. 1b and 3b).
 
-Readings compared (:data:`READINGS`): the FE's two read-outs (``"paper"``: one edge, its free
-nodes; ``"two-edge"``) and ``"paper-corners"``, the paper's formula with the edge's corner
-nodes counted in ``n_T`` (``n_R``) too. The corners belong to the gripped edges, whose
-transverse displacement is zero, so counting them scales the one-edge value by ``n_free /
-(n_free + 2)``: 1/2 for a 4 x 4 cell (2 free of 4 top nodes), ``(3 D - 1) / (3 D + 1)`` for a
-tiling edge of D cells; it is derived here from the stored one-edge value, not a third FE.
+Readings compared (:data:`READINGS`): the FE's three read-outs
+(:data:`~trussdesign.networks.specimen.READOUTS`): ``"paper"``, the Methods formula over all
+nodes of one edge (corners counted), ``"paper-free"``, the same over its free nodes, and
+``"two-edge"``.
+
+Other places where the paper is loose (:data:`LOOSE_PLACES`, :func:`loose_places`): whether
+the coinciding boundary struts of mirrored neighbours are one strut or two, and whether the
+two crossing diagonals of a grid square are joined where they cross. Each is measured by
+re-testing the same specimens under the other reading.
 
 Extremes grow with the number of specimens, and the paper's sets are far larger than ours
 (6 million cells, 8,156,900 tilings), so :func:`envelope_growth` measures how the range grows
@@ -18,12 +21,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from .specimen import READOUTS
+from .network import from_design, join_crossings, tile
+from .specimen import READOUTS, RESULT_FIELDS, specimen_test
 
-__all__ = ["PAPER_ENVELOPES", "READINGS", "nu_fields", "nu_values", "envelope", "envelope_growth"]
+__all__ = [
+    "PAPER_ENVELOPES",
+    "READINGS",
+    "LOOSE_PLACES",
+    "nu_fields",
+    "nu_values",
+    "envelope",
+    "envelope_growth",
+    "loose_places",
+    "loose_place_effects",
+]
 
 #: the readings :func:`envelope` compares
-READINGS = ("paper", "paper-corners", "two-edge")
+READINGS = READOUTS
 
 #: the paper's published ranges: E/E_b and nu over both directions, and the set sizes
 PAPER_ENVELOPES = {
@@ -36,22 +50,15 @@ def nu_fields(readout: str) -> tuple[str, str]:
     """The record fields of ``nu12``, ``nu21`` under ``readout``."""
     if readout not in READOUTS:
         raise ValueError(f"readout must be one of {READOUTS}, got {readout!r}")
-    suffix = "paper" if readout == "paper" else "two_edge"
+    suffix = readout.replace("-", "_")
     return f"nu12_{suffix}", f"nu21_{suffix}"
 
 
 def nu_values(records: dict, reading: str, index=None) -> tuple[np.ndarray, np.ndarray]:
     """``nu12``, ``nu21`` (N,) of the records under a reading of :data:`READINGS`."""
     idx = np.arange(len(records["E11_rel"])) if index is None else np.asarray(index)
-    if reading != "paper-corners":
-        a, b = nu_fields(reading)
-        return records[a][idx], records[b][idx]
-    a, b = nu_fields("paper")
-    # edge nodes per cell side: 4 for a unit cell, 3 D + 1 for a tiling of D cells
-    D1 = records["D1"][idx] if "D1" in records else np.ones(len(idx))
-    D2 = records["D2"][idx] if "D2" in records else np.ones(len(idx))
-    f12, f21 = (3 * D1 - 1) / (3 * D1 + 1), (3 * D2 - 1) / (3 * D2 + 1)
-    return records[a][idx] * f12, records[b][idx] * f21
+    a, b = nu_fields(reading)
+    return records[a][idx], records[b][idx]
 
 
 def envelope(records: dict, readout: str = "paper", index=None) -> dict:
@@ -59,8 +66,7 @@ def envelope(records: dict, readout: str = "paper", index=None) -> dict:
 
     Parameters
     ----------
-    records : dict of (N,) arrays with ``E11_rel``, ``E22_rel`` and both read-outs (and
-        ``D1``, ``D2`` for tilings)
+    records : dict of (N,) arrays with ``E11_rel``, ``E22_rel`` and the read-outs' fields
     readout : a reading of :data:`READINGS`
     index : optional subset of the records
 
@@ -101,3 +107,68 @@ def envelope_growth(records: dict, readout: str, sizes, rng: np.random.Generator
     q = (10, 50, 90)
     return {"sizes": sizes, "nu_min": np.percentile(lo, q, axis=1).T,
             "nu_max": np.percentile(hi, q, axis=1).T}  # fmt: skip
+
+
+#: the readings of the paper's loose places compared by :func:`loose_places`:
+#: ``tile`` keyword and whether crossing diagonals are joined
+LOOSE_PLACES = {
+    "as built": {"shared": "merge", "joints": False},
+    "shared struts doubled": {"shared": "double", "joints": False},
+    "crossings joined": {"shared": "merge", "joints": True},
+}
+
+
+def loose_places(designs, D1, D2, readout: str = "paper", progress: bool = False) -> dict:
+    """The same specimens under each reading of :data:`LOOSE_PLACES` (sparse FE each).
+
+    Parameters
+    ----------
+    designs : (N, 42) array of 0/1
+    D1, D2 : (N,) int arrays of tiling sizes (1 for a unit cell)
+    readout : the Poisson read-out of ``nu12``, ``nu21``
+
+    Returns
+    -------
+    dict: variant -> {field: (N,) array} with :data:`RESULT_FIELDS`, ``D1`` and ``D2``
+    """
+    designs = np.atleast_2d(np.asarray(designs))
+    D1, D2 = np.broadcast_to(D1, len(designs)), np.broadcast_to(D2, len(designs))
+    out = {}
+    for name, opts in LOOSE_PLACES.items():
+        rec = {k: np.empty(len(designs)) for k in RESULT_FIELDS}
+        it = range(len(designs))
+        if progress:
+            from tqdm.auto import tqdm
+
+            it = tqdm(it, desc=name, unit="spec")
+        for i in it:
+            a, b = int(D1[i]), int(D2[i])
+            net = tile(designs[i], a, b, shared=opts["shared"]) if (a, b) != (1, 1) else (
+                from_design(designs[i]))  # fmt: skip
+            if opts["joints"]:
+                net = join_crossings(net)
+            r = specimen_test(net, readout=readout)
+            for k in RESULT_FIELDS:
+                rec[k][i] = np.nan if getattr(r, k) is None else getattr(r, k)
+        out[name] = {**rec, "D1": np.asarray(D1), "D2": np.asarray(D2)}
+    return out
+
+
+def loose_place_effects(results: dict, readout: str = "paper") -> dict:
+    """Per variant of :func:`loose_places`: its :func:`envelope` and how far it moves each
+    specimen from ``"as built"``: ``E_change`` (median of |dE|/E over both moduli),
+    ``nu_change`` and ``nu_change_max`` (median and largest |d nu| over both ratios)."""
+    base = results["as built"]
+    E0 = np.concatenate([base["E11_rel"], base["E22_rel"]])
+    n0 = np.concatenate(nu_values(base, readout))
+    out = {}
+    for name, r in results.items():
+        E = np.concatenate([r["E11_rel"], r["E22_rel"]])
+        dn = np.abs(np.concatenate(nu_values(r, readout)) - n0)
+        out[name] = {
+            **envelope(r, readout),
+            "E_change": float(np.median(np.abs(E - E0) / E0)),
+            "nu_change": float(np.median(dn)),
+            "nu_change_max": float(dn.max()),
+        }
+    return out

@@ -42,6 +42,7 @@ __all__ = [
     "Network",
     "from_design",
     "tile",
+    "join_crossings",
     "design_from_edges",
 ]
 
@@ -266,13 +267,21 @@ def design_from_edges(edges) -> np.ndarray:
     return d
 
 
-def tile(design, D1: int, D2: int, spacing: float = SPACING) -> Network:
+def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merge") -> Network:
     """The D1 x D2 "repeat flipping" tiling of a unit cell (Pahlavani et al., Fig. 1).
 
     Cell ``(a, b)`` (``a`` along x, ``b`` along y) is the unit cell mirrored in x when ``a`` is
-    odd and in y when ``b`` is odd; neighbouring cells share their boundary nodes and coinciding
-    struts are one strut. The result lives on a ``(3*D1 + 1) x (3*D2 + 1)`` grid.
+    odd and in y when ``b`` is odd; neighbouring cells share their boundary nodes. The result
+    lives on a ``(3*D1 + 1) x (3*D2 + 1)`` grid.
+
+    The paper does not say how the boundary struts of two neighbours combine. ``shared``:
+    ``"merge"`` (default; the physically sound reading: two struts of thickness ``t`` on the same
+    line print as one strut of thickness ``t``) keeps coinciding struts once; ``"double"`` keeps
+    both (twice the stiffness on shared boundaries: an upper bound on what the choice can do,
+    measured in notebook 07).
     """
+    if shared not in ("merge", "double"):
+        raise ValueError(f"shared must be 'merge' or 'double', got {shared!r}")
     d = np.asarray(design).astype(bool).reshape(-1)
     if d.shape != (N_EDGES,):
         raise ValueError(f"a design has {N_EDGES} bits, got {d.size}")
@@ -292,5 +301,44 @@ def tile(design, D1: int, D2: int, spacing: float = SPACING) -> Network:
 
     ka, kb = place(ia[None], ja[None]), place(ib[None], jb[None])
     edges = np.sort(np.column_stack([ka.ravel(), kb.ravel()]), axis=1)
-    edges = np.unique(edges, axis=0)
+    edges = np.unique(edges, axis=0) if shared == "merge" else edges
     return Network(node_positions(nx, ny, spacing), edges, grid=(nx, ny))
+
+
+def join_crossings(network: Network) -> Network:
+    """The network with a joint where two diagonals of one grid square cross.
+
+    The two diagonals of a square cross at its centre. The paper's beam model (and ours by
+    default) leaves them unconnected there, as two beams passing each other; a printed specimen
+    fuses them. This joins them: a node at each such centre, each diagonal split into two
+    half-struts (same section). Needs a grid network (``network.grid`` set); the centre nodes
+    are appended after the grid nodes, so edge and grip nodes keep their indices.
+
+    Returns
+    -------
+    Network with ``len(nodes) + c`` nodes and ``len(edges) + 2 c`` struts for ``c`` crossings
+    (``grid`` kept, since the first ``nx * ny`` nodes are still the grid).
+    """
+    if network.grid is None:
+        raise ValueError("join_crossings needs a grid network (network.grid is None)")
+    nx, _ = network.grid
+    e = np.sort(network.edges, axis=1)
+    j0, i0 = np.divmod(e[:, 0], nx)
+    j1, i1 = np.divmod(e[:, 1], nx)
+    diag = (np.abs(i1 - i0) == 1) & (j1 - j0 == 1)
+    # the square of a diagonal: its lower-left grid node; "/" rises to the right, "\" falls
+    square = np.where(diag, j0 * nx + np.minimum(i0, i1), -1)
+    rising = diag & (i1 > i0)
+    both = np.intersect1d(square[rising], square[diag & ~rising])
+    if len(both) == 0:
+        return Network(network.nodes, network.edges, grid=network.grid)
+    centre = len(network.nodes) + np.arange(len(both))
+    js, is_ = np.divmod(both, nx)
+    spacing = network.nodes[1, 0] - network.nodes[0, 0]
+    origin = network.nodes[0]
+    centres = origin + (np.column_stack([is_, js]) + 0.5) * spacing
+    split = diag & np.isin(square, both)
+    c = centre[np.searchsorted(both, square[split])]
+    halves = np.concatenate([np.column_stack([e[split, 0], c]), np.column_stack([c, e[split, 1]])])
+    return Network(np.vstack([network.nodes, centres]), np.vstack([e[~split], halves]),
+                   grid=network.grid)  # fmt: skip

@@ -17,19 +17,25 @@ Read-outs (choices where the paper is loose, documented here and tested):
 * Poisson's ratios ``nu12 = -eps22 / eps11`` (load case 1) and ``nu21 = -eps11 / eps22``
   (load case 2), with the transverse strain read in one of two ways (``readout``):
 
-  ``"paper"`` (the default): the paper's Methods formula, from ONE edge, ``eps22 = (sum over
-  the n_T top nodes of delta_y_i) / (H n_T)`` in load case 1 and ``eps11 = (sum over the n_R
-  right nodes of delta_x_i) / (W n_R)`` in load case 2;
+  ``"paper"`` (the default): the paper's Methods formula read literally, from ONE edge,
+  ``eps22 = (sum over the n_T top nodes of delta_y_i) / (H n_T)`` in load case 1 and
+  ``eps11 = (sum over the n_R right nodes of delta_x_i) / (W n_R)`` in load case 2, where the
+  ``n_T`` (``n_R``) nodes are *all* the nodes on that edge, the two corners included. The
+  corners belong to the gripped edges (transverse displacement zero), so they dilute the
+  mean: for a 4 x 4 cell (2 free of 4 top nodes) this is half the free-node value, for a tiling
+  edge of D cells ``(3 D - 1) / (3 D + 1)`` of it. It is the reading that reproduces the
+  paper's published cell envelope, nu in (-1.5, 1.2) (measured in notebook 07; README);
 
-  ``"two-edge"``: ``eps22 = (mean delta_y of the top nodes - mean delta_y of the bottom
-  nodes) / H``, likewise with the right and left nodes. Both grips fix the transverse
+  ``"paper-free"``: the same one-edge formula over the edge's *free* nodes only (corners
+  excluded): the unbiased one-edge transverse strain;
+
+  ``"two-edge"``: ``eps22 = (mean delta_y of the free top nodes - mean delta_y of the free
+  bottom nodes) / H``, likewise with the right and left nodes. Both grips fix the transverse
   displacement, so there is no rigid shift to remove: for a specimen mirror-symmetric about its
-  mid-plane the paper's reading is exactly half of this one.
+  mid-plane the ``"paper-free"`` reading is exactly half of this one.
 
-  Both count the *free* edge nodes only (the corners belong to the gripped edges, whose
-  transverse displacement is zero); both are always computed and reported as
-  ``nu12_paper``, ``nu21_paper``, ``nu12_two_edge``, ``nu21_two_edge``, and ``nu12``, ``nu21``
-  are the chosen reading.
+  All three are always computed and reported as ``nu12_paper``, ``nu12_paper_free``,
+  ``nu12_two_edge`` (and the same for ``nu21``); ``nu12``, ``nu21`` are the chosen reading.
 * von Mises stress at both ends of every strut from the axial, bending and shear stresses,
   ``sqrt((|N|/A + |M| t / (2 I))^2 + 3 (1.5 |V| / A)^2)`` (outer-fibre normal stress combined with
   the peak shear: conservative), and its peak over the specimen per load case. Units: MPa.
@@ -67,10 +73,10 @@ __all__ = [
 #: defaults of the paper: strain, E_b (MPa), nu_b, t (mm), T (mm), k
 MATERIAL = {"strain": 0.05, "E": 0.6, "nu": 0.3, "t": 1.0, "T": 10.0, "k": 5.0 / 6.0}
 PROPERTY_NAMES = ("E11_rel", "E22_rel", "nu12", "nu21")
-#: the two transverse-strain read-outs (module docstring)
-READOUTS = ("paper", "two-edge")
-#: both read-outs of both Poisson's ratios, reported beside the chosen ``nu12``, ``nu21``
-READOUT_FIELDS = ("nu12_paper", "nu21_paper", "nu12_two_edge", "nu21_two_edge")
+#: the transverse-strain read-outs (module docstring)
+READOUTS = ("paper", "paper-free", "two-edge")
+#: every read-out of both Poisson's ratios, reported beside the chosen ``nu12``, ``nu21``
+READOUT_FIELDS = tuple(f"{nu}_{r.replace('-', '_')}" for r in READOUTS for nu in ("nu12", "nu21"))
 #: every scalar a specimen test reports, in the order of the datasets' fields
 RESULT_FIELDS = (*PROPERTY_NAMES, "max_von_mises_1", "max_von_mises_2", *READOUT_FIELDS)
 #: axis labels (matplotlib mathtext) of the four properties
@@ -96,9 +102,9 @@ class SpecimenResult:
     """Properties of one specimen; ``None`` where a load case is undefined (see ``errors``).
 
     ``nu12``, ``nu21`` are the chosen read-out (``readout``), ``nu12_paper`` ...
-    ``nu21_two_edge`` both read-outs. ``displacement[lc]`` is (n, 3) (u_x, u_y, theta) per node
-    in mm/rad, ``von_mises[lc]`` (m,) per strut in MPa, for ``lc`` 0 (load case 1) and 1 (load
-    case 2).
+    ``nu21_two_edge`` every read-out (:data:`READOUT_FIELDS`). ``displacement[lc]`` is (n, 3)
+    (u_x, u_y, theta) per node in mm/rad, ``von_mises[lc]`` (m,) per strut in MPa, for ``lc``
+    0 (load case 1) and 1 (load case 2).
     """
 
     E11_rel: float | None
@@ -113,6 +119,8 @@ class SpecimenResult:
     von_mises: list = field(default_factory=lambda: [None, None])
     nu12_paper: float | None = None
     nu21_paper: float | None = None
+    nu12_paper_free: float | None = None
+    nu21_paper_free: float | None = None
     nu12_two_edge: float | None = None
     nu21_two_edge: float | None = None
     readout: str = "paper"
@@ -166,7 +174,7 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
         Nodes in mm; the specimen spans the nodes' bounding box.
     **params
         ``strain``, ``E`` (MPa), ``nu``, ``t``, ``T`` (mm), ``k``, ``beam``; defaults
-        :data:`MATERIAL`; ``readout`` ``"paper"`` (default) or ``"two-edge"``.
+        :data:`MATERIAL`; ``readout`` one of :data:`READOUTS` (default ``"paper"``).
 
     Raises
     ------
@@ -191,7 +199,7 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
     )
     lo, hi = nodes.min(axis=0), nodes.max(axis=0)
     size = hi - lo
-    out = {"E": [None, None], "paper": [None, None], "two-edge": [None, None], "vm": [None, None]}
+    out = {k: [None, None] for k in ("E", "vm", *READOUTS)}
     errors: dict[int, str] = {}
     disp: list = [None, None]
     vms: list = [None, None]
@@ -202,9 +210,10 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
             errors[lc] = str(err)
             continue
         out["E"][axis], out["vm"][axis] = E_rel, float(vm.max())
-        out["paper"][axis], out["two-edge"][axis] = nu
+        for r in READOUTS:
+            out[r][axis] = nu[r]
         disp[axis], vms[axis] = u.reshape(n, 3), vm
-        if nu[0] is None:
+        if nu["paper-free"] is None:
             errors[lc] = "no free edge nodes to measure the transverse strain"
     fatal = [v for v in errors.values() if v.startswith("gripped") or "no strut" in v]
     if len(fatal) == 2:
@@ -221,10 +230,11 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
         errors,
         disp,
         vms,
-        nu12_paper=out["paper"][0],
-        nu21_paper=out["paper"][1],
-        nu12_two_edge=out["two-edge"][0],
-        nu21_two_edge=out["two-edge"][1],
+        **{
+            f"{nu}_{r.replace('-', '_')}": out[r][i]
+            for r in READOUTS
+            for i, nu in enumerate(("nu12", "nu21"))
+        },  # fmt: skip
         readout=p["readout"],
     )
 
@@ -277,17 +287,20 @@ def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p):
     E_rel = float(reaction.sum() / (size[other] * p["T"]) / p["strain"] / p["E"])
     y = nodes[:, other]
     edge_tol = _TOL * max(1.0, size[other])
+    on_top = keep & (np.abs(y - lo[other] - size[other]) < edge_tol)
     free_edge = keep & ~grip_lo & ~grip_hi
-    top = free_edge & (np.abs(y - lo[other] - size[other]) < edge_tol)
-    bottom = free_edge & (np.abs(y - lo[other]) < edge_tol)
-    # transverse displacements of the far (top / right) and near (bottom / left) free edges
+    top, bottom = on_top & free_edge, free_edge & (np.abs(y - lo[other]) < edge_tol)
+    # transverse displacements of the far (top / right) and near (bottom / left) edges
     far = u[3 * np.flatnonzero(top) + other].mean() if top.any() else None
     near = u[3 * np.flatnonzero(bottom) + other].mean() if bottom.any() else None
-    nu_paper = None if far is None else float(-far / size[other] / p["strain"])
-    nu_two = None
+    scale = -1.0 / size[other] / p["strain"]
+    nu = {r: None for r in READOUTS}
+    if far is not None:
+        nu["paper-free"] = float(far * scale)
+        # all nodes of the far edge, the gripped corners (zero transverse displacement) too
+        nu["paper"] = float(u[3 * np.flatnonzero(on_top) + other].mean() * scale)
     if far is not None and near is not None:
-        nu_two = float(-(far - near) / size[other] / p["strain"])
-    nu = (nu_paper, nu_two)
+        nu["two-edge"] = float((far - near) * scale)
     d = u[(3 * edges[:, :, None] + np.arange(3)).reshape(len(edges), 6)]
     vm = _von_mises((F @ d[:, :, None])[..., 0], p)
     return u, E_rel, nu, vm
@@ -326,6 +339,7 @@ def _unit_cell_operators(p):
         free_edge = ~(lo_n | hi_n)
         top = np.flatnonzero(free_edge & (o == GRID - 1))
         bot = np.flatnonzero(free_edge & (o == 0))
+        top_all = np.flatnonzero(o == GRID - 1)
         ops.append(
             dict(
                 Kff=Kff.reshape(N_EDGES, -1),
@@ -335,6 +349,7 @@ def _unit_cell_operators(p):
                 free=fr,
                 up=up,
                 top=top,
+                top_all=top_all,
                 bot=bot,
                 other=1 - axis,
             )
@@ -399,9 +414,10 @@ def unit_cell_properties(designs, return_fields: bool = False, **params) -> dict
         name = ("E11_rel", "E22_rel")[axis]
         nu = ("nu12", "nu21")[axis]
         res[name] = E_rel
-        res[f"{nu}_paper"] = -far / size / p["strain"]
+        res[f"{nu}_paper"] = -u[:, 3 * op["top_all"] + o].mean(1) / size / p["strain"]
+        res[f"{nu}_paper_free"] = -far / size / p["strain"]
         res[f"{nu}_two_edge"] = -(far - near) / size / p["strain"]
-        res[nu] = res[f"{nu}_paper" if p["readout"] == "paper" else f"{nu}_two_edge"]
+        res[nu] = res[f"{nu}_{p['readout'].replace('-', '_')}"]
         res[f"max_von_mises_{axis + 1}"] = vm.max(axis=1)
         fields_u.append(u.reshape(B, N_NODES, 3))
         fields_vm.append(vm)
