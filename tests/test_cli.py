@@ -81,3 +81,43 @@ def test_console_script_is_installed(tmp_path):
     exe = [sys.executable, "-m", "trussdesign.cli", "homogenize", str(src)]
     out = subprocess.run(exe, capture_output=True, text=True, check=True).stdout
     assert json.loads(out)[0]["C"][0][0] == pytest.approx(0.05)
+
+
+def test_batched_parse_equals_one_by_one_and_names_the_bad_structure(tmp_path, capsys):
+    """The batched octant parse builds the same trusses as :func:`parse_structure`, and a bad
+    structure anywhere in a batch is named by its place in the file with the single-parse
+    message (each check of ``Truss.from_positions`` and the connectivity check)."""
+    from trussdesign.trusses import random_trusses
+    from trussdesign.trusses.structures import load_structures, parse_structure
+
+    items = [t.to_dict() for t in random_trusses(seed=5, count=40)]
+    items[3]["relative_density"] = 0.1
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(items))
+    batch = load_structures(src)
+    for k, s in enumerate(batch):
+        one = parse_structure(items[k], k)
+        assert (s.geometry.adjacency == one.geometry.adjacency).all()
+        assert (s.geometry.offsets == one.geometry.offsets).all() and s.options == one.options
+        assert not s.geometry.adjacency.flags.writeable
+    nodes = items[9]["octant"]["nodes"]
+    breaks = {
+        "outside the octant": lambda o: o["nodes"].__setitem__(0, [1.5, 0, 0]),
+        "all map to candidate": lambda o: o["nodes"].__setitem__(1, list(o["nodes"][0])),
+        f"edge references node {len(nodes) + 2}": lambda o: o["edges"].append([0, len(nodes) + 2]),
+        "joins a node to itself": lambda o: o["edges"].append([1, 1]),
+        "connected components": lambda o: (
+            o["nodes"].extend(free_pair),
+            o["edges"].append([len(o["nodes"]) - 2, len(o["nodes"]) - 1]),
+        ),
+    }
+    from trussdesign.trusses.octant import NODES
+
+    free_pair = NODES[np.flatnonzero(~batch[9].geometry.used)[:2]].tolist()
+    for message, damage in breaks.items():
+        bad = json.loads(json.dumps(items))
+        damage(bad[9]["octant"])
+        src.write_text(json.dumps(bad))
+        assert main(["homogenize", str(src)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: structure 9: ") and message in err, (message, err)

@@ -178,18 +178,34 @@ def test_one_strut_radius_for_every_caller():
 
 
 def test_batched_solves_agree_across_backends(monkeypatch):
-    """torch (when installed) and numpy give the same stiffness; a non-SPD matrix is flagged."""
-    from trussdesign.core.linalg import cholesky_solve
+    """LAPACK, numpy and torch (when installed) give the same stiffness; a non-SPD matrix is
+    flagged by each; the thread policy restores the caller's settings."""
+    from threadpoolctl import threadpool_info
+
+    from trussdesign.core.linalg import cholesky_solve, fe_threads
 
     trusses = random_trusses(seed=7, count=12)
-    monkeypatch.setenv("TRUSSDESIGN_LINALG", "numpy")
-    a = homogenize(trusses).C
-    monkeypatch.setenv("TRUSSDESIGN_LINALG", "auto")
-    b = homogenize(trusses).C
-    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15 * np.abs(b).max())
+    backends = ["lapack", "numpy", "auto"]
+    try:
+        import torch  # noqa: F401
+
+        backends.append("torch")
+    except ImportError:
+        pass
+    C = {}
+    for backend in backends:
+        monkeypatch.setenv("TRUSSDESIGN_LINALG", backend)
+        C[backend] = homogenize(trusses).C
+    for backend in backends:
+        np.testing.assert_allclose(C[backend], C["lapack"], rtol=1e-12,
+                                   atol=1e-15 * np.abs(C["lapack"]).max())  # fmt: skip
     K = np.stack([np.eye(3) * 2, -np.eye(3), np.diag([1.0, 2.0, 3.0])])
     B = np.ones((3, 3, 1))
-    for backend in ("numpy", "auto"):
+    before = [p["num_threads"] for p in threadpool_info()]
+    with fe_threads(1):
+        assert all(p["num_threads"] == 1 for p in threadpool_info())
+    assert [p["num_threads"] for p in threadpool_info()] == before
+    for backend in backends:
         X, ok = cholesky_solve(K, B, backend)
         assert ok.tolist() == [True, False, True]
         np.testing.assert_allclose(X[2, :, 0], [1, 0.5, 1 / 3])

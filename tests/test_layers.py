@@ -35,8 +35,9 @@ LAYERS = {
     "notebooks": 6,
 }
 
-#: third-party packages the FE core may import; torch only as the optional solver backend
-CORE_DEPENDENCIES = {"numpy", "scipy"}
+#: third-party packages the FE core may import (threadpoolctl: the thread policy, a base
+#: dependency of scikit-learn's makers); torch only as the optional solver backend
+CORE_DEPENDENCIES = {"numpy", "scipy", "threadpoolctl"}
 
 
 def _modules() -> dict[str, Path]:
@@ -135,7 +136,7 @@ def test_no_import_cycles():
     assert not cycles, "import cycles:\n" + "\n".join(" -> ".join(c) for c in cycles)
 
 
-def test_the_fe_core_needs_only_numpy_and_scipy():
+def test_the_fe_core_needs_only_numpy_scipy_and_threadpoolctl():
     bad = []
     for name, path in MODULES.items():
         if _layer(name)[0] != "core":
@@ -167,7 +168,7 @@ BLOCKED = ("torch", "sklearn", "matplotlib", "pyvista", "papermill", "dask", "di
 @pytest.mark.parametrize("command", ["homogenize", "specimen"])
 def test_fe_commands_run_without_the_ml_and_plotting_stack(command, tmp_path):
     """The base install: with torch, scikit-learn, matplotlib and pyvista made unimportable,
-    ``trussdesign homogenize`` and ``specimen`` still run (the solver falls back to numpy),
+    ``trussdesign homogenize`` and ``specimen`` still run (they never import torch),
     and agree with the default backend to 1e-12."""
     from trussdesign.cli import main
     from trussdesign.networks import random_designs

@@ -47,6 +47,7 @@ import scipy.sparse.linalg
 
 from .beams import beam_shear, frame3d_stiffness
 from .lattice import PeriodicLattice
+from .linalg import fe_threads
 
 __all__ = [
     "DEFAULT_OPTIONS",
@@ -126,8 +127,8 @@ def strut_parts(dx, r, E, nu, shear, k, weight=None) -> tuple[np.ndarray, np.nda
     if weight is not None:
         Ke = Ke * weight[:, None, None]
     G = strain_map(dx)
-    Be = np.einsum("mij,mjk->mik", Ke[:, :, 6:9], G)
-    De = np.einsum("mji,mjk->mik", G, Be[:, 6:9, :])
+    Be = Ke[:, :, 6:9] @ G
+    De = np.swapaxes(G, 1, 2) @ Be[:, 6:9, :]
     return Ke, Be, De
 
 
@@ -202,26 +203,9 @@ def homogenize(
         if not isinstance(x, known):
             names = " or ".join(t.__name__ for t in known)
             raise TypeError(f"item {k}: expected {names}, got {type(x).__name__}")
-    general = np.ones(len(items), bool)
-    for kind, solver in _SOLVERS.items():
-        idx = np.flatnonzero([isinstance(x, kind) for x in items])
-        if len(idx):
-            c, r, m = solver(
-                [items[k] for k in idx],
-                relative_density,
-                E,
-                nu,
-                shear,
-                shear_coefficient,
-                chunk_size,
-                progress,
-            )
-            C[idx], radius[idx], mech[idx] = c, r, m
-            general[idx] = False
-    for k in np.flatnonzero(general):
-        C[k], radius[k], mech[k] = _homogenize_general(
-            items[k], relative_density, E, nu, shear, shear_coefficient
-        )
+    with fe_threads():
+        _solve_all(items, C, radius, mech, relative_density, E, nu, shear, shear_coefficient,
+                   chunk_size, progress)  # fmt: skip
     if mech.any():
         which = np.flatnonzero(mech).tolist()
         msg = (
@@ -282,3 +266,16 @@ def is_singular(C) -> np.ndarray:
     (a mechanism: zero stiffness under some macroscopic strain)."""
     ev = np.linalg.eigvalsh(C)
     return ev[:, 0] <= _MECH_TOL * np.maximum(ev[:, -1], np.finfo(float).tiny)
+
+
+def _solve_all(items, C, radius, mech, rho, E, nu, shear, k, chunk_size, progress) -> None:
+    """Fill ``C``, ``radius``, ``mech`` in place: registered solvers, then the sparse path."""
+    general = np.ones(len(items), bool)
+    for kind, solver in _SOLVERS.items():
+        idx = np.flatnonzero([isinstance(x, kind) for x in items])
+        if len(idx):
+            c, r, m = solver([items[k] for k in idx], rho, E, nu, shear, k, chunk_size, progress)
+            C[idx], radius[idx], mech[idx] = c, r, m
+            general[idx] = False
+    for j in np.flatnonzero(general):
+        C[j], radius[j], mech[j] = _homogenize_general(items[j], rho, E, nu, shear, k)

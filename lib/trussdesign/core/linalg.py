@@ -1,31 +1,78 @@
-"""Batched dense solves shared by the FE codes.
+"""Batched dense solves shared by the FE codes, and the FE's thread policy.
 
 :func:`cholesky_solve` factors a batch of symmetric positive definite matrices and solves
-with them. It uses torch's batched LAPACK kernels when torch is installed (the package's ML
-extra) and numpy's batched routines otherwise, so the FE core runs on numpy and scipy alone;
-the two agree to 1e-12 (tested; 1e-15 relative on random octant trusses). Neither backend is
-imported before the first solve. ``TRUSSDESIGN_LINALG=numpy`` (or ``torch``) fixes the
-backend for a whole run; the default ``auto`` keeps the results of earlier releases bitwise
-where torch is installed.
+with them. Backends (``backend=`` or ``$TRUSSDESIGN_LINALG``):
+
+``"lapack"``
+    scipy's LAPACK ``potrf``/``potrs``, one call each per matrix. The default (``"auto"``)
+    for matrices of 48 rows or more (the octant trusses: 60-160 free DOFs): no torch import
+    (2-4 s of a command-line start-up) and about 20% faster than torch's batched kernels.
+``"numpy"``
+    numpy's batched (gufunc) Cholesky, then a batched LU solve: the default for small
+    matrices (the Deep-DRAM unit cells: 24 free DOFs), where the per-call overhead of
+    ``"lapack"`` would dominate.
+``"torch"``
+    torch's batched ``cholesky_ex``/``cholesky_solve`` (the default of releases before 0.6;
+    only when torch is installed).
+
+All agree to 1e-12 (tested; 1e-16 relative on random octant trusses).
+
+Thread policy. The FE's dense kernels factor many small matrices; a BLAS or OpenMP team
+inside each small factorization gains little on a quiet machine (torch: 1,215 against
+1,100 trusses/s with 2 threads against 1) and collapses when another process holds a core
+(spinning threads wait for the busy one; measured 22x slower). So :func:`fe_threads` runs the
+kernels with ``$TRUSSDESIGN_FE_THREADS`` threads (default 1) and parallelism comes from
+processes (:func:`trussdesign.io.parallel.run_shards`), which scale with the cores that are
+actually free. ``TRUSSDESIGN_FE_THREADS=0`` leaves the libraries' own settings alone.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 
 import numpy as np
 
-__all__ = ["cholesky_solve", "BACKENDS"]
+__all__ = ["cholesky_solve", "fe_threads", "BACKENDS", "SMALL_MATRIX"]
 
-BACKENDS = ("auto", "torch", "numpy")
+BACKENDS = ("auto", "lapack", "numpy", "torch")
+#: below this many rows ``"auto"`` takes the batched numpy path
+SMALL_MATRIX = 48
 
 
-def _torch_available() -> bool:
+def _resolve(backend: str | None, m: int) -> str:
+    backend = backend or os.environ.get("TRUSSDESIGN_LINALG", "auto")
+    if backend not in BACKENDS:
+        raise ValueError(f"linear-algebra backend must be one of {BACKENDS}, got {backend!r}")
+    if backend == "auto":
+        return "numpy" if m < SMALL_MATRIX else "lapack"
+    return backend
+
+
+@contextlib.contextmanager
+def fe_threads(threads: int | None = None):
+    """Run the enclosed FE kernels with ``threads`` BLAS/OpenMP threads (and torch threads,
+    where torch is already imported); default ``$TRUSSDESIGN_FE_THREADS`` or 1; 0: leave
+    the libraries' settings alone. Restores the previous settings on exit."""
+    if threads is None:
+        threads = int(os.environ.get("TRUSSDESIGN_FE_THREADS", "1"))
+    if threads <= 0:
+        yield
+        return
+    import sys
+
+    from threadpoolctl import threadpool_limits
+
+    torch = sys.modules.get("torch")  # never import it here
+    before = torch.get_num_threads() if torch is not None else None
     try:
-        import torch  # noqa: F401
-    except ImportError:
-        return False
-    return True
+        if torch is not None:
+            torch.set_num_threads(threads)
+        with threadpool_limits(limits=threads):
+            yield
+    finally:
+        if torch is not None:
+            torch.set_num_threads(before)
 
 
 def cholesky_solve(K, B, backend: str | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -35,41 +82,44 @@ def cholesky_solve(K, B, backend: str | None = None) -> tuple[np.ndarray, np.nda
     ----------
     K : (n, m, m) float array
     B : (n, m, k) float array
-    backend : {"auto", "torch", "numpy"}, optional
-        Default: ``$TRUSSDESIGN_LINALG`` or ``"auto"`` (torch when it can be imported, else
-        numpy).
+    backend : {"auto", "lapack", "numpy", "torch"}, optional
+        Default: ``$TRUSSDESIGN_LINALG`` or ``"auto"`` (module docstring).
 
     Returns
     -------
     X : (n, m, k) array, zero where the factorization failed
     ok : (n,) bool, False where ``K[b]`` is not positive definite
     """
-    backend = backend or os.environ.get("TRUSSDESIGN_LINALG", "auto")
-    if backend not in BACKENDS:
-        raise ValueError(f"linear-algebra backend must be one of {BACKENDS}, got {backend!r}")
-    if backend == "torch" or (backend == "auto" and _torch_available()):
-        import torch
-
-        Kt, Bt = torch.from_numpy(np.asarray(K)), torch.from_numpy(np.asarray(B))
-        L, info = torch.linalg.cholesky_ex(Kt)
-        ok = (info == 0).numpy()
-        X = np.zeros_like(np.asarray(B, dtype=float))
-        if ok.any():
-            X[ok] = torch.cholesky_solve(Bt[ok], L[ok]).numpy()
-        return X, ok
     K, B = np.asarray(K, float), np.asarray(B, float)
+    backend = _resolve(backend, K.shape[-1])
     X = np.zeros_like(B)
     ok = np.ones(len(K), bool)
+    if backend == "lapack":
+        from scipy.linalg.lapack import dpotrf, dpotrs
+
+        for b in range(len(K)):
+            c, info = dpotrf(K[b], lower=1, clean=0)
+            if info != 0:
+                ok[b] = False
+                continue
+            X[b], _ = dpotrs(c, B[b], lower=1)
+        return X, ok
+    if backend == "torch":
+        import torch
+
+        L, info = torch.linalg.cholesky_ex(torch.from_numpy(K))
+        ok = (info == 0).numpy()
+        if ok.any():
+            X[ok] = torch.cholesky_solve(torch.from_numpy(B)[ok], L[ok]).numpy()
+        return X, ok
     try:
-        L = np.linalg.cholesky(K)
+        np.linalg.cholesky(K)
     except np.linalg.LinAlgError:  # some matrix is not SPD: find which, one by one
-        L = np.zeros_like(K)
         for b in range(len(K)):
             try:
-                L[b] = np.linalg.cholesky(K[b])
+                np.linalg.cholesky(K[b])
             except np.linalg.LinAlgError:
                 ok[b] = False
     if ok.any():
-        y = np.linalg.solve(L[ok], B[ok])
-        X[ok] = np.linalg.solve(np.swapaxes(L[ok], -1, -2), y)
+        X[ok] = np.linalg.solve(K[ok], B[ok])
     return X, ok

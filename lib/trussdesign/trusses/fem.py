@@ -24,7 +24,7 @@ import scipy.linalg
 from ..core.homogenize import is_singular, register_solver, strut_parts
 from ..core.lattice import LatticeError, strut_radius
 from ..core.linalg import cholesky_solve
-from .octant import N_NODES, DisconnectedTrussError, Truss
+from .octant import N_NODES, DisconnectedTrussError, Truss, connected_batch
 
 __all__ = ["octant_stiffness", "homogenize_octants"]
 
@@ -78,16 +78,6 @@ def homogenize_octants(
     return C, radius, mech
 
 
-def _closure_connected(A, used):
-    """(B,) True where the used nodes of each graph form one connected component."""
-    R = (A | np.eye(A.shape[1], dtype=bool)).astype(np.float32)
-    for _ in range(5):  # paths of length up to 32 >= 27
-        R = np.minimum(R @ R, 1.0)
-    first = np.argmax(used, axis=1)
-    reach = R[np.arange(len(A)), first] > 0
-    return (reach | ~used).all(axis=1)
-
-
 def octant_stiffness(
     A, P, rho=0.15, E=1.0, nu=0.3, shear=True, k=None, first_index=0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -109,7 +99,7 @@ def octant_stiffness(
     if not used.any(axis=1).all():
         b = int(np.flatnonzero(~used.any(axis=1))[0])
         raise DisconnectedTrussError(f"truss {first_index + b} has no struts")
-    conn = _closure_connected(A, used)
+    conn = connected_batch(A, used)
     if not conn.all():
         b = int(np.flatnonzero(~conn)[0])
         raise DisconnectedTrussError(
@@ -146,8 +136,8 @@ def octant_stiffness(
         flat = (owner[:, None, None] * n + loc[:, :, None]) * n + loc[:, None, :]
         K = np.bincount(flat.ravel(), weights=Ke.ravel(), minlength=nb * n * n)
         K = K.reshape(nb, n, n)[:, :-1, :-1]
-        pad = np.arange(n - 1)[None, :] >= nf[:, None]  # padding rows of smaller trusses
-        K[pad[:, :, None] & np.eye(n - 1, dtype=bool)] = 1.0
+        pad_b, pad_i = np.nonzero(np.arange(n - 1)[None, :] >= nf[:, None])
+        K[pad_b, pad_i, pad_i] = 1.0  # padding rows of smaller trusses
         ns = len(strain)
         flatB = ((owner[:, None] * n + loc)[:, :, None] * ns) + np.arange(ns)
         Bv = Be[:, :, strain]
@@ -159,7 +149,7 @@ def octant_stiffness(
             X[b] = scipy.linalg.pinvh(K[b], atol=0.0, rtol=1e-12) @ Bc[b]
         bad |= ~ok
         ii = np.ix_(range(nb), strain, strain)
-        C[ii] = D[ii] - np.einsum("bij,bik->bjk", Bc, X)
+        C[ii] = D[ii] - np.swapaxes(Bc, 1, 2) @ X
     C = 0.5 * (C + np.swapaxes(C, 1, 2))
     return C, radius, bad | is_singular(C)
 

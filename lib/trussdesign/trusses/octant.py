@@ -50,6 +50,10 @@ __all__ = [
     "elementary",
     "features_to_offsets",
     "segment_distance",
+    "trusses_from_positions",
+    "connected_batch",
+    "connectivity_problem",
+    "check_trusses",
 ]
 
 _LAYER = np.array(
@@ -66,6 +70,9 @@ FREE.setflags(write=False)
 NODE_TYPE = tuple(("vertex", "edge", "face", "body")[k] for k in FREE.sum(axis=1))
 #: nominal position (a tuple of 0, 0.5, 1) -> candidate node index: the one node-index table
 NODE_INDEX = {tuple(v): k for k, v in enumerate(NODES.tolist())}
+# the same table as an array: base-3 code of the nominal position (0, 0.5, 1 -> 0, 1, 2)
+_CODE_INDEX = np.empty(27, np.int64)
+_CODE_INDEX[(2 * NODES).astype(int) @ np.array([9, 3, 1])] = np.arange(27)
 #: (27, 2) (node, axis) of each of the 27 node features, in order
 FEATURE_INDEX = np.argwhere(FREE)
 N_FEATURES = len(FEATURE_INDEX)
@@ -190,9 +197,10 @@ class Truss:
         A = np.array(self.adjacency)  # a copy: freezing must not touch the caller's array
         if A.shape != (N_NODES, N_NODES):
             raise TrussError(f"adjacency must be 27x27, got {A.shape}")
-        if not np.isin(A, (0, 1)).all():
-            raise TrussError("adjacency entries must be 0 or 1")
-        A = A.astype(bool)
+        if A.dtype != bool:
+            if not ((A == 0) | (A == 1)).all():
+                raise TrussError("adjacency entries must be 0 or 1")
+            A = A.astype(bool)
         if not (A == A.T).all():
             raise TrussError("adjacency must be symmetric")
         if A.diagonal().any():
@@ -230,9 +238,9 @@ class Truss:
         edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
         if len(edges) and (edges.min() < 0 or edges.max() >= N_NODES):
             raise TrussError(f"edge references node {int(edges.max())}; nodes are 0..26")
-        A = np.zeros((N_NODES, N_NODES), dtype=np.int8)
-        A[edges[:, 0], edges[:, 1]] = 1
-        A[edges[:, 1], edges[:, 0]] = 1
+        A = np.zeros((N_NODES, N_NODES), dtype=bool)
+        A[edges[:, 0], edges[:, 1]] = True
+        A[edges[:, 1], edges[:, 0]] = True
         if (edges[:, 0] == edges[:, 1]).any():
             raise TrussError("an edge joins a node to itself")
         return cls(A, offsets)
@@ -250,11 +258,11 @@ class Truss:
             k = int(np.argwhere((P < -tol) | (P > 1 + tol))[0, 0])
             raise OffsetRangeError(f"node {k} at {P[k].tolist()} lies outside the octant [0,1]^3")
         P = np.clip(P, 0.0, 1.0)
-        nominal = np.where(np.abs(P) < tol, 0.0, np.where(np.abs(P - 1) < tol, 1.0, 0.5))
-        cand = np.array([NODE_INDEX[tuple(v)] for v in nominal.tolist()], dtype=np.int64)
-        uniq, counts = np.unique(cand, return_counts=True)
+        digit = np.where(np.abs(P) < tol, 0, np.where(np.abs(P - 1) < tol, 2, 1))
+        cand = _CODE_INDEX[digit @ np.array([9, 3, 1])]
+        counts = np.bincount(cand, minlength=N_NODES)
         if (counts > 1).any():
-            c = int(uniq[counts > 1][0])
+            c = int(np.flatnonzero(counts > 1)[0])
             who = np.flatnonzero(cand == c).tolist()
             raise TrussError(f"input nodes {who} all map to candidate {_node_name(c)}")
         offsets = np.zeros((N_NODES, 3))
@@ -502,10 +510,9 @@ class Truss:
         return out
 
     def check_connected(self) -> Truss:
-        """Raise :class:`DisconnectedTrussError` unless the used nodes form one component."""
-        for p in self.problems(check_crossings=False):
-            if isinstance(p, DisconnectedTrussError | CoincidentNodesError):
-                raise p
+        """Raise :class:`DisconnectedTrussError` unless the used nodes form one component
+        (:class:`CoincidentNodesError` where two used nodes coincide); return self."""
+        check_trusses([self])
         return self
 
     def validate(self, check_crossings: bool = True) -> Truss:
@@ -561,3 +568,126 @@ def segment_distance(p1, q1, p2, q2) -> np.ndarray:
         t = np.clip(t, 0, 1)
     diff = (p1 + d1 * s[:, None]) - (p2 + d2 * t[:, None])
     return np.linalg.norm(diff, axis=1)
+
+
+def trusses_from_positions(nodes, counts, edges, edge_counts) -> list[Truss]:
+    """:meth:`Truss.from_positions` for a batch, vectorized: the same checks (nodes inside the
+    octant, one input node per candidate node, edge indices in range, no self-loops).
+
+    Parameters
+    ----------
+    nodes : (sum n_b, 3) float, every truss's node positions one after the other
+    counts : (B,) int, nodes per truss
+    edges : (sum m_b, 2) int, every truss's edges into its own nodes
+    edge_counts : (B,) int, edges per truss
+
+    Raises
+    ------
+    TrussError
+        The error :meth:`Truss.from_positions` raises for the first bad truss, its message
+        prefixed ``"truss <b>: "``.
+    """
+    P = np.asarray(nodes, float).reshape(-1, 3)
+    counts, edge_counts = np.asarray(counts, np.int64), np.asarray(edge_counts, np.int64)
+    E = np.asarray(edges, np.int64).reshape(-1, 2)
+    B = len(counts)
+    tol = 1e-9
+    owner = np.repeat(np.arange(B), counts)
+    e_owner = np.repeat(np.arange(B), edge_counts)
+    start = np.cumsum(counts) - counts
+    bad = np.zeros(B, bool)
+    np.logical_or.at(bad, owner, ((P < -tol) | (P > 1 + tol)).any(axis=1))
+    raw, P = P, np.clip(P, 0.0, 1.0)
+    digit = np.where(np.abs(P) < tol, 0, np.where(np.abs(P - 1) < tol, 2, 1))
+    cand = _CODE_INDEX[digit @ np.array([9, 3, 1])]
+    hits = np.bincount(owner * N_NODES + cand, minlength=B * N_NODES).reshape(B, N_NODES)
+    bad |= (hits > 1).any(axis=1)
+    bad |= (counts == 0) | (edge_counts == 0)
+    np.logical_or.at(bad, e_owner, ((E < 0) | (E >= counts[e_owner, None])).any(axis=1))
+    if bad.any():
+        b = int(np.flatnonzero(bad)[0])
+        lo, hi = start[b], start[b] + counts[b]
+        e0 = int(edge_counts[:b].sum())
+        try:
+            Truss.from_positions(raw[lo:hi], E[e0 : e0 + edge_counts[b]])
+        except TrussError as err:
+            raise type(err)(f"truss {b}: {err}") from None
+        raise TrussError(f"truss {b}: no nodes or no edges")
+    ce = cand[start[e_owner, None] + E]  # (M, 2) candidate nodes of every edge
+    if (ce[:, 0] == ce[:, 1]).any():
+        b = int(e_owner[np.flatnonzero(ce[:, 0] == ce[:, 1])[0]])
+        raise TrussError(f"truss {b}: an edge joins a node to itself")
+    A = np.zeros(B * N_NODES * N_NODES, bool)
+    base = e_owner * N_NODES * N_NODES
+    A[base + ce[:, 0] * N_NODES + ce[:, 1]] = True
+    A[base + ce[:, 1] * N_NODES + ce[:, 0]] = True
+    A = A.reshape(B, N_NODES, N_NODES)
+    off = np.zeros((B, N_NODES, 3))
+    off[owner, cand] = np.where(FREE[cand], P - 0.5, 0.0)
+    out = []
+    for b in range(B):  # checked above: skip __post_init__'s per-truss checks
+        t = object.__new__(Truss)
+        a, o = A[b], off[b]
+        a.setflags(write=False)
+        o.setflags(write=False)
+        object.__setattr__(t, "adjacency", a)
+        object.__setattr__(t, "offsets", o)
+        out.append(t)
+    return out
+
+
+def connected_batch(adjacency, used=None) -> np.ndarray:
+    """(B,) True where the used nodes of each (27, 27) adjacency form one connected component
+    (vectorized: the reachability closure by five boolean matrix squarings, paths of length up
+    to 32 >= 27). A graph without struts is not connected."""
+    A = np.asarray(adjacency, bool)
+    used = A.any(axis=2) if used is None else used
+    R = (A | np.eye(A.shape[1], dtype=bool)).astype(np.float32)
+    for _ in range(5):
+        R = np.minimum(R @ R, 1.0)
+    first = np.argmax(used, axis=1)
+    reach = R[np.arange(len(A)), first] > 0
+    return (reach | ~used).all(axis=1) & used.any(axis=1)
+
+
+def connectivity_problem(trusses) -> tuple[int, TrussError] | None:
+    """The first truss of a batch whose used nodes coincide (:class:`CoincidentNodesError`)
+    or do not form one component (:class:`DisconnectedTrussError`), as ``(index, error)``;
+    None when all pass. Vectorized over the batch."""
+    if not len(trusses):
+        return None
+    A = np.stack([t.adjacency for t in trusses])
+    P = np.stack([t.positions for t in trusses])
+    used = A.any(axis=2)
+    empty = ~used.any(axis=1)
+    d = np.linalg.norm(P[:, :, None] - P[:, None], axis=-1)
+    close = (d < 1e-9) & used[:, :, None] & used[:, None, :] & ~np.eye(N_NODES, dtype=bool)
+    bad = np.flatnonzero(empty | close.any(axis=(1, 2)) | ~connected_batch(A, used))
+    if not len(bad):
+        return None
+    b = int(bad[0])
+    if empty[b]:
+        return b, DisconnectedTrussError("truss has no struts")
+    if close[b].any():
+        i, j = np.argwhere(close[b])[0]
+        return b, CoincidentNodesError(f"{_node_name(i)} and {_node_name(j)} coincide")
+    from scipy.sparse.csgraph import connected_components
+
+    u = np.flatnonzero(used[b])
+    ncomp, labels = connected_components(A[b][np.ix_(u, u)], directed=False)
+    return b, DisconnectedTrussError(
+        f"truss has {ncomp} connected components (node counts {np.bincount(labels).tolist()}); "
+        "exactly one is required"
+    )
+
+
+def check_trusses(trusses, first_index: int = 0, where: str = "truss") -> None:
+    """Raise :func:`connectivity_problem`'s error, prefixed ``f"{where} {first_index + b}: "``
+    when the batch holds more than one truss."""
+    found = connectivity_problem(trusses)
+    if found is None:
+        return
+    b, err = found
+    if len(trusses) > 1:
+        raise type(err)(f"{where} {first_index + b}: {err}")
+    raise err

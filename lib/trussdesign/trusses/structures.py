@@ -26,7 +26,7 @@ import numpy as np
 from ..core.beams import beam_shear
 from ..core.homogenize import DEFAULT_OPTIONS
 from ..core.lattice import LatticeError, PeriodicLattice
-from .octant import Truss, TrussError
+from .octant import Truss, TrussError, connectivity_problem, trusses_from_positions
 
 __all__ = ["StructureError", "Structure", "parse_structure", "load_structures"]
 
@@ -57,32 +57,41 @@ def _array(value, shape_tail, what, dtype=float):
     return arr
 
 
-def parse_structure(obj, index: int = 0) -> Structure:
-    """Parse one structure dict; raise :class:`StructureError` naming ``structure <index>``."""
+def _options(obj) -> dict:
+    """Check a structure's keys and read its FE options (defaults filled in)."""
+    if not isinstance(obj, dict):
+        raise StructureError(f"expected an object, got {type(obj).__name__}")
+    unknown = set(obj) - _ALLOWED
+    if unknown:
+        raise StructureError(f"unknown key(s) {sorted(unknown)}; allowed: {sorted(_ALLOWED)}")
+    options = dict(DEFAULT_OPTIONS)
+    for key in DEFAULT_OPTIONS:
+        if key in obj:
+            options[key] = obj[key]
+    for key in ("relative_density", "E", "nu"):
+        if not isinstance(options[key], int | float) or isinstance(options[key], bool):
+            raise StructureError(f"{key} must be a number, got {options[key]!r}")
+        options[key] = float(options[key])
+    if not 0 < options["relative_density"] < 1:
+        rho = options["relative_density"]
+        raise StructureError(f"relative_density must be in (0, 1), got {rho}")
+    if options["E"] <= 0 or not -1 < options["nu"] < 0.5:
+        raise StructureError("need E > 0 and -1 < nu < 0.5")
+    try:
+        beam_shear(options["beam"])
+    except ValueError as err:
+        raise StructureError(str(err)) from None
+    return options
+
+
+def parse_structure(obj, index: int = 0, check: bool = True) -> Structure:
+    """Parse one structure dict; raise :class:`StructureError` naming ``structure <index>``.
+
+    ``check=False`` skips the connectivity check of octant trusses (for callers that check a
+    whole batch at once, as :func:`load_structures` does)."""
     where = f"structure {index}"
     try:
-        if not isinstance(obj, dict):
-            raise StructureError(f"expected an object, got {type(obj).__name__}")
-        unknown = set(obj) - _ALLOWED
-        if unknown:
-            raise StructureError(f"unknown key(s) {sorted(unknown)}; allowed: {sorted(_ALLOWED)}")
-        options = dict(DEFAULT_OPTIONS)
-        for key in DEFAULT_OPTIONS:
-            if key in obj:
-                options[key] = obj[key]
-        for key in ("relative_density", "E", "nu"):
-            if not isinstance(options[key], int | float) or isinstance(options[key], bool):
-                raise StructureError(f"{key} must be a number, got {options[key]!r}")
-            options[key] = float(options[key])
-        if not 0 < options["relative_density"] < 1:
-            rho = options["relative_density"]
-            raise StructureError(f"relative_density must be in (0, 1), got {rho}")
-        if options["E"] <= 0 or not -1 < options["nu"] < 0.5:
-            raise StructureError("need E > 0 and -1 < nu < 0.5")
-        try:
-            beam_shear(options["beam"])
-        except ValueError as err:
-            raise StructureError(str(err)) from None
+        options = _options(obj)
         if "octant" in obj:
             if _GEOMETRY_KEYS - {"octant"} & set(obj):
                 raise StructureError("give either 'octant' or 'cell'/'nodes'/'edges', not both")
@@ -114,14 +123,68 @@ def parse_structure(obj, index: int = 0) -> Structure:
                 pairs.append(e[:2])
                 images.append(im)
             geometry = PeriodicLattice(cell, nodes, pairs, images).canonical()
-        geometry.check_connected()
+        if check or not isinstance(geometry, Truss):
+            geometry.check_connected()
     except (StructureError, TrussError, LatticeError) as err:
         raise StructureError(f"{where}: {err}") from None
     return Structure(geometry, options, obj.get("name"))
 
 
+def _octant_lists(obj):
+    """The raw ``nodes``, ``edges`` lists of a well-formed octant structure, else None."""
+    if "octant" not in obj or (_GEOMETRY_KEYS - {"octant"}) & set(obj):
+        return None
+    oct_ = obj["octant"]
+    if not isinstance(oct_, dict) or set(oct_) != {"nodes", "edges"}:
+        return None
+    nodes, edges = oct_["nodes"], oct_["edges"]
+    if not (isinstance(nodes, list) and isinstance(edges, list) and nodes and edges):
+        return None
+    if not all(isinstance(v, list) and len(v) == 3 for v in nodes):
+        return None
+    if not all(isinstance(e, list) and len(e) == 2 for e in edges):
+        return None
+    return nodes, edges
+
+
+def _parse_batch(items) -> list[Structure] | None:
+    """The fast path of :func:`load_structures`: octant structures parsed together (one array
+    conversion, :func:`~trussdesign.trusses.octant.trusses_from_positions`). None when any
+    structure is not a well-formed octant truss; the caller then parses one by one, which
+    names the first problem."""
+    lists, opts = [], []
+    for obj in items:
+        try:
+            opts.append(_options(obj))
+        except StructureError:
+            return None
+        got = _octant_lists(obj)
+        if got is None:
+            return None
+        lists.append(got)
+    try:
+        P = np.asarray([v for nodes, _ in lists for v in nodes], dtype=float)
+        E = np.asarray([e for _, edges in lists for e in edges], dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if P.ndim != 2 or E.ndim != 2 or not np.all(E == np.round(E)):
+        return None
+    n = np.array([len(nodes) for nodes, _ in lists])
+    m = np.array([len(edges) for _, edges in lists])
+    try:
+        trusses = trusses_from_positions(P, n, E.astype(np.int64), m)
+    except TrussError:
+        return None
+    names = [obj.get("name") for obj in items]
+    return [Structure(t, o, nm) for t, o, nm in zip(trusses, opts, names, strict=True)]
+
+
 def load_structures(path: str | Path) -> list[Structure]:
-    """Read a JSON file holding one structure or a list of them."""
+    """Read a JSON file holding one structure or a list of them.
+
+    Octant trusses are parsed and checked in batches (about 30 us each); any other input, or
+    a problem anywhere, falls back to :func:`parse_structure` one by one, so errors name the
+    first bad structure exactly as a single parse does."""
     path = Path(path)
     try:
         data = json.loads(path.read_text())
@@ -132,4 +195,13 @@ def load_structures(path: str | Path) -> list[Structure]:
     items = data if isinstance(data, list) else [data]
     if not items:
         raise StructureError(f"{path}: no structures")
-    return [parse_structure(obj, k) for k, obj in enumerate(items)]
+    out = _parse_batch(items)
+    if out is None:
+        out = [parse_structure(obj, k, check=False) for k, obj in enumerate(items)]
+    octants = [k for k, s in enumerate(out) if isinstance(s.geometry, Truss)]
+    for start in range(0, len(octants), 4096):  # one vectorized check per block
+        block = octants[start : start + 4096]
+        found = connectivity_problem([out[k].geometry for k in block])
+        if found is not None:
+            raise StructureError(f"structure {block[found[0]]}: {found[1]}")
+    return out
