@@ -412,3 +412,36 @@ def test_loose_places_shared_struts_and_crossing_joints(designs):
             assert r1.E11_rel >= r0.E11_rel * (1 - 1e-9) and r1.E22_rel >= r0.E22_rel * (1 - 1e-9)
     with pytest.raises(ValueError, match="grid"):
         join_crossings(type(net)(net.nodes, net.edges))
+
+
+def test_mirror_symmetric_solve_equals_the_full_solve(designs):
+    """The specimen solver reduces a mirror-symmetric specimen (every even tiling) to the
+    symmetric fields of a half or a quarter; it gives the full solve's properties, fields and
+    peak stresses to 1e-10, for shared struts kept once or twice and joined crossings, and
+    it leaves asymmetric specimens (odd tilings of asymmetric cells) to the full solve."""
+    from trussdesign.networks import RESULT_FIELDS, join_crossings
+    from trussdesign.networks.specimen import _mirror_reduction
+
+    cases = [(designs[k], s) for k, s in ((0, (2, 2)), (5, (4, 2)), (7, (2, 6)), (11, (3, 3)),
+                                          (13, (3, 2)), (2, (1, 1)))]  # fmt: skip
+    planes = []
+    for d, (D1, D2) in cases:
+        for net in (
+            tile(d, D1, D2),
+            tile(d, D1, D2, shared="double"),
+            join_crossings(tile(d, D1, D2)),
+        ):
+            lo, hi = net.nodes.min(0), net.nodes.max(0)
+            T = _mirror_reduction(net.nodes, net.edges, lo, hi - lo)
+            planes.append(0 if T is None else round(3 * len(net.nodes) / T.shape[1]))
+            a, b = specimen_test(net), specimen_test(net, symmetry=False)
+            for k in RESULT_FIELDS:
+                assert getattr(a, k) == pytest.approx(getattr(b, k), rel=1e-10, abs=1e-13), k
+            for lc in (0, 1):
+                scale = np.abs(b.displacement[lc]).max()
+                np.testing.assert_allclose(a.displacement[lc], b.displacement[lc], rtol=1e-9,
+                                           atol=1e-12 * scale)  # fmt: skip
+                np.testing.assert_allclose(a.von_mises[lc], b.von_mises[lc], rtol=1e-9, atol=1e-12)
+    # even x even: a quarter (about 4x fewer unknowns); 4 x 2 and 2 x 6 too; odd sizes of
+    # asymmetric cells: at most one plane
+    assert all(p >= 3 for p in planes[:9])

@@ -3,14 +3,13 @@
 :func:`cholesky_solve` factors a batch of symmetric positive definite matrices and solves
 with them. Backends (``backend=`` or ``$TRUSSDESIGN_LINALG``):
 
-``"lapack"``
-    scipy's LAPACK ``potrf``/``potrs``, one call each per matrix. The default (``"auto"``)
-    for matrices of 48 rows or more (the octant trusses: 60-160 free DOFs): no torch import
-    (2-4 s of a command-line start-up) and about 20% faster than torch's batched kernels.
+``"lapack"`` (the default, ``"auto"``)
+    scipy's LAPACK ``potrf``/``potrs``, one call each per matrix: no torch import (2-4 s of
+    a command-line start-up) and the fastest here for both FE codes (measured on 2,000
+    octant trusses, 60-160 free DOFs: 1,265 trusses/s against torch's 1,025 and numpy's
+    872; on 20,000 Deep-DRAM cells, 24 free DOFs: 14,750 cells/s against 10,960 and 9,370).
 ``"numpy"``
-    numpy's batched (gufunc) Cholesky, then a batched LU solve: the default for small
-    matrices (the Deep-DRAM unit cells: 24 free DOFs), where the per-call overhead of
-    ``"lapack"`` would dominate.
+    numpy's batched (gufunc) Cholesky, then a batched LU solve.
 ``"torch"``
     torch's batched ``cholesky_ex``/``cholesky_solve`` (the default of releases before 0.6;
     only when torch is installed).
@@ -33,44 +32,56 @@ import os
 
 import numpy as np
 
-__all__ = ["cholesky_solve", "fe_threads", "BACKENDS", "SMALL_MATRIX"]
+__all__ = ["cholesky_solve", "fe_threads", "BACKENDS"]
 
 BACKENDS = ("auto", "lapack", "numpy", "torch")
-#: below this many rows ``"auto"`` takes the batched numpy path
-SMALL_MATRIX = 48
 
 
-def _resolve(backend: str | None, m: int) -> str:
+def _resolve(backend: str | None) -> str:
     backend = backend or os.environ.get("TRUSSDESIGN_LINALG", "auto")
     if backend not in BACKENDS:
         raise ValueError(f"linear-algebra backend must be one of {BACKENDS}, got {backend!r}")
-    if backend == "auto":
-        return "numpy" if m < SMALL_MATRIX else "lapack"
-    return backend
+    return "lapack" if backend == "auto" else backend
+
+
+_STATE = {"depth": 0, "controller": None, "modules": -1}
+
+
+def _controller():
+    """threadpoolctl's view of the loaded BLAS/OpenMP libraries, rebuilt only after new
+    modules were imported (building it costs about 2 ms)."""
+    import sys
+
+    from threadpoolctl import ThreadpoolController
+
+    if _STATE["controller"] is None or _STATE["modules"] != len(sys.modules):
+        _STATE["controller"], _STATE["modules"] = ThreadpoolController(), len(sys.modules)
+    return _STATE["controller"]
 
 
 @contextlib.contextmanager
 def fe_threads(threads: int | None = None):
     """Run the enclosed FE kernels with ``threads`` BLAS/OpenMP threads (and torch threads,
     where torch is already imported); default ``$TRUSSDESIGN_FE_THREADS`` or 1; 0: leave
-    the libraries' settings alone. Restores the previous settings on exit."""
+    the libraries' settings alone. Restores the previous settings on exit; nested uses
+    inside an active one cost nothing."""
     if threads is None:
         threads = int(os.environ.get("TRUSSDESIGN_FE_THREADS", "1"))
-    if threads <= 0:
+    if threads <= 0 or _STATE["depth"]:
         yield
         return
     import sys
 
-    from threadpoolctl import threadpool_limits
-
     torch = sys.modules.get("torch")  # never import it here
     before = torch.get_num_threads() if torch is not None else None
+    _STATE["depth"] += 1
     try:
         if torch is not None:
             torch.set_num_threads(threads)
-        with threadpool_limits(limits=threads):
+        with _controller().limit(limits=threads):
             yield
     finally:
+        _STATE["depth"] -= 1
         if torch is not None:
             torch.set_num_threads(before)
 
@@ -91,7 +102,7 @@ def cholesky_solve(K, B, backend: str | None = None) -> tuple[np.ndarray, np.nda
     ok : (n,) bool, False where ``K[b]`` is not positive definite
     """
     K, B = np.asarray(K, float), np.asarray(B, float)
-    backend = _resolve(backend, K.shape[-1])
+    backend = _resolve(backend)
     X = np.zeros_like(B)
     ok = np.ones(len(K), bool)
     if backend == "lapack":

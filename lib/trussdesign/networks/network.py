@@ -301,7 +301,9 @@ def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merg
 
     ka, kb = place(ia[None], ja[None]), place(ib[None], jb[None])
     edges = np.sort(np.column_stack([ka.ravel(), kb.ravel()]), axis=1)
-    edges = np.unique(edges, axis=0) if shared == "merge" else edges
+    if shared == "merge":  # unique rows through a scalar key (np.unique(axis=0) is 10x slower)
+        key = np.unique(edges[:, 0] * (nx * ny) + edges[:, 1])
+        edges = np.column_stack(np.divmod(key, nx * ny))
     return Network(node_positions(nx, ny, spacing), edges, grid=(nx, ny))
 
 

@@ -52,7 +52,7 @@ import scipy.sparse.linalg
 from scipy.sparse.csgraph import connected_components
 
 from ..core.beams import beam_shear, frame2d_local
-from ..core.linalg import cholesky_solve
+from ..core.linalg import cholesky_solve, fe_threads
 from .network import EDGES, GRID, N_EDGES, N_NODES, SPACING, Network, from_design, tile, validity
 
 __all__ = [
@@ -134,10 +134,11 @@ class SpecimenResult:
 
 
 def _params(kw):
-    unknown = set(kw) - set(MATERIAL) - {"beam", "readout"}
+    unknown = set(kw) - set(MATERIAL) - {"beam", "readout", "symmetry"}
     if unknown:
         raise TypeError(f"unknown parameter(s) {sorted(unknown)}")
-    p = {**MATERIAL, **{k: v for k, v in kw.items() if k not in ("beam", "readout")}}
+    p = {**MATERIAL, **{k: v for k, v in kw.items() if k not in ("beam", "readout", "symmetry")}}
+    p["symmetry"] = bool(kw.get("symmetry", True))
     p["shear"] = beam_shear(kw.get("beam", "timoshenko"))
     p["readout"] = kw.get("readout", "paper")
     if p["readout"] not in READOUTS:
@@ -147,6 +148,16 @@ def _params(kw):
 
 def _element_parts(nodes, edges, p):
     dx = nodes[edges[:, 1]] - nodes[edges[:, 0]]
+    # grid networks have a handful of distinct strut vectors: compute each once
+    k = np.round(dx / max(float(np.abs(dx).max()), 1e-300) * 1e6).astype(np.int64) + 2**21
+    uniq, first, inv = np.unique(k[:, 0] * 2**22 + k[:, 1], return_index=True, return_inverse=True)
+    if len(uniq) < len(dx) // 4:
+        Ku, Fu = _element_parts_direct(dx[first], p)
+        return Ku[inv.ravel()], Fu[inv.ravel()]
+    return _element_parts_direct(dx, p)
+
+
+def _element_parts_direct(dx, p):
     Kl, T = frame2d_local(dx, p["t"], p["T"], p["E"], p["nu"], p["shear"], p["k"])
     KlT = Kl @ T
     Ke = T.transpose(0, 2, 1) @ KlT
@@ -168,19 +179,30 @@ def _von_mises(f_local, p):
 def specimen_test(network: Network, **params) -> SpecimenResult:
     """Both load cases on one network (sparse solver; any size).
 
+    A specimen that is mirror-symmetric about its mid-planes (every even D1 x D2 tiling) is
+    solved on its symmetric fields, a half or a quarter of the unknowns
+    (:func:`_mirror_reduction`; equal to the full solve to 1e-10, tested). Runs under the FE
+    thread policy (:func:`~trussdesign.core.linalg.fe_threads`).
+
     Parameters
     ----------
     network : Network
         Nodes in mm; the specimen spans the nodes' bounding box.
     **params
         ``strain``, ``E`` (MPa), ``nu``, ``t``, ``T`` (mm), ``k``, ``beam``; defaults
-        :data:`MATERIAL`; ``readout`` one of :data:`READOUTS` (default ``"paper"``).
+        :data:`MATERIAL`; ``readout`` one of :data:`READOUTS` (default ``"paper"``);
+        ``symmetry`` (default True; False: always the full solve).
 
     Raises
     ------
     SpecimenError
         When neither load case is defined (e.g. a network without struts).
     """
+    with fe_threads():
+        return _specimen_test(network, **params)
+
+
+def _specimen_test(network: Network, **params) -> SpecimenResult:
     p = _params(params)
     nodes, edges = network.nodes, network.edges
     if len(edges) == 0:
@@ -188,16 +210,28 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
     Ke, F = _element_parts(nodes, edges, p)
     n = len(nodes)
     dof = np.concatenate([3 * edges[:, :1] + np.arange(3), 3 * edges[:, 1:] + np.arange(3)], 1)
-    rows = np.repeat(dof, 6, axis=1).ravel()
-    cols = np.tile(dof, (1, 6)).ravel()
-    K = scipy.sparse.coo_matrix((Ke.ravel(), (rows, cols)), shape=(3 * n, 3 * n)).tocsr()
+    lo, hi = nodes.min(axis=0), nodes.max(axis=0)
+    T = _mirror_reduction(nodes, edges, lo, hi - lo) if p["symmetry"] else None
+    if T is None:
+        K = _assemble(Ke, dof, 3 * n)
+    else:  # T^T K T assembled from the elements: each full DOF is +-1 reduced DOF or zero
+        Tr = T.tocsr()
+        rmap = np.full(3 * n, -1)
+        sign = np.zeros(3 * n)
+        has = np.diff(Tr.indptr) > 0
+        rmap[has], sign[has] = Tr.indices, Tr.data
+        w = T.element_weight
+        r = np.flatnonzero(w)
+        sg = sign[dof[r]] * np.sqrt(w[r])[:, None]
+        K = _assemble(Ke[r] * sg[:, :, None] * sg[:, None, :], rmap[dof[r]], T.shape[1])
+        K.element_dofs = dof
+        K.element_stiffness = Ke
     used = np.zeros(n, bool)
     used[edges.ravel()] = True
     ncomp, labels = connected_components(
         scipy.sparse.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), (n, n)),
         directed=False,
     )
-    lo, hi = nodes.min(axis=0), nodes.max(axis=0)
     size = hi - lo
     out = {k: [None, None] for k in ("E", "vm", *READOUTS)}
     errors: dict[int, str] = {}
@@ -205,7 +239,7 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
     vms: list = [None, None]
     for lc, axis in ((1, 0), (2, 1)):
         try:
-            u, E_rel, nu, vm = _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p)
+            u, E_rel, nu, vm = _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p, T)
         except SpecimenError as err:
             errors[lc] = str(err)
             continue
@@ -239,7 +273,8 @@ def specimen_test(network: Network, **params) -> SpecimenResult:
     )
 
 
-def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p):
+def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p, T=None):
+    """One load case; ``T`` the symmetric-field map of :func:`_mirror_reduction` or None."""
     other = 1 - axis
     x = nodes[:, axis]
     grip_lo = used & (np.abs(x - lo[axis]) < _TOL * max(1.0, size[axis]))
@@ -269,21 +304,26 @@ def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p):
     u[3 * np.flatnonzero(grip_hi) + axis] = p["strain"] * size[axis]
     free = np.repeat(keep, 3) & ~prescribed
     if free.any():
-        Kff = K[free][:, free].tocsc()
-        rhs = -(K[free][:, prescribed] @ u[prescribed])
-        try:
-            # Kff is SPD: symmetric ordering on A^T + A, no pivoting (about 2x faster than
-            # the default COLAMD ordering for the large tilings, and half the fill)
-            lu = scipy.sparse.linalg.splu(
-                Kff,
-                permc_spec="MMD_AT_PLUS_A",
-                diag_pivot_thresh=0.0,
-                options={"SymmetricMode": True},
-            )
-            u[free] = lu.solve(rhs)
-        except RuntimeError as err:  # singular: should not happen for a connected frame
-            raise SpecimenError(f"singular stiffness ({err})") from None
-    reaction = K[3 * np.flatnonzero(grip_hi) + axis] @ u
+        if T is None:
+            u[free] = _spd_solve(K[free][:, free], -(K[free][:, prescribed] @ u[prescribed]))
+        else:
+            # the symmetric part of the problem: a rigid shift by half the grip displacement
+            # makes the load odd about the mid-plane normal to the load (zero forces: K s = 0)
+            shift = np.zeros(3 * n)
+            shift[axis::3] = 0.5 * p["strain"] * size[axis]
+            cols = T.reduced_dofs
+            f_red, p_red = free[cols], prescribed[cols]
+            ur = np.zeros(T.shape[1])
+            ur[p_red] = (u - shift)[cols[p_red]]
+            ur[f_red] = _spd_solve(K[f_red][:, f_red], -(K[f_red][:, p_red] @ ur[p_red]))
+            u = T @ ur + shift * np.repeat(keep, 3)
+    if T is None:
+        reaction = K[3 * np.flatnonzero(grip_hi) + axis] @ u
+    else:  # nodal forces from the element end forces (the full K is never assembled)
+        d = u[K.element_dofs]
+        fe = np.einsum("eij,ej->ei", K.element_stiffness, d)
+        nodal = np.bincount(K.element_dofs.ravel(), weights=fe.ravel(), minlength=3 * n)
+        reaction = nodal[3 * np.flatnonzero(grip_hi) + axis]
     E_rel = float(reaction.sum() / (size[other] * p["T"]) / p["strain"] / p["E"])
     y = nodes[:, other]
     edge_tol = _TOL * max(1.0, size[other])
@@ -304,6 +344,116 @@ def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p):
     d = u[(3 * edges[:, :, None] + np.arange(3)).reshape(len(edges), 6)]
     vm = _von_mises((F @ d[:, :, None])[..., 0], p)
     return u, E_rel, nu, vm
+
+
+def _assemble(Ke, dof, size):
+    """Sparse CSR of element matrices ``Ke`` (m, 6, 6) at DOFs ``dof`` (m, 6); entries at a
+    negative DOF are dropped."""
+    rows = np.repeat(dof, 6, axis=1).ravel()
+    cols = np.tile(dof, (1, 6)).ravel()
+    keep = (rows >= 0) & (cols >= 0)
+    vals = Ke.ravel()
+    if not keep.all():
+        rows, cols, vals = rows[keep], cols[keep], vals[keep]
+    return scipy.sparse.coo_matrix((vals, (rows, cols)), shape=(size, size)).tocsr()
+
+
+def _spd_solve(A, b) -> np.ndarray:
+    """Solve with a sparse SPD matrix: SuperLU with a symmetric ordering on A^T + A and no
+    pivoting (about 2x faster than the default COLAMD ordering for the large tilings, and half
+    the fill)."""
+    try:
+        lu = scipy.sparse.linalg.splu(
+            A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )  # fmt: skip
+    except RuntimeError as err:  # singular: should not happen for a connected frame
+        raise SpecimenError(f"singular stiffness ({err})") from None
+    return lu.solve(b)
+
+
+def _mirror_map(nodes, axis, lo, size) -> np.ndarray | None:
+    """(n,) image of every node under the reflection about the specimen's mid-plane normal to
+    ``axis``; None when some image is not a node (coordinates matched to 1e-6 of the size)."""
+    x = nodes.copy()
+    x[:, axis] = 2 * lo[axis] + size[axis] - x[:, axis]
+    scale = 1e6 / max(1.0, float(size.max()))
+    a = np.round((nodes - lo) * scale).astype(np.int64)
+    b = np.round((x - lo) * scale).astype(np.int64)
+    span = int(max(a.max(), b.max())) + 2
+    ka, kb = a[:, 0] * span + a[:, 1], b[:, 0] * span + b[:, 1]
+    order = np.argsort(ka, kind="stable")
+    pos = np.minimum(np.searchsorted(ka[order], kb), len(ka) - 1)
+    m = order[pos]
+    return m if np.array_equal(ka[m], kb) else None
+
+
+def _mirror_reduction(nodes, edges, lo, size):
+    """The symmetric-field map ``T`` (3n, r) sparse, ``u = T u_r``, over the mirror planes of
+    the specimen (its mid-planes whose reflection maps the strut set onto itself), or None
+    when there is none.
+
+    Both load cases are symmetric under these reflections (after a rigid shift), so the
+    solution is too: under the reflection normal to axis ``a`` the displacement component
+    along ``a`` and the rotation change sign, the other component does not. The reduced
+    unknowns are those of one representative node per orbit (a half or a quarter of the
+    specimen); DOFs that the symmetry forces to zero (odd components on a plane) are dropped.
+    ``T^T K T`` is the energy of symmetric fields, so struts in a mirror plane need no special
+    weight. Every even D1 x D2 tiling has both planes: the solve is 4x smaller, its sparse
+    factorization about 8x cheaper.
+    """
+    maps = []
+    key = np.sort(edges, axis=1)
+    flat = key[:, 0] * len(nodes) + key[:, 1]
+    for axis in (0, 1):
+        m = _mirror_map(nodes, axis, lo, size)
+        if m is None:
+            continue
+        img = np.sort(m[edges], axis=1)
+        if np.array_equal(np.sort(flat), np.sort(img[:, 0] * len(nodes) + img[:, 1])):
+            maps.append((axis, m))
+    if not maps:
+        return None
+    n = len(nodes)
+    k = np.arange(n)
+    # group elements: identity, each mirror, and their product
+    elems = [(k, np.ones(3))]
+    for axis, m in maps:
+        sign = np.ones(3)
+        sign[axis] = sign[2] = -1.0  # normal component and rotation are odd
+        elems += [(m[g], s * sign) for g, s in elems]
+    images = np.stack([g for g, _ in elems])  # (G, n)
+    rep = images.min(axis=0)
+    reps = np.unique(rep)
+    rows, cols, vals = [], [], []
+    for g, sgn in elems:
+        for c in range(3):
+            rows.append(3 * g[reps] + c)
+            cols.append(3 * reps + c)
+            vals.append(np.full(len(reps), sgn[c]))
+    rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    # a DOF reached with both signs (a node on a plane, odd component) is zero
+    pair = rows * (3 * n) + cols
+    order = np.lexsort((vals, pair))
+    pair, vals, rows, cols = pair[order], vals[order], rows[order], cols[order]
+    first = np.r_[True, pair[1:] != pair[:-1]]
+    last = np.r_[pair[1:] != pair[:-1], True]
+    ok = vals[first] == vals[last]
+    rows, cols, vals = rows[first][ok], cols[first][ok], vals[first][ok]
+    # ... and so is every image of it: drop the representative's column where its own DOF is
+    own = rows == cols
+    cols_kept = np.unique(cols[own])
+    keep = np.isin(cols, cols_kept)
+    rows, cols, vals = rows[keep], cols[keep], vals[keep]
+    used_cols, col_index = np.unique(cols, return_inverse=True)
+    T = scipy.sparse.csc_matrix((vals, (rows, col_index.ravel())), shape=(3 * n, len(used_cols)))
+    T.reduced_dofs = used_cols  # the full DOF of each reduced unknown's representative
+    # every image of a strut adds the same T^T K_e T: assemble one strut per orbit, weighted
+    # by the orbit's size (a strut in a mirror plane is its own image)
+    keys = np.stack([np.sort(g[edges], axis=1) @ np.array([n, 1]) for g, _ in elems])
+    srt = np.sort(keys, axis=0)
+    T.element_weight = np.where(keys[0] == srt[0], 1 + (srt[1:] != srt[:-1]).sum(axis=0), 0.0)
+    return T
 
 
 # ---------------------------------------------------------------------- batched unit cells
@@ -363,6 +513,13 @@ def _unit_cell_operators(p):
 
 
 def unit_cell_properties(designs, return_fields: bool = False, **params) -> dict:
+    """Both load cases for a batch of valid 42-bit unit-cell designs; see
+    :func:`_unit_cell_properties`. Runs under the FE thread policy."""
+    with fe_threads():
+        return _unit_cell_properties(designs, return_fields, **params)
+
+
+def _unit_cell_properties(designs, return_fields: bool = False, **params) -> dict:
     """Both load cases for a batch of valid 42-bit unit-cell designs (dense, vectorized).
 
     Parameters
@@ -442,6 +599,11 @@ def specimen_properties(
         from tqdm.auto import tqdm
 
         it = tqdm(it, desc=f"specimens {D1}x{D2}", unit="spec")
+    with fe_threads():  # once for the whole loop
+        return _tilings(D, D1, D2, it, out, keys, params)
+
+
+def _tilings(D, D1, D2, it, out, keys, params) -> dict:
     for b in it:
         r = specimen_test(tile(D[b], D1, D2), **params)
         if r.errors:
