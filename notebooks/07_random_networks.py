@@ -60,6 +60,7 @@ from trussdesign.networks.envelope import (
     READINGS,
     envelope,
     envelope_growth,
+    extrapolated_range,
     loose_place_effects,
     loose_places,
 )
@@ -226,15 +227,17 @@ grow_rng = np.random.default_rng([seed, 2])
 n_cells = len(full["E11_rel"])
 sizes = np.unique(np.geomspace(min(100, n_cells), n_cells, 6).astype(int))
 fig, ax = plt.subplots(figsize=(4.6, 3.4))
-rec["envelope_growth"] = {}
+rec["envelope_growth"], extrapolated = {}, {}
 for ro, c in zip(READINGS, ("C0", "C2", "C3"), strict=True):
     g = envelope_growth(full, ro, sizes, grow_rng, repeats=10)
     rec["envelope_growth"][ro] = {k: np.asarray(v).tolist() for k, v in g.items()}
+    extrapolated[ro] = extrapolated_range(g, PAPER_ENVELOPES["cells"]["n"])
     for key in ("nu_min", "nu_max"):
         ax.fill_between(g["sizes"], g[key][:, 0], g[key][:, 2], color=c, alpha=0.25, lw=0)
         ax.plot(
             g["sizes"], g[key][:, 1], "-", c=c, label=f"{ro} read-out" if key == "nu_min" else None
         )
+rec["envelope_extrapolated"] = extrapolated  # the median range fitted in log N, at 6e6 cells
 for v in PAPER_ENVELOPES["cells"]["nu"]:
     ax.axhline(v, ls="--", c="k", lw=0.8)
 ax.plot([PAPER_ENVELOPES["cells"]["n"]] * 2, PAPER_ENVELOPES["cells"]["nu"], "k*", ms=8,

@@ -33,6 +33,7 @@ LAYERS = {
     "cli": 6,
     "bench": 6,
     "notebooks": 6,
+    "readme": 6,
 }
 
 #: third-party packages the FE core may import (threadpoolctl: the thread policy, a base

@@ -16,6 +16,11 @@
     guesses (paper: 100 guesses in 5 min on 30 cores), the FE check of every recorded path
     point, and FE-guided refinement per 1,000 FE checks.
 
+``python -m trussdesign.bench all [--quick] [--json PATH]``
+    Every rate below in one table, on a quiet machine and with one core busy (a bounded
+    numeric load the benchmark starts and stops itself), next to the papers' figures; the
+    JSON goes to ``build/bench/all.json``.
+
 ``python -m trussdesign.bench homogenize [--count N] [--seed S]``
     Times the batched octant homogenization on a fixed, seeded set of random octant trusses
     with 10-60 struts, and the general sparse path on a subset, and prints trusses per second
@@ -27,9 +32,17 @@ from __future__ import annotations
 import argparse
 import time
 
+import numpy as np
+
 from .io.parallel import default_workers
 
 __all__ = [
+    "bench_all",
+    "busy_core",
+    "bench_cli",
+    "bench_flops",
+    "bench_tilings",
+    "bench_dataset_scaling",
     "bench_homogenize",
     "bench_specimen",
     "bench_dataset",
@@ -201,9 +214,240 @@ def bench_design(scale: str = "default", target: str = "maximize-E22", n_init: i
     }
 
 
+_BUSY_SCRIPT = """
+import os, sys, time
+import numpy as np
+from threadpoolctl import threadpool_limits
+stop = time.time() + float(sys.argv[1])
+a = np.random.default_rng(0).standard_normal((256, 256))
+with threadpool_limits(limits=int(sys.argv[2])):
+    while time.time() < stop and os.getppid() != 1:
+        a = np.tanh(a @ a)
+"""
+
+
+class busy_core:
+    """A bounded numeric load on the machine while the block runs: a separate process doing
+    dense matrix products with ``threads`` BLAS threads (default 2: another user's numeric
+    job, the load that made the FE collapse), for at most ``seconds``; stopped on exit.
+
+    >>> with busy_core():          # doctest: +SKIP
+    ...     bench_homogenize()
+    """
+
+    def __init__(self, seconds: float = 600.0, threads: int = 2):
+        self.seconds, self.threads, self.proc = seconds, threads, None
+
+    def __enter__(self):
+        import subprocess
+        import sys
+
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", _BUSY_SCRIPT, str(self.seconds), str(self.threads)]
+        )
+        time.sleep(0.5)  # let it start
+        return self
+
+    def __exit__(self, *exc):
+        self.proc.terminate()
+        self.proc.wait(timeout=10)
+        return False
+
+
+def bench_cli(count: int = 3000, seed: int = 1) -> dict:
+    """``trussdesign homogenize`` end to end on ``count`` random octant trusses (a subprocess:
+    start-up, parsing, checks, FE, JSON out) and on one truss (the start-up alone)."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from .trusses.generate import random_trusses
+
+    items = [t.to_dict() for t in random_trusses(seed=seed, count=count, n_struts=(10, 60))]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = {}
+        for name, batch in (("one", items[:1]), ("many", items)):
+            src = Path(tmp) / f"{name}.json"
+            src.write_text(json.dumps(batch))
+            cmd = [sys.executable, "-m", "trussdesign.cli", "homogenize", str(src), "-o",
+                   str(Path(tmp) / "out.json")]  # fmt: skip
+            best = np.inf
+            for _ in range(2):
+                t0 = time.perf_counter()
+                subprocess.run(cmd, check=True, capture_output=True)
+                best = min(best, time.perf_counter() - t0)
+            out[name] = best
+    return {"count": count, "startup_seconds": out["one"], "seconds": out["many"],
+            "trusses_per_s": count / out["many"]}  # fmt: skip
+
+
+def bench_flops(count: int = 1000, seed: int = 0) -> dict:
+    """How close the octant solver gets to its FLOP bound: the Cholesky factorizations and
+    solves of the 4 reduced systems per truss (``n^3/3 + 2 n^2 k`` flops for ``n`` free DOFs
+    and ``k`` strain columns, counted from the trusses' actual free DOFs) at the machine's
+    measured dense-matrix rate (a 1,000 x 1,000 DGEMM on all cores)."""
+    import numpy as np
+
+    from .core.homogenize import homogenize
+    from .trusses.fem import _CASES, _fixed_dofs
+    from .trusses.generate import random_trusses
+
+    trusses = random_trusses(seed=seed, count=count, n_struts=(10, 60))
+    flops = 0.0
+    for t in trusses:
+        on = (np.abs(t.positions) < 1e-12) | (np.abs(t.positions - 1) < 1e-12)
+        for parity, strain in _CASES:
+            n = int((~_fixed_dofs(on, parity) & t.used[:, None]).sum())
+            flops += n**3 / 3 + 2 * n**2 * len(strain)
+    a = np.random.default_rng(0).standard_normal((1000, 1000))
+    a @ a
+    t0 = time.perf_counter()
+    for _ in range(5):
+        a @ a
+    gemm = 5 * 2e9 / (time.perf_counter() - t0)
+    homogenize(trusses[:8])
+    best = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        homogenize(trusses)
+        best = min(best, time.perf_counter() - t0)
+    bound = gemm / (flops / count)
+    rate = count / best
+    return {"flops_per_truss": flops / count, "gemm_flops_per_s": gemm, "trusses_per_s": rate,
+            "bound_trusses_per_s": bound, "fraction": rate / bound}  # fmt: skip
+
+
+def bench_tilings(size: int = 20, count: int = 6, seed: int = 0) -> dict:
+    """``size`` x ``size`` tilings per second: the specimen solver (mirror-symmetric reduction)
+    against the full sparse solve it replaced (``symmetry=False``), in one run."""
+    import numpy as np
+
+    from .networks.network import random_designs, tile
+    from .networks.specimen import specimen_test
+
+    rng = np.random.default_rng(seed)
+    nets = [tile(d, size, size) for d in random_designs(rng, 28, count)]
+    out = {}
+    for name, sym in (("symmetric", True), ("full", False)):
+        specimen_test(nets[0], symmetry=sym)
+        t0 = time.perf_counter()
+        for net in nets:
+            specimen_test(net, symmetry=sym)
+        out[name] = count / (time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    for d in random_designs(rng, 28, count):
+        specimen_test(tile(d, size, size))
+    out["with_tiling"] = count / (time.perf_counter() - t0)
+    return {"size": size, "tilings_per_s": out["symmetric"], "full_solve_per_s": out["full"],
+            "tile_and_solve_per_s": out["with_tiling"],
+            "speedup": out["symmetric"] / out["full"]}  # fmt: skip
+
+
+def bench_dataset_scaling(shard: int = 1000, sizes=(10_000, 100_000, 1_000_000),
+                          seed: int = 0) -> dict:  # fmt: skip
+    """Cost per truss of one dataset shard (generation + FE labels) when the library has the
+    size that a dataset of ``N`` trusses builds (about ``N / 5`` entries: ``N / 50`` chains
+    of ~10), for each ``N`` in ``sizes``; the library is a small one repeated to that size
+    (a shard's cost depends on the library's size, not its content). Also the library stage's
+    rate (chains per second)."""
+    import numpy as np
+
+    from .trusses.dataset import _shard_task
+    from .trusses.design_space import build_library
+
+    t0 = time.perf_counter()
+    lib = build_library(np.random.default_rng([seed, 0]), 100)
+    chains_per_s = 100 / (time.perf_counter() - t0)
+    adj = np.stack([t.adjacency for t in lib])
+    off = np.stack([t.offsets for t in lib])
+    rows = []
+    for N in sizes:
+        L = max(len(lib), N // 5)
+        reps = -(-L // len(lib))
+        A, O = np.tile(adj, (reps, 1, 1))[:L], np.tile(off, (reps, 1, 1))[:L]
+        t0 = time.perf_counter()
+        arrays, _ = _shard_task(0, A, O, seed, shard, N)
+        dt = time.perf_counter() - t0
+        rows.append({"N": N, "library": L, "ms_per_truss": 1e3 * dt / len(arrays["radius"])})
+    return {"shard": shard, "library_chains_per_s": chains_per_s, "rows": rows,
+            "estimate_965736_minutes_2_workers": 965_736 * rows[-1]["ms_per_truss"] / 1e3
+            / min(2, default_workers()) / 60}  # fmt: skip
+
+
+def bench_all(quick: bool = False) -> dict:
+    """Every rate of this module, quiet and with one core busy (:class:`busy_core`)."""
+    n = 600 if quick else 2000
+    runs = {
+        "homogenize": lambda: bench_homogenize(count=n, general=10, repeats=2),
+        "cli": lambda: bench_cli(count=1000 if quick else 3000),
+        "specimen": lambda: bench_specimen(cells=5000 if quick else 20_000, tilings=2),
+        "tilings": lambda: bench_tilings(count=3 if quick else 6),
+        "dataset": lambda: bench_dataset(count=500 if quick else 2000),
+    }
+    out = {"cores": default_workers(), "quiet": {}, "busy": {}}
+    for name, fn in runs.items():
+        out["quiet"][name] = fn()
+    with busy_core():
+        for name, fn in runs.items():
+            out["busy"][name] = fn()
+    out["flops"] = bench_flops(count=300 if quick else 1000)
+    out["dataset_scaling"] = bench_dataset_scaling(
+        sizes=(10_000, 100_000) if quick else (10_000, 100_000, 1_000_000),
+        shard=300 if quick else 1000,
+    )
+    return out
+
+
+#: (label, result path, unit, the papers' figure) of the table printed by ``bench all``
+_ALL_ROWS = (
+    (
+        "octant homogenization (batched)",
+        ("homogenize", "trusses_per_s"),
+        "trusses/s",
+        f"{PAPER_TRUSSES_PER_CORE_SECOND * 30:.1f}/s on 30 cores (ae108)",
+    ),
+    ("trussdesign homogenize, 3,000 end to end", ("cli", "trusses_per_s"), "trusses/s", ""),
+    ("  of which start-up (one truss)", ("cli", "startup_seconds"), "s", ""),
+    (
+        "Deep-DRAM unit cells (batched)",
+        ("specimen", "cells_per_s"),
+        "cells/s",
+        f"{1 / 5.42e-4:.0f}/s (MATLAB)",
+    ),
+    ("20 x 20 tilings (mirror-symmetric solve)", ("tilings", "tilings_per_s"), "tilings/s", ""),
+    ("20 x 20 tilings (full solve, before)", ("tilings", "full_solve_per_s"), "tilings/s", ""),
+    ("truss generation + FE labels", ("dataset", "generate_and_label_per_s"), "trusses/s", ""),
+)
+
+
+def _print_all(r: dict) -> None:
+    print(f"{'what':44s} {'quiet':>10s} {'busy core':>10s} {'ratio':>6s}  unit / paper")
+    for label, (a, b), unit, paper in _ALL_ROWS:
+        q, z = r["quiet"][a][b], r["busy"][a][b]
+        ratio = z / q if unit != "s" else q / z
+        print(f"{label:44s} {q:10.1f} {z:10.1f} {ratio:6.2f}  {unit}  {paper}")
+    f = r["flops"]
+    print(f"octant FLOP bound: {f['bound_trusses_per_s']:,.0f} trusses/s at "
+          f"{f['gemm_flops_per_s'] / 1e9:.1f} GFLOP/s DGEMM ({f['flops_per_truss'] / 1e6:.2f} "
+          f"MFLOP per truss); reached {100 * f['fraction']:.0f}%")  # fmt: skip
+    d = r["dataset_scaling"]
+    for row in d["rows"]:
+        print(f"dataset shard at N = {row['N']:>9,}: library {row['library']:>7,}, "
+              f"{row['ms_per_truss']:.2f} ms per truss")  # fmt: skip
+    print(
+        f"library stage: {d['library_chains_per_s']:.1f} chains/s; 965,736 trusses about "
+        f"{d['estimate_965736_minutes_2_workers']:.0f} min on 2 workers (shards only)"
+    )
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m trussdesign.bench", description=__doc__)
     sub = ap.add_subparsers(dest="what", required=True)
+    al = sub.add_parser("all", help="every rate, quiet and with a busy core (JSON too)")
+    al.add_argument("--quick", action="store_true", help="smaller counts (a smoke test)")
+    al.add_argument("--json", default=None, help="default: build/bench/all.json")
     h = sub.add_parser("homogenize", help="batched 3D truss homogenization")
     h.add_argument("--count", type=int, default=2000)
     h.add_argument("--seed", type=int, default=0)
@@ -226,6 +470,19 @@ def main(argv=None) -> int:
     de.add_argument("--steps", type=int, default=200)
     de.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    if args.what == "all":
+        import json
+        from pathlib import Path
+
+        from .io.cache import atomic_write_text
+        from .paths import build_dir
+
+        r = bench_all(quick=args.quick)
+        path = Path(args.json) if args.json else build_dir() / "bench" / "all.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, json.dumps(r, indent=1, default=float) + "\n")
+        _print_all(r)
+        print(f"JSON: {path}")
     if args.what == "design":
         r = bench_design(args.scale, args.target, args.n_init, args.steps, args.seed)
         print(

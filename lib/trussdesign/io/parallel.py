@@ -1,6 +1,7 @@
 """Run shard tasks on all local cores or on a Dask cluster, writing each finished shard.
 
-A task is a picklable callable ``task(shard_id) -> (arrays, info)``; it must derive all of its
+A task is a picklable callable ``task(shard_id) -> (arrays, info)``, sent to each worker once
+(the pool's initializer; ``Client.scatter`` on a cluster); it must derive all of its
 randomness from the shard id (e.g. ``numpy.random.default_rng([seed, shard_id])``), and it runs
 with one thread (:class:`SingleThreaded`), so the result is bitwise the same wherever and in
 whichever order shards run. The caller's process writes
@@ -36,12 +37,11 @@ class SingleThreaded:
         self.task = task
 
     def __call__(self, shard):
+        import sys
+
         from threadpoolctl import threadpool_limits
 
-        try:
-            import torch
-        except ImportError:  # pragma: no cover
-            torch = None
+        torch = sys.modules.get("torch")  # set where loaded; never imported for it
         prev = torch.get_num_threads() if torch is not None else None
         try:
             if torch is not None:
@@ -51,6 +51,23 @@ class SingleThreaded:
         finally:
             if torch is not None:
                 torch.set_num_threads(prev)
+
+
+# the task of this worker process, installed once by the pool's initializer: a task that
+# carries large arrays (the truss library) is sent to each worker once, not with every shard
+_INSTALLED: dict = {}
+
+
+def _install(task) -> None:
+    _INSTALLED["task"] = task
+
+
+def _run_installed(shard):
+    return _INSTALLED["task"](shard)
+
+
+def _call(shard, task):
+    return task(shard)
 
 
 def default_workers() -> int:
@@ -94,8 +111,10 @@ def run_shards(
             for s in todo:
                 finish(s, task(s))
         else:
-            with ProcessPoolExecutor(max_workers=workers or default_workers()) as pool:
-                futures = {pool.submit(task, s): s for s in todo}
+            with ProcessPoolExecutor(
+                max_workers=workers or default_workers(), initializer=_install, initargs=(task,)
+            ) as pool:
+                futures = {pool.submit(_run_installed, s): s for s in todo}
                 try:
                     for fut in as_completed(futures):
                         finish(futures[fut], fut.result())
@@ -124,7 +143,8 @@ def _run_dask(task, todo, scheduler, workers, finish):
     else:
         client = Client(scheduler)
     try:
-        futures = client.map(task, todo, pure=False)
+        [shared] = client.scatter([task], broadcast=True)  # once per worker
+        futures = client.map(_call, todo, task=shared, pure=False)
         index = {f.key: s for f, s in zip(futures, todo, strict=True)}
         for fut in as_completed(futures):
             finish(index[fut.key], fut.result())

@@ -32,6 +32,7 @@ __all__ = [
     "nu_values",
     "envelope",
     "envelope_growth",
+    "extrapolated_range",
     "loose_places",
     "loose_place_effects",
 ]
@@ -107,6 +108,26 @@ def envelope_growth(records: dict, readout: str, sizes, rng: np.random.Generator
     q = (10, 50, 90)
     return {"sizes": sizes, "nu_min": np.percentile(lo, q, axis=1).T,
             "nu_max": np.percentile(hi, q, axis=1).T}  # fmt: skip
+
+
+def extrapolated_range(growth: dict, n: float, min_size: int = 1000) -> tuple[float, float]:
+    """The nu range at ``n`` specimens, extrapolated from :func:`envelope_growth`: the median
+    ``nu_min`` and ``nu_max`` fitted linearly in ``log10(size)`` over the subset sizes
+    ``>= min_size`` (all sizes when fewer than two qualify), evaluated at ``log10(n)``.
+
+    Extremes of a light-tailed distribution grow about linearly in ``log N``; the fit is a
+    guide to where a smaller set is heading, not a prediction of the paper's extremes."""
+    sizes = np.asarray(growth["sizes"], float)
+    use = sizes >= min_size
+    if use.sum() < 2:
+        use = np.ones(len(sizes), bool)
+    x = np.log10(sizes[use])
+    out = []
+    for key in ("nu_min", "nu_max"):
+        y = np.asarray(growth[key], float)[use, 1]
+        slope, icpt = np.polyfit(x, y, 1)
+        out.append(float(slope * np.log10(n) + icpt))
+    return out[0], out[1]
 
 
 #: the readings of the paper's loose places compared by :func:`loose_places`:

@@ -84,8 +84,26 @@ def label(trusses, stats=None) -> tuple[dict, np.ndarray]:
     }, keep
 
 
+class _Library:
+    """The library as a sequence of :class:`Truss`, built on first use of each entry: a shard
+    draws a few thousand parents, so its cost does not grow with the library (building all
+    ~190,000 trusses of the paper-size library took 6 s per shard)."""
+
+    def __init__(self, adjacency, offsets):
+        self.adjacency, self.offsets, self._built = adjacency, offsets, {}
+
+    def __len__(self) -> int:
+        return len(self.adjacency)
+
+    def __getitem__(self, i: int) -> Truss:
+        t = self._built.get(i)
+        if t is None:
+            t = self._built[i] = Truss(self.adjacency[i], self.offsets[i])
+        return t
+
+
 def _shard_task(shard, lib_adj, lib_off, seed, shard_size, size):
-    library = [Truss(a, o) for a, o in zip(lib_adj, lib_off, strict=True)]
+    library = _Library(lib_adj, lib_off)
     n = min(shard_size, size - shard * shard_size)
     rng = np.random.default_rng([seed, 1, shard])
     stats = Counter()
@@ -95,13 +113,13 @@ def _shard_task(shard, lib_adj, lib_off, seed, shard_size, size):
     return arrays, {"stats": dict(stats)}
 
 
-def _library(store: ShardedStore, seed: int, chains: int):
+def _library(store: ShardedStore, seed: int, chains: int, progress: bool = False):
     path = store.root / "library.npz"
     if path.is_file():
         with np.load(path) as z:
             return z["adjacency"], z["offsets"]
     stats = Counter()
-    lib = build_library(np.random.default_rng([seed, 0]), chains, stats=stats)
+    lib = build_library(np.random.default_rng([seed, 0]), chains, stats=stats, progress=progress)
     adj = np.stack([t.adjacency for t in lib])
     off = np.stack([t.offsets for t in lib])
     with atomic_path(path) as tmp:
@@ -144,7 +162,7 @@ def build_dataset(
         **DEFAULT_OPTIONS,
     }
     store = ShardedStore(out, meta)
-    adj, off = _library(store, seed, chains)
+    adj, off = _library(store, seed, chains, progress)
     task = functools.partial(
         _shard_task, lib_adj=adj, lib_off=off, seed=seed, shard_size=shard_size, size=size
     )

@@ -137,13 +137,20 @@ def perturb_chain(
     return out
 
 
-def build_library(rng: np.random.Generator, chains: int, iterations: int = 10, stats=None):
+def build_library(rng: np.random.Generator, chains: int, iterations: int = 10, stats=None,
+                  progress: bool = False):  # fmt: skip
     """The preliminary library: ``chains`` perturbation chains, each from a random elementary
-    lattice, plus the elementary lattices themselves; de-duplicated, in generation order."""
+    lattice, plus the elementary lattices themselves; de-duplicated, in generation order
+    (``progress``: a tqdm bar over the chains)."""
     stats = stats if stats is not None else Counter()
     names = list(ELEMENTARY_LATTICES)
     lib = [elementary(n) for n in names]
-    for _ in range(chains):
+    it = range(chains)
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(it, desc="library chains", unit="chain")
+    for _ in it:
         lib += perturb_chain(
             rng, elementary(names[int(rng.integers(len(names)))]), iterations, stats
         )

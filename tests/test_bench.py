@@ -1,0 +1,47 @@
+"""The benchmarks run and report what they claim to measure (never how fast: speed is reported
+by ``python -m trussdesign.bench``, never asserted)."""
+
+import json
+
+import pytest
+
+from trussdesign import bench
+
+
+def test_busy_core_starts_and_stops_its_load():
+    with bench.busy_core(seconds=30) as load:
+        assert load.proc.poll() is None  # running
+    assert load.proc.poll() is not None  # stopped on exit, well before its 30 s
+
+
+def test_small_benchmarks_report_their_fields():
+    t = bench.bench_tilings(size=4, count=2)
+    assert t["size"] == 4 and t["tilings_per_s"] > 0 and t["full_solve_per_s"] > 0
+    f = bench.bench_flops(count=20)
+    # reduced octant systems have at most 4 x 52 free DOFs: 4 * 52^3 / 3 + solves
+    assert 1e3 < f["flops_per_truss"] < 4 * (52**3 / 3 + 2 * 52**2 * 3)
+    assert 0 < f["fraction"] < 1 and f["bound_trusses_per_s"] > f["trusses_per_s"]
+    d = bench.bench_dataset_scaling(shard=20, sizes=(1000, 5000))
+    assert [r["N"] for r in d["rows"]] == [1000, 5000]
+    assert d["rows"][1]["library"] == 1000 and all(r["ms_per_truss"] > 0 for r in d["rows"])
+
+
+def test_cli_benchmark_and_the_readme_table(tmp_path):
+    from trussdesign.readme import bench_table, fill_block
+
+    c = bench.bench_cli(count=20)
+    assert c["count"] == 20 and c["seconds"] >= c["startup_seconds"] * 0.5
+    fields = ("trusses_per_s", "startup_seconds", "cells_per_s", "tilings_per_s",
+              "full_solve_per_s", "generate_and_label_per_s")  # fmt: skip
+    row = dict.fromkeys(fields, 1.0)
+    fake = {k: dict(row) for k in ("homogenize", "cli", "specimen", "tilings", "dataset")}
+    r = {"quiet": fake, "busy": json.loads(json.dumps(fake)),
+         "flops": {"flops_per_truss": 1e5, "gemm_flops_per_s": 1e10,
+                   "bound_trusses_per_s": 1e5, "fraction": 0.01},
+         "dataset_scaling": {"rows": [{"N": 10, "library": 2, "ms_per_truss": 1.0}]}}  # fmt: skip
+    table = bench_table(r)
+    assert table.count("\n") == len(bench._ALL_ROWS) + 3 and "| 1.00 |" in table
+    text = "a\n<!-- bench-table:start -->\nold\n<!-- bench-table:end -->\nb\n"
+    assert fill_block(text, "bench-table", table).count("old") == 0
+    with pytest.raises(ValueError, match="no block"):
+        fill_block("plain", "bench-table", table)
