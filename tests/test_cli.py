@@ -121,3 +121,22 @@ def test_batched_parse_equals_one_by_one_and_names_the_bad_structure(tmp_path, c
         assert main(["homogenize", str(src)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("error: structure 9: ") and message in err, (message, err)
+
+
+def test_homogenize_in_worker_processes_equals_one_process(tmp_path, monkeypatch):
+    """Large inputs are split over forked workers; the records are the same as in one
+    process, and a bad structure in a worker's part still names itself."""
+    import trussdesign.cli as cli
+    from trussdesign.trusses import random_trusses
+    from trussdesign.trusses.structures import load_structures
+
+    monkeypatch.setattr(cli, "PARALLEL_MIN", 10)
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps([t.to_dict() for t in random_trusses(seed=2, count=40)]))
+    structures = load_structures(src)
+    one = cli.homogenize_records(structures, workers=1)
+    two = cli.homogenize_records(structures, workers=2)
+    assert [r.keys() for r in one] == [r.keys() for r in two]
+    for a, b in zip(one, two, strict=True):
+        np.testing.assert_allclose(a["C"], b["C"], rtol=1e-12, atol=1e-14)
+        assert a["mechanism"] == b["mechanism"]

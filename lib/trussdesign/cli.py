@@ -22,9 +22,10 @@
     FE, then FE-guided refinement (``--refine 0``: the paper's gradient search only);
     ``--target match --stiffness C1111 ... C1212`` for a given stiffness vector.
 
-``trussdesign homogenize IN.json [-o OUT.json]``
+``trussdesign homogenize IN.json [-o OUT.json] [--workers W]``
     Effective stiffness of the structures in IN.json (format:
-    :mod:`trussdesign.trusses.structures`).
+    :mod:`trussdesign.trusses.structures`); inputs of 2,000 or more are split over the
+    available cores (``--workers 1``: one process).
     OUT.json is a list, one entry per structure: ``C`` (6x6), ``radius``, ``E`` [E1, E2, E3],
     ``G`` [G23, G31, G12], ``nu`` [nu12, nu13, nu23, nu21, nu31, nu32], ``K_V``, ``G_V``,
     ``A_U``, ``mechanism``. Engineering constants are ``null`` for a mechanism (singular C).
@@ -58,11 +59,47 @@ def _emit(records, output) -> None:
         print(text)
 
 
-def homogenize_records(structures) -> list[dict]:
-    """Homogenize parsed structures (grouped by options into batched calls) into JSON records;
-    the engineering constants are computed for each group at once."""
-    from .core.elasticity import engineering_constants, universal_anisotropy, voigt_moduli
+#: structures per worker below which ``homogenize_records`` stays in one process
+PARALLEL_MIN = 1000
+
+
+def _homogenize_part(geometries, options):
     from .core.homogenize import MechanismWarning, homogenize
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MechanismWarning)
+        res = homogenize(geometries, **options)
+    return res.C, np.asarray(res.radius), np.asarray(res.mechanism, bool)
+
+
+def _homogenize_group(geometries, options, workers):
+    """``C, radius, mechanism`` of one option group: in ``workers`` forked processes (each
+    one FE thread, the policy of :func:`trussdesign.core.linalg.fe_threads`) when the group
+    has at least :data:`PARALLEL_MIN` structures per worker, else in this process."""
+    from .io.parallel import default_workers
+
+    workers = min(workers or default_workers(), len(geometries) // PARALLEL_MIN)
+    if workers < 2:
+        return _homogenize_part(geometries, options)
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    parts = np.array_split(np.arange(len(geometries)), workers)
+    ctx = multiprocessing.get_context("fork")  # the children start with the modules loaded
+    with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+        futures = [pool.submit(_homogenize_part, [geometries[i] for i in p], options)
+                   for p in parts]  # fmt: skip
+        results = [f.result() for f in futures]
+    return tuple(np.concatenate([r[k] for r in results]) for k in range(3))
+
+
+def homogenize_records(structures, workers: int | None = None) -> list[dict]:
+    """Homogenize parsed structures (grouped by options into batched calls) into JSON records;
+    the engineering constants are computed for each group at once. Large groups are split
+    over ``workers`` processes (default: the available cores; 1: never); the results agree
+    with one process to about 1e-14 relative (each structure's solve is independent; only the
+    chunks' padding, and so the summation order, changes)."""
+    from .core.elasticity import engineering_constants, universal_anisotropy, voigt_moduli
 
     groups: dict[tuple, list[int]] = {}
     for k, s in enumerate(structures):
@@ -70,23 +107,15 @@ def homogenize_records(structures) -> list[dict]:
     out: list[dict | None] = [None] * len(structures)
     for opts, idx in groups.items():
         o = dict(opts)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", MechanismWarning)
-            res = homogenize(
-                [structures[k].geometry for k in idx],
-                relative_density=o["relative_density"],
-                E=o["E"],
-                nu=o["nu"],
-                beam=o["beam"],
-            )
-        mech = np.asarray(res.mechanism, bool)
-        C = res.C
+        options = {k: o[k] for k in ("relative_density", "E", "nu", "beam")}
+        C, radius, mech = _homogenize_group([structures[k].geometry for k in idx], options,
+                                            workers)  # fmt: skip
         # the constants of mechanisms are reported as null: compute them on a stand-in
         Cs = np.where(mech[:, None, None], np.eye(6), C)
         ec = engineering_constants(Cs)
         A_U = universal_anisotropy(Cs)
         KV, GV = voigt_moduli(C)
-        Cl, rl = C.tolist(), res.radius.tolist()
+        Cl, rl = C.tolist(), radius.tolist()
         El, Gl, nul = ec["E"].tolist(), ec["G"].tolist(), ec["nu"].tolist()
         AUl, KVl, GVl = A_U.tolist(), KV.tolist(), GV.tolist()
         for pos, k in enumerate(idx):
@@ -109,7 +138,7 @@ def _cmd_homogenize(args) -> int:
 
     try:
         structures = load_structures(args.input)
-        records = homogenize_records(structures)
+        records = homogenize_records(structures, workers=args.workers)
     except (StructureError, TrussError, LatticeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -358,6 +387,8 @@ def main(argv=None) -> int:
     h = sub.add_parser("homogenize", help="effective stiffness of lattices in a JSON file")
     h.add_argument("input", help="JSON file: one structure or a list")
     h.add_argument("-o", "--output", help="write JSON here instead of stdout")
+    h.add_argument("--workers", type=int, default=None,
+                   help="processes for large inputs (default: all cores; 1: one)")  # fmt: skip
     h.set_defaults(func=_cmd_homogenize)
     s = sub.add_parser("specimen", help="2D specimen tests of random-network designs (Deep-DRAM)")
     s.add_argument("input", help='JSON: one or a list of {"design": [42 bits]} or grid+edges')
