@@ -196,6 +196,14 @@ def test_batched_solves_agree_across_backends(monkeypatch):
     for backend in backends:
         monkeypatch.setenv("TRUSSDESIGN_LINALG", backend)
         C[backend] = homogenize(trusses).C
+    # a lone body diagonal (the octant of bcc): its shear systems have no free DOF at all
+    diag = Truss.from_positions([[0, 0, 0], [1, 1, 1]], [[0, 1]])
+    general = homogenize(diag.to_lattice()).C
+    for backend in backends:
+        monkeypatch.setenv("TRUSSDESIGN_LINALG", backend)
+        r = homogenize(diag)
+        assert not r.mechanism
+        np.testing.assert_allclose(r.C, general, rtol=1e-10, atol=1e-14)
     for backend in backends:
         np.testing.assert_allclose(C[backend], C["lapack"], rtol=1e-12,
                                    atol=1e-15 * np.abs(C["lapack"]).max())  # fmt: skip

@@ -431,7 +431,7 @@ def _print_all(r: dict) -> None:
     f = r["flops"]
     print(f"octant FLOP bound: {f['bound_trusses_per_s']:,.0f} trusses/s at "
           f"{f['gemm_flops_per_s'] / 1e9:.1f} GFLOP/s DGEMM ({f['flops_per_truss'] / 1e6:.2f} "
-          f"MFLOP per truss); reached {100 * f['fraction']:.0f}%")  # fmt: skip
+          f"MFLOP per truss); reached {100 * f['fraction']:.1f}%")  # fmt: skip
     d = r["dataset_scaling"]
     for row in d["rows"]:
         print(f"dataset shard at N = {row['N']:>9,}: library {row['library']:>7,}, "

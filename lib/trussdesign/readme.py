@@ -141,7 +141,7 @@ def bench_table(r: dict) -> str:
     f = r["flops"]
     rows.append(f"| octant FLOP bound ({f['flops_per_truss'] / 1e6:.2f} MFLOP per truss at "
                 f"{f['gemm_flops_per_s'] / 1e9:.1f} GFLOP/s) | {f['bound_trusses_per_s']:,.0f} | "
-                f"| {100 * f['fraction']:.0f}% reached | trusses/s | |")  # fmt: skip
+                f"| {100 * f['fraction']:.1f}% reached | trusses/s | |")  # fmt: skip
     for row in r["dataset_scaling"]["rows"]:
         rows.append(f"| dataset shard, library of a {row['N']:,}-truss set ({row['library']:,}) "
                     f"| {row['ms_per_truss']:.2f} | | | ms per truss | |")  # fmt: skip

@@ -105,6 +105,8 @@ def cholesky_solve(K, B, backend: str | None = None) -> tuple[np.ndarray, np.nda
     backend = _resolve(backend)
     X = np.zeros_like(B)
     ok = np.ones(len(K), bool)
+    if K.shape[-1] == 0 or B.shape[-1] == 0:  # nothing to solve (e.g. every DOF fixed)
+        return X, ok
     if backend == "lapack":
         from scipy.linalg.lapack import dpotrf, dpotrs
 
