@@ -398,9 +398,10 @@ def _mirror_reduction(nodes, edges, lo, size):
     along ``a`` and the rotation change sign, the other component does not. The reduced
     unknowns are those of one representative node per orbit (a half or a quarter of the
     specimen); DOFs that the symmetry forces to zero (odd components on a plane) are dropped.
-    ``T^T K T`` is the energy of symmetric fields, so struts in a mirror plane need no special
-    weight. Every even D1 x D2 tiling has both planes: the solve is 4x smaller, its sparse
-    factorization about 8x cheaper.
+    ``T^T K T`` is the energy of symmetric fields; every image of a strut adds the same
+    ``T^T K_e T``, so it is assembled from one strut per orbit weighted by the orbit's size
+    (``T.element_weight``; a strut in a mirror plane is its own image). Every even D1 x D2
+    tiling has both planes: the solve is 4x smaller, its sparse factorization about 8x cheaper.
     """
     maps = []
     key = np.sort(edges, axis=1)
