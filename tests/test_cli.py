@@ -106,6 +106,10 @@ def test_batched_parse_equals_one_by_one_and_names_the_bad_structure(tmp_path, c
         "all map to candidate": lambda o: o["nodes"].__setitem__(1, list(o["nodes"][0])),
         f"edge references node {len(nodes) + 2}": lambda o: o["edges"].append([0, len(nodes) + 2]),
         "joins a node to itself": lambda o: o["edges"].append([1, 1]),
+        "shape (n, 3)": lambda o: o["nodes"].__setitem__(2, [0.5, 0.5]),
+        "shape (n, 2)": lambda o: o["edges"].append([0, 1, 2]),
+        "must be a list of numbers": lambda o: o["nodes"].__setitem__(2, [0.5, "x", 0.5]),
+        "integer node indices": lambda o: o["edges"].append([0, 1.5]),
         "connected components": lambda o: (
             o["nodes"].extend(free_pair),
             o["edges"].append([len(o["nodes"]) - 2, len(o["nodes"]) - 1]),

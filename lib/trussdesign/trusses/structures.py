@@ -140,11 +140,7 @@ def _octant_lists(obj):
     nodes, edges = oct_["nodes"], oct_["edges"]
     if not (isinstance(nodes, list) and isinstance(edges, list) and nodes and edges):
         return None
-    if not all(isinstance(v, list) and len(v) == 3 for v in nodes):
-        return None
-    if not all(isinstance(e, list) and len(e) == 2 for e in edges):
-        return None
-    return nodes, edges
+    return nodes, edges  # shapes and types: checked on the whole batch by np.asarray
 
 
 def _parse_batch(items) -> list[Structure] | None:
@@ -167,7 +163,9 @@ def _parse_batch(items) -> list[Structure] | None:
         E = np.asarray([e for _, edges in lists for e in edges], dtype=float)
     except (TypeError, ValueError):
         return None
-    if P.ndim != 2 or E.ndim != 2 or not np.all(E == np.round(E)):
+    if P.ndim != 2 or E.ndim != 2 or P.shape[1] != 3 or E.shape[1] != 2:
+        return None  # a ragged or wrong-width list somewhere: parse one by one
+    if not np.all(E == np.round(E)):
         return None
     n = np.array([len(nodes) for nodes, _ in lists])
     m = np.array([len(edges) for _, edges in lists])
