@@ -11,7 +11,7 @@ with them. Backends (``backend=`` or ``$TRUSSDESIGN_LINALG``):
 ``"numpy"``
     numpy's batched (gufunc) Cholesky, then a batched LU solve.
 ``"torch"``
-    torch's batched ``cholesky_ex``/``cholesky_solve`` (the default of releases before 0.6;
+    torch's batched ``cholesky_ex``/``cholesky_solve`` (the earlier default;
     only when torch is installed).
 
 All agree to 1e-12 (tested; 1e-16 relative on random octant trusses).
