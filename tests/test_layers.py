@@ -21,6 +21,7 @@ PACKAGE = Path(trussdesign.__file__).parent
 LAYERS = {
     "paths": 0,
     "presets": 0,
+    "threads": 0,
     "core": 1,
     "io": 1,
     "trusses": 2,
@@ -138,9 +139,10 @@ def test_no_import_cycles():
 
 
 def test_the_fe_core_needs_only_numpy_scipy_and_threadpoolctl():
+    """The core and the layers below it (paths, presets, threads)."""
     bad = []
     for name, path in MODULES.items():
-        if _layer(name)[0] != "core":
+        if _layer(name)[0] != "core" and LAYERS.get(_layer(name)[0], 99) >= LAYERS["core"]:
             continue
         for mod, line in _imports(name, path):
             root = mod.split(".")[0]
@@ -148,6 +150,9 @@ def test_the_fe_core_needs_only_numpy_scipy_and_threadpoolctl():
                 continue
             if mod.startswith("trussdesign.core") or mod in ("trussdesign", "__future__"):
                 continue
+            below = LAYERS.get(mod.split(".")[1], 99) < LAYERS["core"] if "." in mod else False
+            if mod.startswith("trussdesign.") and below:
+                continue  # a layer below the core (threads): walked and checked itself
             if root == "torch" and name == "trussdesign.core.linalg":
                 continue  # optional backend, imported lazily and only when installed
             bad.append(f"{path.relative_to(PACKAGE)}:{line} imports {mod}")

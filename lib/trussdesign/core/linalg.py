@@ -32,6 +32,8 @@ import os
 
 import numpy as np
 
+from ..threads import limit_threads
+
 __all__ = ["cholesky_solve", "fe_threads", "BACKENDS"]
 
 BACKENDS = ("auto", "lapack", "numpy", "torch")
@@ -44,46 +46,16 @@ def _resolve(backend: str | None) -> str:
     return "lapack" if backend == "auto" else backend
 
 
-_STATE = {"depth": 0, "controller": None, "modules": -1}
-
-
-def _controller():
-    """threadpoolctl's view of the loaded BLAS/OpenMP libraries, rebuilt only after new
-    modules were imported (building it costs about 2 ms)."""
-    import sys
-
-    from threadpoolctl import ThreadpoolController
-
-    if _STATE["controller"] is None or _STATE["modules"] != len(sys.modules):
-        _STATE["controller"], _STATE["modules"] = ThreadpoolController(), len(sys.modules)
-    return _STATE["controller"]
-
-
 @contextlib.contextmanager
 def fe_threads(threads: int | None = None):
     """Run the enclosed FE kernels with ``threads`` BLAS/OpenMP threads (and torch threads,
     where torch is already imported); default ``$TRUSSDESIGN_FE_THREADS`` or 1; 0: leave
     the libraries' settings alone. Restores the previous settings on exit; nested uses
-    inside an active one cost nothing."""
+    inside an active one cost nothing (:func:`trussdesign.threads.limit_threads`)."""
     if threads is None:
         threads = int(os.environ.get("TRUSSDESIGN_FE_THREADS", "1"))
-    if threads <= 0 or _STATE["depth"]:
+    with limit_threads(threads):
         yield
-        return
-    import sys
-
-    torch = sys.modules.get("torch")  # never import it here
-    before = torch.get_num_threads() if torch is not None else None
-    _STATE["depth"] += 1
-    try:
-        if torch is not None:
-            torch.set_num_threads(threads)
-        with _controller().limit(limits=threads):
-            yield
-    finally:
-        _STATE["depth"] -= 1
-        if torch is not None:
-            torch.set_num_threads(before)
 
 
 def cholesky_solve(K, B, backend: str | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
+from ..threads import limit_threads
 from .store import ShardedStore
 
 __all__ = ["run_shards", "default_workers", "SingleThreaded"]
@@ -37,20 +38,8 @@ class SingleThreaded:
         self.task = task
 
     def __call__(self, shard):
-        import sys
-
-        from threadpoolctl import threadpool_limits
-
-        torch = sys.modules.get("torch")  # set where loaded; never imported for it
-        prev = torch.get_num_threads() if torch is not None else None
-        try:
-            if torch is not None:
-                torch.set_num_threads(1)
-            with threadpool_limits(limits=1):
-                return self.task(shard)
-        finally:
-            if torch is not None:
-                torch.set_num_threads(prev)
+        with limit_threads(1):
+            return self.task(shard)
 
 
 # the task of this worker process, installed once by the pool's initializer: a task that

@@ -458,27 +458,13 @@ class Truss:
     def problems(self, check_crossings: bool = True) -> list[TrussError]:
         """Every violated constraint of Supplementary Note 1, as exceptions (not raised)."""
         out: list[TrussError] = []
+        found = connectivity_problem([self])  # no struts, coincident nodes, components
+        if found is not None:
+            out.append(found[1])
+            if not isinstance(found[1], DisconnectedTrussError) or not self.used.any():
+                return out  # coincident nodes or no struts: the rest is undefined
         used = np.flatnonzero(self.used)
-        if len(used) == 0:
-            return [DisconnectedTrussError("truss has no struts")]
         P = self.positions
-        d = np.linalg.norm(P[used][:, None] - P[used][None], axis=-1)
-        np.fill_diagonal(d, np.inf)
-        if (d < 1e-9).any():
-            a, b = used[np.argwhere(d < 1e-9)[0]]
-            out.append(CoincidentNodesError(f"{_node_name(a)} and {_node_name(b)} coincide"))
-            return out
-        from scipy.sparse.csgraph import connected_components
-
-        ncomp, labels = connected_components(self.adjacency[np.ix_(used, used)], directed=False)
-        if ncomp > 1:
-            sizes = np.bincount(labels).tolist()
-            out.append(
-                DisconnectedTrussError(
-                    f"truss has {ncomp} connected components (node counts {sizes}); "
-                    "exactly one is required"
-                )
-            )
         L = np.linalg.norm(P[self.edges[:, 1]] - P[self.edges[:, 0]], axis=1)
         long = np.flatnonzero(L > MAX_STRUT_LENGTH + 1e-9)
         if len(long):
