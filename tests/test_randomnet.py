@@ -432,8 +432,8 @@ def test_mirror_symmetric_solve_equals_the_full_solve(designs):
             join_crossings(tile(d, D1, D2)),
         ):
             lo, hi = net.nodes.min(0), net.nodes.max(0)
-            T = _mirror_reduction(net.nodes, net.edges, lo, hi - lo)
-            planes.append(0 if T is None else round(3 * len(net.nodes) / T.shape[1]))
+            sym = _mirror_reduction(net.nodes, net.edges, lo, hi - lo)
+            planes.append(0 if sym is None else round(3 * len(net.nodes) / sym.T.shape[1]))
             a, b = specimen_test(net), specimen_test(net, symmetry=False)
             for k in RESULT_FIELDS:
                 assert getattr(a, k) == pytest.approx(getattr(b, k), rel=1e-10, abs=1e-13), k

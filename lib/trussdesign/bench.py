@@ -38,6 +38,7 @@ from .io.parallel import default_workers
 
 __all__ = [
     "bench_all",
+    "all_rows",
     "busy_core",
     "bench_cli",
     "bench_flops",
@@ -422,11 +423,17 @@ _ALL_ROWS = (
 )
 
 
-def _print_all(r: dict) -> None:
-    print(f"{'what':44s} {'quiet':>10s} {'busy core':>10s} {'ratio':>6s}  unit / paper")
+def all_rows(r: dict):
+    """``(label, quiet, busy, busy / quiet as a rate, unit, paper)`` per row of :data:`_ALL_ROWS`
+    of a :func:`bench_all` result (for seconds, the ratio of the rates, quiet / busy)."""
     for label, (a, b), unit, paper in _ALL_ROWS:
         q, z = r["quiet"][a][b], r["busy"][a][b]
-        ratio = z / q if unit != "s" else q / z
+        yield label, q, z, (z / q if unit != "s" else q / z), unit, paper
+
+
+def _print_all(r: dict) -> None:
+    print(f"{'what':44s} {'quiet':>10s} {'busy core':>10s} {'ratio':>6s}  unit / paper")
+    for label, q, z, ratio, unit, paper in all_rows(r):
         print(f"{label:44s} {q:10.1f} {z:10.1f} {ratio:6.2f}  {unit}  {paper}")
     f = r["flops"]
     print(f"octant FLOP bound: {f['bound_trusses_per_s']:,.0f} trusses/s at "

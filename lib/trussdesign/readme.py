@@ -130,13 +130,11 @@ def deepdram_table(r08: dict, r09: dict) -> str:
 
 def bench_table(r: dict) -> str:
     """Markdown: every rate of ``bench all``, quiet and with a busy core."""
-    from .bench import _ALL_ROWS
+    from .bench import all_rows
 
     rows = ["| what | quiet | one core busy | busy / quiet | unit | paper |",
             "|---|---|---|---|---|---|"]  # fmt: skip
-    for label, (a, b), unit, paper in _ALL_ROWS:
-        q, z = r["quiet"][a][b], r["busy"][a][b]
-        ratio = z / q if unit != "s" else q / z
+    for label, q, z, ratio, unit, paper in all_rows(r):
         rows.append(f"| {label.strip()} | {q:,.1f} | {z:,.1f} | {ratio:.2f} | {unit} | {paper} |")
     f = r["flops"]
     rows.append(f"| octant FLOP bound ({f['flops_per_truss'] / 1e6:.2f} MFLOP per truss at "

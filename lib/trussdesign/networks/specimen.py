@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse
@@ -211,21 +212,19 @@ def _specimen_test(network: Network, **params) -> SpecimenResult:
     n = len(nodes)
     dof = np.concatenate([3 * edges[:, :1] + np.arange(3), 3 * edges[:, 1:] + np.arange(3)], 1)
     lo, hi = nodes.min(axis=0), nodes.max(axis=0)
-    T = _mirror_reduction(nodes, edges, lo, hi - lo) if p["symmetry"] else None
-    if T is None:
+    sym = _mirror_reduction(nodes, edges, lo, hi - lo) if p["symmetry"] else None
+    if sym is None:
         K = _assemble(Ke, dof, 3 * n)
     else:  # T^T K T assembled from the elements: each full DOF is +-1 reduced DOF or zero
-        Tr = T.tocsr()
+        Tr = sym.T.tocsr()
         rmap = np.full(3 * n, -1)
         sign = np.zeros(3 * n)
         has = np.diff(Tr.indptr) > 0
         rmap[has], sign[has] = Tr.indices, Tr.data
-        w = T.element_weight
+        w = sym.element_weight
         r = np.flatnonzero(w)
         sg = sign[dof[r]] * np.sqrt(w[r])[:, None]
-        K = _assemble(Ke[r] * sg[:, :, None] * sg[:, None, :], rmap[dof[r]], T.shape[1])
-        K.element_dofs = dof
-        K.element_stiffness = Ke
+        K = _assemble(Ke[r] * sg[:, :, None] * sg[:, None, :], rmap[dof[r]], sym.T.shape[1])
     used = np.zeros(n, bool)
     used[edges.ravel()] = True
     ncomp, labels = connected_components(
@@ -239,7 +238,9 @@ def _specimen_test(network: Network, **params) -> SpecimenResult:
     vms: list = [None, None]
     for lc, axis in ((1, 0), (2, 1)):
         try:
-            u, E_rel, nu, vm = _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p, T)
+            u, E_rel, nu, vm = _load_case(
+                K, F, edges, nodes, used, labels, lo, size, axis, p, sym, (Ke, dof)
+            )
         except SpecimenError as err:
             errors[lc] = str(err)
             continue
@@ -273,8 +274,10 @@ def _specimen_test(network: Network, **params) -> SpecimenResult:
     )
 
 
-def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p, T=None):
-    """One load case; ``T`` the symmetric-field map of :func:`_mirror_reduction` or None."""
+def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p, sym=None, elements=None):
+    """One load case. ``K`` is the full stiffness, or with ``sym`` (a :class:`_Mirror` of
+    :func:`_mirror_reduction`) the reduced one, whose reactions come from the element end
+    forces of ``elements = (Ke, dof)``."""
     other = 1 - axis
     x = nodes[:, axis]
     grip_lo = used & (np.abs(x - lo[axis]) < _TOL * max(1.0, size[axis]))
@@ -304,25 +307,25 @@ def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p, T=None):
     u[3 * np.flatnonzero(grip_hi) + axis] = p["strain"] * size[axis]
     free = np.repeat(keep, 3) & ~prescribed
     if free.any():
-        if T is None:
+        if sym is None:
             u[free] = _spd_solve(K[free][:, free], -(K[free][:, prescribed] @ u[prescribed]))
         else:
             # the symmetric part of the problem: a rigid shift by half the grip displacement
             # makes the load odd about the mid-plane normal to the load (zero forces: K s = 0)
             shift = np.zeros(3 * n)
             shift[axis::3] = 0.5 * p["strain"] * size[axis]
-            cols = T.reduced_dofs
+            cols = sym.reduced_dofs
             f_red, p_red = free[cols], prescribed[cols]
-            ur = np.zeros(T.shape[1])
+            ur = np.zeros(sym.T.shape[1])
             ur[p_red] = (u - shift)[cols[p_red]]
             ur[f_red] = _spd_solve(K[f_red][:, f_red], -(K[f_red][:, p_red] @ ur[p_red]))
-            u = T @ ur + shift * np.repeat(keep, 3)
-    if T is None:
+            u = sym.T @ ur + shift * np.repeat(keep, 3)
+    if sym is None:
         reaction = K[3 * np.flatnonzero(grip_hi) + axis] @ u
     else:  # nodal forces from the element end forces (the full K is never assembled)
-        d = u[K.element_dofs]
-        fe = np.einsum("eij,ej->ei", K.element_stiffness, d)
-        nodal = np.bincount(K.element_dofs.ravel(), weights=fe.ravel(), minlength=3 * n)
+        Ke, dof = elements
+        fe = np.einsum("eij,ej->ei", Ke, u[dof])
+        nodal = np.bincount(dof.ravel(), weights=fe.ravel(), minlength=3 * n)
         reaction = nodal[3 * np.flatnonzero(grip_hi) + axis]
     E_rel = float(reaction.sum() / (size[other] * p["T"]) / p["strain"] / p["E"])
     y = nodes[:, other]
@@ -388,7 +391,18 @@ def _mirror_map(nodes, axis, lo, size) -> np.ndarray | None:
     return m if np.array_equal(ka[m], kb) else None
 
 
-def _mirror_reduction(nodes, edges, lo, size):
+class _Mirror(NamedTuple):
+    """The symmetric-field reduction of a specimen (:func:`_mirror_reduction`)."""
+
+    #: (3n, r) sparse, ``u = T u_r``
+    T: scipy.sparse.csc_matrix
+    #: (r,) the full DOF of each reduced unknown's representative
+    reduced_dofs: np.ndarray
+    #: (m,) orbit size for one strut per orbit, 0 for the others
+    element_weight: np.ndarray
+
+
+def _mirror_reduction(nodes, edges, lo, size) -> _Mirror | None:
     """The symmetric-field map ``T`` (3n, r) sparse, ``u = T u_r``, over the mirror planes of
     the specimen (its mid-planes whose reflection maps the strut set onto itself), or None
     when there is none.
@@ -400,7 +414,7 @@ def _mirror_reduction(nodes, edges, lo, size):
     specimen); DOFs that the symmetry forces to zero (odd components on a plane) are dropped.
     ``T^T K T`` is the energy of symmetric fields; every image of a strut adds the same
     ``T^T K_e T``, so it is assembled from one strut per orbit weighted by the orbit's size
-    (``T.element_weight``; a strut in a mirror plane is its own image). Every even D1 x D2
+    (``element_weight``; a strut in a mirror plane is its own image). Every even D1 x D2
     tiling has both planes: the solve is 4x smaller, its sparse factorization about 8x cheaper.
     """
     maps = []
@@ -448,13 +462,12 @@ def _mirror_reduction(nodes, edges, lo, size):
     rows, cols, vals = rows[keep], cols[keep], vals[keep]
     used_cols, col_index = np.unique(cols, return_inverse=True)
     T = scipy.sparse.csc_matrix((vals, (rows, col_index.ravel())), shape=(3 * n, len(used_cols)))
-    T.reduced_dofs = used_cols  # the full DOF of each reduced unknown's representative
     # every image of a strut adds the same T^T K_e T: assemble one strut per orbit, weighted
     # by the orbit's size (a strut in a mirror plane is its own image)
     keys = np.stack([np.sort(g[edges], axis=1) @ np.array([n, 1]) for g, _ in elems])
     srt = np.sort(keys, axis=0)
-    T.element_weight = np.where(keys[0] == srt[0], 1 + (srt[1:] != srt[:-1]).sum(axis=0), 0.0)
-    return T
+    weight = np.where(keys[0] == srt[0], 1 + (srt[1:] != srt[:-1]).sum(axis=0), 0.0)
+    return _Mirror(T, used_cols, weight)
 
 
 # ---------------------------------------------------------------------- batched unit cells
