@@ -19,12 +19,18 @@
 # library trusses gives the dataset. Every truss must be one connected component, have no
 # strut longer than $\sqrt3/2$ and no dangling node; crossing struts are split by a node.
 #
-# **Choices made here** (`trussdesign.trusses.design_space`): a node used by both parents takes
-# the mean of their offsets; a crossing is split by the free candidate node of the matching
-# type, otherwise the truss is rejected; and a truss must touch all six octant faces, since
-# otherwise its mirrored lattice has zero stiffness in some mode (a mechanism) that no label
-# could describe. Labels: FE homogenization at $\rho = 0.15$, $E_s = 1$, $\nu_s = 0.3$,
-# Timoshenko beams.
+# **Two generators** (`trussdesign.trusses.generators`): `"paper"` follows that text (the
+# default at every scale, since the project follows the paper's own definitions); `"authors"`
+# re-implements the authors' public scripts (four starting lattices, one re-wiring step, 20
+# independent geometries per superposed pair, only the connectivity and six-face filters).
+# Both are built here and compared with the paper's stated numbers.
+#
+# **Choices made in `"paper"`** (`trussdesign.trusses.design_space`): a node used by both
+# parents takes the mean of their offsets; a crossing is split by the free candidate node of
+# the matching type, otherwise the truss is rejected (and counted); and a truss must touch all
+# six octant faces, since otherwise its mirrored lattice has zero stiffness in some mode (a
+# mechanism) that no label could describe. Labels: FE homogenization at $\rho = 0.15$,
+# $E_s = 1$, $\nu_s = 0.3$, Timoshenko beams.
 
 # %% tags=["parameters"]
 scale = "default"
@@ -40,9 +46,10 @@ import numpy as np
 
 from trussdesign.core.elasticity import from_orthotropic_components
 from trussdesign.notebooks import setup
-from trussdesign.pipelines import truss_dataset
+from trussdesign.pipelines import dataset_folder, truss_dataset
 from trussdesign.plot import charts, render, savefig
-from trussdesign.trusses.dataset import dataset_info, trusses_of
+from trussdesign.trusses import population
+from trussdesign.trusses.dataset import dataset_info, load_dataset, trusses_of
 
 rec, P = setup(scale, results_path)
 rng = np.random.default_rng(seed)
@@ -145,18 +152,108 @@ fig.suptitle(f"{m} random structures; dashed: Voigt bound rho = {RHO}")
 savefig(fig, "zheng2023_fig1d_property_cloud", figures_dir, scale)
 
 # %% [markdown]
-# ## Property ranges next to the paper's training data
-# The paper reports max $E_{22} = 0.068$, min $\nu_{21} = -1.897$ and max $K_V/G_V = 14$ over
-# its 965,736 trusses. Ours come from the preset's dataset size; extremes grow with the size
-# of the library and the dataset.
+# ## Two generators side by side
+# The same size, seed and FE labels; `"authors"` is the scheme of the authors' public scripts
+# (`trussdesign.trusses.authors`). Strut lengths and crossings are counted on a sample of
+# 2,000 trusses each (the paper's text forbids both; the scripts do not check them).
 
 # %%
-ours = {
-    "max_E22": float(data["E"][:, 1].max()),
-    "min_nu21": float(data["nu"][:, 3].min()),
-    "max_KV_over_GV": float((data["K_V"] / data["G_V"]).max()),
-}
-paper = {"max_E22": 0.068, "min_nu21": -1.897, "max_KV_over_GV": 14.0}
+t0 = time.perf_counter()
+other = truss_dataset(scale, seed, progress=False, generator="authors")
+rec["authors_build_or_load_seconds"] = time.perf_counter() - t0
+sets = {"paper": data, "authors": other}
+pops = {g: population.population_summary(d, np.random.default_rng(seed)) for g, d in sets.items()}
+stated = {k: v for k, (v, _) in population.PAPER_POPULATION.items()}
+rec["generators"] = pops
+rec["authors_counts"] = dataset_info(other["folder"])["info"]["stats"]
+print(f"{'':38s} {'paper text':>20s} {'authors scripts':>20s} {'paper states':>16s}")
+for label, cells, paper in population.summary_rows(pops):
+    print(f"{label:38s} {cells[0]:>20s} {cells[1]:>20s} {paper:>16s}")
+
+# %% [markdown]
+# Population histograms of the two generators (same N).
+
+# %%
+fig, axes = plt.subplots(1, 4, figsize=(14, 3.2), layout="constrained")
+fields = (
+    ("struts per octant truss", lambda d: d["n_struts"], False),
+    ("$G_{12}/E_s$", lambda d: d["G"][:, 2], True),
+    (r"$\nu_{21}$", lambda d: d["nu"][:, population.NU21], False),
+    ("$K_V/G_V$", lambda d: d["K_V"] / d["G_V"], True),
+)
+for ax, (label, get, log) in zip(axes, fields, strict=True):
+    both = np.concatenate([get(d) for d in sets.values()])
+    bins = (np.geomspace(both.min(), both.max(), 50) if log
+            else np.linspace(both.min(), both.max(), 50))  # fmt: skip
+    for g, d in sets.items():
+        ax.hist(get(d), bins=bins, histtype="step", lw=1.3, label=f"{g} ({len(d['E']):,})")
+    ax.set_xscale("log" if log else "linear")
+    ax.set_yscale("log")
+    ax.set_xlabel(label)
+    ax.set_ylabel("trusses")
+axes[0].legend(title="generator", fontsize=8)
+savefig(fig, "zheng2023_supnote1_generator_comparison", figures_dir, scale)
+
+# %% [markdown]
+# ## How the extremes grow with N
+# The Fig. 4 percentages are measured against the training set's extremes, so a set 10x
+# smaller than the paper's is judged against its own N: random subsets of each size (median
+# and 10-90% band), with the paper's stated extreme at N = 965,736 (star). Where a 965,736-truss
+# build is in the cache (`truss_dataset("paper", generator=...)`, e.g. built with
+# `trussdesign dataset build --size 965736 --generator authors`), its extremes are drawn too.
+
+# %%
+n_min = min(len(d["E"]) for d in sets.values())
+sizes = np.unique(np.geomspace(100, n_min, 8).astype(int))
+growth = {g: population.extremes_growth(d, sizes, 20, np.random.default_rng(seed))
+          for g, d in sets.items()}  # fmt: skip
+full = {}
+for g in sets:
+    folder = dataset_folder("paper", seed, g)
+    if (folder / "manifest.json").is_file() and "unique" in dataset_info(folder)["info"]:
+        info = dataset_info(folder)["info"]
+        big = load_dataset(folder, fields=["E", "G", "nu", "K_V", "G_V", "n_struts", "stiffness"])
+        full[g] = {
+            **population.population_summary(big, rng, geometry_sample=0),
+            "build_seconds": info.get("build_seconds"),
+            "stats": info["stats"],
+        }
+        del big
+rec["paper_size"] = full
+rec["extremes_growth"] = {g: {k: (v.tolist() if k == "sizes" else
+                                  {q: a.tolist() for q, a in v.items()})
+                              for k, v in gr.items()} for g, gr in growth.items()}  # fmt: skip
+fig, axes = plt.subplots(1, 3, figsize=(13, 3.4), layout="constrained")
+titles = {"max_E22": "max $E_{22}/E_s$", "min_nu21": r"min $\nu_{21}$",
+          "max_KV_over_GV": "max $K_V/G_V$"}  # fmt: skip
+for ax, name in zip(axes, population.EXTREMES, strict=True):
+    for c, (g, gr) in enumerate(growth.items()):
+        q = gr[name]
+        ax.fill_between(gr["sizes"], q["p10"], q["p90"], color=f"C{c}", alpha=0.25, lw=0)
+        ax.plot(gr["sizes"], q["median"], "o-", color=f"C{c}", ms=3, label=f"{g} (subsets)")
+        if g in full:
+            ax.plot(full[g]["n"], full[g][name], "s", color=f"C{c}", ms=7,
+                    label=f"{g}, {full[g]['n']:,}-truss build")  # fmt: skip
+    ax.plot(stated["size"], stated[name], "*", color="k", ms=12, label="paper")
+    ax.set_xscale("log")
+    ax.set_xlabel("trusses N")
+    ax.set_ylabel(titles[name])
+axes[0].legend(fontsize=7)
+savefig(fig, "zheng2023_supnote1_extremes_growth", figures_dir, scale)
+for g, f in full.items():
+    print(
+        f"{g}: {f['n']:,} trusses built in {f['build_seconds'] or float('nan'):.0f} s: "
+        + ", ".join(f"{k} {f[k]:.4g} (paper {stated[k]})" for k in population.EXTREMES)
+    )
+
+# %% [markdown]
+# ## Property ranges next to the paper's training data
+# The paper reports max $E_{22} = 0.068$, min $\nu_{21} = -1.897$ and max $K_V/G_V = 14$ over
+# its 965,736 trusses (`population.PAPER_POPULATION`). Ours come from the preset's dataset
+# (the default generator); the growth curves above show where they stand at equal N.
+
+# %%
+ours = population.extremes(data)
 for k in ours:
-    print(f"{k:16s} ours {ours[k]:8.4f}   paper {paper[k]:8.3f}")
+    print(f"{k:16s} ours {ours[k]:8.4f}   paper {stated[k]:8.3f}")
 rec["ranges"] = ours

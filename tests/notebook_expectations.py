@@ -25,6 +25,22 @@ def _paper_ranges(r):
     )
 
 
+def _generators_measured(g):
+    """the paper's filters leave no long or crossing strut; the authors' scripts keep both
+    (most of their trusses have a strut longer than sqrt(3)/2) and superpose two re-wired
+    lattices, so their trusses carry more struts (issue #15: medians 29 against 23)"""
+    p, a = g["paper"], g["authors"]
+    return (
+        p["long_strut_fraction"] == 0 == p["crossing_fraction"]
+        and a["long_strut_fraction"] > 0.5
+        and a["crossing_fraction"] > 0.05
+        and 20 <= a["struts_median"] <= 40
+        and a["struts_median"] > p["struts_median"]
+        and p["n"] >= 280
+        and a["n"] >= 280
+    )
+
+
 def _in_design_space(rows):
     """shown designs have 20-36 struts (Z_g 2.5-4.5) and a finite error"""
     return len(rows) > 0 and all(
@@ -113,6 +129,8 @@ EXPECTATIONS = {
         ("struts_mean", lambda v: 10 < v < 60, None),
         # stiffness at rho = 0.15 stays below the Voigt bound and reaches a few percent of E_s
         ("ranges", lambda r: 0.02 < r["max_E22"] < 0.15 and r["max_KV_over_GV"] > 1, None),
+        ("generators", _generators_measured, None),
+        ("authors_counts", lambda c: c["kept"] >= 280 and c["generated"] >= c["kept"], None),
     ],
     # ci trains 3 epochs on ~240 trusses: the checks are of shape and range; the default-scale
     # numbers are reported in the README and the issue notes

@@ -9,7 +9,8 @@
     nu21_paper_free, nu12_two_edge, nu21_two_edge`` and ``readout`` (null with ``error`` where
     a load case is undefined).
 
-``trussdesign dataset build --size N --seed S --out DIR [--scheduler tcp://host:port]``
+``trussdesign dataset build --size N --seed S --out DIR [--generator paper|authors]
+[--scheduler tcp://host:port]``
     Generate and label the truss dataset (resumable; Dask cluster with ``--scheduler``).
 ``trussdesign dataset info DIR``
     Counts, rejections and parameters of a dataset folder.
@@ -248,6 +249,8 @@ def _cmd_dataset(args) -> int:
                 shard_size=args.shard_size,
                 scheduler=args.scheduler,
                 workers=args.workers,
+                generator=args.generator,
+                starting=args.starting,
             )
             info = store.summary()
         else:
@@ -400,7 +403,26 @@ def main(argv=None) -> int:
     b.add_argument("--size", type=int, required=True, help="trusses to generate")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--out", required=True, help="dataset folder (created or resumed)")
-    b.add_argument("--chains", type=int, default=None, help="perturbation chains in the library")
+    b.add_argument(
+        "--generator",
+        choices=("paper", "authors"),
+        default="paper",
+        help="the paper's text (default) or the authors' public scripts "
+        "(trussdesign.trusses.generators)",
+    )
+    b.add_argument(
+        "--starting",
+        nargs="+",
+        default=None,
+        metavar="LATTICE",
+        help="starting lattices (default: the generator's own set)",
+    )
+    b.add_argument(
+        "--chains",
+        type=int,
+        default=None,
+        help="library size: perturbation chains (paper) or re-wiring draws (authors)",
+    )
     b.add_argument("--shard-size", type=int, default=1000)
     b.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     b.add_argument(

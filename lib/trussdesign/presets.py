@@ -35,6 +35,9 @@ class Preset:
     surface_resolution: int
     #: trusses in the dataset (paper: 965,736)
     dataset_size: int
+    #: the generator behind the dataset (:mod:`trussdesign.trusses.generators`): ``"paper"``
+    #: (the paper's text) at every scale; notebook 02 builds an ``"authors"`` set beside it
+    dataset_generator: str
     #: structures in the property cloud of Fig. 1d (paper: 3,000)
     property_cloud: int
     #: VAE training epochs (paper: 200)
@@ -99,6 +102,7 @@ _PRESETS = {
         bench_trusses=200,
         surface_resolution=24,
         dataset_size=300,
+        dataset_generator="paper",
         property_cloud=300,
         vae_epochs=30,
         vae_width=0.25,
@@ -130,6 +134,7 @@ _PRESETS = {
         bench_trusses=2000,
         surface_resolution=48,
         dataset_size=100_000,
+        dataset_generator="paper",
         property_cloud=3_000,
         vae_epochs=20,
         vae_width=0.5,
@@ -161,6 +166,7 @@ _PRESETS = {
         bench_trusses=20_000,
         surface_resolution=96,
         dataset_size=965_736,
+        dataset_generator="paper",
         property_cloud=3_000,
         vae_epochs=200,
         vae_width=1.0,

@@ -4,7 +4,8 @@
     Rewrites the README blocks between ``<!-- NAME:start -->`` and ``<!-- NAME:end -->``
     whose source exists: ``readout-table`` from notebook 07's record at ``default``
     (``build/notebooks/default/07_random_networks.json``), ``loose-places-table`` from the
-    same record, ``deepdram-table`` from notebooks 08 and 09's records, and ``bench-table``
+    same record, ``generator-table`` from notebook 02's record, ``deepdram-table`` from
+    notebooks 08 and 09's records, and ``bench-table``
     from ``python -m trussdesign.bench all``'s JSON (``build/bench/all.json``). ``--check``
     only reports whether a block differs (exit 1).
 """
@@ -24,6 +25,7 @@ __all__ = [
     "loose_places_table",
     "deepdram_table",
     "bench_table",
+    "generator_table",
     "main",
 ]
 
@@ -128,6 +130,23 @@ def deepdram_table(r08: dict, r09: dict) -> str:
     return "\n".join(rows)
 
 
+def generator_table(rec: dict) -> str:
+    """Markdown: the two truss generators against the paper's stated numbers (notebook 02's
+    record), with the 965,736-truss builds where the record has them."""
+    from .trusses.population import summary_rows
+
+    pops = {f"paper's text, {rec['generators']['paper']['n']:,}": rec["generators"]["paper"],
+            f"authors' scripts, {rec['generators']['authors']['n']:,}":
+                rec["generators"]["authors"]}  # fmt: skip
+    for g, f in rec.get("paper_size", {}).items():
+        name = "paper's text" if g == "paper" else "authors' scripts"
+        pops[f"{name}, {f['n']:,} ({f['build_seconds'] / 60:.0f} min build)"] = f
+    rows = ["| | " + " | ".join(pops) + " | paper states |", "|---" * (len(pops) + 2) + "|"]
+    for label, cells, paper in summary_rows(pops):
+        rows.append(f"| {label} | " + " | ".join(cells) + f" | {paper} |")
+    return "\n".join(rows)
+
+
 def bench_table(r: dict) -> str:
     """Markdown: every rate of ``bench all``, quiet and with a busy core."""
     from .bench import all_rows
@@ -166,6 +185,9 @@ def main(argv=None) -> int:
     if r08.is_file() and r09.is_file():
         table = deepdram_table(json.loads(r08.read_text()), json.loads(r09.read_text()))
         new = fill_block(new, "deepdram-table", table)
+    rec02 = records / "02_design_space.json"
+    if rec02.is_file() and "generators" in (r02 := json.loads(rec02.read_text())):
+        new = fill_block(new, "generator-table", generator_table(r02))
     if bench.is_file():
         new = fill_block(new, "bench-table", bench_table(json.loads(bench.read_text())))
     if args.check:

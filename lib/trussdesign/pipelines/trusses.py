@@ -6,22 +6,28 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..presets import preset
-from ..trusses.dataset import DATASET_VERSION, build_dataset, load_dataset
+from ..trusses.dataset import build_dataset, dataset_version, load_dataset
 from .artifacts import artifact_folder
 
 __all__ = ["dataset_folder", "truss_dataset"]
 
 
-def dataset_folder(scale: str, seed: int = 0) -> Path:
-    """Where the dataset of a scale preset lives."""
-    params = {"size": preset(scale).dataset_size, "seed": seed}
-    return artifact_folder(scale, "zheng2023-trusses", "d", params, DATASET_VERSION)
+def dataset_folder(scale: str, seed: int = 0, generator: str | None = None) -> Path:
+    """Where the dataset of a scale preset (built by ``generator``, default the preset's
+    :attr:`~trussdesign.presets.Preset.dataset_generator`) lives."""
+    generator = generator or preset(scale).dataset_generator
+    params = {"size": preset(scale).dataset_size, "seed": seed, "generator": generator}
+    return artifact_folder(scale, "zheng2023-trusses", "d", params, dataset_version(generator))
 
 
-def truss_dataset(scale: str, seed: int = 0, progress: bool = True, **kw) -> dict:
+def truss_dataset(scale: str, seed: int = 0, progress: bool = True, generator: str | None = None,
+                  **kw) -> dict:  # fmt: skip
     """The labelled dataset of a scale preset, built once (resumably) and loaded:
     ``{field: array}`` plus ``"folder"``; ``kw`` go to
     :func:`~trussdesign.trusses.dataset.build_dataset` (scheduler, workers)."""
-    folder = dataset_folder(scale, seed)
-    build_dataset(folder, preset(scale).dataset_size, seed=seed, progress=progress, **kw)
+    generator = generator or preset(scale).dataset_generator
+    folder = dataset_folder(scale, seed, generator)
+    build_dataset(
+        folder, preset(scale).dataset_size, seed=seed, progress=progress, generator=generator, **kw
+    )
     return {**load_dataset(folder), "folder": folder}

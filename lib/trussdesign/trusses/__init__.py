@@ -5,7 +5,10 @@
 * :mod:`.fem` - the batched octant FE, registered with :func:`trussdesign.core.homogenize`
   when this package is imported;
 * :mod:`.generate` - random trusses (benchmarks, FE cross-checks);
-* :mod:`.design_space` - the perturbation/superposition generator of Supplementary Note 1;
+* :mod:`.design_space` - the perturbation/superposition generator of Supplementary Note 1 as
+  the paper's text describes it; :mod:`.authors` - the authors' public scripts' scheme;
+  :mod:`.generators` - the choice between them;
+* :mod:`.population` - population statistics and extremes of a dataset, the paper's numbers;
 * :mod:`.dataset` - the labelled, sharded dataset (generation + FE labels);
 * :mod:`.eth` - the authors' public file format;
 * :mod:`.structures` - the JSON structure format of ``trussdesign homogenize``;

@@ -1,4 +1,4 @@
-"""The labelled truss dataset: generation (:mod:`.design_space`) + FE labels, sharded on disk.
+"""The labelled truss dataset: generation (:mod:`.generators`) + FE labels, sharded on disk.
 
 Folder layout (see :class:`trussdesign.io.store.ShardedStore`)::
 
@@ -9,6 +9,9 @@ Folder layout (see :class:`trussdesign.io.store.ShardedStore`)::
                           C1212), radius, E (3), G (3), nu (6), K_V, G_V, A_U, n_struts,
                           n_nodes, parents (2, library indices), key_hash
 
+Generators (:data:`~trussdesign.trusses.generators.GENERATORS`): ``"paper"`` (the paper's
+text, the default) or ``"authors"`` (the authors' public scripts); the choice and the starting
+set are in the manifest's meta and the cache key.
 Labels: :data:`trussdesign.core.homogenize.DEFAULT_OPTIONS` (relative density 0.15, E_s = 1,
 nu_s = 0.3, Timoshenko beams). The per-scale cached dataset is
 :func:`trussdesign.pipelines.truss_dataset`.
@@ -22,6 +25,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -37,11 +41,19 @@ from ..core.homogenize import DEFAULT_OPTIONS, homogenize
 from ..io.cache import atomic_path
 from ..io.parallel import run_shards
 from ..io.store import ShardedStore
-from .design_space import GENERATOR_VERSION, build_library, generate
+from .generators import (
+    DEFAULT_GENERATOR,
+    STARTING,
+    build_library,
+    generate,
+    generator_version,
+    library_size,
+)
 from .octant import Truss
 
 __all__ = [
     "DATASET_VERSION",
+    "dataset_version",
     "build_dataset",
     "load_dataset",
     "dataset_info",
@@ -49,7 +61,12 @@ __all__ = [
     "label",
 ]
 
-DATASET_VERSION = f"zheng2023-dataset-1/{GENERATOR_VERSION}/fem-1"
+DATASET_VERSION = "zheng2023-dataset-2/fem-1"
+
+
+def dataset_version(generator: str = DEFAULT_GENERATOR) -> str:
+    """The dataset format, generator and FE versions of a dataset built by ``generator``."""
+    return f"{DATASET_VERSION}/{generator_version(generator)}"
 
 
 def _key_hash(t: Truss) -> np.uint64:
@@ -84,44 +101,25 @@ def label(trusses, stats=None) -> tuple[dict, np.ndarray]:
     }, keep
 
 
-class _Library:
-    """The library as a sequence of :class:`Truss`, built on first use of each entry: a shard
-    draws a few thousand parents, so its cost does not grow with the library (building all
-    ~190,000 trusses of the paper-size library took 6 s per shard)."""
-
-    def __init__(self, adjacency, offsets):
-        self.adjacency, self.offsets, self._built = adjacency, offsets, {}
-
-    def __len__(self) -> int:
-        return len(self.adjacency)
-
-    def __getitem__(self, i: int) -> Truss:
-        t = self._built.get(i)
-        if t is None:
-            t = self._built[i] = Truss(self.adjacency[i], self.offsets[i])
-        return t
-
-
-def _shard_task(shard, lib_adj, lib_off, seed, shard_size, size):
-    library = _Library(lib_adj, lib_off)
+def _shard_task(shard, lib_adj, lib_off, seed, shard_size, size, generator=DEFAULT_GENERATOR):
     n = min(shard_size, size - shard * shard_size)
     rng = np.random.default_rng([seed, 1, shard])
     stats = Counter()
-    trusses, parents = generate(rng, library, n, stats)
+    trusses, parents = generate(generator, rng, lib_adj, lib_off, n, stats)
     arrays, keep = label(trusses, stats)
     arrays["parents"] = parents[keep]
     return arrays, {"stats": dict(stats)}
 
 
-def _library(store: ShardedStore, seed: int, chains: int, progress: bool = False):
+def _library(store: ShardedStore, seed: int, chains: int, progress: bool = False,
+             generator=DEFAULT_GENERATOR, starting=None):  # fmt: skip
     path = store.root / "library.npz"
     if path.is_file():
         with np.load(path) as z:
             return z["adjacency"], z["offsets"]
     stats = Counter()
-    lib = build_library(np.random.default_rng([seed, 0]), chains, stats=stats, progress=progress)
-    adj = np.stack([t.adjacency for t in lib])
-    off = np.stack([t.offsets for t in lib])
+    rng = np.random.default_rng([seed, 0])
+    adj, off = build_library(generator, rng, chains, stats, progress, starting)
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, adjacency=adj, offsets=off)
@@ -138,6 +136,8 @@ def build_dataset(
     scheduler=None,
     workers=None,
     progress: bool = True,
+    generator: str = DEFAULT_GENERATOR,
+    starting=None,
 ) -> ShardedStore:
     """Generate and label ``size`` trusses into folder ``out`` (resumable).
 
@@ -146,15 +146,23 @@ def build_dataset(
     size : int
         Trusses generated (before cross-shard de-duplication).
     chains : int, optional
-        Perturbation chains in the preliminary library (default ``max(20, size // 50)``).
+        The library parameter: perturbation chains (``"paper"``) or re-wiring draws
+        (``"authors"``); default :func:`~trussdesign.trusses.generators.library_size`.
     scheduler : str, optional
         Dask scheduler address (or ``"local-cluster"``); default: local process pool.
+    generator : {"paper", "authors"}
+        :mod:`trussdesign.trusses.generators`.
+    starting : sequence of str, optional
+        Starting lattices (default: the generator's own set).
     """
-    chains = chains or max(20, size // 50)
+    chains = chains or library_size(generator, size)
+    starting = list(starting or STARTING[generator])
     shard_size = min(shard_size, size)
     meta = {
         "kind": "zheng2023-trusses",
-        "version": DATASET_VERSION,
+        "version": dataset_version(generator),
+        "generator": generator,
+        "starting": starting,
         "seed": seed,
         "size": size,
         "chains": chains,
@@ -162,12 +170,26 @@ def build_dataset(
         **DEFAULT_OPTIONS,
     }
     store = ShardedStore(out, meta)
-    adj, off = _library(store, seed, chains, progress)
+    t0 = time.perf_counter()
+    adj, off = _library(store, seed, chains, progress, generator, starting)
+    t_lib = time.perf_counter() - t0
     task = functools.partial(
-        _shard_task, lib_adj=adj, lib_off=off, seed=seed, shard_size=shard_size, size=size
+        _shard_task,
+        lib_adj=adj,
+        lib_off=off,
+        seed=seed,
+        shard_size=shard_size,
+        size=size,
+        generator=generator,
     )
     n_shards = -(-size // shard_size)
-    run_shards(task, range(n_shards), store, scheduler, workers, progress, "trusses")
+    ran = run_shards(task, range(n_shards), store, scheduler, workers, progress, "trusses")
+    if ran:  # wall time of the runs that did work, summed over resumes (seconds)
+        info = store.manifest["info"]
+        store.set_info(
+            build_seconds=info.get("build_seconds", 0.0) + time.perf_counter() - t0,
+            library_seconds=info.get("library_seconds", 0.0) + t_lib,
+        )
     if len(store.done()) == n_shards:
         hashes = store.read(["key_hash"])["key_hash"]
         _, first = np.unique(hashes, return_index=True)

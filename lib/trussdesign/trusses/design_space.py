@@ -1,25 +1,38 @@
-"""The design-space generator of Zheng et al. (2023), Supplementary Note 1.
+"""The design-space generator of Zheng et al. (2023) as the paper's text describes it
+(main text "Dataset" paragraph and Supplementary Note 1); :mod:`.authors` is the authors'
+public scheme, :mod:`.generators` chooses between them.
 
-1. **Perturbation** (:func:`perturb_chain`). Start from an elementary lattice; each of 10
+1. **Starting set** (:data:`PAPER_STARTING`): "the octet, body-centered-cubic, and simple cubic
+   unit cells as 1x1x1 and 2x2x2 tessellations", six lattices (the SI speaks of five; which
+   one it drops is not said).
+2. **Perturbation** (:func:`perturb_chain`). Start from a starting lattice; each of 10
    iterations applies one random topology move (insert a node, connected to its nearest used
    neighbours; remove a node with its struts; add a strut; remove a strut) and re-draws the
    offsets ``lambda ~ U(-0.5, 0.5)`` of a random 30% of the nodes along their free
-   directions. A move is kept only when the truss stays valid; a rejected move is re-drawn (up
-   to 10 times per iteration). Every kept state joins the *preliminary library*.
-2. **Superposition** (:func:`superpose`). Two library trusses (repetition allowed) are merged:
+   directions (after 10 iterations 97% of the offsets have been drawn at least once; the text's
+   "all nodes" each iteration would leave no memory of the previous geometry). A move is kept
+   only when the truss stays valid; a rejected move is re-drawn (up to 10 times per iteration).
+   Every kept state joins the *preliminary library*.
+3. **Superposition** (:func:`superpose`). Two library trusses (repetition allowed) are merged:
    adjacency = element-wise OR; a node used by both parents takes the *mean* of their offsets
    (natural coordinates, so it stays in its range; symmetric in the parents), a node used by
    one parent keeps that parent's offset.
-3. **Intersections** (:func:`split_intersections`). Struts that cross are split at the crossing
-   by the free candidate node of the matching type (a point with two coordinates on the octant
-   boundary is an edge node, one a face node, none the body node), placed exactly there; a
+4. **Intersections** (:func:`split_intersections`), as the paper says where the 27-node
+   representation allows it: two struts that cross are split at the crossing by the candidate
+   node of the matching type (a point with two coordinates on the octant boundary is an edge
+   node, one a face node, none the body node), offset exactly there, when that node is free; a
    strut whose end lies inside another splits that one at the end node; collinear overlapping
-   struts are chained through their end nodes. No free candidate at a crossing: rejected.
-4. Every kept truss passes :meth:`Truss.problems` (connected, struts <= sqrt(3)/2, no dangling
+   struts are chained through their end nodes. The octant has one node per face and one body
+   node, so when the matching node is already in use the crossing cannot be represented and
+   the truss is rejected (counted as ``rejected_crossing_node_in_use``). **Measured**: crossings
+   of superposed trusses lie on octant faces whose face node both parents use (276 of 276 at
+   seed 0, library of 200 chains), so in practice every crossing superposition is rejected;
+   splits happen only where a free node fits (tested on constructed cases).
+5. Every kept truss passes :meth:`Truss.problems` (connected, struts <= sqrt(3)/2, no dangling
    node, no crossings). **Our addition**: it must also span the cell (touch all six octant
    faces); otherwise its mirrored lattice is not connected in all three directions and has zero
    stiffness in some mode (a mechanism), which no stiffness label can describe.
-5. Duplicates (same :meth:`Truss.key`: adjacency + offsets rounded to 1e-6) are dropped.
+6. Duplicates (same :meth:`Truss.key`: adjacency + offsets rounded to 1e-6) are dropped.
 
 All randomness comes from the generator passed in.
 """
@@ -48,6 +61,7 @@ from .octant import (
 
 __all__ = [
     "GENERATOR_VERSION",
+    "PAPER_STARTING",
     "perturb_chain",
     "build_library",
     "superpose",
@@ -57,6 +71,8 @@ __all__ = [
 ]
 
 GENERATOR_VERSION = "zheng2023-generator-1"
+#: the paper's starting set: octet, BCC and SC as 1x1x1 and 2x2x2 tessellations
+PAPER_STARTING = ("sc", "sc_2x2x2", "bcc", "bcc_2x2x2", "octet", "octet_2x2x2")
 _REASONS = {
     DisconnectedTrussError: "disconnected",
     StrutTooLongError: "strut_too_long",
@@ -66,12 +82,13 @@ _REASONS = {
 }
 
 
-def rejection_reason(t: Truss) -> str | None:
-    """The first violated constraint as a short name, or None if the truss is kept."""
+def rejection_reason(t: Truss, check_crossings: bool = True) -> str | None:
+    """The first violated constraint as a short name, or None if the truss is kept
+    (``check_crossings=False``: the caller has checked crossings already)."""
     deg = t.full_degrees()
     if (deg[t.used] < 2).any():
         return "dangling_node"
-    probs = t.problems()
+    probs = t.problems(check_crossings=check_crossings)
     if probs:
         return _REASONS.get(type(probs[0]), "invalid")
     if not t.spans_cell():
@@ -138,12 +155,17 @@ def perturb_chain(
 
 
 def build_library(rng: np.random.Generator, chains: int, iterations: int = 10, stats=None,
-                  progress: bool = False):  # fmt: skip
-    """The preliminary library: ``chains`` perturbation chains, each from a random elementary
-    lattice, plus the elementary lattices themselves; de-duplicated, in generation order
-    (``progress``: a tqdm bar over the chains)."""
+                  progress: bool = False, starting=PAPER_STARTING):  # fmt: skip
+    """The preliminary library: ``chains`` perturbation chains, each from a random lattice of
+    ``starting`` (names of :data:`ELEMENTARY_LATTICES`), plus the starting lattices themselves;
+    de-duplicated, in generation order (``progress``: a tqdm bar over the chains)."""
     stats = stats if stats is not None else Counter()
-    names = list(ELEMENTARY_LATTICES)
+    names = list(starting)
+    unknown = set(names) - set(ELEMENTARY_LATTICES)
+    if unknown or not names:
+        raise ValueError(
+            f"unknown starting lattices {sorted(unknown)}; choose from {list(ELEMENTARY_LATTICES)}"
+        )
     lib = [elementary(n) for n in names]
     it = range(chains)
     if progress:
@@ -186,8 +208,15 @@ def _on_segment(p, a, b, tol=1e-7):
     return segment_distance(p[None], p[None], a[None], b[None])[0] < tol
 
 
-def split_intersections(t: Truss, max_rounds: int = 30) -> Truss | None:
-    """Resolve crossing/overlapping struts by inserting nodes; None if impossible."""
+def split_intersections(t: Truss, max_rounds: int = 30, stats=None) -> Truss | None:
+    """Resolve crossing/overlapping struts by inserting nodes (step 4 of the module doc).
+
+    Returns the resolved truss, or None when a crossing cannot be represented. ``stats`` (a
+    Counter) counts ``crossing_split`` (nodes inserted at crossings), ``end_node_split``,
+    ``overlap_chained`` and, for a None result, ``rejected_crossing_node_in_use``,
+    ``rejected_overlap_not_collinear`` or ``rejected_crossing_unresolved``.
+    """
+    stats = stats if stats is not None else Counter()
     for _ in range(max_rounds):
         pairs = t.crossing_pairs()
         if not len(pairs):
@@ -204,9 +233,11 @@ def split_intersections(t: Truss, max_rounds: int = 30) -> Truss | None:
             if np.linalg.norm(P[u] - P[s]) > np.linalg.norm(P[v] - P[s]):
                 u, v = v, u
             if not _on_segment(P[u], P[s], P[v]):
+                stats["rejected_overlap_not_collinear"] += 1
                 return None
             A[s, v] = A[v, s] = 0
             A[u, v] = A[v, u] = 1
+            stats["overlap_chained"] += 1
         else:
             # an end node lying inside the other strut: split that strut there
             split = None
@@ -218,19 +249,24 @@ def split_intersections(t: Truss, max_rounds: int = 30) -> Truss | None:
                 node, p, q = split
                 A[p, q] = A[q, p] = 0
                 A[p, node] = A[node, p] = A[node, q] = A[q, node] = 1
+                stats["end_node_split"] += 1
             else:
                 x = _crossing_point(P[a], P[b], P[c], P[d])
                 k, ok = _candidate_at(x)
                 if t.used[k]:
+                    stats["rejected_crossing_node_in_use"] += 1
                     return None  # the candidate node of that type is taken
                 off[k] = ok
                 A[a, b] = A[b, a] = A[c, d] = A[d, c] = 0
                 for e in (a, b, c, d):
                     A[e, k] = A[k, e] = 1
+                stats["crossing_split"] += 1
         try:
             t = Truss(A, off)
         except ValueError:
+            stats["rejected_crossing_unresolved"] += 1
             return None
+    stats["rejected_crossing_unresolved"] += 1
     return None
 
 
@@ -265,13 +301,15 @@ def generate(rng: np.random.Generator, library, count: int, stats=None, max_trie
         except ValueError:
             stats["rejected_invalid"] += 1
             continue
-        if len(t.crossing_pairs()):
+        crossed = bool(len(t.crossing_pairs()))
+        if crossed:
             stats["had_intersections"] += 1
-            t = split_intersections(t)
+            t = split_intersections(t, stats=stats)
             if t is None:
-                stats["rejected_unresolvable_intersection"] += 1
                 continue
-        reason = rejection_reason(t)
+        # a truss without crossings needs no second crossing test; a split one does (the
+        # split_intersections result is crossing-free by construction, checked again anyway)
+        reason = rejection_reason(t, check_crossings=crossed)
         if reason is not None:
             stats[f"rejected_{reason}"] += 1
             continue

@@ -21,6 +21,7 @@ in natural coordinates, ``-0.5 <= offset <= 0.5``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -436,12 +437,17 @@ class Truss:
         if m < 2:
             return np.zeros((0, 2), dtype=np.int64)
         P = self.positions
-        i, j = np.triu_indices(m, 1)
+        i, j = _pair_indices(m)
         shared = (e[i][:, :, None] == e[j][:, None, :]).any(axis=(1, 2))
-        p1, q1 = P[e[i, 0]], P[e[i, 1]]
-        p2, q2 = P[e[j, 0]], P[e[j, 1]]
-        dist = segment_distance(p1, q1, p2, q2)
-        bad = ~shared & (dist < tol)
+        bad = np.zeros(len(i), dtype=bool)
+        # only struts whose bounding boxes overlap (within tol) can come closer than tol
+        ends = P[e]  # (m, 2, 3)
+        lo, hi = ends.min(axis=1), ends.max(axis=1)
+        near = ~shared & ((lo[i] <= hi[j] + tol) & (lo[j] <= hi[i] + tol)).all(axis=1)
+        k = np.flatnonzero(near)
+        if len(k):
+            dist = segment_distance(P[e[i[k], 0]], P[e[i[k], 1]], P[e[j[k], 0]], P[e[j[k], 1]])
+            bad[k] = dist < tol
         # struts sharing one node overlap when they leave it in the same direction
         s = np.flatnonzero(shared)
         if len(s):
@@ -514,6 +520,15 @@ class Truss:
 
     def __repr__(self) -> str:
         return f"Truss({self.n_struts} struts, {int(self.used.sum())} nodes)"
+
+
+@functools.lru_cache(maxsize=512)
+def _pair_indices(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """``numpy.triu_indices(m, 1)``, cached (the pairs of ``m`` struts)."""
+    i, j = np.triu_indices(m, 1)
+    i.setflags(write=False)
+    j.setflags(write=False)
+    return i, j
 
 
 def features_to_offsets(features) -> np.ndarray:
