@@ -149,8 +149,11 @@ SUMMARY_ROWS = (
     ("struts per truss, 1% / 99%", ("struts_p01", "struts_p99"), None),
     ("G12 / E_s, median", ("G12_median",), None),
     ("auxetic (any nu_ij < 0)", ("auxetic_fraction",), None),
-    ("nu21 < -0.2 / -0.4 / -0.6 (counts)", ("nu21_below_-0.2", "nu21_below_-0.4",
-                                           "nu21_below_-0.6"), None),  # fmt: skip
+    (
+        "nu21 < -0.2 / -0.4 / -0.6 (counts)",
+        ("nu21_below_-0.2", "nu21_below_-0.4", "nu21_below_-0.6"),
+        None,
+    ),  # fmt: skip
     ("K_V/G_V, 99% quantile", ("KV_over_GV_p99",), None),
     ("max E22 / E_s", ("max_E22",), ("max_E22",)),
     ("min nu21", ("min_nu21",), ("min_nu21",)),
