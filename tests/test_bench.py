@@ -21,6 +21,9 @@ def test_small_benchmarks_report_their_fields():
     # reduced octant systems have at most 4 x 52 free DOFs: 4 * 52^3 / 3 + solves
     assert 1e3 < f["flops_per_truss"] < 4 * (52**3 / 3 + 2 * 52**2 * 3)
     assert 0 < f["fraction"] < 1 and f["bound_trusses_per_s"] > f["trusses_per_s"]
+    for generator in ("paper", "authors"):
+        g = bench.bench_dataset(count=20, chains=20, generator=generator)
+        assert g["count"] == 20 and g["generator"] == generator and g["label_per_s"] > 0
     d = bench.bench_dataset_scaling(shard=20, sizes=(1000, 5000))
     assert [r["N"] for r in d["rows"]] == [1000, 5000]
     assert d["rows"][1]["library"] == 1000 and all(r["ms_per_truss"] > 0 for r in d["rows"])
@@ -34,7 +37,8 @@ def test_cli_benchmark_and_the_readme_table(tmp_path):
     fields = ("trusses_per_s", "startup_seconds", "cells_per_s", "tilings_per_s",
               "full_solve_per_s", "generate_and_label_per_s")  # fmt: skip
     row = dict.fromkeys(fields, 1.0)
-    fake = {k: dict(row) for k in ("homogenize", "cli", "specimen", "tilings", "dataset")}
+    fake = {k: dict(row) for k in ("homogenize", "cli", "specimen", "tilings", "dataset",
+                                   "dataset_authors")}  # fmt: skip
     r = {"quiet": fake, "busy": json.loads(json.dumps(fake)),
          "flops": {"flops_per_truss": 1e5, "gemm_flops_per_s": 1e10,
                    "bound_trusses_per_s": 1e5, "fraction": 0.01},

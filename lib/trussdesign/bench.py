@@ -1,6 +1,6 @@
 """Benchmarks (speed is measured here, never asserted in unit tests).
 
-``python -m trussdesign.bench dataset [--count N]``
+``python -m trussdesign.bench dataset [--count N] [--generator paper|authors]``
     Truss generation and generation + FE labelling, trusses per second in one process.
 
 ``python -m trussdesign.bench specimen [--cells N]``
@@ -127,27 +127,32 @@ def bench_specimen(cells: int = 20_000, tilings: int = 5, seed: int = 0) -> dict
     }
 
 
-def bench_dataset(count: int = 2000, seed: int = 0, chains: int = 100) -> dict:
-    """Truss generation alone and generation + FE labelling, one process (trusses/s)."""
+def bench_dataset(count: int = 2000, seed: int = 0, chains: int | None = None,
+                  generator: str = "paper") -> dict:  # fmt: skip
+    """Truss generation alone and generation + FE labelling, one process (trusses/s), for
+    either generator (:mod:`trussdesign.trusses.generators`; library: 100 chains for
+    ``"paper"``, 2,000 re-wiring draws for ``"authors"``, unless ``chains`` is given)."""
     from collections import Counter
 
     import numpy as np
 
     from .trusses.dataset import label
-    from .trusses.design_space import build_library, generate
+    from .trusses.generators import build_library, generate
 
+    chains = chains or (100 if generator == "paper" else 2000)
     t0 = time.perf_counter()
-    library = build_library(np.random.default_rng([seed, 0]), chains)
+    adj, off = build_library(generator, np.random.default_rng([seed, 0]), chains)
     t_lib = time.perf_counter() - t0
     t0 = time.perf_counter()
-    trusses, _ = generate(np.random.default_rng([seed, 1]), library, count, Counter())
+    trusses, _ = generate(generator, np.random.default_rng([seed, 1]), adj, off, count, Counter())
     t_gen = time.perf_counter() - t0
     t0 = time.perf_counter()
     label(trusses)
     t_lab = time.perf_counter() - t0
     return {
+        "generator": generator,
         "count": len(trusses),
-        "library": len(library),
+        "library": len(adj),
         "library_seconds": t_lib,
         "generate_per_s": len(trusses) / t_gen,
         "label_per_s": len(trusses) / t_lab,
@@ -386,6 +391,9 @@ def bench_all(quick: bool = False) -> dict:
         "specimen": lambda: bench_specimen(cells=5000 if quick else 20_000, tilings=2),
         "tilings": lambda: bench_tilings(count=3 if quick else 6),
         "dataset": lambda: bench_dataset(count=500 if quick else 2000),
+        "dataset_authors": lambda: bench_dataset(
+            count=500 if quick else 2000, generator="authors"
+        ),  # fmt: skip
     }
     out = {"cores": default_workers(), "quiet": {}, "busy": {}}
     for name, fn in runs.items():
@@ -419,7 +427,18 @@ _ALL_ROWS = (
     ),
     ("20 x 20 tilings (mirror-symmetric solve)", ("tilings", "tilings_per_s"), "tilings/s", ""),
     ("20 x 20 tilings (full solve, before)", ("tilings", "full_solve_per_s"), "tilings/s", ""),
-    ("truss generation + FE labels", ("dataset", "generate_and_label_per_s"), "trusses/s", ""),
+    (
+        "truss generation + FE labels (paper's text)",
+        ("dataset", "generate_and_label_per_s"),
+        "trusses/s",
+        "",
+    ),  # fmt: skip
+    (
+        "truss generation + FE labels (authors' scripts)",
+        ("dataset_authors", "generate_and_label_per_s"),
+        "trusses/s",
+        "",
+    ),  # fmt: skip
 )
 
 
@@ -427,6 +446,8 @@ def all_rows(r: dict):
     """``(label, quiet, busy, busy / quiet as a rate, unit, paper)`` per row of :data:`_ALL_ROWS`
     of a :func:`bench_all` result (for seconds, the ratio of the rates, quiet / busy)."""
     for label, (a, b), unit, paper in _ALL_ROWS:
+        if a not in r["quiet"]:  # a result file written before the row was added
+            continue
         q, z = r["quiet"][a][b], r["busy"][a][b]
         yield label, q, z, (z / q if unit != "s" else q / z), unit, paper
 
@@ -465,6 +486,7 @@ def main(argv=None) -> int:
     d = sub.add_parser("dataset", help="truss generation and labelling (one process)")
     d.add_argument("--count", type=int, default=2000)
     d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--generator", choices=("paper", "authors"), default="paper")
     dd = sub.add_parser("deepdram", help="Deep-DRAM candidate generation and 196-target sweep")
     dd.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     dd.add_argument("--candidates", type=int, default=100_000)
@@ -510,8 +532,9 @@ def main(argv=None) -> int:
             f"{r['cores']} cores (paper 38 min on 18 cores)"
         )
     if args.what == "dataset":
-        r = bench_dataset(args.count, args.seed)
-        print(f"library of {r['library']} trusses in {r['library_seconds']:.1f} s")
+        r = bench_dataset(args.count, args.seed, generator=args.generator)
+        print(f"{r['generator']} generator: library of {r['library']} trusses in "
+              f"{r['library_seconds']:.1f} s")  # fmt: skip
         print(f"generation           : {r['generate_per_s']:8.0f} trusses/s (one process)")
         print(f"FE labelling         : {r['label_per_s']:8.0f} trusses/s (one process)")
         print(

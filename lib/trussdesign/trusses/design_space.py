@@ -46,6 +46,7 @@ import numpy as np
 from .octant import (
     ELEMENTARY_LATTICES,
     FREE,
+    MAX_STRUT_LENGTH,
     N_NODES,
     NODE_INDEX,
     NODES,
@@ -55,6 +56,7 @@ from .octant import (
     DisconnectedTrussError,
     StrutTooLongError,
     Truss,
+    connectivity_problem,
     elementary,
     segment_distance,
 )
@@ -84,13 +86,26 @@ _REASONS = {
 
 def rejection_reason(t: Truss, check_crossings: bool = True) -> str | None:
     """The first violated constraint as a short name, or None if the truss is kept
-    (``check_crossings=False``: the caller has checked crossings already)."""
+    (``check_crossings=False``: the caller has checked crossings already).
+
+    The checks run cheapest first: dangling node, strut length, coincident nodes and
+    connectivity, crossings, spanning the cell. A truss is kept exactly when
+    :meth:`Truss.problems` finds nothing and it spans the cell; the name is the first check
+    it fails in this order.
+    """
     deg = t.full_degrees()
     if (deg[t.used] < 2).any():
         return "dangling_node"
-    probs = t.problems(check_crossings=check_crossings)
-    if probs:
-        return _REASONS.get(type(probs[0]), "invalid")
+    if t.n_struts:
+        P = t.positions
+        L = np.linalg.norm(P[t.edges[:, 1]] - P[t.edges[:, 0]], axis=1)
+        if (L > MAX_STRUT_LENGTH + 1e-9).any():
+            return "strut_too_long"
+    found = connectivity_problem([t])
+    if found is not None:
+        return _REASONS.get(type(found[1]), "invalid")
+    if check_crossings and len(t.crossing_pairs()):
+        return "crossing_struts"
     if not t.spans_cell():
         return "mechanism_not_spanning"
     return None
