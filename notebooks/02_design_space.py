@@ -166,6 +166,10 @@ pops = {g: population.population_summary(d, np.random.default_rng(seed)) for g, 
 stated = {k: v for k, (v, _) in population.PAPER_POPULATION.items()}
 rec["generators"] = pops
 rec["authors_counts"] = dataset_info(other["folder"])["info"]["stats"]
+# wall time of each build as its manifest recorded it (None for a set built before that)
+rec["build_seconds"] = {
+    g: dataset_info(d["folder"])["info"].get("build_seconds") for g, d in sets.items()
+}
 print(f"{'':38s} {'paper text':>20s} {'authors scripts':>20s} {'paper states':>16s}")
 for label, cells, paper in population.summary_rows(pops):
     print(f"{label:38s} {cells[0]:>20s} {cells[1]:>20s} {paper:>16s}")
@@ -181,13 +185,19 @@ fields = (
     (r"$\nu_{21}$", lambda d: d["nu"][:, population.NU21], False),
     ("$K_V/G_V$", lambda d: d["K_V"] / d["G_V"], True),
 )
-for ax, (label, get, log) in zip(axes, fields, strict=True):
+for k, (ax, (label, get, log)) in enumerate(zip(axes, fields, strict=True)):
     both = np.concatenate([get(d) for d in sets.values()])
-    bins = (np.geomspace(both.min(), both.max(), 50) if log
-            else np.linspace(both.min(), both.max(), 50))  # fmt: skip
+    if k == 0:  # strut counts: one bin per integer
+        bins = np.arange(both.min(), both.max() + 2) - 0.5
+    elif log:
+        bins = np.geomspace(both.min(), both.max(), 50)
+    else:
+        bins = np.linspace(both.min(), both.max(), 50)
     for g, d in sets.items():
         ax.hist(get(d), bins=bins, histtype="step", lw=1.3, label=f"{g} ({len(d['E']):,})")
-    ax.set_xscale("log" if log else "linear")
+    if log:
+        ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
     ax.set_yscale("log")
     ax.set_xlabel(label)
     ax.set_ylabel("trusses")

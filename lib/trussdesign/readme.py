@@ -132,18 +132,23 @@ def deepdram_table(r08: dict, r09: dict) -> str:
 
 def generator_table(rec: dict) -> str:
     """Markdown: the two truss generators against the paper's stated numbers (notebook 02's
-    record), with the 965,736-truss builds where the record has them."""
+    record), with the 965,736-truss builds where the record has them, and each build's wall
+    time as its manifest recorded it."""
     from .trusses.population import summary_rows
 
-    pops = {f"paper's text, {rec['generators']['paper']['n']:,}": rec["generators"]["paper"],
-            f"authors' scripts, {rec['generators']['authors']['n']:,}":
-                rec["generators"]["authors"]}  # fmt: skip
+    names = {"paper": "paper's text", "authors": "authors' scripts"}
+    pops, times = {}, []
+    for g, p in rec["generators"].items():
+        pops[f"{names[g]}, {p['n']:,}"] = p
+        times.append(rec.get("build_seconds", {}).get(g))
     for g, f in rec.get("paper_size", {}).items():
-        name = "paper's text" if g == "paper" else "authors' scripts"
-        pops[f"{name}, {f['n']:,} ({f['build_seconds'] / 60:.0f} min build)"] = f
+        pops[f"{names[g]}, {f['n']:,}"] = f
+        times.append(f.get("build_seconds"))
     rows = ["| | " + " | ".join(pops) + " | paper states |", "|---" * (len(pops) + 2) + "|"]
     for label, cells, paper in summary_rows(pops):
         rows.append(f"| {label} | " + " | ".join(cells) + f" | {paper} |")
+    cells = ["" if t is None else f"{t / 60:.1f} min" for t in times]
+    rows.append("| build wall time, 2 cores (generation + FE labels) | " + " | ".join(cells) + " | |")
     return "\n".join(rows)
 
 
