@@ -148,7 +148,8 @@ def generator_table(rec: dict) -> str:
     for label, cells, paper in summary_rows(pops):
         rows.append(f"| {label} | " + " | ".join(cells) + f" | {paper} |")
     cells = ["" if t is None else f"{t / 60:.1f} min" for t in times]
-    rows.append("| build wall time, 2 cores (generation + FE labels) | " + " | ".join(cells) + " | |")
+    label = "build wall time, 2 cores (generation + FE labels)"
+    rows.append(f"| {label} | " + " | ".join(cells) + " | |")
     return "\n".join(rows)
 
 
