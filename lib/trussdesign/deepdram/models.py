@@ -17,7 +17,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from ..ml.nn import mlp, scaled_widths
+from ..ml.nn import mlp, normal_like, scaled_widths
 
 __all__ = ["forward_model", "size_agnostic_model", "CVAE", "FORWARD_HIDDEN", "SIZE_HIDDEN"]
 
@@ -50,6 +50,5 @@ class CVAE(nn.Module):
 
     def forward(self, x, y, generator=None):
         mu, logvar = self.encode(x, y)
-        eps = torch.randn(mu.shape, generator=generator)
-        z = mu + eps * torch.exp(0.5 * logvar) if self.training else mu
+        z = mu + normal_like(mu, generator) * torch.exp(0.5 * logvar) if self.training else mu
         return {"mu": mu, "logvar": logvar, "logits": self.decode(z, y)}

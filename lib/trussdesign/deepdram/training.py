@@ -144,6 +144,7 @@ def train_forward(
     lr=1e-4,
     augment=False,
     readout: str = "paper",
+    device=None,
 ) -> tuple:
     """Forward model on unit-cell records (``design`` + the four properties).
 
@@ -165,7 +166,9 @@ def train_forward(
     model = forward_model(width)
     tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
     va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
-    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
+    cfg = TrainConfig(
+        epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress, device=device
+    )
     group = cell_symmetries(readout) if augment else 1
     loss = SymmetryAugmentedLoss(seed, group) if augment else _mse_loss
     describe = {"model": "forward", "seed": seed, "augment": bool(augment), "readout": readout}
@@ -209,8 +212,11 @@ def train_cvae(
     lr=1e-4,
     latent=8,
     lambda_prop=1.0,
+    device=None,
 ) -> tuple:
-    """The CVAE conditioned on the scaled properties, with the frozen forward model."""
+    """The CVAE conditioned on the scaled properties, with the frozen forward model (moved to
+    the training device for the loss and back to the CPU after it, like every trained model;
+    ``device``: :func:`trussdesign.ml.pick_device`)."""
     X = data["design"].astype(np.float32)
     Ys = scaler.transform(_props(data))
     sp = split(len(X), seed)
@@ -224,7 +230,8 @@ def train_cvae(
         rec = F.binary_cross_entropy_with_logits(out["logits"], b["x"], reduction="none")
         rec = rec.sum(-1).mean()
         kl = kl_divergence(out["mu"], out["logvar"]).mean()
-        prop = ((forward(torch.sigmoid(out["logits"])) - b["y"]) ** 2).sum(-1).mean()
+        fwd = forward.to(b["x"].device)  # a no-op once it is there
+        prop = ((fwd(torch.sigmoid(out["logits"])) - b["y"]) ** 2).sum(-1).mean()
         loss = rec + kl + lambda_prop * prop
         return loss, {
             "recon": float(rec.detach()),
@@ -234,8 +241,13 @@ def train_cvae(
 
     tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
     va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
-    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
-    res = fit(model, loss_fn, tr, va, cfg, Path(run_dir), {"model": "cvae", "seed": seed})
+    cfg = TrainConfig(
+        epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress, device=device
+    )
+    try:
+        res = fit(model, loss_fn, tr, va, cfg, Path(run_dir), {"model": "cvae", "seed": seed})
+    finally:
+        forward.to("cpu")
     model.eval()
     with torch.no_grad():
         mu, _ = model.encode(_t(X[sp["test"]]), _t(Ys[sp["test"]]))
@@ -307,6 +319,7 @@ def train_size_agnostic(
     cells: dict | None = None,
     augment: bool = False,
     readout: str = "paper",
+    device=None,
 ) -> tuple:
     """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled.
 
@@ -352,7 +365,9 @@ def train_size_agnostic(
     is_cell = (Xtr[:, 42] == 1) & (Xtr[:, 43] == 1)
     tr = {"x": _t(xs.transform(Xtr)), "y": _t(ys.transform(Ytr)), "cell": torch.from_numpy(is_cell)}
     va = {"x": _t(xs.transform(Xva)), "y": _t(ys.transform(Yva))}
-    cfg = TrainConfig(epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress)
+    cfg = TrainConfig(
+        epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress, device=device
+    )
     loss = SymmetryAugmentedLoss(seed, cell_symmetries(readout)) if augment else _mse_loss
     describe = {"model": "size-agnostic", "augment": bool(augment), "readout": readout}
     res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)

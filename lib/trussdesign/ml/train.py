@@ -15,6 +15,7 @@ All files are written atomically, so an interrupted run resumes from its last fi
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -29,7 +30,10 @@ __all__ = ["TrainConfig", "fit", "pick_device", "save_weights", "load_weights", 
 
 
 def pick_device(device: str | None = None) -> torch.device:
-    """``device`` if given, else CUDA when available, else CPU."""
+    """``device`` if given, else the ``TRUSSDESIGN_DEVICE`` environment variable (``cpu``,
+    ``cuda``, ``cuda:1``, ...), else CUDA when available, else CPU. Every training path
+    (:func:`fit`) and so every notebook, preset and CLI honours it."""
+    device = device or os.environ.get("TRUSSDESIGN_DEVICE") or None
     if device:
         return torch.device(device)
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")

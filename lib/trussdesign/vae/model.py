@@ -33,7 +33,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from ..ml.nn import mlp, scaled_widths
+from ..ml.nn import mlp, normal_like, scaled_widths
 from ..trusses.octant import FEATURE_INDEX, N_NODES, TRIU
 
 __all__ = ["VAEConfig", "TrussVAE", "node_presence", "feature_mask"]
@@ -124,8 +124,7 @@ class TrussVAE(nn.Module):
     @staticmethod
     def reparameterize(mu, logvar, generator: torch.Generator | None = None):
         """``z = mu + eps * sigma``, one epsilon per latent dimension (main text eq. 2)."""
-        eps = torch.randn(mu.shape, generator=generator, dtype=mu.dtype, device=mu.device)
-        return mu + eps * torch.exp(0.5 * logvar)
+        return mu + normal_like(mu, generator) * torch.exp(0.5 * logvar)
 
     # -------------------------------------------------------------- decoder / predictor
     def decode(self, z):
