@@ -53,3 +53,53 @@ def test_network_pieces():
     mu, logvar = torch.zeros(2, 3), torch.zeros(2, 3)
     assert kl_divergence(mu, logvar).tolist() == [0.0, 0.0]  # N(0, I) against itself
     assert float(kl_divergence(torch.ones(1, 2), torch.zeros(1, 2))[0]) == pytest.approx(1.0)
+
+
+def _noisy_fit(run_dir, epochs, patience=None, rising_val=False):
+    """A tiny regression whose loss draws from the global torch RNG (as the VAE's and CVAE's
+    reparameterization does)."""
+    import torch
+
+    from trussdesign.ml import TrainConfig, fit
+
+    g = torch.Generator().manual_seed(0)
+    x = torch.randn(64, 3, generator=g)
+    y = x @ torch.tensor([[1.0], [-2.0], [0.5]])
+    torch.manual_seed(1)
+    model = torch.nn.Linear(3, 1)
+
+    def loss_fn(m, b, epoch):
+        loss = ((m(b["x"] + 0.1 * torch.randn_like(b["x"])) - b["y"]) ** 2).mean()
+        if rising_val and not m.training:
+            loss = loss * 0 + epoch  # validation loss that only gets worse
+        return loss, {"mse": float(loss.detach())}
+
+    cfg = TrainConfig(epochs=epochs, batch_size=16, lr=1e-2, seed=3, progress=False,
+                      patience=patience)  # fmt: skip
+    res = fit(model, loss_fn, {"x": x, "y": y}, {"x": x[:8], "y": y[:8]}, cfg, run_dir)
+    return model, res
+
+
+def test_a_resumed_training_equals_the_uninterrupted_one(tmp_path):
+    import torch
+
+    _noisy_fit(tmp_path / "a", 6)
+    _noisy_fit(tmp_path / "b", 3)
+    torch.rand(1000)  # another process: the global RNG is elsewhere when the run resumes
+    _noisy_fit(tmp_path / "b", 6)
+    a = torch.load(tmp_path / "a" / "last.pt", weights_only=True)
+    b = torch.load(tmp_path / "b" / "last.pt", weights_only=True)
+    assert a["epoch"] == b["epoch"] == 6
+    for k in a["model"]:
+        assert torch.equal(a["model"][k], b["model"][k]), k
+    # the checkpoint holds the global RNG (without restoring it this test fails: checked by
+    # disabling the restore)
+    state = torch.load(tmp_path / "b" / "last.pt", weights_only=True)
+    assert "global_rng" in state and state["global_rng"]["cpu"].dtype == torch.uint8
+
+
+def test_fit_is_idempotent_after_early_stopping(tmp_path):
+    _, res = _noisy_fit(tmp_path / "r", 10, patience=2, rising_val=True)
+    assert res["metrics"]["epochs_run"] == 3 and res["metrics"]["best_epoch"] == 1
+    _, again = _noisy_fit(tmp_path / "r", 10, patience=2, rising_val=True)
+    assert again["metrics"]["epochs_run"] == 3  # stopped runs are not trained further

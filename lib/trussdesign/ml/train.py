@@ -78,6 +78,23 @@ def load_weights(model: torch.nn.Module, path) -> torch.nn.Module:
     return model
 
 
+def _global_rng() -> dict:
+    """The global torch RNG states a loss may draw from (the VAE's and CVAE's
+    reparameterization noise): CPU, and every CUDA device when present."""
+    out = {"cpu": torch.get_rng_state()}
+    if torch.cuda.is_available():
+        out["cuda"] = torch.cuda.get_rng_state_all()
+    return out
+
+
+def _set_global_rng(state: dict | None) -> None:
+    if not state:
+        return
+    torch.set_rng_state(state["cpu"])
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
 def _batches(n, batch_size, generator):
     perm = torch.randperm(n, generator=generator)
     return [perm[i : i + batch_size] for i in range(0, n, batch_size)]
@@ -95,8 +112,11 @@ def fit(
     """Train ``model`` on tensors ``train`` (dict of equal-length tensors) with
     ``loss_fn(model, batch, epoch) -> (loss, {name: float})``; validate on ``val``.
 
-    Resumes from ``run_dir/last.pt`` when present. Returns the final metrics dict (best epoch,
-    best validation loss, samples/s, wall seconds).
+    Resumes from ``run_dir/last.pt`` when present, exactly: the checkpoint holds the model,
+    the optimizer, the batch-order generator and the global torch RNG (CPU and CUDA), so a
+    resumed run equals the uninterrupted one; after early stopping a second call trains no
+    further. Returns the final metrics dict (best epoch, best validation loss, samples/s, wall
+    seconds).
     """
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -105,17 +125,20 @@ def fit(
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     gen = torch.Generator().manual_seed(cfg.seed)
     start, best, best_epoch, history, wall = 0, np.inf, -1, [], 0.0
+    stopped = False
     last = run_dir / "last.pt"
     if last.is_file():
         state = torch.load(last, map_location="cpu", weights_only=True)
         model.load_state_dict(state["model"])
         opt.load_state_dict(state["optimizer"])
         gen.set_state(state["generator"])
+        _set_global_rng(state.get("global_rng"))
         start, best, best_epoch = (
             int(state["epoch"]),
             float(state["best"]),
             int(state["best_epoch"]),
         )
+        stopped = bool(state.get("stopped", False))
         wall = float(state["wall"])
         log = run_dir / "metrics.jsonl"
         history = [json.loads(x) for x in log.read_text().splitlines()] if log.is_file() else []
@@ -129,7 +152,7 @@ def fit(
 
         bar = tqdm(total=cfg.epochs, initial=start, desc="train", unit="epoch")
     try:
-        for epoch in range(start, cfg.epochs):
+        for epoch in range(start, cfg.epochs if not stopped else start):
             t0 = time.perf_counter()
             model.train()
             sums: dict[str, float] = {}
@@ -155,15 +178,17 @@ def fit(
                 save_weights(model, run_dir / "best.pt")
             with atomic_path(run_dir / "metrics.jsonl") as tmp:
                 tmp.write_text("".join(json.dumps(h) + "\n" for h in history))
+            stopped = cfg.patience is not None and epoch + 1 - best_epoch >= cfg.patience
             state = {"model": model.state_dict(), "optimizer": opt.state_dict(),
-                     "generator": gen.get_state(), "epoch": epoch + 1, "best": best,
-                     "best_epoch": best_epoch, "wall": wall}  # fmt: skip
+                     "generator": gen.get_state(), "global_rng": _global_rng(),
+                     "epoch": epoch + 1, "best": best, "best_epoch": best_epoch, "wall": wall,
+                     "stopped": stopped}  # fmt: skip
             with atomic_path(last) as tmp:
                 torch.save(state, tmp)
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(val_loss=f"{float(vloss):.4g}")
-            if cfg.patience is not None and epoch + 1 - best_epoch >= cfg.patience:
+            if stopped:
                 break
     finally:
         if bar is not None:
