@@ -74,3 +74,40 @@ def test_balanced_undersample_flattens_and_keeps_rare_records():
     assert kept_rare > 0.8  # the sparse tails survive, the crowd is thinned
     again = balanced_undersample(props, 500, np.random.default_rng(1), bins=8)
     np.testing.assert_array_equal(idx, again)
+
+
+def test_model_cache_keys_follow_every_option_and_the_code(tmp_path, monkeypatch):
+    """A changed learning rate, read-out, batch size or device gives another artifact folder;
+    so does another version of the producing code."""
+    import dataclasses
+
+    from trussdesign.io.cache import code_version
+    from trussdesign.pipelines import artifacts
+    from trussdesign.pipelines.deepdram import _version, deepdram_params
+    from trussdesign.pipelines.vae import vae_run_dir
+    from trussdesign.presets import preset
+
+    P = preset("ci")
+
+    def folder(p, readout="paper", cells="u1"):
+        params = deepdram_params(p, 0, readout, cells)[0]
+        return artifacts.artifact_folder("ci", "deepdram", "deepdram", params, _version("x"))
+
+    base = folder(P)
+    assert folder(P) == base  # stable
+    assert folder(dataclasses.replace(P, cvae_lr=P.cvae_lr * 2)) != base
+    assert folder(dataclasses.replace(P, cvae_epochs=P.cvae_epochs + 1)) != base
+    assert folder(P, readout="two-edge") != base and folder(P, cells="u2") != base
+    monkeypatch.setenv("TRUSSDESIGN_DEVICE", "meta")
+    assert folder(P) != base  # the device the models train on
+    monkeypatch.delenv("TRUSSDESIGN_DEVICE")
+    opts = {"lr": 1e-3, "batch_size": 128}
+    run = vae_run_dir(tmp_path, (8, 32, 8), "ci", 0, 30, 0.25, opts)
+    assert run == vae_run_dir(tmp_path, (8, 32, 8), "ci", 0, 30, 0.25, dict(opts))
+    assert run != vae_run_dir(tmp_path, (8, 32, 8), "ci", 0, 30, 0.25, {**opts, "lr": 2e-3})
+    assert run != vae_run_dir(tmp_path, (8, 32, 8), "ci", 0, 30, 0.25, {**opts, "batch_size": 64})
+    # the code hash: stable, and different for different code
+    assert code_version("trussdesign.ml.nn") == code_version("trussdesign.ml.nn")
+    assert code_version("trussdesign.ml.nn") != code_version("trussdesign.ml.data")
+    with pytest.raises(ValueError, match="no source"):
+        code_version("trussdesign.no_such_module")

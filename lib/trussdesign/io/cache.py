@@ -22,6 +22,7 @@ from typing import Any
 __all__ = [
     "canonical",
     "content_key",
+    "code_version",
     "atomic_path",
     "atomic_write_text",
     "atomic_write_json",
@@ -52,6 +53,21 @@ def content_key(name: str, params: dict, version: str) -> str:
         separators=(",", ":"),
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def code_version(*modules: str) -> str:
+    """A 12-hex-digit hash of the source files of ``modules`` (dotted names), for cache keys
+    that change whenever the code producing an artifact does. Modules are found without being
+    imported."""
+    import importlib.util
+
+    h = hashlib.sha256()
+    for name in sorted(modules):
+        spec = importlib.util.find_spec(name)
+        if spec is None or not spec.origin:
+            raise ValueError(f"no source for module {name!r}")
+        h.update(name.encode() + b"\0" + Path(spec.origin).read_bytes())
+    return h.hexdigest()[:12]
 
 
 def _umask() -> int:

@@ -7,8 +7,11 @@ import hashlib
 
 import numpy as np
 
+from .. import __version__
 from ..deepdram.design import DeepDRAMModels
 from ..deepdram.training import train_cvae, train_forward, train_size_agnostic
+from ..io.cache import code_version
+from ..ml.train import pick_device
 from ..networks.datasets import (
     TILING_SAMPLES_VERSION,
     TILINGS_VERSION,
@@ -26,6 +29,7 @@ from ..presets import preset
 from .artifacts import artifact_folder
 
 __all__ = [
+    "deepdram_params",
     "unit_cell_dataset",
     "tiling_sample_dataset",
     "tiling_dataset",
@@ -102,6 +106,29 @@ def tiling_dataset(
     return {**store.read(), "folder": folder}
 
 
+#: the modules whose code a trained Deep-DRAM model depends on (part of every model's key)
+_MODEL_CODE = ("trussdesign.deepdram.training", "trussdesign.deepdram.models",
+               "trussdesign.ml.train", "trussdesign.ml.nn", "trussdesign.ml.data")  # fmt: skip
+
+
+def _version(name: str) -> str:
+    return f"{name}/{__version__}/{code_version(*_MODEL_CODE)}"
+
+
+def deepdram_params(P, seed: int, readout: str, cells_folder: str) -> tuple[dict, dict, dict]:
+    """The cache-key parameters of :func:`deepdram_models` (every option that changes the
+    models: epochs, learning rates, widths, batch size, augmentation, read-out, device, the
+    cells' folder), the forward models' options and the CVAE's options."""
+    device = str(pick_device())
+    options = {"seed": seed, "lr": 1e-3, "augment": True, "readout": readout, "width": 1.0,
+               "device": device}  # fmt: skip
+    cvae_options = {"seed": seed, "lr": P.cvae_lr, "width": 1.0, "latent": 8,
+                    "lambda_prop": 1.0, "device": device}  # fmt: skip
+    params = {"forward": options, "cvae": cvae_options, "e": P.deepdram_epochs,
+              "c": P.cvae_epochs, "batch_size": 256, "folder": cells_folder}  # fmt: skip
+    return params, options, cvae_options
+
+
 def deepdram_models(
     scale: str, seed: int = 0, progress: bool = False, readout: str = "paper"
 ) -> DeepDRAMModels:
@@ -122,19 +149,17 @@ def deepdram_models(
     """
     P = preset(scale)
     ds = unit_cell_dataset(scale, seed, progress=progress, readout=readout)
-    params = {"seed": seed, "e": P.deepdram_epochs, "c": P.cvae_epochs, "lr_c": P.cvae_lr,
-              "folder": ds["folder"].name}  # fmt: skip
-    root = artifact_folder(scale, "deepdram", "deepdram", params, "deepdram-4")
-    options = dict(seed=seed, progress=progress, lr=1e-3, augment=True, readout=readout)
+    params, options, cvae_options = deepdram_params(P, seed, readout, ds["folder"].name)
+    root = artifact_folder(scale, "deepdram", "deepdram", params, _version("deepdram-5"))
+    options = {**options, "progress": progress}
     fwd, scaler, finfo = train_forward(ds["all"], root / "forward", P.deepdram_epochs, **options)
     fwd_bal, scaler_bal, binfo = train_forward(
         ds["balanced"], root / "forward-balanced", P.deepdram_epochs, **options
     )
     binfo["balanced_index"], binfo["scaler"] = ds["balanced_index"], scaler_bal
     cvae, cinfo = train_cvae(
-        ds["all"], fwd, scaler, root / "cvae", P.cvae_epochs, seed=seed, progress=progress,
-        lr=P.cvae_lr,
-    )  # fmt: skip
+        ds["all"], fwd, scaler, root / "cvae", P.cvae_epochs, progress=progress, **cvae_options
+    )
     # evaluation targets: balanced cells (the paper's flattened property distribution) whose
     # records are in the CVAE's test split; indices into ds["balanced"]
     cinfo["eval_index"] = np.flatnonzero(np.isin(ds["balanced_index"], cinfo["split"]["test"]))
@@ -153,18 +178,12 @@ def size_agnostic_models(
     P = preset(scale)
     cells = unit_cell_dataset(scale, seed, progress=progress, readout=readout)["all"]
     tl = tiling_sample_dataset(scale, seed, progress=progress, readout=readout)
-    params = {"seed": seed, "e": P.deepdram_epochs, "folder": tl["folder"].name}
-    root = artifact_folder(scale, "deepdram", "size-agnostic", params, "size-agnostic-3")
+    options = {"seed": seed, "lr": 1e-3, "augment": True, "readout": readout, "width": 1.0,
+               "device": str(pick_device())}  # fmt: skip
+    params = {**options, "e": P.deepdram_epochs, "folder": tl["folder"].name, "batch_size": 256}
+    root = artifact_folder(scale, "deepdram", "size-agnostic", params, _version("size-agnostic-4"))
     model, scalers, info = train_size_agnostic(
-        tl,
-        root,
-        P.deepdram_epochs,
-        seed=seed,
-        progress=progress,
-        lr=1e-3,
-        cells=cells,
-        augment=True,
-        readout=readout,
+        tl, root, P.deepdram_epochs, progress=progress, cells=cells, **options
     )
     return {"model": model, "scalers": scalers, "info": info, "tilings": tl}
 

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..io.cache import content_key
+from .. import __version__
+from ..io.cache import code_version, content_key
+from ..ml.train import pick_device
 from ..presets import preset
 from ..vae.training import KL_WARMUP, LAMBDA_X, VAE_VERSION, train_vae
 from .trusses import truss_dataset
@@ -13,11 +15,20 @@ from .trusses import truss_dataset
 __all__ = ["vae_run_dir", "cached_vae", "preset_vae"]
 
 
-def vae_run_dir(dataset_folder, latent, preset_name, seed, epochs, width, options) -> Path:
-    """``<dataset>/models/vae-<key>``, the key a hash of every training option."""
+#: the modules whose code a trained VAE depends on (part of its key)
+_VAE_CODE = ("trussdesign.vae.model", "trussdesign.vae.training", "trussdesign.ml.train",
+             "trussdesign.ml.nn", "trussdesign.ml.data")  # fmt: skip
+
+
+def vae_run_dir(dataset_folder, latent, preset_name, seed, epochs, width, options,
+                device=None) -> Path:  # fmt: skip
+    """``<dataset>/models/vae-<key>``, the key a hash of every training option, the device it
+    trains on, the package version and the training code."""
     params = {"latent": list(latent), "preset": preset_name, "seed": seed, "epochs": epochs,
-              "width": width, "data": str(Path(dataset_folder).name), **options}  # fmt: skip
-    return Path(dataset_folder) / "models" / f"vae-{content_key('vae', params, VAE_VERSION)}"
+              "width": width, "data": str(Path(dataset_folder).name), **options,
+              "device": str(pick_device(device))}  # fmt: skip
+    version = f"{VAE_VERSION}/{__version__}/{code_version(*_VAE_CODE)}"
+    return Path(dataset_folder) / "models" / f"vae-{content_key('vae', params, version)}"
 
 
 def cached_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1.0,
@@ -31,7 +42,7 @@ def cached_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1
     options = dict(lambda_recon=lambda_recon, lambda_x=lambda_x, lambda_prop=lambda_prop,
                    beta_max=beta_max, sigma_x_min=sigma_x_min, kl_warmup=kl_warmup,
                    patience=patience, batch_size=batch_size, lr=lr)  # fmt: skip
-    run = vae_run_dir(data["folder"], latent, preset_name, seed, epochs, width, options)
+    run = vae_run_dir(data["folder"], latent, preset_name, seed, epochs, width, options, device)
     return train_vae(data, run, latent, epochs, width, seed, preset_name, progress, device,
                      **options)  # fmt: skip
 
