@@ -1,7 +1,16 @@
+import atexit
 import os
+import shutil
+import tempfile
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
+# Isolation: the suite writes its data, build outputs and figures under a temporary root (set
+# TRUSSDESIGN_ROOT to keep a cache between runs); the checkout stays as it was.
+if "TRUSSDESIGN_ROOT" not in os.environ:
+    _root = tempfile.mkdtemp(prefix="trussdesign-tests-")
+    os.environ["TRUSSDESIGN_ROOT"] = _root
+    atexit.register(shutil.rmtree, _root, ignore_errors=True)
 
 
 import numpy as np

@@ -1,14 +1,28 @@
 """Execute every notebook at scale="ci" and assert the key numbers it records."""
 
 import operator
+import shutil
+import subprocess
 
 import pytest
 
 from trussdesign.notebooks import NotebookError, list_notebooks, run_notebook
+from trussdesign.paths import source_root
 
 from .notebook_expectations import EXPECTATIONS
 
 NOTEBOOKS = list_notebooks()
+
+
+def _git_status():
+    if shutil.which("git") is None or not (source_root() / ".git").exists():
+        return None
+    out = subprocess.run(["git", "status", "--porcelain", "--ignored=no"], cwd=source_root(),
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    return out.stdout
+
+
+STATUS_BEFORE = _git_status()  # at collection, before any notebook ran
 OPS = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le, "==": operator.eq}
 
 
@@ -38,3 +52,12 @@ def test_failing_cell_fails_and_names_the_notebook(tmp_path):
     )
     with pytest.raises(NotebookError, match=r"99_broken.*ValueError: deliberate failure"):
         run_notebook(src, scale="ci", out_dir=tmp_path / "out")
+
+
+def test_notebook_runs_leave_the_checkout_unchanged():
+    """Runs after the notebook runs above (file order): nothing tracked or untracked changed
+    in the checkout (ignored folders aside); data, build output and figures went under the
+    suite's temporary TRUSSDESIGN_ROOT."""
+    if STATUS_BEFORE is None:
+        pytest.skip("not a git checkout")
+    assert _git_status() == STATUS_BEFORE

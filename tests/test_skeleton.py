@@ -9,9 +9,9 @@ import pytest
 
 import trussdesign as td
 from trussdesign.io.cache import ArtifactCache, atomic_write_json, content_key
-from trussdesign.paths import repo_root
+from trussdesign.paths import build_dir, figures_dir, repo_root, source_root
 
-ROOT = repo_root()
+ROOT = source_root()  # the checkout (the suite writes under a temporary repo_root())
 
 
 def _pyproject():
@@ -152,10 +152,21 @@ def test_savefig_writes_png_and_pdf_under_root_not_cwd(tmp_path, monkeypatch):
     ax.plot([0, 1], [0, 1])
     files = savefig(fig, "test_fig", scale="ci")
     assert [f.suffix for f in files] == [".png", ".pdf"]
-    assert all(f.is_file() and str(f).startswith(str(ROOT / "build")) for f in files)
+    assert all(f.is_file() and str(f).startswith(str(build_dir())) for f in files)
     with pytest.raises(ValueError, match="lower-case"):
         savefig(fig, "Bad Name", scale="ci")
     plt.close(fig)
+
+
+def test_the_suite_runs_outside_the_checkout_and_default_figures_need_asking(monkeypatch):
+    assert repo_root() != source_root()  # conftest: a temporary root for everything written
+    monkeypatch.delenv("TRUSSDESIGN_BATCH", raising=False)
+    monkeypatch.delenv("TRUSSDESIGN_PUBLISH_FIGURES", raising=False)
+    assert figures_dir("default") == build_dir() / "figures" / "default"  # interactive
+    assert figures_dir("default", publish=True) == repo_root() / "figures"
+    monkeypatch.setenv("TRUSSDESIGN_PUBLISH_FIGURES", "1")
+    assert figures_dir("paper") == repo_root() / "figures"
+    assert figures_dir("ci") == build_dir() / "figures" / "ci"
 
 
 def _readme_rows():

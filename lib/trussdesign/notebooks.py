@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .io.cache import atomic_write_json
-from .paths import build_dir, figures_dir, notebooks_dir, repo_root
+from .paths import build_dir, figures_dir, notebooks_dir, repo_root, source_root
 from .presets import SCALES
 
 __all__ = [
@@ -149,7 +149,8 @@ def run_notebook(
     out_dir : path, optional
         Folder for the executed ``.ipynb`` and results JSON (``build/notebooks/<scale>``).
     fig_dir : path, optional
-        Injected as ``figures_dir`` (default :func:`trussdesign.paths.figures_dir`).
+        Injected as ``figures_dir`` (default :func:`trussdesign.paths.figures_dir` with
+        ``publish=True``: a batch run at ``default`` or ``paper`` writes ``figures/``).
     timeout : float, optional
         Per-cell timeout in seconds.
 
@@ -180,7 +181,7 @@ def run_notebook(
 
     params = {
         "scale": scale,
-        "figures_dir": str(fig_dir or figures_dir(scale)),
+        "figures_dir": str(fig_dir or figures_dir(scale, publish=True)),
         "results_path": str(results),
     }
     if seed is not None:
@@ -252,7 +253,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.cmd == "list":
         for p in list_notebooks():
-            print(p.relative_to(repo_root()))
+            print(p.relative_to(source_root()))
         return 0
     try:
         run_all(args.notebooks, scale=args.scale, seed=args.seed)

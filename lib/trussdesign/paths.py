@@ -1,8 +1,15 @@
 """Where things live, resolved from the repository root (never from the working directory).
 
-The root is found by walking up from this file to the folder holding ``pyproject.toml``
-(the package is installed editable from ``lib/``). ``TRUSSDESIGN_ROOT`` overrides it, which
-lets a user keep data and figures elsewhere.
+Two roots: :func:`source_root`, the checkout (found by walking up from this file to the folder
+holding ``pyproject.toml``; the package is installed editable from ``lib/``), which holds the
+notebooks, the README and the tracked ``figures/``; and :func:`repo_root`, where runs write
+(``data/``, ``build/``, ``figures/``): the checkout, or ``$TRUSSDESIGN_ROOT``, which lets a
+user keep data and figures elsewhere and the test suite run against a temporary folder.
+
+Figures of ``default`` and ``paper`` runs go to ``figures/`` only when asked to: under the
+notebook runner (``make figures``, ``python -m trussdesign.notebooks run``) or with
+``TRUSSDESIGN_PUBLISH_FIGURES=1``; an interactive session writes them to
+``build/figures/<scale>/`` and leaves the tracked figures alone.
 """
 
 from __future__ import annotations
@@ -10,14 +17,28 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["repo_root", "figures_dir", "data_dir", "build_dir", "notebooks_dir", "shared_dir"]
+__all__ = [
+    "source_root",
+    "repo_root",
+    "figures_dir",
+    "data_dir",
+    "build_dir",
+    "notebooks_dir",
+    "shared_dir",
+]
 
 
 def repo_root() -> Path:
-    """The repository root: ``$TRUSSDESIGN_ROOT`` or the first parent with ``pyproject.toml``."""
+    """Where runs write: ``$TRUSSDESIGN_ROOT``, else the checkout (:func:`source_root`)."""
     env = os.environ.get("TRUSSDESIGN_ROOT")
     if env:
         return Path(env).resolve()
+    return source_root()
+
+
+def source_root() -> Path:
+    """The checkout: the first parent of this file with ``pyproject.toml`` and
+    ``lib/trussdesign`` (notebooks, README, tracked figures)."""
     here = Path(__file__).resolve()
     for parent in here.parents:
         if (parent / "pyproject.toml").is_file() and (parent / "lib" / "trussdesign").is_dir():
@@ -33,15 +54,20 @@ def build_dir() -> Path:
     return repo_root() / "build"
 
 
-def figures_dir(scale: str = "default") -> Path:
+def figures_dir(scale: str = "default", publish: bool | None = None) -> Path:
     """Where figures of a run at ``scale`` go.
 
-    ``default`` and ``paper`` write to ``figures/`` (tracked: the README shows them);
-    ``ci`` writes to ``build/figures/ci`` so tests never touch the tracked figures.
+    ``ci`` writes to ``build/figures/ci`` so tests never touch the tracked figures;
+    ``default`` and ``paper`` write to ``figures/`` (tracked: the README shows them) when
+    ``publish`` (default: under the notebook runner, ``TRUSSDESIGN_BATCH=1``, or with
+    ``TRUSSDESIGN_PUBLISH_FIGURES=1``), else to ``build/figures/<scale>``.
     """
     if scale == "ci":
         return build_dir() / "figures" / "ci"
-    return repo_root() / "figures"
+    if publish is None:
+        publish = "1" in (os.environ.get("TRUSSDESIGN_BATCH"),
+                          os.environ.get("TRUSSDESIGN_PUBLISH_FIGURES"))  # fmt: skip
+    return repo_root() / "figures" if publish else build_dir() / "figures" / scale
 
 
 def data_dir(scale: str = "default") -> Path:
@@ -50,7 +76,7 @@ def data_dir(scale: str = "default") -> Path:
 
 
 def notebooks_dir() -> Path:
-    return repo_root() / "notebooks"
+    return source_root() / "notebooks"
 
 
 def shared_dir() -> Path:
@@ -62,7 +88,7 @@ def shared_dir() -> Path:
     env = os.environ.get("TRUSSDESIGN_SHARED")
     if env:
         return Path(env).resolve()
-    root = repo_root()
+    root = source_root()
     for cand in (root / "shared", root.parent / "shared"):
         if cand.is_dir():
             return cand

@@ -17,7 +17,7 @@ import json
 import sys
 from pathlib import Path
 
-from .paths import build_dir, repo_root
+from .paths import build_dir, source_root
 
 __all__ = [
     "fill_block",
@@ -179,7 +179,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     records = Path(args.records) if args.records else build_dir() / "notebooks" / "default"
     bench = Path(args.bench) if args.bench else build_dir() / "bench" / "all.json"
-    readme = repo_root() / "README.md"
+    readme = source_root() / "README.md"
     text = new = readme.read_text()
     rec07 = records / "07_random_networks.json"
     if rec07.is_file():
