@@ -210,14 +210,11 @@ savefig(fig, "zheng2023_supnote1_generator_comparison", figures_dir, scale)
 # smaller than the paper's is judged against its own N: random subsets of each size (median
 # and 10-90% band), with the paper's stated extreme at N = 965,736 (star). Where a 965,736-truss
 # build is in the cache (`truss_dataset("paper", generator=...)`, e.g. built with
-# `trussdesign dataset build --size 965736 --generator authors`), its extremes are drawn too.
+# `trussdesign dataset build --size 965736 --generator authors`), the subsets are drawn from it
+# (so the curves reach the paper's N) and its own extremes are marked.
 
 # %%
-n_min = min(len(d["E"]) for d in sets.values())
-sizes = np.unique(np.geomspace(100, n_min, 8).astype(int))
-growth = {g: population.extremes_growth(d, sizes, 20, np.random.default_rng(seed))
-          for g, d in sets.items()}  # fmt: skip
-full = {}
+full, curves = {}, dict(sets)
 for g in sets:
     folder = dataset_folder("paper", seed, g)
     if (folder / "manifest.json").is_file() and "unique" in dataset_info(folder)["info"]:
@@ -228,7 +225,12 @@ for g in sets:
             "build_seconds": info.get("build_seconds"),
             "stats": info["stats"],
         }
-        del big
+        curves[g] = big  # the subsets then reach the paper's N
+growth = {}
+for g, d in curves.items():
+    sizes = np.unique(np.geomspace(100, len(d["E"]), 10).astype(int))
+    growth[g] = population.extremes_growth(d, sizes, 20, np.random.default_rng(seed))
+del curves
 rec["paper_size"] = full
 rec["extremes_growth"] = {g: {k: (v.tolist() if k == "sizes" else
                                   {q: a.tolist() for q, a in v.items()})
@@ -240,11 +242,13 @@ for ax, name in zip(axes, population.EXTREMES, strict=True):
     for c, (g, gr) in enumerate(growth.items()):
         q = gr[name]
         ax.fill_between(gr["sizes"], q["p10"], q["p90"], color=f"C{c}", alpha=0.25, lw=0)
-        ax.plot(gr["sizes"], q["median"], "o-", color=f"C{c}", ms=3, label=f"{g} (subsets)")
+        label = {"paper": "paper's text", "authors": "authors' scripts"}[g]
+        ax.plot(gr["sizes"], q["median"], "o-", color=f"C{c}", ms=3,
+                label=f"{label} generator: subsets")  # fmt: skip
         if g in full:
             ax.plot(full[g]["n"], full[g][name], "s", color=f"C{c}", ms=7,
-                    label=f"{g}, {full[g]['n']:,}-truss build")  # fmt: skip
-    ax.plot(stated["size"], stated[name], "*", color="k", ms=12, label="paper")
+                    label=f"{label} generator: all {full[g]['n']:,}")  # fmt: skip
+    ax.plot(stated["size"], stated[name], "*", color="k", ms=12, label="the paper's dataset")
     ax.set_xscale("log")
     ax.set_xlabel("trusses N")
     ax.set_ylabel(titles[name])

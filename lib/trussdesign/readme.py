@@ -138,12 +138,14 @@ def generator_table(rec: dict) -> str:
 
     names = {"paper": "paper's text", "authors": "authors' scripts"}
     pops, times = {}, []
-    for g, p in rec["generators"].items():
+    big = rec.get("paper_size", {})
+    for g in (g for g in names if g in rec["generators"]):  # the paper's text first
+        p = rec["generators"][g]
         pops[f"{names[g]}, {p['n']:,}"] = p
         times.append(rec.get("build_seconds", {}).get(g))
-    for g, f in rec.get("paper_size", {}).items():
-        pops[f"{names[g]}, {f['n']:,}"] = f
-        times.append(f.get("build_seconds"))
+    for g in (g for g in names if g in big):
+        pops[f"{names[g]}, {big[g]['n']:,}"] = big[g]
+        times.append(big[g].get("build_seconds"))
     rows = ["| | " + " | ".join(pops) + " | paper states |", "|---" * (len(pops) + 2) + "|"]
     for label, cells, paper in summary_rows(pops):
         rows.append(f"| {label} | " + " | ".join(cells) + f" | {paper} |")
