@@ -261,6 +261,12 @@ for g, f in full.items():
     )
 
 # %% [markdown]
+# **Reading.** At the paper's N the authors' scheme comes within a few percent of the paper's
+# max $E_{22}$, while the paper's text overshoots it already at $10^4$ trusses; neither
+# reaches the paper's min $\nu_{21}$ or max $K_V/G_V$ ($K_V/G_V$ levels off, $\nu_{21}$ falls
+# only slowly with N), so that gap is not one of dataset size alone.
+
+# %% [markdown]
 # ## Property ranges next to the paper's training data
 # The paper reports max $E_{22} = 0.068$, min $\nu_{21} = -1.897$ and max $K_V/G_V = 14$ over
 # its 965,736 trusses (`population.PAPER_POPULATION`). Ours come from the preset's dataset
