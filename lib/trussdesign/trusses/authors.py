@@ -39,6 +39,7 @@ from collections import Counter
 
 import numpy as np
 
+from .design_space import Distinct
 from .octant import FREE, N_NODES, NODES, Truss, connected_batch, elementary
 
 __all__ = [
@@ -185,9 +186,9 @@ def generate(rng: np.random.Generator, lib_adjacency, count: int, stats=None,
     L = len(lib_adjacency)
     if L == 0:
         raise ValueError("the library is empty")
-    out, parents, seen = [], [], set()
+    kept = Distinct(stats)
     for _ in range(50):
-        need = count - len(out)
+        need = count - len(kept)
         if need <= 0:
             break
         n_pairs = -(-need // per_pair)
@@ -203,13 +204,5 @@ def generate(rng: np.random.Generator, lib_adjacency, count: int, stats=None,
         stats["rejected_disconnected"] += int((~conn).sum())
         stats["rejected_not_spanning"] += int((conn & ~span).sum())
         for b in np.flatnonzero(conn & span):
-            t = Truss(A[b], off[b])
-            key = t.key()
-            if key in seen:
-                stats["duplicates"] += 1
-                continue
-            seen.add(key)
-            out.append(t)
-            parents.append(pij[b])
-    stats["kept"] += len(out)
-    return out, np.array(parents, dtype=np.int64).reshape(-1, 2)
+            kept.add(Truss(A[b], off[b]), pij[b])
+    return kept.result()

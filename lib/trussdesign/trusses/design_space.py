@@ -70,6 +70,7 @@ __all__ = [
     "split_intersections",
     "rejection_reason",
     "generate",
+    "Distinct",
 ]
 
 GENERATOR_VERSION = "zheng2023-generator-1"
@@ -295,6 +296,32 @@ def _crossing_point(p1, q1, p2, q2):
     return 0.5 * ((p1 + s * d1) + (p2 + tt * d2))
 
 
+class Distinct:
+    """Trusses kept in order of arrival with their parents; a truss whose :meth:`Truss.key`
+    was seen before is dropped and counted in ``stats["duplicates"]``."""
+
+    def __init__(self, stats):
+        self.trusses, self.parents, self.seen, self.stats = [], [], set(), stats
+
+    def __len__(self) -> int:
+        return len(self.trusses)
+
+    def add(self, t: Truss, parents) -> bool:
+        key = t.key()
+        if key in self.seen:
+            self.stats["duplicates"] += 1
+            return False
+        self.seen.add(key)
+        self.trusses.append(t)
+        self.parents.append(parents)
+        return True
+
+    def result(self) -> tuple[list[Truss], np.ndarray]:
+        """``(trusses, (n, 2) parents)``; adds the count to ``stats["kept"]``."""
+        self.stats["kept"] += len(self.trusses)
+        return self.trusses, np.array(self.parents, dtype=np.int64).reshape(-1, 2)
+
+
 def generate(rng: np.random.Generator, library, count: int, stats=None, max_tries=None):
     """``count`` valid, distinct superposed trusses (fewer if ``max_tries`` runs out).
 
@@ -305,9 +332,9 @@ def generate(rng: np.random.Generator, library, count: int, stats=None, max_trie
     """
     stats = stats if stats is not None else Counter()
     max_tries = max_tries or 50 * count
-    out, parents, seen = [], [], set()
+    kept = Distinct(stats)
     tries = 0
-    while len(out) < count and tries < max_tries:
+    while len(kept) < count and tries < max_tries:
         tries += 1
         i, j = (int(v) for v in rng.integers(len(library), size=2))
         stats["generated"] += 1
@@ -328,12 +355,5 @@ def generate(rng: np.random.Generator, library, count: int, stats=None, max_trie
         if reason is not None:
             stats[f"rejected_{reason}"] += 1
             continue
-        key = t.key()
-        if key in seen:
-            stats["duplicates"] += 1
-            continue
-        seen.add(key)
-        out.append(t)
-        parents.append((i, j))
-    stats["kept"] += len(out)
-    return out, np.array(parents, dtype=np.int64).reshape(-1, 2)
+        kept.add(t, (i, j))
+    return kept.result()
