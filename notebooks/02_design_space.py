@@ -263,8 +263,8 @@ for g, f in full.items():
 # %% [markdown]
 # **Reading.** At the paper's N the authors' scheme comes within a few percent of the paper's
 # max $E_{22}$, while the paper's text overshoots it already at $10^4$ trusses; neither
-# reaches the paper's min $\nu_{21}$ or max $K_V/G_V$ ($K_V/G_V$ levels off, $\nu_{21}$ falls
-# only slowly with N), so that gap is not one of dataset size alone.
+# reaches the paper's min $\nu_{21}$ or max $K_V/G_V$: both grow far too slowly with N (the
+# scripts' $K_V/G_V$ levels off), so that gap is not one of dataset size alone.
 
 # %% [markdown]
 # ## Property ranges next to the paper's training data
