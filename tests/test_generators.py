@@ -123,6 +123,8 @@ def test_both_generators_build_resumable_datasets(tmp_path, generator):
 def test_unknown_generator_or_starting_lattice_is_named():
     with pytest.raises(ValueError, match="unknown generator 'ours'"):
         gen.library_size("ours", 10)
+    with pytest.raises(ValueError, match="unknown generator 'ours'"):
+        build_dataset("unused", 10, chains=3, generator="ours")
     with pytest.raises(ValueError, match="bcc_3x3x3"):
         gen.build_library("paper", np.random.default_rng(0), 3, starting=["bcc_3x3x3"])
     with pytest.raises(ValueError, match="re-wire list"):

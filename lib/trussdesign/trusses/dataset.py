@@ -155,12 +155,13 @@ def build_dataset(
     starting : sequence of str, optional
         Starting lattices (default: the generator's own set).
     """
+    version = dataset_version(generator)  # names an unknown generator
     chains = chains or library_size(generator, size)
     starting = list(starting or STARTING[generator])
     shard_size = min(shard_size, size)
     meta = {
         "kind": "zheng2023-trusses",
-        "version": dataset_version(generator),
+        "version": version,
         "generator": generator,
         "starting": starting,
         "seed": seed,
