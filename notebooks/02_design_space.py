@@ -50,6 +50,7 @@ from trussdesign.pipelines import dataset_folder, truss_dataset
 from trussdesign.plot import charts, render, savefig
 from trussdesign.trusses import population
 from trussdesign.trusses.dataset import dataset_info, load_dataset, trusses_of
+from trussdesign.trusses.design_space import REJECTION_LABELS
 
 rec, P = setup(scale, results_path)
 rng = np.random.default_rng(seed)
@@ -81,15 +82,19 @@ for k, v in sorted(stats.items()):
 # Struts and used nodes per octant truss, and why candidates were rejected.
 
 # %%
-fig, axes = plt.subplots(1, 3, figsize=(11, 3.0))
+fig, axes = plt.subplots(1, 3, figsize=(12, 3.0))
 axes[0].hist(data["n_struts"], bins=np.arange(0, data["n_struts"].max() + 2) - 0.5, color="C0")
 axes[0].set_xlabel("struts per octant")
 axes[1].hist(data["n_nodes"], bins=np.arange(0, 29) - 0.5, color="C1")
 axes[1].set_xlabel("used nodes per octant")
+for ax in axes[:2]:
+    ax.set_ylabel("trusses")
 reasons = {k.removeprefix("rejected_"): v for k, v in stats.items() if k.startswith("rejected_")}
 reasons["duplicates"] = stats.get("duplicates", 0) + info["info"]["cross_shard_duplicates"]
-axes[2].barh(list(reasons), list(reasons.values()), color="C2")
-axes[2].set_xlabel(f"candidates rejected (of {stats['generated']} generated)")
+labels = [REJECTION_LABELS.get(k, k.replace("_", " ")) for k in reasons]
+axes[2].barh(labels, list(reasons.values()), color="C2")
+axes[2].set_xscale("log")
+axes[2].set_xlabel(f"candidates rejected (of {stats['generated']:,} generated)")
 fig.tight_layout()
 savefig(fig, "zheng2023_supnote1_dataset_statistics", figures_dir, scale)
 rec["struts_mean"] = float(data["n_struts"].mean())

@@ -64,6 +64,7 @@ from .octant import (
 __all__ = [
     "GENERATOR_VERSION",
     "PAPER_STARTING",
+    "REJECTION_LABELS",
     "perturb_chain",
     "build_library",
     "superpose",
@@ -82,6 +83,24 @@ _REASONS = {
     DanglingNodeError: "dangling_node",
     CrossingStrutsError: "crossing_struts",
     CoincidentNodesError: "coincident_nodes",
+}
+
+
+#: readable names of the rejection counters (``rejected_<name>`` in a dataset's stats)
+REJECTION_LABELS = {
+    "dangling_node": "dangling node",
+    "strut_too_long": "strut longer than sqrt(3)/2",
+    "disconnected": "not one connected component",
+    "coincident_nodes": "coincident nodes",
+    "crossing_struts": "crossing struts",
+    "crossing_node_in_use": "crossing, its node in use",
+    "overlap_not_collinear": "overlap, not collinear",
+    "crossing_unresolved": "crossing, unresolved",
+    "mechanism_not_spanning": "does not span the cell",
+    "not_spanning": "does not span the cell",
+    "mechanism_fe": "mechanism (FE)",
+    "invalid": "invalid",
+    "duplicates": "duplicate",
 }
 
 
