@@ -170,11 +170,10 @@ sets = {"paper": data, "authors": other}
 pops = {g: population.population_summary(d, np.random.default_rng(seed)) for g, d in sets.items()}
 stated = {k: v for k, (v, _) in population.PAPER_POPULATION.items()}
 rec["generators"] = pops
-rec["authors_counts"] = dataset_info(other["folder"])["info"]["stats"]
+infos = {g: dataset_info(d["folder"])["info"] for g, d in sets.items()}
+rec["authors_counts"] = infos["authors"]["stats"]
 # wall time of each build as its manifest recorded it (None for a set built before that)
-rec["build_seconds"] = {
-    g: dataset_info(d["folder"])["info"].get("build_seconds") for g, d in sets.items()
-}
+rec["build_seconds"] = {g: i.get("build_seconds") for g, i in infos.items()}
 print(f"{'':38s} {'paper text':>20s} {'authors scripts':>20s} {'paper states':>16s}")
 for label, cells, paper in population.summary_rows(pops):
     print(f"{label:38s} {cells[0]:>20s} {cells[1]:>20s} {paper:>16s}")
@@ -222,8 +221,8 @@ savefig(fig, "zheng2023_supnote1_generator_comparison", figures_dir, scale)
 full, curves = {}, dict(sets)
 for g in sets:
     folder = dataset_folder("paper", seed, g)
-    if (folder / "manifest.json").is_file() and "unique" in dataset_info(folder)["info"]:
-        info = dataset_info(folder)["info"]
+    info = dataset_info(folder)["info"] if (folder / "manifest.json").is_file() else {}
+    if "unique" in info:  # a finished build
         big = load_dataset(folder, fields=["E", "G", "nu", "K_V", "G_V", "n_struts", "stiffness"])
         full[g] = {
             **population.population_summary(big, rng, geometry_sample=0),

@@ -13,7 +13,7 @@ from trussdesign.trusses.dataset import build_dataset, load_dataset
 from trussdesign.trusses.design_space import generate as paper_generate
 from trussdesign.trusses.design_space import split_intersections
 from trussdesign.trusses.generators import _Library
-from trussdesign.trusses.octant import connected_batch
+from trussdesign.trusses.octant import connected_batch, spans_cell_batch
 
 EDGE = FREE.sum(axis=1) == 1
 FACE_OR_BODY = FREE.sum(axis=1) >= 2
@@ -30,7 +30,7 @@ def test_authors_library_is_connected_spanning_distinct_topologies(authors_libra
     adj, off, stats = authors_library
     assert len(adj) == stats["library"] > 50
     assert not off.any()  # topologies only: nodes at their nominal positions
-    assert connected_batch(adj).all() and au.spans_cell_batch(adj, off).all()
+    assert connected_batch(adj).all() and spans_cell_batch(adj, off).all()
     assert len(np.unique(adj.reshape(len(adj), -1), axis=0)) == len(adj)
     # no node with a single strut in the octant after the repair
     deg = adj.sum(axis=2)

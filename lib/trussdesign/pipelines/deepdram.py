@@ -115,15 +115,20 @@ def _version(name: str) -> str:
     return f"{name}/{__version__}/{code_version(*_MODEL_CODE)}"
 
 
+def _regression_options(seed: int, readout: str) -> dict:
+    """The options of the forward and size-agnostic models (learning rate 1e-3 for the shorter
+    training, symmetry images, full width, the training device)."""
+    return {"seed": seed, "lr": 1e-3, "augment": True, "readout": readout, "width": 1.0,
+            "device": str(pick_device())}  # fmt: skip
+
+
 def deepdram_params(P, seed: int, readout: str, cells_folder: str) -> tuple[dict, dict, dict]:
     """The cache-key parameters of :func:`deepdram_models` (every option that changes the
     models: epochs, learning rates, widths, batch size, augmentation, read-out, device, the
     cells' folder), the forward models' options and the CVAE's options."""
-    device = str(pick_device())
-    options = {"seed": seed, "lr": 1e-3, "augment": True, "readout": readout, "width": 1.0,
-               "device": device}  # fmt: skip
+    options = _regression_options(seed, readout)
     cvae_options = {"seed": seed, "lr": P.cvae_lr, "width": 1.0, "latent": 8,
-                    "lambda_prop": 1.0, "device": device}  # fmt: skip
+                    "lambda_prop": 1.0, "device": options["device"]}  # fmt: skip
     params = {"forward": options, "cvae": cvae_options, "e": P.deepdram_epochs,
               "c": P.cvae_epochs, "batch_size": 256, "folder": cells_folder}  # fmt: skip
     return params, options, cvae_options
@@ -178,8 +183,7 @@ def size_agnostic_models(
     P = preset(scale)
     cells = unit_cell_dataset(scale, seed, progress=progress, readout=readout)["all"]
     tl = tiling_sample_dataset(scale, seed, progress=progress, readout=readout)
-    options = {"seed": seed, "lr": 1e-3, "augment": True, "readout": readout, "width": 1.0,
-               "device": str(pick_device())}  # fmt: skip
+    options = _regression_options(seed, readout)
     params = {**options, "e": P.deepdram_epochs, "folder": tl["folder"].name, "batch_size": 256}
     root = artifact_folder(scale, "deepdram", "size-agnostic", params, _version("size-agnostic-4"))
     model, scalers, info = train_size_agnostic(

@@ -40,7 +40,15 @@ from collections import Counter
 import numpy as np
 
 from .design_space import Distinct
-from .octant import FREE, N_NODES, NODES, Truss, connected_batch, elementary
+from .octant import (
+    FREE,
+    N_NODES,
+    NODES,
+    Truss,
+    connected_batch,
+    elementary,
+    spans_cell_batch,
+)
 
 __all__ = [
     "AUTHORS_STARTING",
@@ -51,7 +59,6 @@ __all__ = [
     "rewire",
     "build_library",
     "perturb_offsets",
-    "spans_cell_batch",
     "generate",
 ]
 
@@ -112,17 +119,6 @@ def rewire(rng: np.random.Generator, name: str, stats=None) -> np.ndarray | None
     if stats is not None:
         stats["library_rejected_repair_unfinished"] += 1
     return None
-
-
-def spans_cell_batch(adjacency, offsets) -> np.ndarray:
-    """(B,) bool: the used nodes touch all six octant faces (vectorized
-    :meth:`Truss.spans_cell`)."""
-    A = np.asarray(adjacency, bool)
-    P = NODES + np.asarray(offsets, float)
-    used = A.any(axis=2)[..., None]
-    lo = ((np.abs(P) < 1e-12) & used).any(axis=1)
-    hi = ((np.abs(P - 1) < 1e-12) & used).any(axis=1)
-    return lo.all(axis=1) & hi.all(axis=1)
 
 
 def build_library(rng: np.random.Generator, draws: int, stats=None, progress: bool = False,

@@ -116,11 +116,8 @@ def rejection_reason(t: Truss, check_crossings: bool = True) -> str | None:
     deg = t.full_degrees()
     if (deg[t.used] < 2).any():
         return "dangling_node"
-    if t.n_struts:
-        P = t.positions
-        L = np.linalg.norm(P[t.edges[:, 1]] - P[t.edges[:, 0]], axis=1)
-        if (L > MAX_STRUT_LENGTH + 1e-9).any():
-            return "strut_too_long"
+    if (t.strut_lengths > MAX_STRUT_LENGTH + 1e-9).any():
+        return "strut_too_long"
     found = connectivity_problem([t])
     if found is not None:
         return _REASONS.get(type(found[1]), "invalid")

@@ -53,6 +53,7 @@ __all__ = [
     "segment_distance",
     "trusses_from_positions",
     "connected_batch",
+    "spans_cell_batch",
     "connectivity_problem",
     "check_trusses",
 ]
@@ -322,6 +323,12 @@ class Truss:
         return self.adjacency[TRIU].astype(float)
 
     @cached_property
+    def strut_lengths(self) -> np.ndarray:
+        """(M,) length of each strut in the octant (octant units)."""
+        P = self.positions
+        return np.linalg.norm(P[self.edges[:, 1]] - P[self.edges[:, 0]], axis=1)
+
+    @cached_property
     def strut_weights(self) -> np.ndarray:
         """(M,) ``1 / 2^k`` where ``k`` counts the mirror planes (x, y, z = 0 or 1) that
         contain the strut: the share of the strut that belongs to this octant."""
@@ -335,8 +342,8 @@ class Truss:
         ``relative_density``: the octant's strut length, each strut weighted by its share
         :attr:`strut_weights`, fills the fraction of the unit octant
         (:func:`trussdesign.core.lattice.strut_radius`; the FE uses the same radius)."""
-        L = np.linalg.norm(np.diff(self.positions[self.edges], axis=1)[:, 0], axis=1)
-        return float(strut_radius(relative_density, (self.strut_weights * L).sum()))
+        length = (self.strut_weights * self.strut_lengths).sum()
+        return float(strut_radius(relative_density, length))
 
     def key(self, decimals: int = 6) -> bytes:
         """A canonical key (adjacency bits + rounded offsets of used nodes) for de-duplication."""
@@ -398,10 +405,7 @@ class Truss:
         """True when used nodes touch all six octant faces, the condition for the mirrored
         lattice of a connected octant truss to be one network connected in all three
         directions (otherwise it has zero stiffness in some mode: a mechanism)."""
-        P = self.positions[self.used]
-        lo = (np.abs(P) < 1e-12).any(axis=0)
-        hi = (np.abs(P - 1) < 1e-12).any(axis=0)
-        return bool(lo.all() and hi.all())
+        return bool(spans_cell_batch(self.adjacency[None], self.offsets[None])[0])
 
     # ------------------------------------------------------------------ validity
     def full_degrees(self) -> np.ndarray:
@@ -470,8 +474,7 @@ class Truss:
             if not isinstance(found[1], DisconnectedTrussError) or not self.used.any():
                 return out  # coincident nodes or no struts: the rest is undefined
         used = np.flatnonzero(self.used)
-        P = self.positions
-        L = np.linalg.norm(P[self.edges[:, 1]] - P[self.edges[:, 0]], axis=1)
+        L = self.strut_lengths
         long = np.flatnonzero(L > MAX_STRUT_LENGTH + 1e-9)
         if len(long):
             a, b = self.edges[long[0]]
@@ -649,6 +652,18 @@ def connected_batch(adjacency, used=None) -> np.ndarray:
     first = np.argmax(used, axis=1)
     reach = R[np.arange(len(A)), first] > 0
     return (reach | ~used).all(axis=1) & used.any(axis=1)
+
+
+def spans_cell_batch(adjacency, offsets) -> np.ndarray:
+    """(B,) bool: the used nodes of each truss touch all six octant faces
+    (:meth:`Truss.spans_cell` for a batch of ``(B, 27, 27)`` adjacencies and ``(B, 27, 3)``
+    offsets)."""
+    A = np.asarray(adjacency, bool)
+    P = NODES + np.asarray(offsets, float)
+    used = A.any(axis=2)[..., None]
+    lo = ((np.abs(P) < 1e-12) & used).any(axis=1)
+    hi = ((np.abs(P - 1) < 1e-12) & used).any(axis=1)
+    return lo.all(axis=1) & hi.all(axis=1)
 
 
 def connectivity_problem(trusses) -> tuple[int, TrussError] | None:

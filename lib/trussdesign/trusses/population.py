@@ -103,8 +103,7 @@ def population_summary(data: dict, rng: np.random.Generator, geometry_sample: in
     long = cross = 0
     for k in pick:
         t = Truss(data["adjacency"][k], data["offsets"][k])
-        L = np.linalg.norm(np.diff(t.positions[t.edges], axis=1)[:, 0], axis=1)
-        long += bool((L > MAX_STRUT_LENGTH + 1e-9).any())
+        long += bool((t.strut_lengths > MAX_STRUT_LENGTH + 1e-9).any())
         cross += bool(len(t.crossing_pairs()))
     out["long_strut_fraction"] = long / len(pick)
     out["crossing_fraction"] = cross / len(pick)
