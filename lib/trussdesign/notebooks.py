@@ -8,8 +8,12 @@ Command line::
 Each notebook ``notebooks/NN_topic.py`` (jupytext py:percent) has a cell tagged ``parameters``
 declaring at least ``scale`` and ``seed``, plus ``figures_dir`` and ``results_path``, which the
 runner injects. The executed notebook is written to ``build/notebooks/<scale>/NN_topic.ipynb``
-and its recorded key numbers (see :class:`Recorder`) to ``NN_topic.json`` beside it. The run
-stops at the first failing notebook and names it with the failing cell.
+and its recorded key numbers (see :class:`Recorder`) to ``NN_topic.json`` beside it, with a
+``_run`` entry (seconds, scale, seed, the commit of the sources). A run that publishes its
+figures (``default`` and ``paper``, no ``fig_dir`` given) also publishes that JSON to
+``results/<scale>/`` (tracked for ``default``: the README's results tables and the floors of
+:mod:`trussdesign.report` read it). The run stops at the first failing notebook and names it
+with the failing cell.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .io.cache import atomic_write_json
-from .paths import build_dir, figures_dir, notebooks_dir, repo_root, source_root
+from .paths import build_dir, figures_dir, notebooks_dir, repo_root, results_dir, source_root
 from .presets import SCALES
 
 __all__ = [
@@ -215,7 +219,31 @@ def run_notebook(
         src_nb.unlink(missing_ok=True)
     seconds = time.perf_counter() - t0
     data = json.loads(results.read_text()) if results.is_file() else {}
+    data["_run"] = {"seconds": round(seconds, 1), "scale": scale, "seed": seed,
+                    "commit": _commit()}  # fmt: skip
+    atomic_write_json(results, data)
+    if fig_dir is None and scale != "ci":  # published figures: publish the numbers beside them
+        atomic_write_json(results_dir(scale) / results.name, data)
     return NotebookRun(name=name, scale=scale, seconds=seconds, output=executed, results=data)
+
+
+def _commit() -> str | None:
+    """The commit of the sources (12 hex digits, ``+modified`` when ``lib/`` or ``notebooks/``
+    differ from it), or None outside a git checkout."""
+    import subprocess
+
+    def git(*args):
+        return subprocess.run(["git", *args], cwd=source_root(), capture_output=True, text=True,
+                              timeout=30)  # fmt: skip
+
+    try:
+        head = git("rev-parse", "--short=12", "HEAD")
+        if head.returncode:
+            return None
+        clean = git("diff", "--quiet", "HEAD", "--", "lib", "notebooks").returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head.stdout.strip() + ("" if clean else "+modified")
 
 
 def run_all(selection=None, scale="ci", seed=None, stream=sys.stdout) -> list[NotebookRun]:

@@ -9,7 +9,8 @@ user keep data and figures elsewhere and the test suite run against a temporary 
 Figures of ``default`` and ``paper`` runs go to ``figures/`` only when asked to: under the
 notebook runner (``make figures``, ``python -m trussdesign.notebooks run``) or with
 ``TRUSSDESIGN_PUBLISH_FIGURES=1``; an interactive session writes them to
-``build/figures/<scale>/`` and leaves the tracked figures alone.
+``build/figures/<scale>/`` and leaves the tracked figures alone. The same runs publish their
+recorded numbers to ``results/<scale>/`` (:func:`results_dir`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ __all__ = [
     "source_root",
     "repo_root",
     "figures_dir",
+    "results_dir",
     "data_dir",
     "build_dir",
     "notebooks_dir",
@@ -68,6 +70,14 @@ def figures_dir(scale: str = "default", publish: bool | None = None) -> Path:
         publish = "1" in (os.environ.get("TRUSSDESIGN_BATCH"),
                           os.environ.get("TRUSSDESIGN_PUBLISH_FIGURES"))  # fmt: skip
     return repo_root() / "figures" if publish else build_dir() / "figures" / scale
+
+
+def results_dir(scale: str = "default") -> Path:
+    """``results/<scale>/``: the recorded numbers (``NN_topic.json``) of the latest published
+    run at ``scale``, tracked beside ``figures/`` (the README's results tables are generated
+    from ``results/default``; :mod:`trussdesign.report`). Written by the notebook runner when
+    it publishes figures."""
+    return repo_root() / "results" / scale
 
 
 def data_dir(scale: str = "default") -> Path:
