@@ -86,13 +86,18 @@ print(f"trained in {rec['train_seconds']:.0f} s at {rec['samples_per_s']:.0f} sa
 # %% [markdown]
 # ## Reconstruction and prediction on the test set (Supp. Figs. 6 and 7)
 # Topology accuracy is reported over all candidate pairs (dominated by true zeros) and over the
-# pairs that are a strut in the truth or the reconstruction. Node-position $R^2$ is the paper's
+# pairs that are a strut in the truth or the reconstruction. Beside each number, the trivial
+# baseline on the same test trusses (`baseline_*`: no strut anywhere, the training mean), which
+# the floors of `trussdesign.ledger` require the model to beat. Node-position $R^2$ is the paper's
 # metric; since whole positions are dominated by the fixed nominal coordinates it is high even
 # for a poor model, so we also report the $R^2$ of the free offsets alone (`r2_offsets`).
 
 # %%
 test = info["split"]["test"]
-ev = evaluate_vae(model, scaler, data, test, n_prior=P.vae_prior_samples, seed=seed)
+train = info["split"]["train"]
+rec["n_trusses"], rec["n_test"] = int(len(data["stiffness"])), int(len(test))
+ev = evaluate_vae(model, scaler, data, test, n_prior=P.vae_prior_samples, seed=seed,
+                  train_index=train)  # fmt: skip
 metrics = {k: v for k, v in ev.items() if not isinstance(v, np.ndarray)}
 rec["test_metrics"] = metrics
 for k, v in metrics.items():
@@ -143,7 +148,8 @@ savefig(fig, "zheng2023_supfig6b_reconstructed_trusses", figures_dir, scale)
 table = {"8/32/8": metrics}
 for split in ((20, 8, 20), (4, 40, 4)):
     _, m, sc, inf = preset_vae(scale, seed, latent=split, data=data)
-    e = evaluate_vae(m, sc, data, test, n_prior=P.vae_prior_samples // 5, seed=seed)
+    e = evaluate_vae(m, sc, data, test, n_prior=P.vae_prior_samples // 5, seed=seed,
+                     train_index=inf["split"]["train"])  # fmt: skip
     table["/".join(map(str, split))] = {k: v for k, v in e.items() if not isinstance(v, np.ndarray)}
 print(f"{'split':8s} {'acc(A)':>7s} {'R2 off':>7s} " + " ".join(f"{c[1:]:>6s}" for c in
                                                            ORTHOTROPIC_COMPONENTS))  # fmt: skip

@@ -72,6 +72,7 @@ for g, idx in groups.items():
     trav[g] = {
         "axis": ax,
         "valid": int(res.valid.sum()),
+        "valid_fraction": float(res.valid.mean()),
         "E11": [None if np.isnan(v) else float(v) for v in res.C[:, 0, 0]],
     }
     savefig(strip(res, f"{g} axis {ax}:"), f"zheng2023_fig3a_traversal_{g}", figures_dir, scale)
@@ -100,6 +101,7 @@ for key, vals, prop in (
         rough[f"{key}_{method}"] = {
             "roughness": path_roughness(p),
             "valid": int(ok.sum()),
+            "valid_fraction": float(ok.mean()),
             "values": [None if np.isnan(v) else float(v) for v in p],
         }
         name = "zheng2023_fig3b_slerp" if method == "slerp" else "zheng2023_supfig11_lerp"

@@ -41,8 +41,9 @@ import torch
 from sklearn.manifold import TSNE
 from sklearn.metrics import confusion_matrix
 
+from trussdesign.deepdram.design import random_candidates
 from trussdesign.deepdram.training import best_of, generate, predict
-from trussdesign.ml.metrics import regression_metrics
+from trussdesign.ml.metrics import mean_baseline_r2, regression_metrics
 from trussdesign.networks import (
     PROPERTY_LABELS,
     PROPERTY_NAMES,
@@ -80,6 +81,9 @@ rec["forward_mae"] = t["mae"]
 rec["forward_mse"] = t["mse"]
 full = M.cells["all"]
 test = M.forward_info["split"]["test"]
+# the trivial model on the same split: the training mean of each property
+rec["forward_r2_baseline"] = mean_baseline_r2(props(full)[M.forward_info["split"]["train"]],
+                                              props(full)[test])  # fmt: skip
 pred = predict(fwd, scaler, full["design"][test].astype(np.float32))
 fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))
 for k, ax in enumerate(axes):
@@ -132,9 +136,10 @@ savefig(fig, "pahlavani2023_figs6_training_curves", figures_dir, scale)
 # %% [markdown]
 # ## The CVAE on held-out property vectors
 # For each test property vector: one generated design, and the best of 100 as judged by the
-# forward model (paper: $R^2$ 0.865 and 0.977); then the best designs through our FE (paper:
-# forward model vs FE $R^2$ 0.98-0.99). Also the F1 score of reconstructing test designs and
-# the fraction of generated designs that are valid networks.
+# forward model (paper: $R^2$ 0.865 and 0.977), against the best of 100 random valid designs
+# chosen the same way (the trivial generator, `deepdram.design.random_candidates`); then the
+# best designs through our FE (paper: forward model vs FE $R^2$ 0.98-0.99). Also the F1 score
+# of reconstructing test designs and the fraction of generated designs that are valid networks.
 
 # %%
 ctest = M.cvae_info["eval_index"][: P.cvae_eval_targets]
@@ -143,6 +148,8 @@ designs, valid = generate(cvae, scaler, targets, 100, seed=seed)
 best, pred_best, mse = best_of(fwd, scaler, targets, designs, valid)
 one, pred_one, mse_one = best_of(fwd, scaler, targets, designs[:, :1], valid[:, :1])
 ok, ok1 = np.isfinite(mse), np.isfinite(mse_one)
+rand = random_candidates(len(targets), 100, np.random.default_rng([seed, 8]))  # own stream
+_, pred_random, _ = best_of(fwd, scaler, targets, *rand)
 fe = unit_cell_properties(best[ok])
 fe = np.column_stack([fe[k] for k in PROPERTY_NAMES])
 n_bits = designs.reshape(-1, 42).sum(1)
@@ -157,6 +164,8 @@ rec["cvae"] = {
     if ok1.any()
     else None,
     "r2_best_of_100": regression_metrics(targets[ok], pred_best[ok])["r2_overall"],
+    # the same selection from 100 random valid designs per target (the trivial generator)
+    "r2_best_of_100_random": regression_metrics(targets, pred_random)["r2_overall"],
     "r2_forward_vs_fe": regression_metrics(fe, pred_best[ok])["r2"],
     "r2_target_vs_fe": regression_metrics(targets[ok], fe)["r2_overall"],
     "targets": int(len(targets)),

@@ -53,6 +53,7 @@ from trussdesign.deepdram.design import (
     within_tolerance,
 )
 from trussdesign.deepdram.training import generate, predict_sizes
+from trussdesign.ml.metrics import mean_baseline_r2
 from trussdesign.networks import PROPERTY_LABELS, PROPERTY_NAMES
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import pipeline_models
@@ -67,7 +68,8 @@ LABELS = [PROPERTY_LABELS[k] for k in PROPERTY_NAMES]
 
 # %% [markdown]
 # ## The size-agnostic model (Figs. S11-S12)
-# Test set: 10% of the tilings, never seen in training. Paper: overall $R^2 = 0.995$.
+# Test set: 10% of the tilings, never seen in training. Paper: overall $R^2 = 0.995$. Beside
+# it, the $R^2$ of the training tilings' mean on the same test set (the floor to beat).
 
 # %%
 info, tl = models.size_info, models.tilings
@@ -82,6 +84,10 @@ pred = predict_sizes(
 true = np.column_stack([tl[k][test] for k in PROPERTY_NAMES])
 rec["size_agnostic_r2"] = info["test"]["r2"]
 rec["size_agnostic_r2_overall"] = info["test"]["r2_overall"]
+# the trivial model on the same test tilings: the mean of the training tilings
+rec["size_agnostic_r2_baseline"] = mean_baseline_r2(
+    np.column_stack([tl[k][info["split"]["train"]] for k in PROPERTY_NAMES]), true
+)
 rec["n_tilings"] = int(len(tl["D1"]))
 rec["size_agnostic_train_seconds"] = info["metrics"]["wall_seconds"]
 fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))

@@ -182,7 +182,7 @@ EXPECTATIONS = {
     ],
     "09_deepdram_heatmaps": [
         ("size_agnostic_r2", lambda r: len(r) == 4 and all(v <= 1 for v in r), None),
-        ("n_tilings", "==", 300),
+        ("n_tilings", "==", 1000),
         (
             "sweep",
             lambda s: (
@@ -263,7 +263,7 @@ EXPECTATIONS = {
         ("n_balanced", lambda n: 500 <= n <= 1000, None),
         ("property_ranges", _paper_ranges, None),
         ("n_tilings", "==", 3 * 9),
-        ("n_tiling_samples", "==", 300),
+        ("n_tiling_samples", "==", 1000),
         ("envelopes", _readouts_differ, None),
         ("loose_places", _loose_places_measured, None),
         ("large_size_limits", lambda d: 0 < d["E11_rel"] < 0.25, None),

@@ -30,7 +30,7 @@ def test_small_benchmarks_report_their_fields():
 
 
 def test_cli_benchmark_and_the_readme_table(tmp_path):
-    from trussdesign.readme import bench_table, fill_block
+    from trussdesign.report import bench_table, fill_block
 
     c = bench.bench_cli(count=20)
     assert c["count"] == 20 and c["seconds"] >= c["startup_seconds"] * 0.5

@@ -139,7 +139,7 @@ def test_paper_generator_through_the_registry_equals_design_space():
 
 
 def test_population_statistics_and_extremes_growth(tmp_path):
-    from trussdesign.readme import generator_table
+    from trussdesign.report import generator_table
     from trussdesign.trusses import population
 
     out = tmp_path / "d"

@@ -34,7 +34,8 @@ LAYERS = {
     "cli": 6,
     "bench": 6,
     "notebooks": 6,
-    "readme": 7,  # reports on the records and the benchmarks: above them
+    "ledger": 0,  # the papers' numbers and the floors: plain data, below everything
+    "report": 7,  # reports on the records and the benchmarks: above them
 }
 
 #: third-party packages the FE core may import (threadpoolctl: the thread policy, a base

@@ -6,6 +6,7 @@ import subprocess
 
 import pytest
 
+from trussdesign import ledger
 from trussdesign.notebooks import NotebookError, list_notebooks, run_notebook
 from trussdesign.paths import source_root
 
@@ -42,6 +43,9 @@ def test_notebook_runs_at_ci_scale(path, tmp_path):
             assert op(got), f"{path.stem}: {key} = {got!r} fails {op.__doc__ or op}"
         else:
             assert OPS[op](got, value), f"{path.stem}: {key} = {got!r}, expected {op} {value!r}"
+    # the ledger's floors at ci: the method against the trivial baselines of the same run
+    failed = [m for f in ledger.floors_for(path.stem, "ci") if (m := ledger.check(f, run.results))]
+    assert not failed, "\n".join(failed)
 
 
 def test_failing_cell_fails_and_names_the_notebook(tmp_path):

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..networks.network import N_EDGES, strut_count_in_space, validity
+from ..networks.network import N_EDGES, Z_GROUPS, random_designs, strut_count_in_space, validity
 from ..networks.specimen import PROPERTY_NAMES, specimen_properties
 from .training import generate, predict_sizes
 
@@ -43,6 +43,7 @@ __all__ = [
     "unpack",
     "heatmap_targets",
     "candidates",
+    "random_candidates",
     "tiling_mse",
     "design_tiling",
     "sweep",
@@ -230,6 +231,22 @@ def candidates(cvae, scaler, targets, n: int, seed: int = 0) -> tuple[np.ndarray
         "distinct": int(sum(len(p) for p in per)),
     }
     return codes, members, stats
+
+
+def random_candidates(
+    count: int, per_target: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """The trivial generator the CVAE must beat: ``per_target`` random valid designs per
+    target, each from a Z_g group drawn uniformly (:data:`~trussdesign.networks.Z_GROUPS`),
+    uniform over the connected networks of its strut count. Same shapes as
+    :func:`~trussdesign.deepdram.training.generate`: designs (count, per_target, 42) uint8 and
+    valid (count, per_target) bool (all True)."""
+    struts = np.asarray(list(Z_GROUPS.values()))[rng.integers(0, len(Z_GROUPS), count * per_target)]
+    out = np.empty((count * per_target, N_EDGES), np.uint8)
+    for e in np.unique(struts):
+        rows = np.flatnonzero(struts == e)
+        out[rows] = random_designs(rng, int(e), len(rows))
+    return out.reshape(count, per_target, N_EDGES), np.ones((count, per_target), bool)
 
 
 def tiling_mse(pred, target) -> np.ndarray:

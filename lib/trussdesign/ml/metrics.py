@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.metrics import f1_score, mean_absolute_error, mean_squared_error, r2_score
 
-__all__ = ["r2_columns", "regression_metrics", "bit_f1"]
+__all__ = ["r2_columns", "regression_metrics", "mean_baseline_r2", "bit_f1"]
 
 
 def r2_columns(y, yhat) -> np.ndarray:
@@ -33,6 +33,18 @@ def regression_metrics(y, yhat) -> dict:
         "mae": np.atleast_1d(mean_absolute_error(y, yhat, multioutput="raw_values")).tolist(),
         "mse": np.atleast_1d(mean_squared_error(y, yhat, multioutput="raw_values")).tolist(),
     }
+
+
+def mean_baseline_r2(y_train, y_test) -> list[float]:
+    """Per-column R^2 on ``y_test`` of the trivial model that predicts the mean of
+    ``y_train`` (:class:`sklearn.dummy.DummyRegressor`): the floor any trained model must
+    beat. At most 0, and 0 only when the training and test means agree."""
+    from sklearn.dummy import DummyRegressor
+
+    y_train, y_test = np.asarray(y_train, float), np.asarray(y_test, float)
+    dummy = DummyRegressor(strategy="mean").fit(np.zeros((len(y_train), 1)), y_train)
+    pred = dummy.predict(np.zeros((len(y_test), 1))).reshape(y_test.shape)
+    return r2_columns(y_test, pred).tolist()
 
 
 def bit_f1(bits, bits_hat) -> float:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..ledger import PAPER
 from .network import from_design, join_crossings, tile
 from .specimen import READOUTS, RESULT_FIELDS, specimen_test
 
@@ -40,10 +41,15 @@ __all__ = [
 #: the readings :func:`envelope` compares
 READINGS = READOUTS
 
-#: the paper's published ranges: E/E_b and nu over both directions, and the set sizes
+#: the paper's published ranges: E/E_b and nu over both directions, and the set sizes (from
+#: the results ledger, :data:`trussdesign.ledger.PAPER`)
 PAPER_ENVELOPES = {
-    "cells": {"E": (0.0, 0.25), "nu": (-1.5, 1.2), "n": 6_000_000},
-    "tilings": {"E": (0.0, 0.3), "nu": (-2.0, 3.0), "n": 8_156_900},
+    kind: {
+        "E": PAPER[f"pahlavani2023.{kind}_E"].value,
+        "nu": PAPER[f"pahlavani2023.{kind}_nu"].value,
+        "n": PAPER[f"pahlavani2023.{kind}"].value,
+    }
+    for kind in ("cells", "tilings")
 }
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.elasticity import POISSON_PAIRS
+from ..ledger import PAPER
 from .octant import MAX_STRUT_LENGTH, Truss
 
 __all__ = [
@@ -28,16 +29,14 @@ __all__ = [
 #: column of nu21 in the dataset's ``nu``
 NU21 = list(POISSON_PAIRS).index("nu21")
 
-#: the paper's stated numbers about its dataset: value, and where in the paper
+#: the paper's stated numbers about its dataset: value, and where in the paper (from the
+#: results ledger, :data:`trussdesign.ledger.PAPER`, where every paper's number lives)
 PAPER_POPULATION = {
-    "size": (965_736, "main text (Dataset) and Supplementary Note 1"),
-    "max_E22": (0.068, "main text, Fig. 4a: E22,max of the training dataset"),
-    "min_nu21": (-1.897, "main text, Fig. 4b: nu21,min of the training set"),
-    "max_KV_over_GV": (14.0, "main text, Fig. 4c: K_V/G_V maximum of the training dataset"),
-    "E_min": (1e-5, "main text, Fig. 1d: Young's moduli between 1e-5 and 1e-2"),
-    "E_max": (1e-2, "main text, Fig. 1d: Young's moduli between 1e-5 and 1e-2"),
-    "max_E33_over_sc": (1.36, "main text, Fig. 1d: E33 about 36% above simple cubic"),
-}
+    name: (PAPER[f"zheng2023.{key}"].value, PAPER[f"zheng2023.{key}"].where)
+    for name, key in (("size", "dataset_size"), ("max_E22", "max_E22"), ("min_nu21", "min_nu21"),
+                      ("max_KV_over_GV", "max_KV_over_GV"), ("E_min", "E_min"),
+                      ("E_max", "E_max"), ("max_E33_over_sc", "max_E33_over_sc"))
+}  # fmt: skip
 
 #: the extremes the inverse design of Fig. 4 is measured against: name -> (field, column,
 #: "max" or "min"); column None for the K_V/G_V ratio

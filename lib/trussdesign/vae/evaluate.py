@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from ..ml.data import scaler_inverse
-from ..ml.metrics import r2_columns
+from ..ml.metrics import mean_baseline_r2, r2_columns
 from ..trusses.octant import FREE, NODES, TRIU, features_to_offsets
 from .decode import decode_trusses, repair
 from .training import tensors
@@ -21,8 +21,13 @@ __all__ = ["evaluate_vae", "prior_samples"]
 
 
 @torch.no_grad()
-def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0) -> dict:
-    """Reconstruction, prediction and generation metrics on the records ``index``."""
+def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0,
+                 train_index=None) -> dict:  # fmt: skip
+    """Reconstruction, prediction and generation metrics on the records ``index``, with the
+    trivial baselines on the same records: ``baseline_adjacency_accuracy_all_pairs`` (no strut
+    anywhere), ``baseline_r2_stiffness`` and ``baseline_r2_offsets`` (the training mean;
+    :func:`~trussdesign.ml.metrics.mean_baseline_r2`). The training records are
+    ``train_index`` (default: every record not in ``index``)."""
     t = tensors(data, index, scaler)
     mu, _ = model.encode(t["a"], t["x"])
     logits, feats = model.decode(mu)
@@ -41,16 +46,27 @@ def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0)
     r2_pos = r2_columns(pos_true, pos_hat)
     # the free offsets alone (positions are dominated by the fixed nominal coordinates, so
     # their R^2 is high even for a poor model): per axis over free coordinates of used nodes
-    r2_feat = []
+    if train_index is None:
+        train_index = np.setdiff1d(np.arange(len(data["stiffness"])), index)
+    used_train = data["adjacency"][train_index].any(axis=2)
+    r2_feat, base_feat = [], []
     for axis in range(3):
         free = used & FREE[None, :, axis]
         r2_feat.append(float(r2_columns(off_true[..., axis][free], off_hat[..., axis][free])[0]))
+        free_train = used_train & FREE[None, :, axis]
+        base_feat += mean_baseline_r2(data["offsets"][train_index][..., axis][free_train],
+                                      off_true[..., axis][free])  # fmt: skip
     S_hat = scaler_inverse(scaler, model.predict(mu).numpy())
     r2_S = r2_columns(data["stiffness"][index], S_hat)
     prior = prior_samples(model, n_prior, seed)
     return {
         "adjacency_accuracy_all_pairs": acc_all,
         "adjacency_accuracy_strut_pairs": acc_union,
+        "baseline_adjacency_accuracy_all_pairs": float((~a[:, off]).mean()),
+        "baseline_r2_stiffness": mean_baseline_r2(
+            data["stiffness"][train_index], data["stiffness"][index]
+        ),
+        "baseline_r2_offsets": base_feat,
         "r2_positions": r2_pos.tolist(),
         "r2_offsets": r2_feat,
         "r2_stiffness": r2_S.tolist(),

@@ -483,6 +483,20 @@ class InverseDesign:
                        ("best", self.best)):  # fmt: skip
             out[f"{key}_fe"] = self.value(d)
             out[f"{key}_improvement_percent"] = self.beyond_percent(d)
+        # the gain by FE over the best training truss the search started from (its stored FE
+        # label), in the objective's units: > 0 when the search found a better truss; < 0
+        # when no decoded design is as good as that start (decoding loses it)
+        best = self.best
+        start = float(np.nanmin(s.initial_fe))
+        out["start_fe"] = start if self.objective == "match" else float(
+            to_property(self.objective, start))  # fmt: skip
+        out["gain_over_start"] = (None if best is None
+                                  else float(start - best.fe))  # fmt: skip
+        # the same against the decoded starting points (iteration 0 of the paths): what the
+        # search itself added, where any decoded start is valid
+        first = s.path_fe[0][np.isfinite(s.path_fe[0])]
+        out["gain_over_decoded_start"] = (None if best is None or not len(first)
+                                          else float(first.min() - best.fe))  # fmt: skip
         if s.best is not None:
             out["gradient_best_iteration"] = int(s.steps[s.best.step])
         if ref is not None:

@@ -1,0 +1,265 @@
+"""The results ledger: the papers' published numbers and the floors our runs must clear.
+
+Two tables, in one place:
+
+:data:`PAPER`
+    ``key -> Value(value, unit, where)``: every number of the two papers that a notebook
+    reproduces, with where in the paper it is stated. Keys are ``"zheng2023.<name>"`` and
+    ``"pahlavani2023.<name>"``. The README's results tables (:mod:`trussdesign.report`) take
+    the paper's column from here; nothing else in the package types a paper's number.
+:data:`FLOORS`
+    ``Floor(notebook, key, op, ref, scales, paper, why)``: a check on a notebook's recorded
+    numbers (its ``NN_topic.json``; :class:`trussdesign.notebooks.Recorder`). ``ref`` is a
+    number or the path of a baseline recorded in the same run (a mean predictor, the all-absent
+    adjacency, random designs, the starting point), so a floor at ``ci`` compares the method
+    with what a trivial method gets on the same data. Floors with ``scales=("default",
+    "paper")`` are the stated floors of the ``default`` runs: ``make figures`` fails when one
+    is not met (``python -m trussdesign.report --floors``), and the notebook tests check the
+    ``ci`` ones.
+
+Record paths are dotted (``"test_metrics.r2_stiffness"``); ``*`` takes every value of a mapping
+or list (``"traversals.*.valid_fraction"``). A floor holds when ``op`` holds for every element
+of the value against the reference (element-wise when both are lists).
+
+Only plain Python here (no numpy): the ledger sits below every other module.
+"""
+
+# ruff: noqa: E501  (one entry per line: the ledger reads as a table)
+from __future__ import annotations
+
+import operator
+from dataclasses import dataclass
+
+__all__ = ["Value", "Floor", "PAPER", "FLOORS", "paper", "floors_for", "resolve", "check"]
+
+
+@dataclass(frozen=True)
+class Value:
+    """A number the paper states.
+
+    value : float, or a tuple (a range, or one value per component)
+    unit : str ("" for a ratio)
+    where : str, where in the paper (section, figure, table)
+    """
+
+    value: float | tuple
+    unit: str
+    where: str
+
+
+Z, P = "Zheng, Kumar & Kochmann 2023", "Pahlavani et al. 2023"
+
+#: the papers' numbers, by key
+PAPER: dict[str, Value] = {
+    # ---- Zheng 2023: the dataset (main text, Fig. 1d, Supp. Note 1)
+    "zheng2023.dataset_size": Value(965_736, "trusses", f"{Z}, main text (Dataset), Supp. Note 1"),
+    "zheng2023.max_E22": Value(0.068, "E_s", f"{Z}, main text on Fig. 4a: E22,max of the training data"),
+    "zheng2023.min_nu21": Value(-1.897, "", f"{Z}, main text on Fig. 4b: nu21,min of the training set"),
+    "zheng2023.max_KV_over_GV": Value(14.0, "", f"{Z}, main text on Fig. 4c: K_V/G_V maximum of the training data"),
+    "zheng2023.E_min": Value(1e-5, "E_s", f"{Z}, main text on Fig. 1d: Young's moduli from 1e-5"),
+    "zheng2023.E_max": Value(1e-2, "E_s", f"{Z}, main text on Fig. 1d: ... to 1e-2"),
+    "zheng2023.max_E33_over_sc": Value(1.36, "", f"{Z}, main text on Fig. 1d: E33 36% above simple cubic"),
+    "zheng2023.fe_seconds_per_truss_core": Value(20 * 3600 * 30 / 965_736, "s per truss and core", f"{Z}, Methods: 965,736 trusses in 20 h on 30 cores (ae108)"),
+    # ---- Zheng 2023: the VAE (main text on Figs. 2-3, Supp. Figs. 6-7, Supp. Table 2)
+    "zheng2023.adjacency_accuracy": Value(0.999, "", f"{Z}, main text: 99.9% accuracy of the adjacency matrix"),
+    "zheng2023.r2_positions": Value(0.999, "", f"{Z}, main text and Supp. Fig. 6: R^2 >= 99.9% for x, y, z"),
+    "zheng2023.r2_stiffness_min": Value(0.982, "", f"{Z}, Supp. Table 2, 8/32/8: the smallest of the nine"),
+    "zheng2023.validity_raw": Value(0.823, "", f"{Z}, main text: 82.3% of 1,000 random prior samples valid"),
+    # Supp. Table 2: (A, (x, y, z), C1111, C1122, C1133, C2222, C2233, C3333, C2323, C3131, C1212)
+    "zheng2023.table2.8/32/8": Value((0.999, 0.999, 0.995, 0.987, 0.989, 0.995, 0.990, 0.995, 0.983, 0.983, 0.982), "", f"{Z}, Supp. Table 2"),
+    "zheng2023.table2.20/8/20": Value((0.990, 0.995, 0.985, 0.957, 0.974, 0.976, 0.967, 0.982, 0.970, 0.974, 0.968), "", f"{Z}, Supp. Table 2"),
+    "zheng2023.table2.16/16/16": Value((0.990, 0.996, 0.972, 0.969, 0.962, 0.989, 0.978, 0.932, 0.991, 0.971, 0.955), "", f"{Z}, Supp. Table 2"),
+    "zheng2023.table2.4/40/4": Value((0.989, 0.994, 0.965, 0.990, 0.958, 0.977, 0.983, 0.954, 0.969, 0.958, 0.973), "", f"{Z}, Supp. Table 2"),
+    # ---- Zheng 2023: inverse design (main text on Fig. 4)
+    "zheng2023.design.maximize-E22": Value(0.068 * 1.515, "E_s", f"{Z}, main text on Fig. 4a: 51.5% above E22,max = 0.068"),
+    "zheng2023.design.minimize-nu21": Value(-2.711, "", f"{Z}, main text on Fig. 4b: nu21 = -2.711, 42.9% beyond -1.897"),
+    "zheng2023.design.maximize-KV/GV": Value(14.0 * 1.286, "", f"{Z}, main text on Fig. 4c: 28.6% above the training maximum 14"),
+    "zheng2023.design_seconds": Value(5 * 60, "s", f"{Z}, Methods: 100 initial guesses in about 5 min on 30 cores"),
+    # ---- Pahlavani 2023: the design space and FE (Figs. 1b, 3b)
+    "pahlavani2023.cells": Value(6_000_000, "cells", f"{P}, Fig. 1b: about 6 million unit cells"),
+    "pahlavani2023.cells_E": Value((0.0, 0.25), "E_b", f"{P}, Fig. 1b: E11, E22 range of the unit cells"),
+    "pahlavani2023.cells_nu": Value((-1.5, 1.2), "", f"{P}, Fig. 1b: nu12, nu21 range of the unit cells"),
+    "pahlavani2023.tilings": Value(8_156_900, "tilings", f"{P}, Fig. 3b: combinatorial designs of the 81,569 balanced cells"),
+    "pahlavani2023.tilings_E": Value((0.0, 0.3), "E_b", f"{P}, Fig. 3b: moduli of the tilings"),
+    "pahlavani2023.tilings_nu": Value((-2.0, 3.0), "", f"{P}, Fig. 3b: Poisson's ratios of the tilings"),
+    "pahlavani2023.balanced_cells": Value(81_569, "cells", f"{P}, Results: the undersampled set that trains the forward model"),
+    "pahlavani2023.fe_cells_per_s": Value(1 / 5.42e-4, "cells/s", f"{P}, Experimental Section: FE time per unit cell (MATLAB)"),
+    # ---- Pahlavani 2023: the models (Tables S6, S8, S9, Figs. S7, S10, S12)
+    "pahlavani2023.forward_r2_moduli": Value(0.999, "", f"{P}, Results and Table S6: R^2 > 0.999 for the moduli"),
+    "pahlavani2023.forward_r2_poisson": Value(0.993, "", f"{P}, Results and Table S6: R^2 > 0.993 for the Poisson's ratios"),
+    "pahlavani2023.forward_r2_overall": Value(0.997, "", f"{P}, Results and Table S6: overall R^2"),
+    "pahlavani2023.cvae_r2_one_shot": Value(0.865, "", f"{P}, Results, Fig. S9c, Table S8: one design per target"),
+    "pahlavani2023.cvae_r2_best_of_100": Value(0.977, "", f"{P}, Results, Fig. S9d, Table S9: best of 100"),
+    "pahlavani2023.forward_vs_fe_r2": Value((0.99, 0.99, 0.98, 0.98), "", f"{P}, Fig. S10: E11, E22, nu12, nu21 of generated cells"),
+    "pahlavani2023.size_agnostic_r2_overall": Value(0.995, "", f"{P}, Results and Fig. S12: overall R^2 of the size-agnostic model"),
+    "pahlavani2023.generate_1e5_seconds": Value(5.7, "s", f"{P}, Results: 10^5 cells generated in 5.7 +- 0.1 s"),
+    # ---- Pahlavani 2023: Figs. 6 and 7
+    "pahlavani2023.peak_stress_difference_percent": Value((310.0, 250.0, 270.0), "%", f"{P}, Results on Fig. 6: max/min von Mises difference at similar MSE"),
+    "pahlavani2023.feature_designs": Value(250, "designs per size", f"{P}, Fig. 7: 250 designs at nu12 = nu21 = -0.4 +- 0.1"),
+}  # fmt: skip
+
+
+def paper(key: str) -> Value:
+    """The paper's value of ``key`` (a KeyError names the unknown key)."""
+    try:
+        return PAPER[key]
+    except KeyError:
+        raise KeyError(f"the ledger has no paper value {key!r}") from None
+
+
+ALL = ("ci", "default", "paper")
+BIG = ("default", "paper")
+
+
+@dataclass(frozen=True)
+class Floor:
+    """A check of one recorded number.
+
+    notebook : the notebook stem (``"03_vae_training"``)
+    key : dotted path of the value in the notebook's record
+    op : ``">"``, ``">="``, ``"<"`` or ``"<="``
+    ref : a number, or the dotted path of a baseline in the same record
+    scales : the scales it applies at
+    paper : the ledger key of the paper's value it stands beside (or None)
+    why : what a failure means
+    skip_missing : None values (a target without a valid design) are skipped, not failed;
+        at least one value must be there
+    """
+
+    notebook: str
+    key: str
+    op: str
+    ref: float | str
+    scales: tuple = ALL
+    paper: str | None = None
+    why: str = ""
+    skip_missing: bool = False
+
+
+NB = {n: n for n in ("03_vae_training", "04_latent_space", "05_latent_interpolation",
+                     "06_inverse_design", "07_random_networks", "08_deepdram_generative",
+                     "09_deepdram_heatmaps", "10_deepdram_stress_and_features")}  # fmt: skip
+
+#: every floor, in notebook order
+FLOORS: tuple[Floor, ...] = (
+    # 03: against trivial baselines on the same test split, then the default's stated floors
+    Floor(NB["03_vae_training"], "test_metrics.adjacency_accuracy_all_pairs", ">",
+          "test_metrics.baseline_adjacency_accuracy_all_pairs", ALL, "zheng2023.adjacency_accuracy",
+          "links: better than predicting no strut anywhere"),
+    Floor(NB["03_vae_training"], "test_metrics.r2_stiffness", ">",
+          "test_metrics.baseline_r2_stiffness", ALL, "zheng2023.r2_stiffness_min",
+          "stiffness predictor: better than the training mean, every component"),
+    Floor(NB["03_vae_training"], "test_metrics.r2_offsets", ">", "test_metrics.baseline_r2_offsets",
+          ALL, None, "geometry: decoded offsets better than the training mean"),
+    Floor(NB["03_vae_training"], "test_metrics.adjacency_accuracy_strut_pairs", ">=", 0.70, BIG,
+          None, "links right over the pairs that are a strut in the truth or the reconstruction"),
+    Floor(NB["03_vae_training"], "test_metrics.r2_positions", ">=", 0.98, BIG,
+          "zheng2023.r2_positions"),
+    Floor(NB["03_vae_training"], "test_metrics.r2_offsets", ">=", 0.70, BIG),
+    Floor(NB["03_vae_training"], "test_metrics.r2_stiffness", ">=", 0.80, BIG,
+          "zheng2023.r2_stiffness_min"),
+    Floor(NB["03_vae_training"], "latent_splits.*.r2_stiffness", ">=", 0.75, BIG),
+    # 04: prior samples
+    Floor(NB["04_latent_space"], "validity_repaired", ">=", 0.90, BIG, "zheng2023.validity_raw",
+          "prior samples that are a valid truss after the light repair"),
+    # 05: paths through the latent space decode mostly to valid trusses
+    Floor(NB["05_latent_interpolation"], "traversals.*.valid_fraction", ">=", 0.5, BIG),
+    Floor(NB["05_latent_interpolation"], "interpolation.*.valid_fraction", ">=", 0.5, BIG),
+    # 06: the design improves on its starting point by FE, and (default) leaves the data
+    Floor(NB["06_inverse_design"], "designs.*.gain_over_decoded_start", ">", 0.0, ALL, None,
+          "the search improves by FE on its decoded starting points (targets with a valid "
+          "design; the ci model decodes few)", skip_missing=True),
+    Floor(NB["06_inverse_design"], "designs.*.gain_over_start", ">", 0.0, BIG, None,
+          "the best design is better by FE than the best training truss it started from"),
+    Floor(NB["06_inverse_design"], "designs.*.best_improvement_percent", ">", 0.0, BIG, None,
+          "the best design lies beyond the training extreme"),
+    # 08: forward model and CVAE against a mean predictor and random designs
+    Floor(NB["08_deepdram_generative"], "forward_r2", ">", "forward_r2_baseline", ALL,
+          "pahlavani2023.forward_r2_overall", "forward model: better than the training mean"),
+    Floor(NB["08_deepdram_generative"], "cvae.r2_best_of_100", ">", "cvae.r2_best_of_100_random",
+          ALL, "pahlavani2023.cvae_r2_best_of_100",
+          "CVAE: its best of 100 beats the best of 100 random valid designs"),
+    Floor(NB["08_deepdram_generative"], "forward_r2", ">=", (0.98, 0.98, 0.80, 0.80), BIG,
+          "pahlavani2023.forward_r2_overall"),
+    Floor(NB["08_deepdram_generative"], "cvae.r2_best_of_100", ">=", 0.70, BIG,
+          "pahlavani2023.cvae_r2_best_of_100"),
+    Floor(NB["08_deepdram_generative"], "cvae.r2_forward_vs_fe", ">=", 0.90, BIG,
+          "pahlavani2023.forward_vs_fe_r2"),
+    Floor(NB["08_deepdram_generative"], "double_auxetic_fraction_fe", ">=", 0.5, BIG),
+    # 09: size-agnostic model against the mean; the heat maps' designs confirmed by FE
+    Floor(NB["09_deepdram_heatmaps"], "size_agnostic_r2", ">", "size_agnostic_r2_baseline", ALL,
+          "pahlavani2023.size_agnostic_r2_overall", "better than the training mean"),
+    Floor(NB["09_deepdram_heatmaps"], "size_agnostic_r2", ">=", (0.97, 0.97, 0.60, 0.60), BIG,
+          "pahlavani2023.size_agnostic_r2_overall"),
+    Floor(NB["09_deepdram_heatmaps"], "fe_check.fe_accepted_fraction", ">=", 0.6, BIG, None,
+          "accepted best designs that FE puts below MSE 0.1"),
+    # 10: the Fig. 6 groups and the Fig. 7 designs confirmed by FE
+    Floor(NB["10_deepdram_stress_and_features"], "stress.*.fe_accepted", ">=", 1, ALL, None,
+          "each Fig. 6 group has analysed designs that FE accepts (MSE < 0.1)"),
+    Floor(NB["10_deepdram_stress_and_features"], "features.*.double_auxetic_used", ">=", 1, BIG,
+          "pahlavani2023.feature_designs", "Fig. 7 maps drawn from FE-confirmed double-auxetic designs"),
+)  # fmt: skip
+
+
+def floors_for(notebook: str | None = None, scale: str | None = None) -> list[Floor]:
+    """The floors of ``notebook`` (a stem; all when None) that apply at ``scale`` (all when
+    None)."""
+    return [f for f in FLOORS if notebook in (None, f.notebook) and scale in (None, *f.scales)]
+
+
+def resolve(record: dict, path: str):
+    """The value at dotted ``path`` of ``record``; ``*`` maps over a mapping's values or a
+    list (the result is then a list). A KeyError names the missing part."""
+    head, _, rest = path.partition(".")
+    if head == "*":
+        items = record.values() if isinstance(record, dict) else record
+        return [resolve(v, rest) if rest else v for v in items]
+    if isinstance(record, list):
+        value = record[int(head)]
+    elif isinstance(record, dict) and head in record:
+        value = record[head]
+    else:
+        raise KeyError(f"no {head!r} in the record (path {path!r})")
+    return resolve(value, rest) if rest else value
+
+
+_OPS = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le}
+
+
+def _flat(v) -> list:
+    if isinstance(v, (list, tuple)):
+        return [x for item in v for x in _flat(item)]
+    return [v]
+
+
+def check(floor: Floor, record: dict) -> str | None:
+    """None when ``floor`` holds for ``record``, else a message naming the notebook, the number,
+    its value and what it had to clear."""
+    try:
+        got = resolve(record, floor.key)
+        ref = resolve(record, floor.ref) if isinstance(floor.ref, str) else floor.ref
+    except (KeyError, IndexError, ValueError) as err:
+        return f"{floor.notebook}: {floor.key}: not recorded ({err})"
+    vals, refs = _flat(got), _flat(ref)
+    if len(refs) == 1:
+        refs = refs * len(vals)
+    if floor.skip_missing and len(refs) == len(vals):
+        kept = [(v, r) for v, r in zip(vals, refs) if v is not None]  # noqa: B905
+        vals, refs = [v for v, _ in kept], [r for _, r in kept]
+    label = floor.ref if isinstance(floor.ref, str) else ref
+    if not vals or len(refs) != len(vals):
+        return f"{floor.notebook}: {floor.key} = {got!r} cannot be compared with {label!r}"
+    bad = [(v, r) for v, r in zip(vals, refs) if v is None or not _OPS[floor.op](v, r)]  # noqa: B905
+    if not bad:
+        return None
+    why = f" ({floor.why})" if floor.why else ""
+    return (f"{floor.notebook}: {floor.key} = {_short(got)} fails {floor.op} {label}"
+            f"{'' if label == ref else f' = {_short(ref)}'}{why}")  # fmt: skip
+
+
+def _short(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_short(x) for x in v) + "]"
+    return repr(v)

@@ -1,0 +1,463 @@
+"""The README's results tables, generated from the recorded runs, never typed.
+
+``python -m trussdesign.report [--records DIR] [--bench PATH] [--check] [--floors]``
+    Rewrites the README blocks between ``<!-- NAME:start -->`` and ``<!-- NAME:end -->`` from
+    the notebooks' records of the latest published ``default`` run (``results/default/``,
+    tracked; the notebook runner writes it) and the paper's values in the results ledger
+    (:data:`trussdesign.ledger.PAPER`): :data:`TABLES` names each block and the records it
+    needs (a block whose records are missing is left as it is). ``bench-table`` comes from
+    ``python -m trussdesign.bench all``'s JSON (``results/bench/all.json`` if tracked, else
+    ``build/bench/all.json``). ``--check`` only reports whether a block differs (exit 1);
+    ``--floors`` checks the ledger's floors at the records' scale and exits 1 naming every
+    number below its floor (``make figures`` runs both: ``make report``).
+"""
+
+# ruff: noqa: E501  (markdown rows read best one per line)
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import ledger
+from .paths import build_dir, results_dir, source_root
+
+__all__ = [
+    "TABLES",
+    "fill_block",
+    "load_records",
+    "render",
+    "check_floors",
+    "notebook_runtimes",
+    "vae_table",
+    "latent_splits_table",
+    "design_table",
+    "readout_table",
+    "loose_places_table",
+    "deepdram_table",
+    "stress_table",
+    "floors_table",
+    "bench_table",
+    "generator_table",
+    "main",
+]
+
+
+def fill_block(text: str, name: str, body: str) -> str:
+    """``text`` with the block ``<!-- name:start --> ... <!-- name:end -->`` set to ``body``.
+
+    Raises ValueError when the markers are missing."""
+    start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
+    if start not in text or end not in text:
+        raise ValueError(f"README has no block {name!r} ({start} ... {end})")
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    return f"{head}{start}\n{body.strip()}\n{end}{tail}"
+
+
+def _rng(v, fmt=".2f") -> str:
+    return f"({v[0]:{fmt}}, {v[1]:{fmt}})"
+
+
+def readout_table(rec: dict) -> str:
+    """Markdown: the paper's envelopes against each Poisson read-out (notebook 07's record)."""
+    from .networks.envelope import PAPER_ENVELOPES, extrapolated_range
+
+    env, ext = rec["envelopes"], rec.get("envelope_extrapolated")
+    if ext is None and "envelope_growth" in rec:  # records written before it was recorded
+        n = PAPER_ENVELOPES["cells"]["n"]
+        ext = {r: extrapolated_range(g, n) for r, g in rec["envelope_growth"].items()}
+    readings = [k for k in env["cells"] if k != "published"]
+    names = {"paper": "paper's formula, corners counted (default)",
+             "paper-free": "paper's formula, free nodes", "two-edge": "two-edge"}  # fmt: skip
+    pub = {k: env[k]["published"] for k in ("cells", "tilings")}
+    n_c, n_t = env["cells"][readings[0]]["n"], env["tilings"][readings[0]]["n"]
+    head = "| | paper | " + " | ".join(names.get(r, r) for r in readings) + " |"
+    rows = [head, "|" + "---|" * (len(readings) + 2)]
+
+    def row(label, paper, cells):
+        rows.append(f"| {label} | {paper} | " + " | ".join(cells) + " |")
+
+    row("cells: E/E_b range", _rng(pub["cells"]["E"], ".2g"),
+        [_rng(env["cells"][r]["E"], ".3g") for r in readings])  # fmt: skip
+    row(f"cells: nu range at {n_c:,}", "", [_rng(env["cells"][r]["nu"]) for r in readings])
+    if ext:
+        row(f"cells: nu range extrapolated to {pub['cells']['n']:.0e}", _rng(pub["cells"]["nu"],
+            ".1f"), [_rng(ext[r], ".1f") for r in readings])  # fmt: skip
+    row("cells: double-auxetic (both nu < 0)", '"rare"',
+        [f"{100 * env['cells'][r]['double_auxetic']:.2f}%" for r in readings])  # fmt: skip
+    row("tilings: E/E_b range", _rng(pub["tilings"]["E"], ".2g"),
+        [_rng(env["tilings"][r]["E"], ".3g") for r in readings])  # fmt: skip
+    published = f"{_rng(pub['tilings']['nu'], '.0f')} at {pub['tilings']['n']:.1e}"
+    row(f"tilings: nu range at {n_t:,}", published,
+        [_rng(env["tilings"][r]["nu"]) for r in readings])  # fmt: skip
+    row("tilings: double-auxetic", f"{_v('pahlavani2023.feature_designs')} per size at (-0.4, -0.4)",
+        [f"{100 * env['tilings'][r]['double_auxetic']:.2f}%" for r in readings])  # fmt: skip
+    return "\n".join(rows)
+
+
+def loose_places_table(rec: dict) -> str:
+    """Markdown: the same specimens under each reading of the paper's loose places."""
+    eff = rec["loose_places"]["effects"]
+    rows = ["| specimens | reading | N | E/E_b range | nu range | median abs(dE)/E | "
+            "median / max abs(d nu) |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for kind, variants in eff.items():
+        for name, e in variants.items():
+            rows.append(f"| {kind} | {name} | {e['n']:,} | {_rng(e['E'], '.3f')} | "
+                        f"{_rng(e['nu'])} | {100 * e['E_change']:.1f}% | "
+                        f"{e['nu_change']:.3f} / {e['nu_change_max']:.2f} |")  # fmt: skip
+    return "\n".join(rows)
+
+
+def _v(key: str):
+    return ledger.paper(key).value
+
+
+def _r2(v) -> str:
+    return ", ".join(f"{x:.3f}" for x in v)
+
+
+def _pct(v, digits=0) -> str:
+    return "" if v is None else f"{100 * v:.{digits}f}%"
+
+
+def _span(v) -> str:
+    return f"{min(v):.3f} to {max(v):.3f}"
+
+
+def _brief(v) -> str:
+    """A recorded value for a table cell: long lists as their range."""
+    flat = ledger._flat(v) if isinstance(v, (list, tuple)) else [v]
+    if len(flat) > 4 and all(isinstance(x, (int, float)) for x in flat):
+        return f"{min(flat):.4g} to {max(flat):.4g} ({len(flat)} values)"
+    return ledger._short(v)
+
+
+def deepdram_table(r08: dict, r09: dict) -> str:
+    """Markdown: the Deep-DRAM models' test accuracy (notebooks 08 and 09's records) against
+    the paper and the trivial baselines of the same run."""
+    ft, cv = r08["forward_trainings"], r08["cvae"]
+    a, b = ft["all_cells"], ft["balanced"]
+    rows = ["| model | our R^2 (E11, E22, nu12, nu21) | trivial baseline, same test set | paper |",
+            "|---|---|---|---|"]  # fmt: skip
+    mean = (
+        "training mean: " + _r2(r08["forward_r2_baseline"]) if "forward_r2_baseline" in r08 else ""
+    )
+    rows.append(f"| unit-cell forward model, all cells ({a['n_train']:,} train) | {_r2(a['r2'])} "
+                f"| {mean} | > {_v('pahlavani2023.forward_r2_moduli')} moduli, > "
+                f"{_v('pahlavani2023.forward_r2_poisson')} Poisson's ratios |")  # fmt: skip
+    rows.append(f"| the same trained as in the paper, on the balanced undersample "
+                f"({b['n_train']:,} train) | {_r2(b['r2'])} | | (the paper's "
+                f"{_v('pahlavani2023.balanced_cells'):,} balanced cells) |")  # fmt: skip
+    rows.append(f"| both on the {ft['common_cells']:,} test cells neither saw: all cells / "
+                f"balanced | {_r2(a['r2_common'])} / {_r2(b['r2_common'])} | | |")  # fmt: skip
+    rand = cv.get("r2_best_of_100_random")
+    rand = "" if rand is None else f"best of 100 random valid designs: {rand:.2f}"
+    rows.append(f"| CVAE, one design per test target / best of 100 (overall) | "
+                f"{cv['r2_one_shot']:.2f} / {cv['r2_best_of_100']:.2f} | {rand} | "
+                f"{_v('pahlavani2023.cvae_r2_one_shot')} / "
+                f"{_v('pahlavani2023.cvae_r2_best_of_100')} |")  # fmt: skip
+    fe_paper = ", ".join(str(x) for x in _v("pahlavani2023.forward_vs_fe_r2"))
+    rows.append(f"| forward model vs FE on the CVAE's best designs | "
+                f"{_r2(cv['r2_forward_vs_fe'])} | | {fe_paper} |")  # fmt: skip
+    base = r09.get("size_agnostic_r2_baseline")
+    base = "" if base is None else "training mean: " + _r2(base)
+    rows.append(f"| size-agnostic model ({r09['n_tilings']:,} tilings + the cells as 1 x 1) | "
+                f"{_r2(r09['size_agnostic_r2'])} | {base} | "
+                f"{_v('pahlavani2023.size_agnostic_r2_overall')} overall |")  # fmt: skip
+    fe = r09["fe_check"]
+    rows.append(f"| heat maps' accepted best designs, by FE: MSE < 0.1 / within the tolerances "
+                f"({fe['n']} checked) | {_pct(fe['fe_accepted_fraction'])} / "
+                f"{_pct(fe['fe_within_tolerance_fraction'], 1)} | | |")  # fmt: skip
+    rows.append(f"| double-auxetic requests (Fig. 2b): best designs double-auxetic by FE | "
+                f"{_pct(r08['double_auxetic_fraction_fe'])} | | |")  # fmt: skip
+    rows.append(f"| requested and generated class agree (Fig. S9) | "
+                f"{_pct(r08['class_accuracy'])} | | |")  # fmt: skip
+    rows.append(f"| 10^5 CVAE candidates for one target | {r09['generate_1e5_seconds']:.1f} s | | "
+                f"{_v('pahlavani2023.generate_1e5_seconds')} s |")  # fmt: skip
+    return "\n".join(rows)
+
+
+def vae_table(r03: dict, r04: dict | None = None) -> str:
+    """Markdown: the VAE's test-set accuracy (notebook 03) and prior validity (notebook 04)
+    against the paper and the trivial baselines on the same test set."""
+    m = r03["test_metrics"]
+    n = r03.get("n_test")
+    rows = [f"| metric (test set{f', {n:,} trusses' if n else ''}) | ours | trivial baseline, "
+            "same test set | paper |", "|---|---|---|---|"]  # fmt: skip
+    rows.append(f"| links correct, all pairs | {_pct(m['adjacency_accuracy_all_pairs'], 1)} | "
+                f"no strut anywhere: {_pct(m.get('baseline_adjacency_accuracy_all_pairs'), 1)} "
+                f"| {_pct(_v('zheng2023.adjacency_accuracy'), 1)} |")  # fmt: skip
+    rows.append(f"| links correct, strut pairs (a strut in truth or reconstruction) | "
+                f"{_pct(m['adjacency_accuracy_strut_pairs'], 1)} | | not reported |")  # fmt: skip
+    rows.append(f"| node-position R^2 (x, y, z) | {_r2(m['r2_positions'])} | | "
+                f">= {_v('zheng2023.r2_positions')} |")  # fmt: skip
+    base = m.get("baseline_r2_offsets")
+    rows.append(f"| free-offset R^2 (x, y, z) | {_r2(m['r2_offsets'])} | "
+                f"{'' if base is None else 'training mean: ' + _r2(base)} | not reported |")  # fmt: skip
+    base = m.get("baseline_r2_stiffness")
+    rows.append(f"| stiffness R^2 (9 components) | {_span(m['r2_stiffness'])} | "
+                f"{'' if base is None else 'training mean: ' + _span(base)} | "
+                f">= {_v('zheng2023.r2_stiffness_min')} |")  # fmt: skip
+    src = r04 if r04 and "validity_raw" in r04 else m
+    rows.append(f"| validity of prior samples, raw / repaired | {_pct(src['validity_raw'])} / "
+                f"{_pct(src['validity_repaired'])} | | {_pct(_v('zheng2023.validity_raw'), 1)} "
+                "(raw) |")  # fmt: skip
+    if "train_seconds" in r03:
+        rows.append(f"| training time, 8/32/8 | {r03['train_seconds'] / 60:.1f} min at "
+                    f"{r03['samples_per_s']:,.0f} samples/s | | |")  # fmt: skip
+    return "\n".join(rows)
+
+
+def latent_splits_table(r03: dict) -> str:
+    """Markdown: Supplementary Table 2 (the latent splits) against ours (notebook 03)."""
+    splits = r03["latent_splits"]
+    rows = ["| topology / shared / geometry | links, all pairs: ours / paper | positions R^2 "
+            "(mean of x, y, z): ours / paper | stiffness R^2, 9 components: ours / paper | "
+            "strut pairs, ours | free offsets R^2, ours |", "|---|---|---|---|---|---|"]  # fmt: skip
+    for name in ("20/8/20", "16/16/16", "8/32/8", "4/40/4"):
+        p = _v(f"zheng2023.table2.{name}")
+        m = splits.get(name)
+        if m is None:
+            rows.append(f"| {name} | not trained / {p[0]:.3f} | / {p[1]:.3f} | / "
+                        f"{_span(p[2:])} | | |")  # fmt: skip
+            continue
+        pos = sum(m["r2_positions"]) / 3
+        rows.append(f"| {name} | {m['adjacency_accuracy_all_pairs']:.3f} / {p[0]:.3f} | "
+                    f"{pos:.3f} / {p[1]:.3f} | {_span(m['r2_stiffness'])} / {_span(p[2:])} | "
+                    f"{_pct(m['adjacency_accuracy_strut_pairs'], 1)} | "
+                    f"{_span(m['r2_offsets'])} |")  # fmt: skip
+    return "\n".join(rows)
+
+
+def design_table(r06: dict) -> str:
+    """Markdown: the inverse design of Fig. 4 (notebook 06) against the paper."""
+    d = r06["designs"]
+    ext = {"maximize-E22": "max_E22", "minimize-nu21": "min_nu21",
+           "maximize-KV/GV": "max_KV_over_GV"}  # fmt: skip
+    first = next(iter(d.values()))
+    rows = [f"| target | training extreme (N = {first['n_training']:,}) | best training start "
+            "| end of the paths (paper's reading) | best on any path | after FE-guided "
+            "refinement | paper: training extreme -> design |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+
+    def cell(v, pct):
+        if v is None:
+            return "no valid design"
+        return f"{v:.3g}" + ("" if pct is None else f" ({pct:+.1f}%)")
+
+    for name, e in d.items():
+        pe, pd = _v(f"zheng2023.{ext[name]}"), _v(f"zheng2023.design.{name}")
+        sign = 1 if name.startswith("maximize") else -1
+        paper_pct = 100 * sign * (pd - pe) / abs(pe)
+        rows.append(
+            f"| {name} | {e['training_extreme']:.3g} | {cell(e.get('start_fe'), None)} | "
+            f"{cell(e['final_step_best_fe'], e['final_step_best_improvement_percent'])} | "
+            f"{cell(e['gradient_best_fe'], e['gradient_best_improvement_percent'])} | "
+            f"{cell(e['refined_best_fe'], e['refined_best_improvement_percent'])} | "
+            f"{pe:.4g} -> {pd:.4g} ({paper_pct:+.1f}%) |"
+        )
+    return "\n".join(rows)
+
+
+def stress_table(r10: dict) -> str:
+    """Markdown: peak-stress filtering (Fig. 6) and the double-auxetic designs behind the
+    probability maps (Fig. 7), notebook 10, against the paper."""
+    paper = _v("pahlavani2023.peak_stress_difference_percent")
+    rows = ["| study | ours | paper |", "|---|---|---|"]
+    for g, p in zip(r10["stress"], paper):  # noqa: B905 (the paper's three groups)
+        D1, D2 = g["size"]
+        rows.append(f"| Fig. 6, {D1} x {D2}: peak von Mises difference at similar MSE "
+                    f"({g['analysed']} of {g['accepted']} accepted designs analysed; FE: "
+                    f"{g.get('fe_accepted', '?')} with MSE < 0.1, {g['fe_within_tolerance']} "
+                    f"within the tolerances) | {g['difference_percent']:.0f}% | {p:.0f}% |")  # fmt: skip
+    want = _v("pahlavani2023.feature_designs")
+    for size, f in r10["features"].items():
+        lo, hi = f["max_nu_range"] or (float("nan"), float("nan"))
+        rows.append(f"| Fig. 7, {size}: designs in the window nu = -0.4 +- 0.1 by FE "
+                    f"({f['checked']:,} checked of {f['candidates']:,}) / maps drawn from / "
+                    f"double-auxetic among them (max(nu12, nu21) from {lo:.2f} to {hi:.2f}) | "
+                    f"{f['confirmed_in_window']} / {f['used']} / {f['double_auxetic_used']} | "
+                    f"{want} designs |")  # fmt: skip
+    return "\n".join(rows)
+
+
+def floors_table(records: dict, scale: str = "default") -> str:
+    """Markdown: every floor of the ledger at ``scale`` with our recorded value and the
+    paper's value beside it."""
+    rows = ["| notebook | number | floor | ours | holds | paper |", "|---|---|---|---|---|---|"]
+    for f in ledger.floors_for(scale=scale):
+        rec = records.get(f.notebook)
+        if rec is None:
+            continue
+        try:
+            got = _brief(ledger.resolve(rec, f.key))
+            ref = _brief(ledger.resolve(rec, f.ref) if isinstance(f.ref, str) else f.ref)
+        except (KeyError, IndexError):
+            got, ref = "not recorded", f.ref
+        label = f"{f.ref} = {ref}" if isinstance(f.ref, str) else ref
+        ok = "yes" if ledger.check(f, rec) is None else "**no**"
+        paper = "" if f.paper is None else _brief(ledger.paper(f.paper).value)
+        rows.append(f"| {f.notebook[:2]} | `{f.key}` | {f.op} {label} | {got} | {ok} | {paper} |")
+    return "\n".join(rows)
+
+
+def generator_table(rec: dict) -> str:
+    """Markdown: the two truss generators against the paper's stated numbers (notebook 02's
+    record), with the 965,736-truss builds where the record has them, and each build's wall
+    time as its manifest recorded it."""
+    from .trusses.population import summary_rows
+
+    names = {"paper": "paper's text", "authors": "authors' scripts"}
+    pops, times = {}, []
+    big = rec.get("paper_size", {})
+    for g in (g for g in names if g in rec["generators"]):  # the paper's text first
+        p = rec["generators"][g]
+        pops[f"{names[g]}, {p['n']:,}"] = p
+        times.append(rec.get("build_seconds", {}).get(g))
+    for g in (g for g in names if g in big):
+        pops[f"{names[g]}, {big[g]['n']:,}"] = big[g]
+        times.append(big[g].get("build_seconds"))
+    rows = ["| | " + " | ".join(pops) + " | paper states |", "|---" * (len(pops) + 2) + "|"]
+    for label, cells, paper in summary_rows(pops):
+        rows.append(f"| {label} | " + " | ".join(cells) + f" | {paper} |")
+    cells = ["" if t is None else f"{t / 60:.1f} min" for t in times]
+    label = "build wall time, 2 cores (generation + FE labels)"
+    rows.append(f"| {label} | " + " | ".join(cells) + " | |")
+    return "\n".join(rows)
+
+
+def bench_table(r: dict) -> str:
+    """Markdown: every rate of ``bench all``, quiet and with a busy core."""
+    from .bench import all_rows
+
+    rows = ["| what | quiet | one core busy | busy / quiet | unit | paper |",
+            "|---|---|---|---|---|---|"]  # fmt: skip
+    for label, q, z, ratio, unit, paper in all_rows(r):
+        rows.append(f"| {label.strip()} | {q:,.1f} | {z:,.1f} | {ratio:.2f} | {unit} | {paper} |")
+    f = r["flops"]
+    rows.append(f"| octant FLOP bound ({f['flops_per_truss'] / 1e6:.2f} MFLOP per truss at "
+                f"{f['gemm_flops_per_s'] / 1e9:.1f} GFLOP/s) | {f['bound_trusses_per_s']:,.0f} | "
+                f"| {100 * f['fraction']:.1f}% reached | trusses/s | |")  # fmt: skip
+    for row in r["dataset_scaling"]["rows"]:
+        rows.append(f"| dataset shard, library of a {row['N']:,}-truss set ({row['library']:,}) "
+                    f"| {row['ms_per_truss']:.2f} | | | ms per truss | |")  # fmt: skip
+    return "\n".join(rows)
+
+
+def _runtime(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 600 else f"{seconds / 60:.0f} min"
+
+
+def notebook_runtimes(block: str, records: dict) -> str:
+    """The README's notebook table (``block``: notebook | reproduces | figures | default) with
+    the ``default`` column set from each record's ``_run.seconds`` and a total row."""
+    lines = [ln for ln in block.strip().splitlines() if ln.strip()]
+    out = ["| notebook | reproduces | figures | default |", "|---|---|---|---|"]
+    total = 0.0
+    for line in lines[2:]:
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        name = cells[0].strip("`")
+        if name.startswith("total"):
+            continue
+        run = records.get(name, {}).get("_run", {})
+        seconds = run.get("seconds")
+        total += seconds or 0.0
+        out.append(f"| {cells[0]} | {cells[1]} | {cells[2]} | "
+                   f"{'' if seconds is None else _runtime(seconds)} |")  # fmt: skip
+    out.append(f"| total | | | {_runtime(total)} ({total:,.0f} s) |")
+    return "\n".join(out)
+
+
+#: README block -> (the notebooks whose records it needs, the function of those records)
+TABLES = {
+    "readout-table": (("07_random_networks",), lambda r: readout_table(r[0])),
+    "loose-places-table": (("07_random_networks",), lambda r: loose_places_table(r[0])),
+    "generator-table": (("02_design_space",), lambda r: generator_table(r[0])),
+    "vae-table": (("03_vae_training", "04_latent_space"), lambda r: vae_table(*r)),
+    "latent-splits-table": (("03_vae_training",), lambda r: latent_splits_table(r[0])),
+    "design-table": (("06_inverse_design",), lambda r: design_table(r[0])),
+    "deepdram-table": (("08_deepdram_generative", "09_deepdram_heatmaps"),
+                       lambda r: deepdram_table(*r)),
+    "stress-table": (("10_deepdram_stress_and_features",), lambda r: stress_table(r[0])),
+}  # fmt: skip
+
+
+def load_records(folder: str | Path | None = None) -> dict:
+    """``{notebook stem: record}`` of every ``NN_topic.json`` in ``folder`` (default
+    ``results/default``). A malformed file raises ValueError naming it."""
+    folder = Path(folder) if folder else results_dir("default")
+    out = {}
+    for path in sorted(folder.glob("[0-9][0-9]_*.json")):
+        try:
+            out[path.stem] = json.loads(path.read_text())
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{path}: not valid JSON ({err})") from None
+    return out
+
+
+def render(text: str, records: dict, bench: dict | None = None) -> str:
+    """``text`` (the README) with every block whose records are present regenerated."""
+    for name, (needs, fn) in TABLES.items():
+        if all(n in records for n in needs):
+            text = fill_block(text, name, fn([records[n] for n in needs]))
+    if records:
+        text = fill_block(text, "floors-table", floors_table(records))
+        start, end = "<!-- notebook-table:start -->", "<!-- notebook-table:end -->"
+        block = text.split(start, 1)[1].split(end, 1)[0]
+        text = fill_block(text, "notebook-table", notebook_runtimes(block, records))
+    if bench is not None:
+        text = fill_block(text, "bench-table", bench_table(bench))
+    return text
+
+
+def check_floors(records: dict, scale: str | None = None) -> list[str]:
+    """Messages for every floor of the ledger that the records miss (none: all hold). The
+    scale is each record's own (``_run.scale``) unless given."""
+    failed = []
+    for name, rec in records.items():
+        at = scale or rec.get("_run", {}).get("scale", "default")
+        failed += [m for f in ledger.floors_for(name, at) if (m := ledger.check(f, rec))]
+    return failed
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m trussdesign.report", description=__doc__)
+    ap.add_argument("--records", default=None, help="default: results/default")
+    ap.add_argument("--bench", default=None,
+                    help="default: results/bench/all.json, else build/bench/all.json")  # fmt: skip
+    ap.add_argument("--check", action="store_true", help="only report whether README differs")
+    ap.add_argument("--floors", action="store_true", help="check the ledger's floors")
+    args = ap.parse_args(argv)
+    records = load_records(args.records)
+    if not records:
+        print(f"no records in {args.records or results_dir('default')}", file=sys.stderr)
+        return 1
+    if args.bench:
+        bench_path = Path(args.bench)
+    else:
+        bench_path = results_dir("bench") / "all.json"
+        bench_path = bench_path if bench_path.is_file() else build_dir() / "bench" / "all.json"
+    bench = json.loads(bench_path.read_text()) if bench_path.is_file() else None
+    readme = source_root() / "README.md"
+    text = readme.read_text()
+    new = render(text, records, bench)
+    status = 0
+    if args.check:
+        print("README up to date" if new == text else "README differs from the records")
+        status = int(new != text)
+    else:
+        readme.write_text(new)
+        print(f"README: {'updated' if new != text else 'unchanged'}")
+    if args.floors:
+        failed = check_floors(records)
+        for m in failed:
+            print(f"BELOW FLOOR: {m}", file=sys.stderr)
+        print(f"floors: {len(ledger.floors_for())} in the ledger, "
+              f"{'all met' if not failed else f'{len(failed)} not met'}")  # fmt: skip
+        status = status or int(bool(failed))
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
