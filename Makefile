@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv figures test lint format bench clean
+.PHONY: venv figures report test lint format bench clean
 
 venv: $(STAMP)
 
@@ -15,9 +15,16 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m pip install -q -c constraints.txt -e ".[all,test]"
 	@touch $(STAMP)
 
-# Every notebook at scale "default"; figures go to figures/.
+# Every notebook at scale "default"; figures go to figures/, the recorded numbers to
+# results/default/; then the README's tables and the floors (make report).
 figures: venv
 	PYVISTA_OFF_SCREEN=true MPLBACKEND=Agg $(PY) -m trussdesign.notebooks run --scale default
+	$(MAKE) report
+
+# The README's results tables from results/default, and the ledger's floors: fails naming
+# every number below its floor.
+report: venv
+	$(PY) -m trussdesign.report --floors
 
 lint: venv
 	$(VENV)/bin/ruff check lib tests notebooks

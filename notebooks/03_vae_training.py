@@ -32,6 +32,14 @@
 # the offsets with standard deviation 0.041: at the unit weight eq. 4 writes (a decoder standard
 # deviation of 0.71, wider than the offsets' own spread of 0.15) the KL-optimal model ignores
 # the geometry altogether.
+#
+# **Ablations that chose them** (measured once while developing, not re-run here): on 20,000
+# trusses at the paper's batch and learning rate, the free-offset $R^2$ was 0.00 at unit
+# weight and 0.52 with `LAMBDA_X`, link accuracy and raw validity unchanged; the zero-KL
+# warm-up (20,000 trusses, 40 epochs, batch 128) took strut-pair accuracy from 69.9 to 71.1%
+# and raw validity from 23 to 29%; batch 128 at 1e-3 instead of 512 at 5e-4 (20,000 trusses,
+# 40 epochs) from 63 to 70%; 120 epochs on 20,000 trusses overfit the property predictor
+# (training property loss 0.44 against 1.58 on validation).
 
 # %% tags=["parameters"]
 scale = "default"

@@ -29,7 +29,11 @@
 # $z + \beta\varepsilon$ (Supplementary eq. 11, $\beta$ = 0.5, 0.3, 0.15, 0.05), which are
 # decoded and homogenized. Both results are reported: the gradient search alone (the paper's
 # method) and after refinement. The refinement is a local search whose result depends on its
-# seed; the README gives the spread over five seeds.
+# seed and its radius schedule. Measured once on the `default` model while choosing the
+# schedule (not re-run here; the same 12,000 FE checks each): with the default 0.5/0.3/0.15/0.05
+# x 15 rounds every target left the training data for each of seeds 0-4 (K_V/G_V 7.03-10.87);
+# with 0.3/0.15/0.05 x 20 K_V/G_V ended at 6.32-8.48, below the extreme for 2 of the 5 seeds;
+# with 0.15/0.05 x 30 at 6.18-8.34, 4 of 5 below.
 #
 # The model is the one of notebook 03 (loaded from the cache, or trained here). Its quality at
 # the preset's scale bounds what the gradient search can find: read the numbers with notebook

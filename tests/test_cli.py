@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -76,9 +77,12 @@ def test_bad_input_exits_nonzero_with_one_line(tmp_path, capsys, payload, raw, m
 
 
 def test_console_script_is_installed(tmp_path):
+    """The ``trussdesign`` entry point installed beside this interpreter runs the CLI."""
     src = tmp_path / "in.json"
     src.write_text(json.dumps(SC))
-    exe = [sys.executable, "-m", "trussdesign.cli", "homogenize", str(src)]
+    script = Path(sys.executable).parent / "trussdesign"
+    assert script.is_file(), f"no console script at {script} (pip install -e . installs it)"
+    exe = [str(script), "homogenize", str(src)]
     out = subprocess.run(exe, capture_output=True, text=True, check=True).stdout
     assert json.loads(out)[0]["C"][0][0] == pytest.approx(0.05)
 

@@ -19,6 +19,7 @@ from trussdesign.trusses.design_space import (
     superpose,
 )
 from trussdesign.trusses.eth import ETHFormatError, read_eth, write_eth
+from trussdesign.trusses.octant import NODES
 
 
 @pytest.fixture(scope="module")
@@ -73,10 +74,19 @@ def test_dataset_labels_match_fe_and_resume(tmp_path):
     data = load_dataset(folder)
     n = len(data["stiffness"])
     assert n == store.manifest["info"]["unique"] and n <= 120
-    ts = trusses_of(data, [0, 5])
-    C = homogenize(ts).C
-    np.testing.assert_allclose(data["stiffness"][[0, 5], 0], C[:, 0, 0], rtol=1e-12)
-    np.testing.assert_allclose(data["positions"][0], ts[0].positions)
+    # the stored labels against an independent solver: the general sparse periodic FE on the
+    # full mirrored cell (not the batched octant solver that labelled them), all nine
+    # orthotropic components, and the positions against the stored offsets
+    from trussdesign.core.elasticity import ORTHOTROPIC_COMPONENTS
+
+    idx = [0, 5, n - 1]
+    ts = trusses_of(data, idx)
+    cols = list(ORTHOTROPIC_COMPONENTS.values())
+    for k, t in zip(idx, ts, strict=True):
+        C = homogenize(t.to_lattice()).C  # the dataset's density, the package default
+        np.testing.assert_allclose(data["stiffness"][k], [C[i, j] for i, j in cols],
+                                   rtol=1e-9, atol=1e-12 * np.abs(C).max())  # fmt: skip
+    np.testing.assert_allclose(data["positions"][0], NODES + data["offsets"][0])
     # interrupt: drop one finished shard from the manifest, re-run, get the same data
     man = json.loads((folder / "manifest.json").read_text())
     del man["shards"]["1"]

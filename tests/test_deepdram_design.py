@@ -28,7 +28,7 @@ from trussdesign.networks import PROPERTY_NAMES, unit_cell_properties
 from trussdesign.networks.datasets import _Triples, build_tiling_samples, sample_tilings
 from trussdesign.networks.export import network_stl
 from trussdesign.networks.network import from_design, tile
-from trussdesign.networks.specimen import specimen_properties
+from trussdesign.networks.specimen import MATERIAL, specimen_properties
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +70,8 @@ def test_sample_tilings_distinct_and_full_product():
     t = sample_tilings(10, sizes, 12, np.random.default_rng(1))
     assert len(np.unique(t, axis=0)) == 12 and t[:, 0].max() < 10
     full = sample_tilings(10, sizes, 10**6, None)
-    assert len(full) == 30 and np.array_equal(np.unique(full, axis=0), np.unique(full, axis=0))
+    product = {(c, a, b) for c in range(10) for a, b in sizes}  # every (cell, D1, D2) once
+    assert len(full) == 30 and {tuple(r) for r in full.tolist()} == product
     lazy = _Triples(full, 10, sizes)
     assert lazy.rows is None  # the full product is not stored
     np.testing.assert_array_equal(lazy[slice(7, 19)], full[7:19])
@@ -127,9 +128,19 @@ def test_sweep_agrees_with_single_designs(models):
 
 
 def test_fe_check_and_2p5d_stl(cells, tmp_path):
+    # closed form, independent of the FE code: the 24-strut grid of horizontal and vertical
+    # struts (no diagonals) tiled D1 x D2 is 3 D2 + 1 rows of bars along 1 over a height of
+    # D2 cells (3 D1 + 1 columns along 2) and has no transverse coupling: nu12 = nu21 = 0
+    grid = np.zeros((1, 42), np.uint8)
+    grid[0, :24] = 1
+    t, W = MATERIAL["t"], 22.5  # strut width and cell size, mm
+    for D1, D2 in ((2, 2), (4, 2), (2, 6)):
+        fe = fe_check(grid, D1, D2)[0]
+        np.testing.assert_allclose(fe[:2], [(3 * D2 + 1) * t / (D2 * W),
+                                            (3 * D1 + 1) * t / (D1 * W)], rtol=1e-10)  # fmt: skip
+        np.testing.assert_allclose(fe[2:], 0.0, atol=1e-12)
     fe = fe_check(cells["design"][:2], 2, 2)
-    ref = specimen_properties(cells["design"][:2], 2, 2)
-    np.testing.assert_allclose(fe[:, 2], ref["nu12"])
+    assert fe.shape == (2, 4) and np.isfinite(fe).all()
     m = network_mesh([[0, 0], [10, 0]], [[0, 1]], t=1.0, T=10.0, n_sides=8)
     pillar = 0.5 * 8 * 0.5**2 * np.sin(2 * np.pi / 8) * 10.0  # regular octagon, radius t/2
     assert m.volume == pytest.approx(10 * 1 * 10 + 2 * pillar)
@@ -344,3 +355,29 @@ def test_stress_study_and_double_auxetic_search(models):
     wide = double_auxetic_designs(models, req, 2, 2, [0, 0, -2, -2], [0.25, 0.25, 3, 3],
                                   want=3, n=200, max_checks=20)  # fmt: skip
     assert wide.selection == "window" and len(wide.designs) == 3
+
+
+def test_a_broken_fe_check_fails_the_fig6_floor(models, monkeypatch):
+    """Notebook 10's floor (each Fig. 6 group has analysed designs that FE accepts) holds with
+    the specimen FE and fails when the FE is broken on purpose (every Poisson's ratio off by
+    one): the floor reads the FE, not the model."""
+    from trussdesign import ledger
+    from trussdesign.deepdram import analysis
+
+    floor = next(f for f in ledger.FLOORS if f.key == "stress.*.fe_accepted")
+
+    def record():
+        g = analysis.stress_study(models, [0.03, 0.03, 0.2, 0.2], 2, 2, 4,
+                                  np.random.default_rng(0), n=200, stress_scale=0.03)  # fmt: skip
+        return {"stress": [{"fe_accepted": int((tiling_mse(g.fe, g.target) < 0.1).sum())}]}
+
+    assert ledger.check(floor, record()) is None
+    real = analysis.specimen_properties
+
+    def broken(designs, D1=1, D2=1, **kw):
+        out = dict(real(designs, D1, D2, **kw))
+        out["nu12"], out["nu21"] = out["nu12"] + 1.0, out["nu21"] - 1.0
+        return out
+
+    monkeypatch.setattr(analysis, "specimen_properties", broken)
+    assert ledger.check(floor, record()) is not None

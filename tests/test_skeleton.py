@@ -176,7 +176,8 @@ def _readme_rows():
     rows = {}
     for line in block.strip().splitlines()[2:]:
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        rows[cells[0].strip("`")] = cells
+        if cells[0] != "total":
+            rows[cells[0].strip("`")] = cells
     return rows
 
 
@@ -190,5 +191,5 @@ def test_readme_table_matches_notebooks_and_figures():
         assert figures, f"README row of {name} lists no figure"
         for fig in figures:
             assert (ROOT / "figures" / f"{fig}.png").is_file(), f"figures/{fig}.png missing"
-        for runtime in cells[3:5]:
-            assert re.fullmatch(r"\d+(\.\d+)? (s|min)", runtime), f"{name}: runtime {runtime!r}"
+        # the default runtime, generated from the record's _run.seconds (trussdesign.report)
+        assert re.fullmatch(r"\d+ (s|min)", cells[3]), f"{name}: runtime {cells[3]!r}"

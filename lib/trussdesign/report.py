@@ -126,6 +126,10 @@ def _span(v) -> str:
     return f"{min(v):.3f} to {max(v):.3f}"
 
 
+def _num(v, fmt: str) -> str:
+    return "" if v is None else f"{v:{fmt}}"
+
+
 def _brief(v) -> str:
     """A recorded value for a table cell: long lists as their range."""
     flat = ledger._flat(v) if isinstance(v, (list, tuple)) else [v]
@@ -237,9 +241,10 @@ def design_table(r06: dict) -> str:
     ext = {"maximize-E22": "max_E22", "minimize-nu21": "min_nu21",
            "maximize-KV/GV": "max_KV_over_GV"}  # fmt: skip
     first = next(iter(d.values()))
-    rows = [f"| target | training extreme (N = {first['n_training']:,}) | best training start "
-            "| end of the paths (paper's reading) | best on any path | after FE-guided "
-            "refinement | paper: training extreme -> design |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    rows = [f"| target | training extreme (N = {first['n_training']:,}) | end of the paths "
+            "(paper's reading) | best on any path | after FE-guided refinement | predictor vs FE "
+            "along the paths, r | optimum's smallest / largest stiffness eigenvalue | paper: "
+            "training extreme -> design |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
 
     def cell(v, pct):
         if v is None:
@@ -251,10 +256,12 @@ def design_table(r06: dict) -> str:
         sign = 1 if name.startswith("maximize") else -1
         paper_pct = 100 * sign * (pd - pe) / abs(pe)
         rows.append(
-            f"| {name} | {e['training_extreme']:.3g} | {cell(e.get('start_fe'), None)} | "
+            f"| {name} | {e['training_extreme']:.3g} | "
             f"{cell(e['final_step_best_fe'], e['final_step_best_improvement_percent'])} | "
             f"{cell(e['gradient_best_fe'], e['gradient_best_improvement_percent'])} | "
             f"{cell(e['refined_best_fe'], e['refined_best_improvement_percent'])} | "
+            f"{_num(e.get('predictor_fe_correlation'), '.2f')} | "
+            f"{_num(e.get('best_eigenvalue_ratio'), '.1e')} | "
             f"{pe:.4g} -> {pd:.4g} ({paper_pct:+.1f}%) |"
         )
     return "\n".join(rows)

@@ -1,0 +1,121 @@
+"""The results ledger and the README's generated tables: floors that can fail, and do when the
+method is broken on purpose."""
+
+import json
+
+import numpy as np
+import pytest
+
+from trussdesign import ledger, report
+from trussdesign.notebooks import list_notebooks
+from trussdesign.paths import source_root
+
+
+def _floor(notebook, key, ref=None):
+    (f,) = [f for f in ledger.FLOORS if (f.notebook, f.key) == (notebook, key)
+            and (ref is None or f.ref == ref)]  # fmt: skip
+    return f
+
+
+def test_resolve_and_check_on_closed_values():
+    rec = {"a": {"x": [0.5, 0.7], "base": [0.0, 0.1]}, "d": {"p": {"g": 2}, "q": {"g": None}}}
+    assert ledger.resolve(rec, "a.x") == [0.5, 0.7]
+    assert ledger.resolve(rec, "d.*.g") == [2, None]
+    assert ledger.resolve(rec, "a.x.1") == 0.7
+    with pytest.raises(KeyError, match="'y'"):
+        ledger.resolve(rec, "a.y")
+    F = ledger.Floor
+    assert ledger.check(F("nb", "a.x", ">", "a.base"), rec) is None  # element-wise
+    msg = ledger.check(F("nb", "a.x", ">", 0.6, why="too low"), rec)
+    assert msg.startswith("nb: a.x = [0.5, 0.7] fails > 0.6") and "too low" in msg
+    assert "fails > [0.6, 0.8]" in ledger.check(F("nb", "a.x", ">", [0.6, 0.8]), rec)
+    shifted = {"a": {"x": [0.5, 0.7], "base": [0.6, 0.1]}}  # one element below its baseline
+    assert "fails > a.base = [0.6, 0.1]" in ledger.check(F("nb", "a.x", ">", "a.base"), shifted)
+    assert ledger.check(F("nb", "a.x", "<=", (0.5, 0.7)), rec) is None
+    # a missing design fails, unless the floor skips missing values; all missing still fails
+    assert ledger.check(F("nb", "d.*.g", ">", 1), rec) is not None
+    assert ledger.check(F("nb", "d.*.g", ">", 1, skip_missing=True), rec) is None
+    assert ledger.check(F("nb", "d.q.g", ">", 1, skip_missing=True), rec) is not None
+    assert "not recorded" in ledger.check(F("nb", "zz", ">", 0), rec)
+
+
+def test_every_floor_names_a_notebook_a_paper_value_and_its_scales():
+    stems = {p.stem for p in list_notebooks()}
+    for f in ledger.FLOORS:
+        assert f.notebook in stems, f
+        assert f.op in (">", ">=", "<", "<="), f
+        assert set(f.scales) <= {"ci", "default", "paper"} and f.scales, f
+        if f.paper is not None:
+            assert ledger.paper(f.paper).where, f
+    for key, v in ledger.PAPER.items():
+        assert key.split(".")[0] in ("zheng2023", "pahlavani2023") and v.where, key
+    # every notebook with a trained model or an FE-checked search has a floor at ci
+    at_ci = {f.notebook for f in ledger.floors_for(scale="ci")}
+    assert {"03_vae_training", "06_inverse_design", "08_deepdram_generative",
+            "09_deepdram_heatmaps", "10_deepdram_stress_and_features"} <= at_ci  # fmt: skip
+    with pytest.raises(KeyError, match="no paper value"):
+        ledger.paper("zheng2023.nothing")
+
+
+def test_the_readme_results_are_generated_from_the_tracked_default_records():
+    """Every table of the README equals what ``python -m trussdesign.report`` generates from
+    ``results/default`` (the records of the last published run), and the default floors hold
+    there."""
+    folder = source_root() / "results" / "default"
+    records = report.load_records(folder)
+    assert records, f"no records in {folder}: run `make figures` (it publishes them)"
+    assert {r["_run"]["scale"] for r in records.values()} == {"default"}
+    text = (source_root() / "README.md").read_text()
+    bench = source_root() / "results" / "bench" / "all.json"
+    bench = json.loads(bench.read_text()) if bench.is_file() else None
+    assert report.render(text, records, bench) == text, (
+        "README differs from the records: run `python -m trussdesign.report`"
+    )
+    assert report.check_floors(records) == []
+
+
+def test_load_records_names_a_malformed_file(tmp_path):
+    (tmp_path / "03_vae_training.json").write_text("{not json")
+    with pytest.raises(ValueError, match="03_vae_training.json: not valid JSON"):
+        report.load_records(tmp_path)
+
+
+def test_a_broken_loss_fails_the_forward_model_floor(tmp_path):
+    """The floor of notebook 08 (forward R^2 above the training mean on the same test split),
+    on a small model trained right and trained on shuffled labels (a broken loss: the targets
+    no longer belong to the inputs)."""
+    from trussdesign.deepdram.training import train_forward
+    from trussdesign.ml.metrics import mean_baseline_r2
+    from trussdesign.networks import PROPERTY_NAMES, Z_GROUPS, random_designs, unit_cell_properties
+
+    rng = np.random.default_rng(3)
+    d = np.concatenate([random_designs(rng, e, 300) for e in Z_GROUPS.values()])
+    cells = {"design": d, **unit_cell_properties(d)}
+    shuffled = {**cells, **{k: rng.permutation(cells[k]) for k in PROPERTY_NAMES}}
+    floor = _floor("08_deepdram_generative", "forward_r2", "forward_r2_baseline")
+    results = {}
+    for name, data in (("right", cells), ("broken", shuffled)):
+        _, _, info = train_forward(data, tmp_path / name, epochs=30, lr=1e-3, augment=True)
+        Y = np.column_stack([data[k] for k in PROPERTY_NAMES])
+        base = mean_baseline_r2(Y[info["split"]["train"]], Y[info["split"]["test"]])
+        results[name] = ledger.check(floor, {"forward_r2": info["test"]["r2"],
+                                             "forward_r2_baseline": base})  # fmt: skip
+    assert results["right"] is None
+    assert results["broken"] is not None and "forward_r2" in results["broken"]
+
+
+def test_report_tables_from_records(tmp_path):
+    """The generated tables take the paper's column from the ledger and ours from the record."""
+    r06 = {"designs": {"maximize-E22": {
+        "n_training": 1000, "training_extreme": 0.05, "start_fe": 0.05,
+        "final_step_best_fe": 0.055, "final_step_best_improvement_percent": 10.0,
+        "gradient_best_fe": 0.06, "gradient_best_improvement_percent": 20.0,
+        "refined_best_fe": None, "refined_best_improvement_percent": None}}}  # fmt: skip
+    table = report.design_table(r06)
+    assert "0.055 (+10.0%)" in table and "no valid design" in table
+    assert "0.068 -> 0.103 (+51.5%)" in table  # the ledger's paper values
+    block = (
+        "| notebook | reproduces | figures | default |\n|---|---|---|---|\n| `03_x` | a | `f` | |"
+    )
+    out = report.notebook_runtimes(block, {"03_x": {"_run": {"seconds": 754.0}}})
+    assert "| `03_x` | a | `f` | 13 min |" in out and "| total | | | 13 min (754 s) |" in out
