@@ -160,10 +160,15 @@ FLOORS: tuple[Floor, ...] = (
           "zheng2023.r2_stiffness_min"),
     Floor(NB["03_vae_training"], "latent_splits.*.r2_stiffness", ">=", 0.75, BIG),
     # 04: prior samples
+    Floor(NB["04_latent_space"], "validity_repaired", ">=", 0.5, ALL, "zheng2023.validity_raw",
+          "most prior samples decode to a valid truss after the light repair"),
     Floor(NB["04_latent_space"], "validity_repaired", ">=", 0.90, BIG, "zheng2023.validity_raw",
           "prior samples that are a valid truss after the light repair"),
+    Floor(NB["04_latent_space"], "active_dims", ">=", 4, BIG, None,
+          "the model uses its latent space (no posterior collapse)"),
     # 05: paths through the latent space decode mostly to valid trusses
-    Floor(NB["05_latent_interpolation"], "traversals.*.valid_fraction", ">=", 0.5, BIG),
+    Floor(NB["05_latent_interpolation"], "traversals.*.valid_fraction", ">=", 0.5, ALL, None,
+          "steps along a latent axis from a test truss decode to valid trusses"),
     Floor(NB["05_latent_interpolation"], "interpolation.*.valid_fraction", ">=", 0.5, BIG),
     # 06: the design improves on its starting point by FE, and (default) leaves the data
     Floor(NB["06_inverse_design"], "designs.*.gain_over_decoded_start", ">", 0.0, ALL, None,
