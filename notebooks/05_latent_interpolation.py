@@ -50,10 +50,12 @@ with torch.no_grad():
 n = P.path_points
 
 
-def strip(res, title):
-    """Structures (top) and FE elastic surfaces (bottom) along a path."""
+def strip(res, title, values, label):
+    """Structures (top) and FE elastic surfaces (bottom) along a path, on one scale, with the
+    property under each surface."""
     titles = [f"{title} {k}" for k in range(len(res))]
-    return render.design_strip(res.trusses, res.C, titles, P.surface_resolution)
+    return render.design_strip(res.trusses, res.C, titles, P.surface_resolution, values=values,
+                               value_label=label)  # fmt: skip
 
 
 # %% [markdown]
@@ -75,7 +77,8 @@ for g, idx in groups.items():
         "valid_fraction": float(res.valid.mean()),
         "E11": [None if np.isnan(v) else float(v) for v in res.C[:, 0, 0]],
     }
-    savefig(strip(res, f"{g} axis {ax}:"), f"zheng2023_fig3a_traversal_{g}", figures_dir, scale)
+    fig = strip(res, f"{g} axis {ax}:", res.C[:, 0, 0], "$C_{1111}$")
+    savefig(fig, f"zheng2023_fig3a_traversal_{g}", figures_dir, scale)
 rec["traversals"] = trav
 
 # %% [markdown]
@@ -105,7 +108,9 @@ for key, vals, prop in (
             "values": [None if np.isnan(v) else float(v) for v in p],
         }
         name = "zheng2023_fig3b_slerp" if method == "slerp" else "zheng2023_supfig11_lerp"
-        savefig(strip(res, f"{method} {key}:"), f"{name}_{key.lower()}", figures_dir, scale)
+        label = {"E11": "$E_{11}$", "A_U": "$A^U$"}[key]
+        fig = strip(res, f"{method} {key}:", p, label)
+        savefig(fig, f"{name}_{key.lower()}", figures_dir, scale)
 rec["interpolation"] = rough
 for k, v in rough.items():
     print(f"{k:12s} roughness {v['roughness']:.3g} ({v['valid']}/{n} valid)")

@@ -210,12 +210,15 @@ for name, run in runs.items():
         rows = np.unique(np.linspace(0, len(r.steps) - 1, 5).round().astype(int))
         along_t, along_C = [r.path_trusses(i)[k] for i in rows], r.path_C[rows, k]
         nu = fe_property("nu21", along_C)
-        titles = [f"it {r.steps[i]}: {v:.3g}" for i, v in zip(rows, nu, strict=True)]
-        fig = render.design_strip(along_t, along_C, titles, P.surface_resolution)
-        fig.suptitle(r"(a) along the path, $\nu_{21}$ by FE", y=1.02)
+        titles = [f"iteration {r.steps[i]}" for i in rows]
+        fig = render.design_strip(along_t, along_C, titles, P.surface_resolution, values=nu,
+                                  value_label=r"$\nu_{21}$",
+                                  title=r"(a) along the path, $\nu_{21}$ by FE")  # fmt: skip
         savefig(fig, "zheng2023_suppfig12a_nu21_path", figures_dir, scale)
-        titles = [f"{v:.3g}" for v in vals]
-        fig = render.design_strip(near.trusses, near.C, titles, P.surface_resolution)
-        fig.suptitle(r"(b) neighbourhood of the optimum ($\beta$ = 0.05), $\nu_{21}$ by FE", y=1.02)
+        titles = [f"sample {k + 1}" for k in range(len(vals))]
+        fig = render.design_strip(
+            near.trusses, near.C, titles, P.surface_resolution, values=vals,
+            value_label=r"$\nu_{21}$", title=r"(b) neighbourhood of the optimum ($\beta$ = 0.05)",
+        )  # fmt: skip
         savefig(fig, "zheng2023_suppfig12b_nu21_neighbourhood", figures_dir, scale)
 rec["designs"] = summary

@@ -132,8 +132,9 @@ EXPECTATIONS = {
         ("generators", _generators_measured, None),
         ("authors_counts", lambda c: c["kept"] >= 280 and c["generated"] >= c["kept"], None),
     ],
-    # ci trains 3 epochs on ~240 trusses: the checks are of shape and range; the default-scale
-    # numbers are reported in the README and the issue notes
+    # ci trains on ~240 trusses: beside these checks of shape, the ledger's ci floors
+    # (trussdesign.ledger, checked by test_notebooks) hold the model above trivial baselines;
+    # the default-scale numbers and floors are in the README (generated from results/default)
     "03_vae_training": [
         ("train_seconds", ">", 0),
         (

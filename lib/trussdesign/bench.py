@@ -35,6 +35,7 @@ import time
 import numpy as np
 
 from .io.parallel import default_workers
+from .ledger import PAPER
 
 __all__ = [
     "bench_all",
@@ -54,7 +55,7 @@ __all__ = [
 ]
 
 #: Zheng et al.: 965,736 trusses, 20 h, 30 cores
-PAPER_TRUSSES_PER_CORE_SECOND = 965_736 / (20 * 3600 * 30)
+PAPER_TRUSSES_PER_CORE_SECOND = 1 / PAPER["zheng2023.fe_seconds_per_truss_core"].value
 
 
 def bench_homogenize(count: int = 2000, seed: int = 0, general: int = 50, repeats: int = 3) -> dict:
@@ -121,7 +122,7 @@ def bench_specimen(cells: int = 20_000, tilings: int = 5, seed: int = 0) -> dict
     return {
         "cells": len(designs),
         "cells_per_s": len(designs) / best,
-        "paper_cells_per_s": 1 / 5.42e-4,
+        "paper_cells_per_s": PAPER["pahlavani2023.fe_cells_per_s"].value,
         "tilings_20x20_per_s": tilings / t_tile,
         "cores": default_workers(),
     }
@@ -185,8 +186,8 @@ def bench_deepdram(
         "sweep_seconds": sw.seconds,
         "sweep_candidates": sw.generated,
         "sweep_distinct": sw.distinct,
-        "paper_generate_seconds": 5.7,
-        "paper_sweep_seconds": 38 * 60,
+        "paper_generate_seconds": PAPER["pahlavani2023.generate_1e5_seconds"].value,
+        "paper_sweep_seconds": PAPER["pahlavani2023.sweep_seconds"].value,
         "cores": default_workers(),
     }
 
@@ -214,7 +215,7 @@ def bench_design(scale: str = "default", target: str = "maximize-E22", n_init: i
         "fe_check_seconds": r.seconds["fe_check"],
         "refine_evaluated": evaluated,
         "refine_seconds_per_1000": 1000 * r.seconds.get("refine", 0.0) / max(evaluated, 1),
-        "paper_seconds": 5 * 60,
+        "paper_seconds": PAPER["zheng2023.design_seconds"].value,
         "paper_cores": 30,
         "cores": default_workers(),
     }
@@ -423,7 +424,7 @@ _ALL_ROWS = (
         "Deep-DRAM unit cells (batched)",
         ("specimen", "cells_per_s"),
         "cells/s",
-        f"{1 / 5.42e-4:.0f}/s (MATLAB)",
+        f"{PAPER['pahlavani2023.fe_cells_per_s'].value:.0f}/s (MATLAB)",
     ),
     ("20 x 20 tilings (mirror-symmetric solve)", ("tilings", "tilings_per_s"), "tilings/s", ""),
     ("20 x 20 tilings (full solve, before)", ("tilings", "full_solve_per_s"), "tilings/s", ""),

@@ -93,6 +93,7 @@ PAPER: dict[str, Value] = {
     "pahlavani2023.forward_vs_fe_r2": Value((0.99, 0.99, 0.98, 0.98), "", f"{P}, Fig. S10: E11, E22, nu12, nu21 of generated cells"),
     "pahlavani2023.size_agnostic_r2_overall": Value(0.995, "", f"{P}, Results and Fig. S12: overall R^2 of the size-agnostic model"),
     "pahlavani2023.generate_1e5_seconds": Value(5.7, "s", f"{P}, Results: 10^5 cells generated in 5.7 +- 0.1 s"),
+    "pahlavani2023.sweep_seconds": Value(38 * 60, "s", f"{P}, Results on Fig. 5b: 196 targets x 10^5 candidates at 4 x 4 (1.96e7 designs) in about 38 min on its workstation"),
     # ---- Pahlavani 2023: Figs. 6 and 7
     "pahlavani2023.peak_stress_difference_percent": Value((310.0, 250.0, 270.0), "%", f"{P}, Results on Fig. 6: max/min von Mises difference at similar MSE"),
     "pahlavani2023.feature_designs": Value(250, "designs per size", f"{P}, Fig. 7: 250 designs at nu12 = nu21 = -0.4 +- 0.1"),

@@ -141,8 +141,13 @@ def plot_elastic_surface(
     window_size=(420, 420),
     clim=None,
     scalar_bar=False,
+    extent=None,
 ):
-    """The elastic surface ``E(d) d`` of a stiffness ``C``, coloured by ``E(d)``."""
+    """The elastic surface ``E(d) d`` of a stiffness ``C``, coloured by ``E(d)``.
+
+    ``clim`` fixes the colour range and ``extent`` (units of ``C``) the camera to the cube
+    ``[-extent, extent]^3``, so surfaces drawn with the same two values share one scale (size
+    and colour); by default each surface fills its view."""
     pv = _pv()
     from ..core.elasticity import elastic_surface
 
@@ -154,6 +159,9 @@ def plot_elastic_surface(
         grid, scalars="E(d)", cmap=cmap, clim=clim, smooth_shading=True, show_scalar_bar=scalar_bar
     )
     _view(pl)
+    if extent is not None:  # the cube's corners lie beyond any surface: zoom in a little
+        pl.reset_camera(bounds=[-extent, extent] * 3)
+        pl.camera.zoom(1.3)
     return pl
 
 
@@ -165,31 +173,65 @@ def snapshot(plotter, close: bool = True) -> np.ndarray:
     return np.asarray(img)
 
 
-def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: float = 1.8):
-    """Designs side by side: structures (top row) and their elastic surfaces (bottom row).
+def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: float = 1.8,
+                 values=None, value_label: str | None = None, cmap="viridis",
+                 title: str | None = None):  # fmt: skip
+    """Designs side by side: structures (top row) and their elastic surfaces (bottom row), on
+    one scale.
+
+    Every surface is drawn with the same colour range and camera extent (the largest ``E(d)``
+    of the strip), with one colour bar, so the change of stiffness along a path can be read;
+    an invalid design's panels say "invalid" and the title gives the valid count.
 
     Parameters
     ----------
-    trusses : list of n trusses, None for an invalid design (left blank)
-    C : (n, 6, 6) their stiffness (FE), NaN rows for invalid designs
+    trusses : list of n trusses, None for an invalid design
+    C : (n, 6, 6) their stiffness (FE, units of E_s), NaN rows for invalid designs
     titles : n titles of the columns
+    values : n property values written under the surfaces (None or NaN: not shown)
+    value_label : the property's name for those values (e.g. ``"$E_{11}$"``)
+    title : the figure's title (the count of valid designs is added when one is invalid)
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    from .charts import image_grid
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import Normalize
 
-    tops, bots = [], []
-    for tr, Ci in zip(trusses, C, strict=True):
-        ok = tr is not None and np.isfinite(Ci).all()
-        tops.append(snapshot(plot_truss(tr)) if ok else None)
-        bots.append(snapshot(plot_elastic_surface(Ci, resolution=resolution)) if ok else None)
-    ref = next((im for im in tops if im is not None), np.full((420, 420, 3), 255, np.uint8))
-    blank = np.full_like(ref, 255)
-    tops = [blank if im is None else im for im in tops]
-    bots = [blank if im is None else im for im in bots]
-    titles = list(titles) if titles is not None else [""] * len(tops)
-    return image_grid(
-        tops + bots, titles + [""] * len(bots), ncols=len(tops), panel_size=panel_size
-    )
+    from ..core.elasticity import elastic_surface
+
+    C = np.asarray(C, float)
+    ok = [tr is not None and np.isfinite(Ci).all() for tr, Ci in zip(trusses, C, strict=True)]
+    E = [elastic_surface(Ci, resolution)[1] for Ci, k in zip(C, ok, strict=True) if k]
+    lo = min((float(e.min()) for e in E), default=0.0)
+    hi = max((float(e.max()) for e in E), default=1.0)
+    n = len(ok)
+    fig, axes = plt.subplots(2, n, figsize=(panel_size * n, 2 * panel_size + 0.7), squeeze=False)
+    titles = list(titles) if titles is not None else [""] * n
+    for k in range(n):
+        top, bot = axes[0, k], axes[1, k]
+        for ax in (top, bot):
+            ax.set_axis_off()
+        top.set_title(titles[k], fontsize=8)
+        if not ok[k]:
+            for ax in (top, bot):
+                ax.text(0.5, 0.5, "invalid", ha="center", va="center", color="0.5",
+                        transform=ax.transAxes)  # fmt: skip
+            continue
+        top.imshow(snapshot(plot_truss(trusses[k])))
+        bot.imshow(snapshot(plot_elastic_surface(C[k], resolution=resolution, cmap=cmap,
+                                                 clim=(lo, hi), extent=hi)))  # fmt: skip
+        v = None if values is None else values[k]
+        if v is not None and np.isfinite(v):
+            label = f"{value_label} = " if value_label else ""
+            bot.text(0.5, -0.06, f"{label}{v:.3g}", ha="center", va="top", fontsize=8,
+                     transform=bot.transAxes)  # fmt: skip
+    valid = sum(ok)
+    note = f"{valid} of {n} decoded designs valid" if valid < n else ""
+    fig.suptitle(", ".join(t for t in (title, note) if t), fontsize=9)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    cax = fig.add_axes((0.3, 0.05, 0.4, 0.025))
+    sm = plt.cm.ScalarMappable(norm=Normalize(lo, hi), cmap=cmap)
+    fig.colorbar(sm, cax=cax, orientation="horizontal", label=r"$E(\mathbf{d}) / E_s$")
+    return fig
