@@ -104,9 +104,15 @@ emb = TSNE(n_components=2, random_state=seed, init="pca",
            perplexity=min(30, max(5, len(mu) // 4))).fit_transform(mu)  # fmt: skip
 r = data["radius"][test]
 fig, axes = plt.subplots(1, 2, figsize=(8, 3.4))
-for ax, pts, name in ((axes[0], xy, "PCA"), (axes[1], emb, "t-SNE")):
+ev = pca.explained_variance_ratio_
+for ax, pts, name, (lx, ly) in (
+    (axes[0], xy, "PCA", (f"PC 1 ({100 * ev[0]:.0f}% of variance)", f"PC 2 ({100 * ev[1]:.0f}%)")),
+    (axes[1], emb, "t-SNE", ("t-SNE 1", "t-SNE 2")),
+):
     sc = ax.scatter(pts[:, 0], pts[:, 1], c=r, s=3, cmap="viridis")
-    ax.set_title(name)
+    ax.set_title(f"{name} of the test set's latent means")
+    ax.set_xlabel(lx)
+    ax.set_ylabel(ly)
     ax.set_xticks([])
     ax.set_yticks([])
 fig.colorbar(sc, ax=axes, label="strut radius")
@@ -115,9 +121,11 @@ rec["pca_explained"] = pca.explained_variance_ratio_.tolist()
 
 # %% [markdown]
 # ## A neighbourhood in latent space (Supp. Fig. 9b/c), checked by FE
-# Samples $z = z_0 + 0.05\,\varepsilon$ around one test truss, drawn in the PCA plane; the
-# decoded (repaired) structures are homogenized by our FE and shown with their elastic
-# surfaces.
+# Samples $z = z_0 + 0.05\,\varepsilon$ around one test truss (b: in the PCA plane, with a
+# zoom on the neighbourhood, which is small on the scale of the test set); the decoded
+# (repaired) structures are homogenized by our FE (c: the distinct ones, with their elastic
+# surfaces on one scale). How many of the samples decode to distinct trusses measures how
+# fast the decoder changes around $z_0$.
 
 # %%
 z0 = mu[0]
@@ -125,21 +133,37 @@ zs = neighbourhood(z0, 0.05, 6, rng)
 near = decode_and_homogenize(model, zs)
 ok = [t for t in near.trusses if t is not None]
 rec["neighbourhood_valid"] = len(ok)
-fig = plt.figure(figsize=(12, 5))
-ax = fig.add_subplot(1, 4, 1)
-ax.scatter(xy[:, 0], xy[:, 1], s=2, c="0.8")
-p = pca.transform(zs)
-ax.scatter(p[:, 0], p[:, 1], s=12, c="C0")
-ax.scatter(*pca.transform(z0[None])[0], s=30, c="C3")
-ax.set_title(r"$z_0$ (red) and samples, $\beta = 0.05$")
+first = {}  # distinct decoded trusses: same struts and offsets to 1e-3
+for k, t in enumerate(near.trusses):
+    if t is not None:
+        first.setdefault((t.adjacency.tobytes(), np.round(t.offsets, 3).tobytes()), k)
+distinct = sorted(first.values())
+rec["neighbourhood_distinct"] = len(distinct)
+p, p0 = pca.transform(zs), pca.transform(z0[None])[0]
+fig, ax = plt.subplots(figsize=(4.6, 3.8))
+axins = ax.inset_axes([0.58, 0.58, 0.4, 0.4])
+for a in (ax, axins):
+    a.scatter(xy[:, 0], xy[:, 1], s=2, c="0.8", label="test set", rasterized=True)
+    a.scatter(*p0, s=70, facecolors="none", edgecolors="C3", lw=1.5, zorder=3, label="$z_0$")
+    a.scatter(p[:, 0], p[:, 1], s=12, c="C0", zorder=4, label=r"$z_0 + 0.05\,\varepsilon$")
+half = 1.5 * max(float(np.abs(p - p0).max()), 1e-6)
+axins.set_xlim(p0[0] - half, p0[0] + half)
+axins.set_ylim(p0[1] - half, p0[1] + half)
+axins.set_xticks([])
+axins.set_yticks([])
+ax.indicate_inset_zoom(axins, edgecolor="0.3")
+ax.set_xlabel(f"PC 1 ({100 * ev[0]:.0f}% of variance)")
+ax.set_ylabel(f"PC 2 ({100 * ev[1]:.0f}%)")
+ax.legend(frameon=False, fontsize=7, loc="lower left", markerscale=1.5)
+ax.set_title(r"(b) samples around $z_0$, $\beta$ = 0.05")
+savefig(fig, "zheng2023_supfig9b_neighbourhood_pca", figures_dir, scale)
 if ok:
-    C_ok = near.C[near.valid]
-    imgs = [render.snapshot(render.plot_truss(t)) for t in ok[:3]]
-    imgs += [render.snapshot(render.plot_elastic_surface(C, resolution=P.surface_resolution))
-             for C in C_ok[:3]]  # fmt: skip
-    for k, img in enumerate(imgs):
-        a = fig.add_subplot(2, 4, 2 + k + (k // 3) * 1)
-        a.imshow(img)
-        a.set_axis_off()
-    rec["neighbourhood_E1"] = C_ok[:, 0, 0].tolist()
-savefig(fig, "zheng2023_supfig9bc_neighbourhood", figures_dir, scale)
+    C_near = near.C[distinct]
+    fig = render.design_strip(
+        [near.trusses[k] for k in distinct], C_near, [f"sample {k + 1}" for k in distinct],
+        P.surface_resolution, values=[float(c) for c in C_near[:, 0, 0]],
+        value_label="$C_{1111}$",
+        title=f"(c) {len(distinct)} distinct trusses among {len(zs)} samples ({len(ok)} valid)",
+    )  # fmt: skip
+    savefig(fig, "zheng2023_supfig9c_neighbourhood_designs", figures_dir, scale)
+    rec["neighbourhood_E1"] = near.C[near.valid][:, 0, 0].tolist()
