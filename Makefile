@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv figures report test lint format bench clean
+.PHONY: venv figures report lab test lint format bench clean
 
 venv: $(STAMP)
 
@@ -25,6 +25,15 @@ figures: venv
 # every number below its floor.
 report: venv
 	$(PY) -m trussdesign.report --floors
+
+# JupyterLab from the project's venv and kernel, with the interactive extra (ipywidgets,
+# pyvista's trame backend for rotatable 3D views) and the project's default viewer: a
+# notebooks/*.py file opens as a notebook on double-click (jupyter/overrides.json).
+LAB_SETTINGS := $(VENV)/share/jupyter/lab/settings
+lab: venv
+	$(PY) -m pip install -q -c constraints.txt -e ".[jupyter]"
+	@mkdir -p $(LAB_SETTINGS) && cp jupyter/overrides.json $(LAB_SETTINGS)/overrides.json
+	$(VENV)/bin/jupyter lab
 
 lint: venv
 	$(VENV)/bin/ruff check lib tests notebooks

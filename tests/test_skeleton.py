@@ -193,3 +193,29 @@ def test_readme_table_matches_notebooks_and_figures():
             assert (ROOT / "figures" / f"{fig}.png").is_file(), f"figures/{fig}.png missing"
         # the default runtime, generated from the record's _run.seconds (trussdesign.report)
         assert re.fullmatch(r"\d+ (s|min)", cells[3]), f"{name}: runtime {cells[3]!r}"
+
+
+def test_notebooks_open_and_save_unchanged_in_jupyterlab():
+    """JupyterLab saves a ``notebooks/*.py`` through jupytext (``jupytext.writes``) with the
+    pinned jupytext version and the venv's ipykernel kernelspec: the files in git are already
+    that text, so opening and saving one leaves ``git status`` clean; and the project's
+    JupyterLab settings open them as notebooks on double-click."""
+    import json
+
+    import jupytext
+
+    from trussdesign.notebooks import list_notebooks
+
+    pinned = re.search(r"^jupytext==(\S+)$", (ROOT / "constraints.txt").read_text(), re.M)
+    assert pinned and pinned.group(1) == jupytext.__version__
+    for path in list_notebooks():
+        text = path.read_text()
+        nb = jupytext.read(path)
+        assert jupytext.writes(nb, fmt="py:percent") == text, f"{path.name} changes on save"
+        assert f"jupytext_version: {jupytext.__version__}" in text, path.name
+        kernel = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+        assert nb.metadata["kernelspec"] == kernel, path.name
+    settings = json.loads((ROOT / "jupyter" / "overrides.json").read_text())
+    viewers = settings["@jupyterlab/docmanager-extension:plugin"]["defaultViewers"]
+    assert viewers["python"] == "Jupytext Notebook"
+    assert "overrides.json" in (ROOT / "Makefile").read_text()

@@ -33,30 +33,49 @@ NODE_TYPE_COLORS = {"vertex": "#d62728", "edge": "#1f77b4", "face": "#2ca02c", "
 
 
 def _pv():
+    """pyvista, rendering off screen; without an X or Wayland display VTK is told to use its
+    EGL window (Mesa's EGL on a headless machine) instead of trying X first (VTK's "bad X
+    server connection" warning). ``VTK_DEFAULT_OPENGL_WINDOW`` set by the user wins."""
     os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     import pyvista as pv
 
     return pv
 
 
 def setup_notebook() -> str:
-    """Pick pyvista's Jupyter backend: ``trame`` when interactive and installed, else
-    ``static``. Returns the backend chosen."""
+    """Pick pyvista's Jupyter backend: ``trame`` (rotatable 3D views) in an interactive session
+    with the ``jupyter`` extra installed (``make lab``), else ``static`` images (batch runs:
+    papermill, the tests). Returns the backend chosen; an interactive session that cannot get
+    ``trame`` is told why (a warning naming the error), not silently given static images."""
+    import warnings
+
     pv = _pv()
     from .figures import is_batch
 
-    backend = "static"
-    if not is_batch():
+    if is_batch():
+        backend = "static"
+    else:
         try:
             import trame  # noqa: F401
 
             backend = "trame"
-        except ImportError:
-            pass
+        except ImportError as err:
+            warnings.warn(f"3D views are static images: {err} (install the jupyter extra: "
+                          "make lab)", stacklevel=2)  # fmt: skip
+            backend = "static"
     try:
         pv.set_jupyter_backend(backend)
-    except Exception:  # no IPython / backend missing
+    except Exception as err:  # no IPython, or the backend's packages are incomplete
+        if backend != "static":
+            warnings.warn(f"pyvista's {backend} backend failed ({type(err).__name__}: {err}); "
+                          "3D views are static images", stacklevel=2)  # fmt: skip
         backend = "static"
+        try:
+            pv.set_jupyter_backend(backend)
+        except Exception:  # outside IPython pyvista has no backend to set: images still work
+            pass
     pv.OFF_SCREEN = backend == "static"
     return backend
 
