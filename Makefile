@@ -12,7 +12,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -c constraints.txt -e ".[all,test]"
+	$(PY) -m pip install -q -c constraints.txt -e ".[all,test,browser]"
 	@touch $(STAMP)
 
 # Every notebook at scale "default"; figures go to figures/, the recorded numbers to
@@ -33,7 +33,7 @@ LAB_SETTINGS := $(VENV)/share/jupyter/lab/settings
 lab: venv
 	$(PY) -m pip install -q -c constraints.txt -e ".[jupyter]"
 	@mkdir -p $(LAB_SETTINGS) && cp jupyter/overrides.json $(LAB_SETTINGS)/overrides.json
-	$(VENV)/bin/jupyter lab
+	$(VENV)/bin/jupyter lab $(if $(filter 0,$(shell id -u)),--allow-root,)
 
 lint: venv
 	$(VENV)/bin/ruff check lib tests notebooks

@@ -1,0 +1,177 @@
+"""JupyterLab as a new user meets it: headless Chromium opens notebook 00 by double-click in the
+file browser, runs all cells, and finds the figure and no error or warning output.
+
+Needs Debian's ``chromium`` and ``chromium-driver`` (``.ci/run`` installs them) and the
+``browser`` extra (selenium, JupyterLab; ``make test`` installs it); skipped without them.
+JupyterLab runs from this venv on a copy of the notebooks, with the project's default-viewer
+setting installed exactly as ``make lab`` installs it.
+"""
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from trussdesign.paths import source_root
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+CHROMEDRIVER = shutil.which("chromedriver")
+pytestmark = [
+    pytest.mark.notebook,
+    pytest.mark.skipif(
+        not (CHROMIUM and CHROMEDRIVER),
+        reason="needs chromium and chromium-driver (apt; .ci/run installs them)",
+    ),  # fmt: skip
+]
+selenium = pytest.importorskip("selenium", reason="the browser extra is not installed")
+pytest.importorskip("jupyterlab", reason="the jupyter extra is not installed")
+
+TOKEN = "trussdesign-browser-test"
+#: text that must not appear in any output of a clean run
+BAD_OUTPUT = ("Traceback", "Error", "IProgress not found", "bad X server connection")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait(predicate, timeout: float, what: str, poll: float = 0.25):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(poll)
+    raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
+
+
+@pytest.fixture
+def lab(tmp_path):
+    """A JupyterLab server on a copy of ``notebooks/`` with the project's settings."""
+    root = tmp_path / "checkout"
+    shutil.copytree(source_root() / "notebooks", root / "notebooks")
+    settings = Path(sys.prefix) / "share" / "jupyter" / "lab" / "settings"
+    settings.mkdir(parents=True, exist_ok=True)
+    shutil.copy(source_root() / "jupyter" / "overrides.json", settings / "overrides.json")
+    port = _free_port()
+    env = {**os.environ, "JUPYTER_RUNTIME_DIR": str(tmp_path / "runtime"),
+           "JUPYTERLAB_WORKSPACES_DIR": str(tmp_path / "workspaces")}  # fmt: skip
+    for batch_only in ("TRUSSDESIGN_BATCH", "MPLBACKEND", "PYVISTA_OFF_SCREEN"):
+        env.pop(batch_only, None)  # an interactive session, as a person opens it
+    cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
+           f"--ServerApp.token={TOKEN}", f"--ServerApp.root_dir={root}",
+           "--LabApp.expose_app_in_browser=True", "--ServerApp.ip=127.0.0.1"]  # fmt: skip
+    if os.geteuid() == 0:  # CI runs as root
+        cmd.append("--allow-root")
+    log = open(tmp_path / "lab.log", "w")  # noqa: SIM115 (closed below)
+    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        url = f"http://127.0.0.1:{port}"
+
+        def up():
+            try:
+                with socket.create_connection(("127.0.0.1", port), timeout=1):
+                    return True
+            except OSError:
+                return proc.poll() is not None and pytest.fail(
+                    f"JupyterLab exited: {(tmp_path / 'lab.log').read_text()[-2000:]}"
+                )
+
+        _wait(up, 60, "JupyterLab to listen")
+        yield url, root
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        log.close()
+
+
+@pytest.fixture
+def browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
+                "--window-size=1400,1000", "--disable-gpu"):  # fmt: skip
+        opts.add_argument(arg)
+    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+
+
+def _double_click(driver, name: str):
+    """Double-click the file browser's entry ``name`` once it is shown (the listing re-renders
+    while it loads: retry on a stale or not yet laid out element)."""
+    from selenium.common.exceptions import WebDriverException
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    xpath = f"//li[contains(@class, 'jp-DirListing-item')][.//span[text()='{name}']]"
+
+    def click():
+        try:
+            shown = [e for e in driver.find_elements(By.XPATH, xpath) if e.is_displayed()]
+            if shown:
+                ActionChains(driver).double_click(shown[0]).perform()
+                return True
+        except WebDriverException:
+            pass
+        return False
+
+    _wait(click, 60, f"{name} in the file browser")
+
+
+def test_notebook_00_opens_by_double_click_and_runs_clean(lab, browser):
+    from selenium.webdriver.common.by import By
+
+    url, root = lab
+    before = (root / "notebooks" / "00_quickstart.py").read_text()
+    browser.get(f"{url}/lab?token={TOKEN}")
+    _double_click(browser, "notebooks")
+    _double_click(browser, "00_quickstart.py")
+    # the default viewer opened it as a notebook (cells), not in the text editor
+    _wait(lambda: browser.find_elements(By.CSS_SELECTOR, ".jp-NotebookPanel .jp-Cell"), 60,
+          "the notebook view of 00_quickstart.py")  # fmt: skip
+    status = (
+        "const w = window.jupyterapp.shell.currentWidget;"
+        "const k = w && w.sessionContext && w.sessionContext.session"
+        " && w.sessionContext.session.kernel; return k ? k.status : null;"
+    )
+    _wait(lambda: browser.execute_script(status) == "idle", 120, "the kernel to start")
+    browser.execute_script("window.jupyterapp.commands.execute('notebook:run-all-cells');")
+
+    def done():
+        found = browser.find_elements(By.CSS_SELECTOR, ".jp-CodeCell .jp-InputPrompt")
+        prompts = [e.text for e in found]
+        return (
+            prompts
+            and all(p.strip() not in ("[ ]:", "[*]:", "") for p in prompts)
+            and (browser.execute_script(status) == "idle")
+        )
+
+    _wait(done, 300, "every cell to run")
+    outputs = browser.find_elements(By.CSS_SELECTOR, ".jp-OutputArea-output")
+    text = "\n".join(o.text for o in outputs)
+    bad = [b for b in BAD_OUTPUT if b in text]
+    assert not bad, f"the run printed {bad}:\n{text[-3000:]}"
+    errors = browser.find_elements(By.CSS_SELECTOR, ".jp-OutputArea-output[data-mime-type="
+                                   "'application/vnd.jupyter.stderr']")  # fmt: skip
+    assert not [e.text for e in errors if e.text.strip()], "stderr output in a clean run"
+    assert browser.find_elements(By.CSS_SELECTOR, ".jp-OutputArea-output img"), "no figure"
+    # opening and running does not change the file (its header is what JupyterLab writes)
+    browser.execute_script("window.jupyterapp.commands.execute('docmanager:save');")
+    time.sleep(2)
+    assert (root / "notebooks" / "00_quickstart.py").read_text() == before
