@@ -111,8 +111,8 @@ def test_the_readouts_and_their_relation(designs):
     for nu in ("nu12", "nu21"):
         np.testing.assert_allclose(base[f"{nu}_paper"], 0.5 * base[f"{nu}_paper_free"],
                                    rtol=1e-12, atol=1e-15)  # fmt: skip
-    free = unit_cell_properties(designs[:5], readout="paper-free")
-    np.testing.assert_array_equal(free["nu21"], base["nu21_paper_free"][:5])
+    free = unit_cell_properties(designs[:5], readout="paper-free")  # a batch of another size:
+    np.testing.assert_allclose(free["nu21"], base["nu21_paper_free"][:5], rtol=1e-12)  # ulps
     sym = np.zeros(42, np.uint8)
     sym[[0, 1, 2, 9, 10, 11, 12, 14, 15, 17, 18, 20, 21, 23]] = 1  # top/bottom rows + verticals
     sym = np.maximum(sym, mirror_design(sym, "y"))
