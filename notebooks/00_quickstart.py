@@ -69,11 +69,14 @@ fig, ax = plt.subplots(figsize=(3.2, 3.0))
 grid = np.full((3, 3), np.nan)
 for k, (i, j) in enumerate(pairs):
     grid[i, j] = grid[j, i] = k + 1
-ax.imshow(grid, cmap="viridis")
+im = ax.imshow(grid, cmap="viridis")
 for (i, j), k in np.ndenumerate(grid):
     ax.text(j, i, f"{int(k)}", ha="center", va="center", color="w")
 ax.set_xticks(range(3), ["1", "2", "3"])
 ax.set_yticks(range(3), ["1", "2", "3"])
+ax.set_xlabel("tensor index j")
+ax.set_ylabel("tensor index i")
+fig.colorbar(im, ax=ax, label="Voigt index", ticks=range(1, 7), shrink=0.8)
 ax.set_title("Voigt index of tensor component ij\n(order " + ", ".join(labels) + ")")
 files = savefig(fig, "quickstart_voigt_order", figures_dir, scale)
 rec["figures"] = [f.name for f in files]

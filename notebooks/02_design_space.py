@@ -96,6 +96,7 @@ reasons["duplicates"] = stats.get("duplicates", 0) + info["info"]["cross_shard_d
 labels = [REJECTION_LABELS.get(k, k.replace("_", " ")) for k in reasons]
 axes[2].barh(labels, list(reasons.values()), color="C2")
 axes[2].set_xscale("log")
+axes[2].set_ylabel("rejection rule")
 axes[2].set_xlabel(f"candidates rejected (of {stats['generated']:,} generated)")
 fig.tight_layout()
 savefig(fig, "zheng2023_supnote1_dataset_statistics", figures_dir, scale)

@@ -79,12 +79,17 @@ rec["samples_per_s"] = info["metrics"]["samples_per_s"]
 hist = info["history"]
 ep = [h["epoch"] for h in hist]
 fig, axes = plt.subplots(1, 4, figsize=(12, 2.8))
-for ax, key in zip(axes, ("recon_a", "recon_x", "property", "kl"), strict=True):
+TERMS = {"recon_a": ("adjacency reconstruction", "binary cross-entropy"),
+         "recon_x": ("node-offset reconstruction", "weighted squared error"),
+         "property": ("stiffness prediction", "squared error (scaled)"),
+         "kl": ("KL divergence", "nats per truss")}  # fmt: skip
+for ax, (key, (title, unit)) in zip(axes, TERMS.items(), strict=True):
     ax.plot(ep, [h[f"train_{key}"] for h in hist], label="train")
     ax.plot(ep, [h[f"val_{key}"] for h in hist], label="validation")
     ax.set_yscale("log")
-    ax.set_title(key)
+    ax.set_title(title)
     ax.set_xlabel("epoch")
+    ax.set_ylabel(unit)
 axes[0].legend(frameon=False)
 ax2 = axes[3].twinx()
 ax2.plot(ep, [h["train_beta"] for h in hist], "k:", lw=0.8)

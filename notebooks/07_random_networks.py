@@ -151,11 +151,15 @@ vmax = max(float(bal["max_von_mises_1"].max()), float(bal["max_von_mises_2"].max
 for col, (name, k) in enumerate(picks.items()):
     r = specimen_test(from_design(bal["design"][k]))
     for row in range(2):
-        charts.plot_specimen(r, row, ax=axes[row, col], vmin=0, vmax=vmax, lw=2.2)
+        charts.plot_specimen(r, row, ax=axes[row, col], vmin=0, vmax=vmax, lw=2.2,
+                             colorbar=False)  # one shared bar below  # fmt: skip
     axes[0, col].set_title(
         f"{name}\nE11={r.E11_rel:.3f} E22={r.E22_rel:.3f}\nnu12={r.nu12:.2f} nu21={r.nu21:.2f}",
         fontsize=7,
     )
+for row, case in enumerate(("load case 1:\nstrain along 1", "load case 2:\nstrain along 2")):
+    axes[row, 0].text(-0.12, 0.5, case, rotation=90, ha="right", va="center", fontsize=8,
+                      transform=axes[row, 0].transAxes)  # fmt: skip
 sm = plt.cm.ScalarMappable(cmap="magma", norm=plt.Normalize(0, vmax))
 fig.colorbar(sm, ax=axes, label="von Mises (MPa)", shrink=0.8)
 savefig(fig, "pahlavani2023_fig1c_extreme_cells_deformed", figures_dir, scale)
@@ -324,6 +328,7 @@ for col, k in enumerate(PROPERTY_NAMES):
     axes[1, col].plot(sizes, grid[0, :], "s-", ms=3, label="$D_2 = 2$")
     axes[1, col].axhline(p_inf, ls="--", c="k", lw=0.8, label=r"fit $p_\infty$")
     axes[1, col].set_xlabel("D")
+    axes[1, col].set_ylabel(f"{LABELS[k]} of the tiling")
     axes[1, col].legend(frameon=False, fontsize=6)
 fig.tight_layout()
 savefig(fig, "pahlavani2023_fig4a_size_dependence", figures_dir, scale)

@@ -297,4 +297,6 @@ for c, name in enumerate(("conventional", "auxetic", "double-auxetic")):
 ax.legend(frameon=False, fontsize=7)
 ax.set_xticks([])
 ax.set_yticks([])
+ax.set_xlabel("t-SNE 1")
+ax.set_ylabel("t-SNE 2")
 savefig(fig, "pahlavani2023_figs9a_cvae_latent_tsne", figures_dir, scale)

@@ -179,6 +179,8 @@ fig, axes = plt.subplots(
     len(groups["square"]),
     figsize=(1.9 * len(groups["square"]) + 1.2, 4.6),
     squeeze=False,
+    sharex=True,
+    sharey=True,
     layout="constrained",
 )
 for row, name in enumerate(("square", "slender")):

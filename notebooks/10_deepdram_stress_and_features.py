@@ -137,11 +137,14 @@ for col, (g, pair) in enumerate(zip(study, pairs, strict=True)):
     vmax = max(float(r.von_mises[0].max()) for r in res) / SIGMA0
     for row, (k, r) in enumerate(zip(pair, res, strict=True)):
         charts.plot_specimen(r, 0, ax=axes[row, col], stress_scale=SIGMA0, vmin=0, vmax=vmax,
-                             lw=1.0)  # fmt: skip
+                             lw=1.0, colorbar=False)  # fmt: skip
         axes[row, col].set_title(
             f"specimen {2 * col + row + 1}: peak {g.peaks[k, 0]:.1f}, MSE {g.mse[k]:.3f}",
             fontsize=8,
         )
+    # one colour bar per group (its two specimens share the scale)
+    fig.colorbar(axes[1, col].collections[-1], ax=axes[:, col], shrink=0.6,
+                 label=r"$\sigma_{vM} / (E_b \varepsilon)$")  # fmt: skip
 savefig(fig, "pahlavani2023_fig6cd_stress_maps", figures_dir, scale)
 out = build_dir() / "designs"
 out.mkdir(parents=True, exist_ok=True)

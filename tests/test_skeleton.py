@@ -219,3 +219,38 @@ def test_notebooks_open_and_save_unchanged_in_jupyterlab():
     viewers = settings["@jupyterlab/docmanager-extension:plugin"]["defaultViewers"]
     assert viewers["python"] == "Jupytext Notebook"
     assert "overrides.json" in (ROOT / "Makefile").read_text()
+
+
+def test_figure_problems_finds_what_a_referee_marks():
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from trussdesign.plot.figures import figure_problems
+
+    fig, (a, b, c) = plt.subplots(1, 3)
+    a.plot([0, 1], [0, 1])
+    a.set_xlabel("x")
+    sc = b.scatter([0, 1], [0, 1], c=[0.0, 1.0])
+    b.set_xlabel("x")
+    b.set_ylabel("y")
+    problems = figure_problems(fig)
+    assert problems == ["axes 0: no y label", "axes 1: colour-mapped data without a colour bar",
+                        "axes 2: blank axes"]  # fmt: skip
+    a.set_ylabel("y")
+    fig.colorbar(sc, ax=b)
+    c.set_axis_off()
+    assert figure_problems(fig) == []
+    # a shared colour bar covers every mappable of its colour map and range; shared axes
+    # need their label once; image panels (axes off, RGB) need none
+    fig, axes = plt.subplots(2, 2, sharex=True, sharey=True)
+    for ax in axes.flat:
+        m = ax.imshow(np.eye(3), vmin=0, vmax=1)
+    axes[1, 0].set_xlabel("x")
+    axes[1, 0].set_ylabel("y")
+    fig.colorbar(m, ax=axes)
+    assert figure_problems(fig) == []
+    fig, ax = plt.subplots()
+    ax.imshow(np.zeros((4, 4, 3)))
+    ax.set_axis_off()
+    assert figure_problems(fig) == []
+    plt.close("all")

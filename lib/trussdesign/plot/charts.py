@@ -81,8 +81,10 @@ def plot_network(
     lw=1.5,
     color="0.2",
     undeformed=True,
+    colorbar: str | None = None,
 ):
-    """A planar strut network, optionally deformed and coloured per strut.
+    """A planar strut network, optionally deformed and coloured per strut (with a colour bar
+    labelled ``colorbar`` when given).
 
     Parameters
     ----------
@@ -112,6 +114,8 @@ def plot_network(
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.set_axis_off()
+    if colorbar and values is not None:
+        ax.figure.colorbar(lc, ax=ax, label=colorbar, shrink=0.7, pad=0.02)
     return fig
 
 
@@ -125,9 +129,11 @@ def plot_specimen(
     lw: float = 1.5,
     undeformed: bool = True,
     cmap="magma",
+    colorbar: bool | str = True,
 ):
     """A tested Deep-DRAM specimen, deformed under one load case and coloured by the von Mises
-    stress of each strut.
+    stress of each strut, with its colour bar (``colorbar``: True for the default label, a
+    label, or False when the caller draws one shared bar).
 
     Parameters
     ----------
@@ -150,6 +156,17 @@ def plot_specimen(
         vmax=vmax,
         lw=lw,
         undeformed=undeformed,
+        colorbar=(
+            colorbar
+            if isinstance(colorbar, str)
+            else (
+                r"$\sigma_{vM}$ (MPa)"
+                if stress_scale == 1.0
+                else r"$\sigma_{vM} / (E_b \varepsilon)$"
+            )
+            if colorbar
+            else None
+        ),  # fmt: skip
     )
 
 
@@ -204,9 +221,10 @@ def mse_heatmap(nu, mse, ax=None, threshold=0.1, title=None, colorbar=False):
     return fig
 
 
-def strut_probability(nodes, edges, probability, ax=None, cmap="Reds", lw=3.0, title=None):
+def strut_probability(nodes, edges, probability, ax=None, cmap="Reds", lw=3.0, title=None,
+                      colorbar: bool = True):  # fmt: skip
     """Candidate struts of a unit cell drawn with colour and width by their probability of
-    occurrence (Fig. 7 probability maps)."""
+    occurrence (Fig. 7 probability maps), with a colour bar unless ``colorbar=False``."""
     from matplotlib.collections import LineCollection
 
     fig, ax = _figure_axes(ax, (2.4, 2.4))
@@ -226,4 +244,6 @@ def strut_probability(nodes, edges, probability, ax=None, cmap="Reds", lw=3.0, t
     ax.set_axis_off()
     if title:
         ax.set_title(title, fontsize=8)
+    if colorbar:
+        fig.colorbar(lc, ax=ax, label="probability", shrink=0.7, pad=0.02)
     return fig
