@@ -52,6 +52,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.core.elasticity import from_orthotropic_components
+from trussdesign.core.homogenize import DEFAULT_OPTIONS
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
 from trussdesign.pipelines import preset_vae
@@ -82,7 +83,8 @@ LABELS = {"E22": "$E_{22}$", "E11": "$E_{11}$", "nu21": r"$\nu_{21}$", "nu12": r
 
 # %%
 summary, runs = {}, {}
-fig, axes = plt.subplots(3, 3, figsize=(13, 10.5), gridspec_kw={"height_ratios": (1, 1, 0.6)})
+fig, axes = plt.subplots(3, 3, figsize=(13, 12.5), gridspec_kw={"height_ratios": (1, 1, 1.1)})
+rho = DEFAULT_OPTIONS["relative_density"]  # E_Voigt = E_s rho (E_s = 1): the E22 ceiling
 for col, (name, xprop) in enumerate(TARGETS.items()):
     res = inverse_design(
         model, scaler, data, name, train, n_init=P.design_init, steps=P.design_steps,
@@ -113,10 +115,20 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
         ax = axes[0, col]
         ax.plot(r.steps, to_property(name, pred_path[:, k]), label="predictor")
         ax.plot(r.steps, fe_property(prop, path_C), "o", ms=3, label="FE")
+        if b.candidate != k:  # the best point lies on another path: draw that path's FE too
+            ax.plot(r.steps, fe_property(prop, r.path_C[:, b.candidate]), "o", ms=2, c="C1",
+                    alpha=0.5, label="FE, path of the best point")  # fmt: skip
         ax.plot(r.steps[b.step], entry["gradient_best_fe"], "D", ms=6, c="C1", mec="k",
                 label="best on any path")  # fmt: skip
-        ax.plot(r.steps[-1], entry["refined_best_fe"], "*", ms=12, c="C3", label="FE-refined")
+        # the refinement is not a gradient step: drawn to the right of the paths
+        x_ref = r.steps[-1] * 1.12 + 1
+        ax.axvline(r.steps[-1] * 1.06 + 0.5, c="0.6", lw=0.6, ls=":")
+        ax.plot(x_ref, entry["refined_best_fe"], "*", ms=12, c="C3", label="FE-guided refinement")
+        ticks = np.linspace(0, r.steps[-1], 5)
+        ax.set_xticks([*ticks, x_ref], [*(f"{t:.0f}" for t in ticks), "refined"])
         ax.axhline(extreme, ls="--", c="k", lw=0.8, label="training extreme")
+        if prop == "E22":
+            ax.axhline(rho, ls="-.", c="0.4", lw=0.8, label=r"Voigt bound $E_s \rho$")
         ax.set_xlabel("iteration")
         ax.set_ylabel(LABELS[prop])
         ax.legend(frameon=False, fontsize=7)
@@ -128,6 +140,8 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
         for d_, mk, c in ((b, "D", "C1"), (rb, "*", "C3")):
             ax.plot(fe_property(xprop, d_.C[None]), fe_property(prop, d_.C[None]), mk,
                     ms=10, c=c, mec="k" if mk == "D" else None)  # fmt: skip
+        if prop == "E22":
+            ax.axhline(rho, ls="-.", c="0.4", lw=0.8)
         ax.set_xlabel(LABELS[xprop])
         ax.set_ylabel(LABELS[prop])
         start = r.path_trusses(0)[k]
@@ -137,11 +151,14 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
             render.plot_truss(rb.truss, color="#c44e52"),
             render.plot_elastic_surface(res.best.C, resolution=P.surface_resolution),
         ]
-        axes[2, col].imshow(np.concatenate([render.snapshot(s) for s in shots], axis=1))
+        imgs = [render.snapshot(s) for s in shots]
+        imgs = [np.full_like(imgs[0], 255)] * (4 - len(imgs)) + imgs  # no valid start: blank
+        axes[2, col].imshow(np.concatenate([np.concatenate(imgs[:2], axis=1),
+                                            np.concatenate(imgs[2:], axis=1)], axis=0))  # fmt: skip
         axes[2, col].set_axis_off()
         axes[2, col].set_title(
-            f"start | gradient ({entry['gradient_best_fe']:.3g}) | refined "
-            f"({entry['refined_best_fe']:.3g}) | E(d)",
+            f"start | best on a path ({entry['gradient_best_fe']:.3g})\n"
+            f"refined ({entry['refined_best_fe']:.3g}) | elastic surface of the better",
             fontsize=8,
         )
         files = res.export(build_dir() / "designs" / scale / name.replace("/", "_"), n=2)
