@@ -62,3 +62,16 @@ def test_orthotropic_components_round_trip_and_tensor_symmetry():
 def test_bad_shape_is_an_error():
     with pytest.raises(ValueError, match="6, 6"):
         el.voigt_moduli(np.eye(3))
+
+
+def test_a_zero_poisson_ratio_is_not_auxetic():
+    """Simple cubic has nu_ij = 0 exactly; the FE returns it as round-off of either sign,
+    which must not count as auxetic."""
+    from trussdesign.core import homogenize
+    from trussdesign.core.elasticity import AUXETIC_TOL, engineering_constants, is_auxetic
+    from trussdesign.trusses import elementary
+
+    nu = engineering_constants(homogenize(elementary("sc")).C[None])["nu"][0]
+    assert np.abs(nu).max() < AUXETIC_TOL
+    assert not is_auxetic(nu).any() and not is_auxetic(-np.abs(nu) - 1e-15).any()
+    assert is_auxetic(np.array([-0.01, 0.2])).tolist() == [True, False]

@@ -26,6 +26,8 @@ __all__ = [
     "VOIGT_PAIRS",
     "ORTHOTROPIC_COMPONENTS",
     "POISSON_PAIRS",
+    "AUXETIC_TOL",
+    "is_auxetic",
     "compliance",
     "orthotropic_components",
     "from_orthotropic_components",
@@ -66,6 +68,18 @@ POISSON_PAIRS = {
     "nu31": (2, 0),
     "nu32": (2, 1),
 }
+
+
+#: Poisson's ratios within this of zero are zero: many lattices (a simple cubic one, any
+#: truss without lateral coupling) have nu_ij = 0 exactly, which the FE returns as +-1e-17;
+#: their sign is round-off, not auxeticity (about 4 in 10 of the ratios of a random truss set)
+AUXETIC_TOL = 1e-9
+
+
+def is_auxetic(nu):
+    """``nu < -AUXETIC_TOL`` element-wise (numpy arrays or torch tensors): negative beyond
+    round-off."""
+    return (nu if _is_tensor(nu) else np.asarray(nu)) < -AUXETIC_TOL
 
 
 def _is_tensor(a) -> bool:

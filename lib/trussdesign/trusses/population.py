@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.elasticity import POISSON_PAIRS
+from ..core.elasticity import POISSON_PAIRS, is_auxetic
 from ..ledger import PAPER
 from .octant import MAX_STRUT_LENGTH, Truss
 
@@ -74,7 +74,8 @@ def population_summary(data: dict, rng: np.random.Generator, geometry_sample: in
     Returns
     -------
     dict of floats: ``n``, ``struts_median``, ``struts_p01``, ``struts_p99``, ``G12_median``
-    (units of E_s), ``auxetic_fraction`` (any nu_ij < 0), ``nu21_below_-0.2`` / ``-0.4`` /
+    (units of E_s), ``auxetic_fraction`` (any nu_ij < 0 beyond round-off,
+    :func:`~trussdesign.core.elasticity.is_auxetic`), ``nu21_below_-0.2`` / ``-0.4`` /
     ``-0.6`` (counts), ``KV_over_GV_p99``, the :func:`extremes`, ``E_min`` and ``E_max`` (over
     E11, E22, E33), ``long_strut_fraction`` and ``crossing_fraction`` (of the sample).
     """
@@ -89,7 +90,7 @@ def population_summary(data: dict, rng: np.random.Generator, geometry_sample: in
         "struts_p01": float(np.percentile(s, 1)),
         "struts_p99": float(np.percentile(s, 99)),
         "G12_median": float(np.median(np.asarray(data["G"])[:, 2])),
-        "auxetic_fraction": float((nu < 0).any(axis=1).mean()),
+        "auxetic_fraction": float(is_auxetic(nu).any(axis=1).mean()),
         **{f"nu21_below_{t}": int((nu[:, NU21] < t).sum()) for t in (-0.2, -0.4, -0.6)},
         "KV_over_GV_p99": float(np.percentile(kg, 99)),
         **extremes(data),
@@ -146,7 +147,7 @@ SUMMARY_ROWS = (
     ("struts per truss, median", ("struts_median",), None),
     ("struts per truss, 1% / 99%", ("struts_p01", "struts_p99"), None),
     ("G12 / E_s, median", ("G12_median",), None),
-    ("auxetic (any nu_ij < 0)", ("auxetic_fraction",), None),
+    ("auxetic (any nu_ij < -1e-9)", ("auxetic_fraction",), None),
     (
         "nu21 < -0.2 / -0.4 / -0.6 (counts)",
         ("nu21_below_-0.2", "nu21_below_-0.4", "nu21_below_-0.6"),
