@@ -189,6 +189,8 @@ def test_readme_table_matches_notebooks_and_figures():
     for name, cells in rows.items():
         figures = re.findall(r"`([a-z0-9_]+)`", cells[2])
         assert figures, f"README row of {name} lists no figure"
+        links = re.findall(r"\[`([a-z0-9_]+)`\]\(figures/([a-z0-9_]+)\.png\)", cells[2])
+        assert [a for a, b in links if a == b] == figures, f"{name}: every figure linked"
         for fig in figures:
             assert (ROOT / "figures" / f"{fig}.png").is_file(), f"figures/{fig}.png missing"
         # the default runtime, generated from the record's _run.seconds (trussdesign.report)
