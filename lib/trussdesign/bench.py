@@ -19,7 +19,9 @@
 ``python -m trussdesign.bench all [--quick] [--json PATH]``
     Every rate below in one table, on a quiet machine and with one core busy (a bounded
     numeric load the benchmark starts and stops itself), next to the papers' figures; the
-    JSON goes to ``build/bench/all.json``.
+    JSON goes to ``build/bench/all.json`` and, for a full (not ``--quick``) run without
+    ``--json``, to ``results/bench/all.json`` (tracked: the README's benchmark table is
+    generated from it by :mod:`trussdesign.report`).
 
 ``python -m trussdesign.bench homogenize [--count N] [--seed S]``
     Times the batched octant homogenization on a fixed, seeded set of random octant trusses
@@ -505,12 +507,16 @@ def main(argv=None) -> int:
         from pathlib import Path
 
         from .io.cache import atomic_write_text
-        from .paths import build_dir
+        from .paths import build_dir, results_dir
 
         r = bench_all(quick=args.quick)
         path = Path(args.json) if args.json else build_dir() / "bench" / "all.json"
         path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(path, json.dumps(r, indent=1, default=float) + "\n")
+        if not (args.json or args.quick):  # publish a full run beside the notebooks' records
+            published = results_dir("bench") / "all.json"
+            published.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(published, json.dumps(r, indent=1, default=float) + "\n")
         _print_all(r)
         print(f"JSON: {path}")
     if args.what == "design":
