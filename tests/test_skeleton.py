@@ -150,6 +150,11 @@ def test_savefig_writes_png_and_pdf_under_root_not_cwd(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     fig, ax = plt.subplots()
     ax.plot([0, 1], [0, 1])
+    # the suite refuses a figure a referee would mark (conftest: TRUSSDESIGN_FIGURE_CHECK)
+    with pytest.raises(ValueError, match="test_fig: axes 0: no x label; axes 0: no y label"):
+        savefig(fig, "test_fig", scale="ci")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
     files = savefig(fig, "test_fig", scale="ci")
     assert [f.suffix for f in files] == [".png", ".pdf"]
     assert all(f.is_file() and str(f).startswith(str(build_dir())) for f in files)
