@@ -42,6 +42,7 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import LogNorm
 
 from trussdesign.deepdram.analysis import heatmap_fe_check
 from trussdesign.deepdram.design import (
@@ -238,10 +239,19 @@ rec["model_within_tolerance_fraction"] = {
     for (a, b), f in zip(sizes, best_within.reshape(len(sizes), -1).mean(1), strict=True)
 }
 fig, ax = plt.subplots(figsize=(3.4, 3.2))
-sc = ax.scatter(rows[:, 3], rows[:, 4], c=rows[:, 0] * rows[:, 1], s=12, cmap="plasma")
-lim = max(MSE_THRESHOLD, rows[:, 3:].max()) if len(rows) else MSE_THRESHOLD
-ax.plot([0, lim], [0, lim], "k--", lw=0.8)
-ax.axhline(MSE_THRESHOLD, color="0.6", lw=0.8)
+# MSEs span decades: log axes (the points sat in a strip near zero on linear ones)
+sc = ax.scatter(rows[:, 3], rows[:, 4], c=rows[:, 0] * rows[:, 1], s=12, cmap="plasma",
+                norm=LogNorm())  # fmt: skip
+pos = rows[:, 3:5][(rows[:, 3:5] > 0).all(1)] if len(rows) else np.zeros((0, 2))
+lo = float(pos.min()) / 2 if len(pos) else 1e-4
+hi = max(MSE_THRESHOLD, float(pos.max()) * 2 if len(pos) else MSE_THRESHOLD)
+ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="model = FE")
+ax.axhline(MSE_THRESHOLD, color="0.6", lw=0.8, label="acceptance, MSE 0.1")
+ax.set_xscale("log")
+ax.set_yscale("log")
+ax.set_xlim(lo, hi)
+ax.set_ylim(lo, hi)
+ax.legend(frameon=False, fontsize=7, loc="upper left")
 ax.set_xlabel("MSE (size-agnostic model)")
 ax.set_ylabel("MSE (FE)")
 fig.colorbar(sc, ax=ax, label=r"$D_1 D_2$")
