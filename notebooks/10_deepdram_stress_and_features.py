@@ -45,7 +45,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.deepdram.analysis import double_auxetic_designs, stress_study
-from trussdesign.deepdram.design import MSE_THRESHOLD, tiling_mse, window_designs
+from trussdesign.deepdram.design import window_designs
 from trussdesign.networks import EDGES, MATERIAL, node_positions, specimen_test, tile
 from trussdesign.networks.export import network_stl
 from trussdesign.networks.features import dominant_structures, peak_stress_extremes
@@ -113,7 +113,7 @@ for ax, g, (a, b) in zip(axes, study, pairs, strict=True):
             "mse_high": float(g.mse[b]),
             "fe_within_tolerance": int(g.within.sum()),
             # designs FE accepts by the paper's criterion (MSE < 0.1 in raw units)
-            "fe_accepted": int((tiling_mse(g.fe, g.target) < MSE_THRESHOLD).sum()),
+            "fe_accepted": g.fe_accepted,
         }
     )
 fig.colorbar(sc, ax=axes, label="MSE (model)", shrink=0.8)

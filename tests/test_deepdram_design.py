@@ -369,7 +369,7 @@ def test_a_broken_fe_check_fails_the_fig6_floor(models, monkeypatch):
     def record():
         g = analysis.stress_study(models, [0.03, 0.03, 0.2, 0.2], 2, 2, 4,
                                   np.random.default_rng(0), n=200, stress_scale=0.03)  # fmt: skip
-        return {"stress": [{"fe_accepted": int((tiling_mse(g.fe, g.target) < 0.1).sum())}]}
+        return {"stress": [{"fe_accepted": g.fe_accepted}]}
 
     assert ledger.check(floor, record()) is None
     real = analysis.specimen_properties

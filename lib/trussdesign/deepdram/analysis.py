@@ -46,7 +46,8 @@ class StressStudy:
     designs : (n, 42) the analysed designs, ``mse`` (n,) their model MSE
     peaks : (n, 2) peak von Mises stress per load case divided by ``stress_scale``
     fe : (n, 4) the analysed designs' FE properties; ``within`` (n,) of them within the
-        per-property tolerances of the target (:data:`~trussdesign.deepdram.design.TOLERANCES`)
+        per-property tolerances of the target (:data:`~trussdesign.deepdram.design.TOLERANCES`);
+        :attr:`fe_accepted` counts those FE puts below the acceptance MSE
     accepted : designs with model MSE below the threshold (before sampling)
     """
 
@@ -58,6 +59,12 @@ class StressStudy:
     accepted: int
     fe: np.ndarray | None = None
     within: np.ndarray | None = None
+
+    @property
+    def fe_accepted(self) -> int:
+        """Analysed designs that FE accepts by the paper's criterion (raw-unit MSE to the
+        target below :data:`~trussdesign.deepdram.design.MSE_THRESHOLD`)."""
+        return int((tiling_mse(self.fe, self.target) < MSE_THRESHOLD).sum())
 
 
 def stress_study(

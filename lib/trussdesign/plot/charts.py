@@ -145,6 +145,11 @@ def plot_specimen(
     if result.displacement[load_case] is None:
         raise ValueError(f"load case {load_case + 1} of this specimen is undefined: "
                          f"{result.errors.get(load_case + 1)}")  # fmt: skip
+    label = colorbar if isinstance(colorbar, str) else None
+    if colorbar is True:
+        label = (
+            r"$\sigma_{vM}$ (MPa)" if stress_scale == 1.0 else r"$\sigma_{vM} / (E_b \varepsilon)$"
+        )
     return plot_network(
         result.network.nodes,
         result.network.edges,
@@ -156,17 +161,7 @@ def plot_specimen(
         vmax=vmax,
         lw=lw,
         undeformed=undeformed,
-        colorbar=(
-            colorbar
-            if isinstance(colorbar, str)
-            else (
-                r"$\sigma_{vM}$ (MPa)"
-                if stress_scale == 1.0
-                else r"$\sigma_{vM} / (E_b \varepsilon)$"
-            )
-            if colorbar
-            else None
-        ),  # fmt: skip
+        colorbar=label,
     )
 
 

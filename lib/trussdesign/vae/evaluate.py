@@ -49,12 +49,13 @@ def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0,
     if train_index is None:
         train_index = np.setdiff1d(np.arange(len(data["stiffness"])), index)
     used_train = data["adjacency"][train_index].any(axis=2)
+    off_train = data["offsets"][train_index]
     r2_feat, base_feat = [], []
     for axis in range(3):
         free = used & FREE[None, :, axis]
         r2_feat.append(float(r2_columns(off_true[..., axis][free], off_hat[..., axis][free])[0]))
         free_train = used_train & FREE[None, :, axis]
-        base_feat += mean_baseline_r2(data["offsets"][train_index][..., axis][free_train],
+        base_feat += mean_baseline_r2(off_train[..., axis][free_train],
                                       off_true[..., axis][free])  # fmt: skip
     S_hat = scaler_inverse(scaler, model.predict(mu).numpy())
     r2_S = r2_columns(data["stiffness"][index], S_hat)

@@ -487,7 +487,7 @@ class InverseDesign:
         # label), in the objective's units: > 0 when the search found a better truss; < 0
         # when no decoded design is as good as that start (decoding loses it)
         best = self.best
-        start = float(np.nanmin(s.initial_fe))
+        start = out["initial_best_fe"]
         out["start_fe"] = start if self.objective == "match" else float(
             to_property(self.objective, start))  # fmt: skip
         out["gain_over_start"] = (None if best is None
