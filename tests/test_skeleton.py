@@ -261,3 +261,14 @@ def test_figure_problems_finds_what_a_referee_marks():
     ax.set_axis_off()
     assert figure_problems(fig) == []
     plt.close("all")
+
+
+def test_ci_entry_point_is_valid_bash_and_runs_make_test():
+    """`.ci/run` must parse (a broken edit once made CI fail before any test ran) and end in
+    exactly the README's test command."""
+    script = ROOT / ".ci" / "run"
+    subprocess.run(["bash", "-n", str(script)], check=True, capture_output=True)
+    lines = [ln.strip() for ln in script.read_text().splitlines()]
+    code = [ln for ln in lines if ln and not ln.startswith("#")]
+    assert code[-1] == "make test"
+    assert "make test" in (ROOT / "README.md").read_text()
