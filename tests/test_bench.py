@@ -45,6 +45,14 @@ def test_cli_benchmark_and_the_readme_table(tmp_path):
          "dataset_scaling": {"rows": [{"N": 10, "library": 2, "ms_per_truss": 1.0}]}}  # fmt: skip
     table = bench_table(r)
     assert table.count("\n") == len(bench._ALL_ROWS) + 3 and "| 1.00 |" in table
+    assert table.count("not met") == len(bench.GOALS)  # 1/s everywhere, a 1.0 s start-up
+    r["quiet"]["cli"]["trusses_per_s"] = 1500.0  # the goal met, but now 0.001x when busy
+    goals = {row[0].strip(): row[-1] for row in bench.all_rows(r)}
+    assert goals["trussdesign homogenize, 3,000 end to end"] == (
+        f">= 1,000/s (aim 2,000/s): met; busy / quiet under {bench.BUSY_GOAL}"
+    )
+    r["quiet"]["tilings"]["tilings_per_s"] = 5.0  # 5x the full solve's 1.0
+    assert bench_table(r).count("5x the full solve: met") == 1
     text = "a\n<!-- bench-table:start -->\nold\n<!-- bench-table:end -->\nb\n"
     assert fill_block(text, "bench-table", table).count("old") == 0
     with pytest.raises(ValueError, match="no block"):

@@ -42,6 +42,8 @@ from .ledger import PAPER
 __all__ = [
     "bench_all",
     "all_rows",
+    "GOALS",
+    "BUSY_GOAL",
     "busy_core",
     "bench_cli",
     "bench_flops",
@@ -412,53 +414,92 @@ def bench_all(quick: bool = False) -> dict:
     return out
 
 
-#: (label, result path, unit, the papers' figure) of the table printed by ``bench all``
+#: Issue 20's goals, per row of :data:`_ALL_ROWS` (by its result key): ``(text, met(r))``,
+#: ``met`` taking the quiet results of a :func:`bench_all` run. Every row also has the
+#: busy-machine goal :data:`BUSY_GOAL`.
+GOALS = {
+    "cli": (">= 1,000/s (aim 2,000/s)", lambda q: q["cli"]["trusses_per_s"] >= 1000),
+    "startup": ("< 1 s", lambda q: q["cli"]["startup_seconds"] < 1.0),
+    "tilings": (
+        ">= 5x the full solve",
+        lambda q: q["tilings"]["tilings_per_s"] >= 5 * q["tilings"]["full_solve_per_s"],
+    ),
+    "dataset": (">= 2,000/s", lambda q: q["dataset"]["generate_and_label_per_s"] >= 2000),
+    "dataset_authors": (
+        ">= 2,000/s",
+        lambda q: q["dataset_authors"]["generate_and_label_per_s"] >= 2000,
+    ),
+}
+#: throughput beside a busy core, as a fraction of the quiet throughput (issue 20)
+BUSY_GOAL = 0.4
+
+#: (label, result path, unit, the papers' figure, goal key) of the table printed by
+#: ``bench all``
 _ALL_ROWS = (
     (
         "octant homogenization (batched)",
         ("homogenize", "trusses_per_s"),
         "trusses/s",
         f"{PAPER_TRUSSES_PER_CORE_SECOND * 30:.1f}/s on 30 cores (ae108)",
+        None,
     ),
-    ("trussdesign homogenize, 3,000 end to end", ("cli", "trusses_per_s"), "trusses/s", ""),
-    ("  of which start-up (one truss)", ("cli", "startup_seconds"), "s", ""),
+    ("trussdesign homogenize, 3,000 end to end", ("cli", "trusses_per_s"), "trusses/s", "", "cli"),
+    ("  of which start-up (one truss)", ("cli", "startup_seconds"), "s", "", "startup"),
     (
         "Deep-DRAM unit cells (batched)",
         ("specimen", "cells_per_s"),
         "cells/s",
         f"{PAPER['pahlavani2023.fe_cells_per_s'].value:.0f}/s (MATLAB)",
+        None,
     ),
-    ("20 x 20 tilings (mirror-symmetric solve)", ("tilings", "tilings_per_s"), "tilings/s", ""),
-    ("20 x 20 tilings (full solve, before)", ("tilings", "full_solve_per_s"), "tilings/s", ""),
+    (
+        "20 x 20 tilings (mirror-symmetric solve)",
+        ("tilings", "tilings_per_s"),
+        "tilings/s",
+        "",
+        "tilings",
+    ),
+    ("20 x 20 tilings (full solve, before)", ("tilings", "full_solve_per_s"), "tilings/s", "", None),
     (
         "truss generation + FE labels (paper's text)",
         ("dataset", "generate_and_label_per_s"),
         "trusses/s",
         "",
+        "dataset",
     ),  # fmt: skip
     (
         "truss generation + FE labels (authors' scripts)",
         ("dataset_authors", "generate_and_label_per_s"),
         "trusses/s",
         "",
+        "dataset_authors",
     ),  # fmt: skip
 )
 
 
 def all_rows(r: dict):
-    """``(label, quiet, busy, busy / quiet as a rate, unit, paper)`` per row of :data:`_ALL_ROWS`
-    of a :func:`bench_all` result (for seconds, the ratio of the rates, quiet / busy)."""
-    for label, (a, b), unit, paper in _ALL_ROWS:
+    """``(label, quiet, busy, busy / quiet as a rate, unit, paper, goal)`` per row of
+    :data:`_ALL_ROWS` of a :func:`bench_all` result (for seconds, the ratio of the rates,
+    quiet / busy). ``goal`` is ``""`` or the goal's text followed by "met" / "not met"; a row
+    whose busy ratio is under :data:`BUSY_GOAL` says so there too."""
+    for label, (a, b), unit, paper, key in _ALL_ROWS:
         if a not in r["quiet"]:  # a result file written before the row was added
             continue
         q, z = r["quiet"][a][b], r["busy"][a][b]
-        yield label, q, z, (z / q if unit != "s" else q / z), unit, paper
+        ratio = z / q if unit != "s" else q / z
+        goal = ""
+        if key is not None:
+            text, met = GOALS[key]
+            goal = f"{text}: {'met' if met(r['quiet']) else 'not met'}"
+        if ratio < BUSY_GOAL:
+            goal = f"{goal}; busy / quiet under {BUSY_GOAL}".lstrip("; ")
+        yield label, q, z, ratio, unit, paper, goal
 
 
 def _print_all(r: dict) -> None:
-    print(f"{'what':44s} {'quiet':>10s} {'busy core':>10s} {'ratio':>6s}  unit / paper")
-    for label, q, z, ratio, unit, paper in all_rows(r):
-        print(f"{label:44s} {q:10.1f} {z:10.1f} {ratio:6.2f}  {unit}  {paper}")
+    print(f"{'what':44s} {'quiet':>10s} {'busy core':>10s} {'ratio':>6s}  unit / paper / goal")
+    for label, q, z, ratio, unit, paper, goal in all_rows(r):
+        print(f"{label:44s} {q:10.1f} {z:10.1f} {ratio:6.2f}  {unit}  {paper}  {goal}")
     f = r["flops"]
     print(f"octant FLOP bound: {f['bound_trusses_per_s']:,.0f} trusses/s at "
           f"{f['gemm_flops_per_s'] / 1e9:.1f} GFLOP/s DGEMM ({f['flops_per_truss'] / 1e6:.2f} "

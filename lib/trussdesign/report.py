@@ -335,20 +335,22 @@ def generator_table(rec: dict) -> str:
 
 
 def bench_table(r: dict) -> str:
-    """Markdown: every rate of ``bench all``, quiet and with a busy core."""
+    """Markdown: every rate of ``bench all``, quiet and with a busy core, and whether it meets
+    its goal (:data:`trussdesign.bench.GOALS`)."""
     from .bench import all_rows
 
-    rows = ["| what | quiet | one core busy | busy / quiet | unit | paper |",
-            "|---|---|---|---|---|---|"]  # fmt: skip
-    for label, q, z, ratio, unit, paper in all_rows(r):
-        rows.append(f"| {label.strip()} | {q:,.1f} | {z:,.1f} | {ratio:.2f} | {unit} | {paper} |")
+    rows = ["| what | quiet | one core busy | busy / quiet | unit | paper | goal (issue 20) |",
+            "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for label, q, z, ratio, unit, paper, goal in all_rows(r):
+        rows.append(f"| {label.strip()} | {q:,.1f} | {z:,.1f} | {ratio:.2f} | {unit} | {paper} "
+                    f"| {goal} |")  # fmt: skip
     f = r["flops"]
     rows.append(f"| octant FLOP bound ({f['flops_per_truss'] / 1e6:.2f} MFLOP per truss at "
                 f"{f['gemm_flops_per_s'] / 1e9:.1f} GFLOP/s) | {f['bound_trusses_per_s']:,.0f} | "
-                f"| {100 * f['fraction']:.1f}% reached | trusses/s | |")  # fmt: skip
+                f"| {100 * f['fraction']:.1f}% reached | trusses/s | | |")  # fmt: skip
     for row in r["dataset_scaling"]["rows"]:
         rows.append(f"| dataset shard, library of a {row['N']:,}-truss set ({row['library']:,}) "
-                    f"| {row['ms_per_truss']:.2f} | | | ms per truss | |")  # fmt: skip
+                    f"| {row['ms_per_truss']:.2f} | | | ms per truss | | |")  # fmt: skip
     return "\n".join(rows)
 
 
