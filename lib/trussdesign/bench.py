@@ -459,7 +459,13 @@ _ALL_ROWS = (
         "",
         "tilings",
     ),
-    ("20 x 20 tilings (full solve, before)", ("tilings", "full_solve_per_s"), "tilings/s", "", None),
+    (
+        "20 x 20 tilings (full solve, before)",
+        ("tilings", "full_solve_per_s"),
+        "tilings/s",
+        "",
+        None,
+    ),
     (
         "truss generation + FE labels (paper's text)",
         ("dataset", "generate_and_label_per_s"),
