@@ -48,6 +48,38 @@ def _in_design_space(rows):
     )
 
 
+def _vae_curves_as_asked(v):
+    """the ci sizes and steps of the preset, at least the asked steps made, metrics defined"""
+    size, steps = v["by_size"], v["by_steps"]
+    return (
+        [r["n_train"] for r in size] == [60, 120, 240]
+        and [r["n_train"] for r in steps] == [240, 240]
+        and all(r["steps"] >= 60 for r in size)
+        and [r["steps"] >= s for r, s in zip(steps, (20, 60), strict=True)] == [True, True]
+        and all(
+            0 <= r["validity_raw"] <= 1 and np.isfinite(r["r2_stiffness_min"]) for r in size + steps
+        )  # fmt: skip
+    )
+
+
+def _deepdram_curves_consistent(d):
+    """more cells give a better forward model (moduli R^2 up by 0.1 from 250 to 2,000 cells:
+    0.47 to 0.84 when written); the size curve's largest model is the epoch chain's model at
+    the same epochs (one training, continued); the CVAE's FE check ran"""
+    size, epochs = d["forward_by_size"], d["forward_by_epochs"]
+    return (
+        size[-1]["r2_moduli"] > size[0]["r2_moduli"] + 0.1
+        and epochs[-1] == size[-1]
+        and [r["epochs"] for r in epochs] == [3, 10]
+        and all(r["r2_best_of_100_fe"] is not None for r in d["cvae_by_size"])
+    )
+
+
+def _verdicts(v):
+    """a yes or no for each metric with a paper value (2 VAE, 3 forward, 2 CVAE)"""
+    return len(v) == 7 and all(isinstance(b, bool) for b in v.values())
+
+
 def _fig4b_in_window(d):
     """every design shown for Fig. 4b has nu12 < 0 and 0 < E11/E_b < 0.02/0.6 by FE"""
     return len(d) == 4 and all(
@@ -223,6 +255,11 @@ EXPECTATIONS = {
         ("stl_bytes", ">", 10_000),
         ("features", lambda f: set(f) == {"4x4", "6x6"}, None),
         ("fig4b", _fig4b_in_window, None),
+    ],
+    "11_scaling": [
+        ("vae", _vae_curves_as_asked, None),
+        ("deepdram", _deepdram_curves_consistent, None),
+        ("closes_with_scale", _verdicts, None),
     ],
     "05_latent_interpolation": [
         (

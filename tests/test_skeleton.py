@@ -96,6 +96,12 @@ def test_presets_cover_every_scale_and_grow():
     ci, default, paper = (td.preset(s) for s in td.SCALES)
     assert ci.dataset_size < default.dataset_size < paper.dataset_size
     assert paper.dataset_size == 965_736 and paper.vae_epochs == 200
+    for p in (ci, default, paper):  # the learning curves of notebook 11
+        for sizes in (p.scaling_vae_sizes, p.scaling_vae_step_list, p.scaling_cells,
+                      p.scaling_epoch_list, p.scaling_cvae_sizes):  # fmt: skip
+            assert list(sizes) == sorted(set(sizes)) and len(sizes) >= 2, (p.scale, sizes)
+        assert set(p.scaling_cvae_sizes) <= set(p.scaling_cells), p.scale
+        assert max(p.scaling_cells) <= 0.8 * 5 * p.randomnet_per_group, p.scale  # training split
 
 
 def test_content_key_is_stable_and_sensitive():

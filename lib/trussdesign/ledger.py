@@ -64,6 +64,8 @@ PAPER: dict[str, Value] = {
     "zheng2023.adjacency_accuracy": Value(0.999, "", f"{Z}, main text: 99.9% accuracy of the adjacency matrix"),
     "zheng2023.r2_positions": Value(0.999, "", f"{Z}, main text and Supp. Fig. 6: R^2 >= 99.9% for x, y, z"),
     "zheng2023.r2_stiffness_min": Value(0.982, "", f"{Z}, Supp. Table 2, 8/32/8: the smallest of the nine"),
+    "zheng2023.epochs": Value(200, "epochs", f"{Z}, Supp. Fig. 3: the axis of the cyclical KL schedule (the text states no count)"),
+    "zheng2023.batch_size": Value(512, "", f"{Z}, Supp. Table 1"),
     "zheng2023.validity_raw": Value(0.823, "", f"{Z}, main text: 82.3% of 1,000 random prior samples valid"),
     # Supp. Table 2: (A, (x, y, z), C1111, C1122, C1133, C2222, C2233, C3333, C2323, C3131, C1212)
     "zheng2023.table2.8/32/8": Value((0.999, 0.999, 0.995, 0.987, 0.989, 0.995, 0.990, 0.995, 0.983, 0.983, 0.982), "", f"{Z}, Supp. Table 2"),
@@ -85,6 +87,7 @@ PAPER: dict[str, Value] = {
     "pahlavani2023.balanced_cells": Value(81_569, "cells", f"{P}, Results: the undersampled set that trains the forward model"),
     "pahlavani2023.fe_cells_per_s": Value(1 / 5.42e-4, "cells/s", f"{P}, Experimental Section: FE time per unit cell (MATLAB)"),
     # ---- Pahlavani 2023: the models (Tables S6, S8, S9, Figs. S7, S10, S12)
+    "pahlavani2023.epochs": Value(200, "epochs", f"{P}, Results, Figs. S6 and S11: the forward and the size-agnostic models train within 200 epochs"),
     "pahlavani2023.forward_r2_moduli": Value(0.999, "", f"{P}, Results and Table S6: R^2 > 0.999 for the moduli"),
     "pahlavani2023.forward_r2_poisson": Value(0.993, "", f"{P}, Results and Table S6: R^2 > 0.993 for the Poisson's ratios"),
     "pahlavani2023.forward_r2_overall": Value(0.997, "", f"{P}, Results and Table S6: overall R^2"),
@@ -200,6 +203,17 @@ FLOORS: tuple[Floor, ...] = (
           "each Fig. 6 group has analysed designs that FE accepts (MSE < 0.1)"),
     Floor("10_deepdram_stress_and_features", "features.*.double_auxetic_used", ">=", 1, BIG,
           "pahlavani2023.feature_designs", "Fig. 7 maps drawn from FE-confirmed double-auxetic designs"),
+    # 11: the learning curves fall: more data or more steps give a smaller test error
+    Floor("11_scaling", "vae.r2_stiffness_min.exponent_size", ">", 0, BIG, None,
+          "more training trusses give a better stiffness predictor"),
+    Floor("11_scaling", "vae.r2_stiffness_min.exponent_steps", ">", 0, BIG, None,
+          "more optimizer steps give a better stiffness predictor"),
+    Floor("11_scaling", "deepdram.r2_poisson.exponent_cells", ">", 0, ALL, None,
+          "more training cells give better Poisson's ratios"),
+    Floor("11_scaling", "deepdram.r2_poisson.exponent_epochs", ">", 0, BIG, None,
+          "more epochs give better Poisson's ratios"),
+    Floor("11_scaling", "deepdram.r2_best_of_100_fe.exponent_cells", ">", 0, BIG, None,
+          "a CVAE trained on more cells generates designs closer to their targets by FE"),
 )  # fmt: skip
 
 

@@ -93,6 +93,26 @@ class Preset:
     stress_designs: int
     #: double-auxetic designs per size behind the probability maps of Fig. 7 (paper: 250)
     feature_designs: int
+    #: learning curves (notebook 11, beyond both papers). Truss VAE: training-set sizes (nested
+    #: subsets of the preset's training split) at ``scaling_vae_steps`` optimizer steps, and
+    #: the steps of ``scaling_vae_step_list`` on the whole training split; prior samples
+    #: decoded per model for the validity
+    scaling_vae_sizes: tuple
+    scaling_vae_steps: int
+    scaling_vae_step_list: tuple
+    scaling_vae_prior: int
+    #: Deep-DRAM forward model: training cells (nested subsets of the unit cells' training
+    #: split) at ``scaling_forward_epochs``, and the epochs of ``scaling_epoch_list`` on the
+    #: largest size (one training continued, evaluated at each); the CVAE: training cells at
+    #: ``scaling_cvae_epochs``, each with the forward model of its size, evaluated on
+    #: ``scaling_cvae_targets`` held-out balanced cells (best of 100, checked by FE); the
+    #: CVAE's sizes are among the forward model's
+    scaling_cells: tuple
+    scaling_forward_epochs: int
+    scaling_epoch_list: tuple
+    scaling_cvae_sizes: tuple
+    scaling_cvae_epochs: int
+    scaling_cvae_targets: int
 
 
 _PRESETS = {
@@ -127,6 +147,16 @@ _PRESETS = {
         heatmap_fe_checks=2,
         stress_designs=12,
         feature_designs=30,
+        scaling_vae_sizes=(60, 120, 240),
+        scaling_vae_steps=60,
+        scaling_vae_step_list=(20, 60),
+        scaling_vae_prior=50,
+        scaling_cells=(250, 500, 2_000),
+        scaling_forward_epochs=10,
+        scaling_epoch_list=(3, 10),
+        scaling_cvae_sizes=(500, 2_000),
+        scaling_cvae_epochs=40,
+        scaling_cvae_targets=20,
     ),
     "default": Preset(
         scale="default",
@@ -159,6 +189,16 @@ _PRESETS = {
         heatmap_fe_checks=10,
         stress_designs=200,
         feature_designs=250,
+        scaling_vae_sizes=(1_000, 4_000, 16_000, 95_683),
+        scaling_vae_steps=4_000,
+        scaling_vae_step_list=(1_000, 4_000, 12_000),
+        scaling_vae_prior=500,
+        scaling_cells=(1_000, 4_000, 16_000, 80_000),
+        scaling_forward_epochs=30,
+        scaling_epoch_list=(10, 30, 100, 200),
+        scaling_cvae_sizes=(4_000, 16_000, 80_000),
+        scaling_cvae_epochs=20,
+        scaling_cvae_targets=300,
     ),
     "paper": Preset(
         scale="paper",
@@ -191,6 +231,16 @@ _PRESETS = {
         heatmap_fe_checks=30,
         stress_designs=1_000,
         feature_designs=250,
+        scaling_vae_sizes=(10_000, 100_000, 961_736),
+        scaling_vae_steps=40_000,
+        scaling_vae_step_list=(4_000, 40_000, 375_800),
+        scaling_vae_prior=1_000,
+        scaling_cells=(4_000, 65_255, 1_000_000, 4_800_000),
+        scaling_forward_epochs=200,
+        scaling_epoch_list=(10, 30, 100, 200),
+        scaling_cvae_sizes=(4_000, 65_255, 1_000_000),
+        scaling_cvae_epochs=200,
+        scaling_cvae_targets=1_000,
     ),
 }
 

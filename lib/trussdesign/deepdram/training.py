@@ -25,6 +25,7 @@ from sklearn.preprocessing import MinMaxScaler
 from ..ml.data import seeded_split
 from ..ml.metrics import bit_f1, regression_metrics
 from ..ml.nn import kl_divergence
+from ..ml.scaling import nested_subset
 from ..ml.train import TrainConfig, fit
 from ..networks.network import in_design_space, symmetry_indices
 from ..networks.specimen import PROPERTY_NAMES, READOUTS
@@ -51,6 +52,14 @@ def split(n: int, seed: int = 0, fraction: float = 0.1) -> dict:
     validation (:func:`trussdesign.ml.data.seeded_split` with stream ``[seed, 11]``)."""
     k = max(1, int(round(fraction * n)))
     return seeded_split(n, k, k, [seed, 11])
+
+
+def _train_subset(sp: dict, train_size: int | None, seed: int) -> dict:
+    """``sp`` with its training indices cut to a seeded, nested subset of ``train_size``
+    (:func:`~trussdesign.ml.scaling.nested_subset`); unchanged for None."""
+    if train_size is None:
+        return sp
+    return {**sp, "train": nested_subset(sp["train"], train_size, [seed, 13])}
 
 
 def _props(data):
@@ -145,18 +154,20 @@ def train_forward(
     augment=False,
     readout: str = "paper",
     device=None,
+    train_size: int | None = None,
 ) -> tuple:
     """Forward model on unit-cell records (``design`` + the four properties).
 
     ``augment``: train on the symmetry images of the designs that the labels' ``readout``
     keeps exact (:func:`cell_symmetries`, :class:`SymmetryAugmentedLoss`); the target scaler is
-    then symmetric in the swapped pairs.
+    then symmetric in the swapped pairs. ``train_size``: train on a nested subset of the
+    training split (:func:`_train_subset`; test and validation splits unchanged).
 
     Returns ``(model, scaler, info)`` with test metrics in original units.
     """
     X = data["design"].astype(np.float32)
     Y = _props(data)
-    sp = split(len(X), seed)
+    sp = _train_subset(split(len(X), seed), train_size, seed)
     if augment:
         scaler = symmetric_scaler(Y[sp["train"]], _SWAP_Y)
     else:
@@ -213,13 +224,15 @@ def train_cvae(
     latent=8,
     lambda_prop=1.0,
     device=None,
+    train_size: int | None = None,
 ) -> tuple:
     """The CVAE conditioned on the scaled properties, with the frozen forward model (moved to
     the training device for the loss and back to the CPU after it, like every trained model;
-    ``device``: :func:`trussdesign.ml.pick_device`)."""
+    ``device``: :func:`trussdesign.ml.pick_device`; ``train_size`` as in
+    :func:`train_forward`)."""
     X = data["design"].astype(np.float32)
     Ys = scaler.transform(_props(data))
-    sp = split(len(X), seed)
+    sp = _train_subset(split(len(X), seed), train_size, seed)
     for p in forward.parameters():
         p.requires_grad_(False)
     torch.manual_seed(seed)

@@ -1,6 +1,6 @@
 """Shared machine-learning pieces (torch, scikit-learn): networks (:mod:`.nn`), the one
 training loop with checkpoints and resume (:mod:`.train`), splits and scalers (:mod:`.data`)
-and metrics (:mod:`.metrics`)."""
+and metrics (:mod:`.metrics`), learning curves (:mod:`.scaling`)."""
 
 from .data import (
     fit_standard_scaler,
@@ -11,6 +11,7 @@ from .data import (
 )
 from .metrics import bit_f1, r2_columns, regression_metrics
 from .nn import kl_divergence, mlp, scaled_widths
+from .scaling import PowerLaw, epochs_for_steps, fit_power_law, nested_subset
 from .train import TrainConfig, cyclical_beta, fit, load_weights, pick_device, save_weights
 
 __all__ = [
@@ -31,4 +32,8 @@ __all__ = [
     "load_weights",
     "pick_device",
     "save_weights",
+    "PowerLaw",
+    "epochs_for_steps",
+    "fit_power_law",
+    "nested_subset",
 ]

@@ -5,6 +5,7 @@ and gets it built once (resumably) or loaded.
 * :mod:`.trusses` - the truss dataset (Zheng et al.);
 * :mod:`.vae` - the truss VAE;
 * :mod:`.deepdram` - the Deep-DRAM unit cells, tilings and models;
+* :mod:`.scaling` - learning-curve models of both papers (notebook 11);
 * :mod:`.artifacts` - where an artifact lives (the key of its parameters).
 """
 
@@ -16,6 +17,7 @@ from .deepdram import (
     tiling_sample_dataset,
     unit_cell_dataset,
 )
+from .scaling import cvae_point, deepdram_root, forward_point, vae_point
 from .trusses import dataset_folder, truss_dataset
 from .vae import cached_vae, preset_vae
 
@@ -30,4 +32,8 @@ __all__ = [
     "truss_dataset",
     "cached_vae",
     "preset_vae",
+    "vae_point",
+    "deepdram_root",
+    "forward_point",
+    "cvae_point",
 ]

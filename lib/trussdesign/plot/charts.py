@@ -6,6 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 __all__ = [
+    "learning_curve",
     "image_grid",
     "loglog_scaling",
     "plot_network",
@@ -163,6 +164,35 @@ def plot_specimen(
         undeformed=undeformed,
         colorbar=label,
     )
+
+
+def learning_curve(x, metric, fit=None, paper=None, ax=None, label=None, xlabel="training records",
+                   color="C0"):  # fmt: skip
+    """A learning curve on log-log axes of the *error* ``1 - metric`` against ``x``, with its
+    power-law fit (a :class:`~trussdesign.ml.scaling.PowerLaw`) extended to the paper's ``x``
+    and the paper's value there as a star.
+
+    Parameters
+    ----------
+    x : (K,) training-set sizes or optimizer steps
+    metric : (K,) a metric that is 1 at perfection (R^2, accuracy, validity)
+    fit : PowerLaw or None
+    paper : ``(x, metric)`` of the paper, or None
+    """
+    fig, ax = _figure_axes(ax, (2.8, 2.4))
+    x, err = np.asarray(x, float), 1.0 - np.asarray(metric, float)
+    ax.loglog(x, np.clip(err, 1e-6, None), "o", color=color, ms=4, label="measured")
+    if fit is not None:
+        hi = max(x.max(), paper[0]) if paper is not None else x.max()
+        xs = np.geomspace(x.min(), hi, 50)
+        ax.loglog(xs, fit(xs), "-", color=color, lw=1,
+                  label=f"fit $\\propto x^{{{-fit.b:.2f}}}$")  # fmt: skip
+    if paper is not None:
+        ax.loglog([paper[0]], [max(1.0 - paper[1], 1e-6)], "*", color="k", ms=9, label="paper")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(f"1 - {label}" if label else "error")
+    ax.legend(frameon=False, fontsize=7)
+    return fig
 
 
 def parity(y, yhat, ax=None, label=None, r2=None, s=2, color="C0"):

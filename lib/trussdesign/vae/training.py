@@ -26,6 +26,7 @@ from sklearn.preprocessing import StandardScaler
 from ..io.cache import atomic_path
 from ..ml.data import fit_standard_scaler, scaler_from_dict, scaler_to_dict, seeded_split
 from ..ml.nn import kl_divergence
+from ..ml.scaling import nested_subset
 from ..ml.train import TrainConfig, cyclical_beta, fit, load_weights
 from ..trusses.octant import FEATURE_INDEX, TRIU
 from .model import TrussVAE, VAEConfig, feature_mask
@@ -134,27 +135,33 @@ def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: f
               device=None, lambda_recon: float = 1.0, lambda_x: float = LAMBDA_X,
               beta_max: float = 1.0, patience: int | None = None, batch_size: int = 512,
               lr: float = 5e-4, sigma_x_min: float | None = None,
-              lambda_prop: float = 1.0, kl_warmup: float = KL_WARMUP) -> tuple:  # fmt: skip
+              lambda_prop: float = 1.0, kl_warmup: float = KL_WARMUP,
+              train_size: int | None = None) -> tuple:  # fmt: skip
     """Train (or load the finished, or resume the interrupted) VAE in ``run_dir``.
 
     ``data`` is a loaded dataset with its ``folder`` (where the split is kept). ``batch_size``
     and ``lr`` default to the paper's 512 and 5e-4; :func:`trussdesign.pipelines.preset_vae`
     passes the preset's and keys ``run_dir`` by every option
     (:func:`trussdesign.pipelines.vae.vae_run_dir`).
-    The ``model.json`` beside the weights records every option.
+    The ``model.json`` beside the weights records every option. ``train_size`` trains on a
+    seeded subset of that many training records (:func:`~trussdesign.ml.scaling.nested_subset`,
+    nested across sizes; validation and test sets unchanged), for learning curves.
 
     Returns ``(model, scaler, info)``; ``info`` has the split, metrics and training history.
     """
     folder = Path(data["folder"])
     n = len(data["stiffness"])
     split = dataset_split(folder, n, seed)
+    if train_size is not None:
+        split = {**split, "train": nested_subset(split["train"], train_size, [seed, 13])}
     scaler = fit_standard_scaler(data["stiffness"][split["train"]])
     cfg = VAEConfig(topo=latent[0], shared=latent[1], geom=latent[2], width=width)
     torch.manual_seed(seed)
     model = TrussVAE(cfg)
     loss_kw = dict(lambda_recon=lambda_recon, lambda_x=lambda_x, lambda_prop=lambda_prop,
                    beta_max=beta_max, sigma_x_min=sigma_x_min, kl_warmup=kl_warmup)  # fmt: skip
-    weights = {**loss_kw, "patience": patience, "batch_size": batch_size, "lr": lr}
+    weights = {**loss_kw, "patience": patience, "batch_size": batch_size, "lr": lr,
+               "train_size": train_size}  # fmt: skip
     run = Path(run_dir)
     describe = {"config": cfg.to_dict(), "scaler": scaler_to_dict(scaler), "preset": preset_name,
                 "seed": seed, "version": VAE_VERSION, "dataset": str(folder), **weights,

@@ -1,0 +1,200 @@
+"""Learning curves of the truss VAE and of the Deep-DRAM forward model and CVAE (notebook 11).
+
+Each point is one model, trained once (cached and resumable like every model of the project)
+and evaluated on the same held-out records as at every other point, with its evaluation kept
+beside its weights (``scaling*.json``), so a finished curve is read back in seconds.
+
+Truss VAE (:func:`vae_point`): the preset's model (width, batch, learning rate, loss weights)
+on a nested subset of the preset's training split (:func:`~trussdesign.ml.scaling.
+nested_subset`) for a fixed number of optimizer steps, so that the data and the optimization
+are varied one at a time. The number of epochs is what makes that many steps
+(:func:`~trussdesign.ml.scaling.epochs_for_steps`); the cyclical KL schedule is laid over
+those epochs, as in every training.
+
+Deep-DRAM (:func:`forward_point`, :func:`cvae_point`): the forward model of notebook 08 (the
+D4-symmetric augmentation, learning rate 1e-3) on a nested subset of the unit cells' training
+split. A longer training of the same size continues the shorter one (the forward model's loss
+has no epoch-dependent schedule, and a resumed run equals an uninterrupted one), so the
+epoch curve costs one training of its largest epoch count. The CVAE of each size is trained
+with the forward model of that size and judged on held-out balanced cells: the best of 100
+designs per target by the forward model (the paper's metric) and by FE.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..io.cache import atomic_write_json
+from ..ml.metrics import regression_metrics
+from ..ml.scaling import epochs_for_steps
+from ..presets import preset
+from .artifacts import artifact_folder
+from .deepdram import _version as _model_version
+from .vae import cached_vae
+
+__all__ = ["SCALING_VERSION", "vae_point", "deepdram_root", "forward_point", "cvae_point"]
+
+SCALING_VERSION = "scaling-1"
+
+
+def _cached(path: Path, compute) -> dict:
+    if path.is_file():
+        return json.loads(path.read_text())
+    row = compute()
+    atomic_write_json(path, row)
+    return row
+
+
+def vae_point(data: dict, n_train: int, steps: int, scale: str, seed: int = 0,
+              progress: bool = False) -> dict:  # fmt: skip
+    """The preset's 8/32/8 VAE trained on ``n_train`` records of the training split for at
+    least ``steps`` optimizer steps, evaluated on the test split
+    (:func:`~trussdesign.vae.evaluate.evaluate_vae`, ``scaling_vae_prior`` prior samples).
+
+    Returns a dict: ``n_train``, ``steps`` (made), ``epochs``, ``r2_stiffness`` (mean of the
+    nine), ``r2_stiffness_min``, ``link_accuracy`` (over strut pairs), ``link_accuracy_all``,
+    ``r2_offsets`` (mean of the three axes), ``validity_raw``, ``validity_repaired``,
+    ``train_seconds``.
+    """
+    from ..vae.evaluate import evaluate_vae
+
+    P = preset(scale)
+    epochs = epochs_for_steps(steps, n_train, P.vae_batch_size)
+    model, scaler, info = cached_vae(
+        data, (8, 32, 8), epochs, P.vae_width, seed, f"{scale}-scaling", progress=progress,
+        batch_size=P.vae_batch_size, lr=P.vae_lr, train_size=n_train,
+    )  # fmt: skip
+
+    def evaluate():
+        ev = evaluate_vae(model, scaler, data, info["split"]["test"], P.scaling_vae_prior, seed,
+                          train_index=info["split"]["train"])  # fmt: skip
+        return {
+            "n_train": int(n_train),
+            "steps": int(epochs * math.ceil(n_train / P.vae_batch_size)),
+            "epochs": int(epochs),
+            "r2_stiffness": float(np.mean(ev["r2_stiffness"])),
+            "r2_stiffness_min": float(np.min(ev["r2_stiffness"])),
+            "link_accuracy": ev["adjacency_accuracy_strut_pairs"],
+            "link_accuracy_all": ev["adjacency_accuracy_all_pairs"],
+            "r2_offsets": float(np.mean(ev["r2_offsets"])),
+            "validity_raw": ev["validity_raw"],
+            "validity_repaired": ev["validity_repaired"],
+            "train_seconds": info["metrics"]["wall_seconds"],
+        }
+
+    return _cached(Path(info["run"]) / f"scaling-{SCALING_VERSION}.json", evaluate)
+
+
+def deepdram_root(scale: str, cells: dict, seed: int = 0, readout: str = "paper") -> Path:
+    """Where the Deep-DRAM learning-curve models of a preset's unit cells live
+    (``data/<scale>/scaling/``, keyed by the cells' folder, the seed, the read-out, the
+    preset's CVAE learning rate and the models' code)."""
+    params = {"cells": Path(cells["folder"]).name, "seed": seed, "readout": readout,
+              "cvae_lr": preset(scale).cvae_lr}  # fmt: skip
+    return artifact_folder(scale, "scaling", "deepdram", params, _model_version(SCALING_VERSION))
+
+
+def forward_point(cells: dict, n_train: int, epochs: int, root, seed: int = 0,
+                  readout: str = "paper", progress: bool = False) -> tuple:  # fmt: skip
+    """The forward model on ``n_train`` training cells after ``epochs`` epochs, in
+    ``root/forward-<n_train>``: a later call with more epochs continues the same training, so
+    call a size's epochs in ascending order. The model selected at ``epochs`` (best validation
+    loss so far) is kept as ``best-e<epochs>.pt`` and its evaluation beside it, so both come
+    back unchanged after the training has gone further.
+
+    Returns ``(row, model, scaler)``; ``row``: ``n_train``, ``epochs``, ``best_epoch``, ``r2``
+    (E11, E22, nu12, nu21 on the test split of all cells), ``r2_overall``, ``r2_moduli`` and
+    ``r2_poisson`` (means of the pairs), ``train_seconds``.
+
+    Raises
+    ------
+    RuntimeError
+        the training has gone past ``epochs`` without keeping that epoch's model (epochs
+        asked out of order, or the files deleted): the folder must be deleted to retrain.
+    """
+    from ..deepdram.training import train_forward
+    from ..ml.train import load_weights, save_weights
+
+    run = Path(root) / f"forward-{n_train}"
+    cache, snapshot = run / f"scaling-e{epochs}.json", run / f"best-e{epochs}.pt"
+    log = run / "metrics.jsonl"
+    done = len(log.read_text().splitlines()) if log.is_file() else 0
+    if done > epochs and not (cache.is_file() and snapshot.is_file()):
+        raise RuntimeError(f"{run} has trained {done} epochs and kept no model at epoch "
+                           f"{epochs} (ask a size's epochs in ascending order); delete the "
+                           "folder to retrain")  # fmt: skip
+    model, scaler, info = train_forward(
+        cells["all"], run, epochs, seed=seed, lr=1e-3, augment=True, readout=readout,
+        progress=progress, train_size=n_train,
+    )  # fmt: skip
+    if snapshot.is_file():
+        load_weights(model, snapshot)
+    else:  # the training stands at ``epochs`` now
+        save_weights(model, snapshot)
+
+    def evaluate():
+        r2 = info["test"]["r2"]
+        return {
+            "n_train": int(n_train),
+            "epochs": int(epochs),
+            "best_epoch": int(info["metrics"]["best_epoch"]),
+            "r2": [float(v) for v in r2],
+            "r2_overall": float(info["test"]["r2_overall"]),
+            "r2_moduli": float(np.mean(r2[:2])),
+            "r2_poisson": float(np.mean(r2[2:])),
+            "train_seconds": info["metrics"]["wall_seconds"],
+        }
+
+    return _cached(cache, evaluate), model, scaler
+
+
+def cvae_point(cells: dict, forward, scaler, n_train: int, epochs: int, root, scale: str,
+               seed: int = 0, progress: bool = False) -> dict:  # fmt: skip
+    """The CVAE on ``n_train`` training cells with the frozen ``forward`` model of the same
+    size, in ``root/cvae-<n_train>-e<epochs>``, judged on the first ``scaling_cvae_targets``
+    balanced cells of the test split: 100 designs per target, the best by the forward model.
+
+    Returns a dict: ``n_train``, ``epochs``, ``r2_best_of_100`` (target against the forward
+    model's prediction of the chosen design, the paper's metric), ``r2_best_of_100_fe``
+    (target against the chosen design's FE; both None when fewer than two targets got a
+    valid design), ``targets_with_design``, ``valid_fraction``, ``targets``,
+    ``train_seconds``.
+    """
+    from ..deepdram.training import best_of, generate, train_cvae
+    from ..networks.specimen import PROPERTY_NAMES, unit_cell_properties
+
+    P = preset(scale)
+    run = Path(root) / f"cvae-{n_train}-e{epochs}"
+    cvae, info = train_cvae(cells["all"], forward, scaler, run, epochs, seed=seed,
+                            lr=P.cvae_lr, progress=progress, train_size=n_train)  # fmt: skip
+
+    def evaluate():
+        test = np.isin(cells["balanced_index"], info["split"]["test"])
+        index = np.flatnonzero(test)[: P.scaling_cvae_targets]
+        bal = cells["balanced"]
+        targets = np.column_stack([bal[k][index] for k in PROPERTY_NAMES])
+        designs, valid = generate(cvae, scaler, targets, 100, seed=seed)
+        best, pred, mse = best_of(forward, scaler, targets, designs, valid)
+        ok = np.isfinite(mse)
+        r2 = r2_fe = None  # no valid design for any target: undefined, not zero
+        if ok.sum() >= 2:
+            fe = unit_cell_properties(best[ok])
+            fe = np.column_stack([fe[k] for k in PROPERTY_NAMES])
+            r2 = float(regression_metrics(targets[ok], pred[ok])["r2_overall"])
+            r2_fe = float(regression_metrics(targets[ok], fe)["r2_overall"])
+        return {
+            "n_train": int(n_train),
+            "epochs": int(epochs),
+            "r2_best_of_100": r2,
+            "r2_best_of_100_fe": r2_fe,
+            "targets_with_design": int(ok.sum()),
+            "valid_fraction": float(valid.mean()),
+            "targets": int(len(targets)),
+            "train_seconds": info["metrics"]["wall_seconds"],
+        }
+
+    return _cached(run / f"scaling-{SCALING_VERSION}.json", evaluate)
