@@ -137,6 +137,45 @@ fig.tight_layout()
 savefig(fig, "beyond_scaling_truss_vae", figures_dir, scale)
 
 # %% [markdown]
+# ## The axis permutations as data, at equal cost
+# The mirrored octant cell's FE labels are exactly invariant under the six permutations of the
+# axes: nodes relabelled, offsets and stiffness components permuted
+# (`trussdesign.trusses.symmetry`, tested against the FE). Trained on a random permutation of
+# each record per batch (`augment=True`; the stiffness scaler fitted on all six images), at the
+# same optimizer steps as the curve above, so at the same cost, and evaluated on the same
+# (unpermuted) test trusses.
+
+# %%
+plain = {r["n_train"]: r for r in by_size}
+augmented = [
+    vae_point(data, n, P.scaling_vae_steps, scale, seed, augment=True)
+    for n in P.scaling_vae_augment_sizes
+]
+rec["augmentation"] = [
+    {"n_train": r["n_train"], **{f"{m}_plain": plain[r["n_train"]][m] for m in VAE_METRICS},
+     **{f"{m}_augmented": r[m] for m in VAE_METRICS}}
+    for r in augmented
+]  # fmt: skip
+fig, axes = plt.subplots(1, len(VAE_METRICS), figsize=(12, 2.6))
+width = 0.38
+for ax, (name, (label, _)) in zip(axes, VAE_METRICS.items(), strict=True):
+    pos = range(len(augmented))
+    ax.bar([p - width / 2 for p in pos], [plain[r["n_train"]][name] for r in augmented], width,
+           label="plain")  # fmt: skip
+    ax.bar([p + width / 2 for p in pos], [r[name] for r in augmented], width,
+           label="6 axis permutations")  # fmt: skip
+    ax.set_xticks(list(pos), [f"{r['n_train']:,}" for r in augmented])
+    ax.set_xlabel("training trusses")
+    ax.set_ylabel(label)
+axes[0].legend(frameon=False, fontsize=7)
+fig.suptitle(f"truss VAE at {P.scaling_vae_steps:,} steps: plain against augmented")
+fig.tight_layout()
+savefig(fig, "beyond_scaling_truss_vae_symmetry", figures_dir, scale)
+for r in rec["augmentation"]:
+    change = [f"{m} {r[m + '_plain']:.3f} -> {r[m + '_augmented']:.3f}" for m in VAE_METRICS]
+    print(f"{r['n_train']:>7,} trusses: " + "; ".join(change))
+
+# %% [markdown]
 # ## Deep-DRAM: the forward model and the CVAE against training cells and epochs
 # The paper trains the forward model on its 81,569 balanced cells for 200 epochs (its training
 # share is not stated; 80% of them, 65,255, is our split's share). Our curve draws from all

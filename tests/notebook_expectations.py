@@ -260,6 +260,7 @@ EXPECTATIONS = {
         ("vae", _vae_curves_as_asked, None),
         ("deepdram", _deepdram_curves_consistent, None),
         ("closes_with_scale", _verdicts, None),
+        ("augmentation", lambda a: [r["n_train"] for r in a] == [60, 240], None),
     ],
     "05_latent_interpolation": [
         (

@@ -98,9 +98,11 @@ def test_presets_cover_every_scale_and_grow():
     assert paper.dataset_size == 965_736 and paper.vae_epochs == 200
     for p in (ci, default, paper):  # the learning curves of notebook 11
         for sizes in (p.scaling_vae_sizes, p.scaling_vae_step_list, p.scaling_cells,
-                      p.scaling_epoch_list, p.scaling_cvae_sizes):  # fmt: skip
+                      p.scaling_epoch_list, p.scaling_cvae_sizes,
+                      p.scaling_vae_augment_sizes):  # fmt: skip
             assert list(sizes) == sorted(set(sizes)) and len(sizes) >= 2, (p.scale, sizes)
         assert set(p.scaling_cvae_sizes) <= set(p.scaling_cells), p.scale
+        assert set(p.scaling_vae_augment_sizes) <= set(p.scaling_vae_sizes), p.scale
         assert max(p.scaling_cells) <= 0.8 * 5 * p.randomnet_per_group, p.scale  # training split
 
 

@@ -221,3 +221,33 @@ def test_calibrated_feature_likelihood_closed_form():
     _, floor = vae_loss(model, batch, 0, sigma_x_min=10.0)
     const = float(m.sum(-1).mean()) * 0.5 * np.log(100.0)
     assert floor["recon_x"] == pytest.approx(plain["recon_x"] / 200 + const, rel=1e-5)
+
+
+def test_permutation_augmented_training(tiny, tmp_path):
+    """an augmented training runs with a scaler that treats each orbit of stiffness components
+    alike; its loss sees permuted images in training (not the identity's loss) and is the
+    plain loss in evaluation"""
+    import torch
+
+    from trussdesign.vae.model import TrussVAE, VAEConfig
+    from trussdesign.vae.training import PermutationAugmentedLoss, tensors, vae_loss
+
+    model, scaler, info = cached_vae(tiny, (2, 4, 2), epochs=2, width=0.05, preset_name="t",
+                                     progress=False, batch_size=32, augment=True)  # fmt: skip
+    assert info["augment"] is True
+    for orbit in ([0, 3, 5], [1, 2, 4], [6, 7, 8]):  # C11/C22/C33, C12/C13/C23, C44/C55/C66
+        np.testing.assert_allclose(scaler.mean_[orbit], scaler.mean_[orbit[0]], rtol=1e-10)
+        np.testing.assert_allclose(scaler.scale_[orbit], scaler.scale_[orbit[0]], rtol=1e-10)
+    batch = tensors(tiny, info["split"]["train"][:64], scaler)
+    torch.manual_seed(0)
+    m = TrussVAE(VAEConfig(topo=2, shared=4, geom=2, width=0.05))
+    aug = PermutationAugmentedLoss(seed=0, epochs=2)
+    losses = {}
+    for mode in ("train", "eval"):
+        getattr(m, mode)()
+        torch.manual_seed(1)  # the same reparameterization noise for both losses
+        plain = vae_loss(m, batch, 0, epochs=2)[0].item()
+        torch.manual_seed(1)
+        losses[mode] = (plain, aug(m, batch, 0)[0].item())
+    assert losses["train"][0] != pytest.approx(losses["train"][1], rel=1e-6)
+    assert losses["eval"][0] == losses["eval"][1]

@@ -101,6 +101,9 @@ class Preset:
     scaling_vae_steps: int
     scaling_vae_step_list: tuple
     scaling_vae_prior: int
+    #: training-set sizes (among ``scaling_vae_sizes``) trained again on the six axis
+    #: permutations of the trusses at the same steps (:mod:`trussdesign.trusses.symmetry`)
+    scaling_vae_augment_sizes: tuple
     #: Deep-DRAM forward model: training cells (nested subsets of the unit cells' training
     #: split) at ``scaling_forward_epochs``, and the epochs of ``scaling_epoch_list`` on the
     #: largest size (one training continued, evaluated at each); the CVAE: training cells at
@@ -151,6 +154,7 @@ _PRESETS = {
         scaling_vae_steps=60,
         scaling_vae_step_list=(20, 60),
         scaling_vae_prior=50,
+        scaling_vae_augment_sizes=(60, 240),
         scaling_cells=(250, 500, 2_000),
         scaling_forward_epochs=10,
         scaling_epoch_list=(3, 10),
@@ -193,6 +197,7 @@ _PRESETS = {
         scaling_vae_steps=4_000,
         scaling_vae_step_list=(1_000, 4_000, 12_000),
         scaling_vae_prior=500,
+        scaling_vae_augment_sizes=(4_000, 95_683),
         scaling_cells=(1_000, 4_000, 16_000, 80_000),
         scaling_forward_epochs=30,
         scaling_epoch_list=(10, 30, 100, 200),
@@ -235,6 +240,7 @@ _PRESETS = {
         scaling_vae_steps=40_000,
         scaling_vae_step_list=(4_000, 40_000, 375_800),
         scaling_vae_prior=1_000,
+        scaling_vae_augment_sizes=(10_000, 961_736),
         scaling_cells=(4_000, 65_255, 1_000_000, 4_800_000),
         scaling_forward_epochs=200,
         scaling_epoch_list=(10, 30, 100, 200),

@@ -37,6 +37,7 @@ __all__ = [
     "loose_places_table",
     "deepdram_table",
     "stress_table",
+    "scaling_table",
     "floors_table",
     "bench_table",
     "generator_table",
@@ -289,6 +290,50 @@ def stress_table(r10: dict) -> str:
     return "\n".join(rows)
 
 
+#: (record group, metric, label) of the learning-curve table, in order
+_SCALING_ROWS = (
+    ("vae", "r2_stiffness_min", "truss VAE: stiffness R^2, smallest of 9"),
+    ("vae", "validity_raw", "truss VAE: prior validity, raw"),
+    ("vae", "link_accuracy", "truss VAE: links correct, strut pairs"),
+    ("vae", "r2_offsets", "truss VAE: free-offset R^2"),
+    ("deepdram", "r2_moduli", "Deep-DRAM forward: moduli R^2"),
+    ("deepdram", "r2_poisson", "Deep-DRAM forward: Poisson's ratios R^2"),
+    ("deepdram", "r2_overall", "Deep-DRAM forward: overall R^2"),
+    ("deepdram", "r2_best_of_100", "CVAE best of 100, by the forward model"),
+    ("deepdram", "r2_best_of_100_fe", "CVAE best of 100, by FE"),
+)
+
+
+def scaling_table(r11: dict) -> str:
+    """Markdown: per metric of notebook 11, the best measured value, what the power-law trend
+    of its error gives at the paper's training-set size and at its steps (epochs), and the
+    paper's value."""
+    v, d = r11["vae"], r11["deepdram"]
+    rows = [
+        f"| metric | best measured | trend at the paper's size ({v['paper_n_train']:,} trusses, "
+        f"{d['paper_cells']:,} cells) | trend at the paper's steps ({v['paper_steps']:,} steps, "
+        f"{d['paper_epochs']} epochs) | paper | closes with scale |",
+        "|---|---|---|---|---|---|",
+    ]
+    closes = r11.get("closes_with_scale", {})
+
+    def fmt(x, exponent):
+        return "" if x is None else f"{x:.3f} (error ~ x^{-exponent:.2f})"
+
+    for group, name, label in _SCALING_ROWS:
+        m = r11[group][name]
+        size = "size" if group == "vae" else "cells"
+        steps = "steps" if group == "vae" else "epochs"
+        verdict = closes.get(f"{group}.{name}")
+        verdict = "" if verdict is None else ("yes" if verdict else "no")
+        paper = "" if m["paper"] is None else m["paper"]
+        rows.append(f"| {label} | {m['measured_best']:.3f} | "
+                    f"{fmt(m.get(f'at_paper_{size}'), m.get(f'exponent_{size}'))} | "
+                    f"{fmt(m.get(f'at_paper_{steps}'), m.get(f'exponent_{steps}'))} | {paper} | "
+                    f"{verdict} |")  # fmt: skip
+    return "\n".join(rows)
+
+
 def floors_table(records: dict, scale: str = "default") -> str:
     """Markdown: every floor of the ledger at ``scale`` with our recorded value and the
     paper's value beside it."""
@@ -389,6 +434,7 @@ TABLES = {
     "deepdram-table": (("08_deepdram_generative", "09_deepdram_heatmaps"),
                        lambda r: deepdram_table(*r)),
     "stress-table": (("10_deepdram_stress_and_features",), lambda r: stress_table(r[0])),
+    "scaling-table": (("11_scaling",), lambda r: scaling_table(r[0])),
 }  # fmt: skip
 
 

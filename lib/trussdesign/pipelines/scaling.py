@@ -50,10 +50,12 @@ def _cached(path: Path, compute) -> dict:
 
 
 def vae_point(data: dict, n_train: int, steps: int, scale: str, seed: int = 0,
-              progress: bool = False) -> dict:  # fmt: skip
+              progress: bool = False, augment: bool = False) -> dict:  # fmt: skip
     """The preset's 8/32/8 VAE trained on ``n_train`` records of the training split for at
     least ``steps`` optimizer steps, evaluated on the test split
-    (:func:`~trussdesign.vae.evaluate.evaluate_vae`, ``scaling_vae_prior`` prior samples).
+    (:func:`~trussdesign.vae.evaluate.evaluate_vae`, ``scaling_vae_prior`` prior samples);
+    ``augment``: on the six axis permutations of the trusses (the same steps, so the same
+    cost; :class:`~trussdesign.vae.training.PermutationAugmentedLoss`).
 
     Returns a dict: ``n_train``, ``steps`` (made), ``epochs``, ``r2_stiffness`` (mean of the
     nine), ``r2_stiffness_min``, ``link_accuracy`` (over strut pairs), ``link_accuracy_all``,
@@ -66,7 +68,7 @@ def vae_point(data: dict, n_train: int, steps: int, scale: str, seed: int = 0,
     epochs = epochs_for_steps(steps, n_train, P.vae_batch_size)
     model, scaler, info = cached_vae(
         data, (8, 32, 8), epochs, P.vae_width, seed, f"{scale}-scaling", progress=progress,
-        batch_size=P.vae_batch_size, lr=P.vae_lr, train_size=n_train,
+        batch_size=P.vae_batch_size, lr=P.vae_lr, train_size=n_train, augment=augment,
     )  # fmt: skip
 
     def evaluate():
@@ -74,6 +76,7 @@ def vae_point(data: dict, n_train: int, steps: int, scale: str, seed: int = 0,
                           train_index=info["split"]["train"])  # fmt: skip
         return {
             "n_train": int(n_train),
+            "augment": bool(augment),
             "steps": int(epochs * math.ceil(n_train / P.vae_batch_size)),
             "epochs": int(epochs),
             "r2_stiffness": float(np.mean(ev["r2_stiffness"])),

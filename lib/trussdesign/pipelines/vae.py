@@ -36,14 +36,16 @@ def cached_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1
                lambda_recon: float = 1.0, lambda_x: float = LAMBDA_X, beta_max: float = 1.0,
                patience: int | None = None, batch_size: int = 512, lr: float = 5e-4,
                sigma_x_min: float | None = None, lambda_prop: float = 1.0,
-               kl_warmup: float = KL_WARMUP, train_size: int | None = None) -> tuple:  # fmt: skip
+               kl_warmup: float = KL_WARMUP, train_size: int | None = None,
+               augment: bool = False) -> tuple:  # fmt: skip
     """:func:`~trussdesign.vae.training.train_vae` in the run folder its options key: a
     finished run is loaded, an interrupted one resumed. Returns ``(model, scaler, info)``.
-    ``train_size``: train on a nested subset of the training split (learning curves)."""
+    ``train_size``: train on a nested subset of the training split (learning curves);
+    ``augment``: on the six axis permutations of the trusses."""
     options = dict(lambda_recon=lambda_recon, lambda_x=lambda_x, lambda_prop=lambda_prop,
                    beta_max=beta_max, sigma_x_min=sigma_x_min, kl_warmup=kl_warmup,
                    patience=patience, batch_size=batch_size, lr=lr,
-                   train_size=train_size)  # fmt: skip
+                   train_size=train_size, augment=augment)  # fmt: skip
     run = vae_run_dir(data["folder"], latent, preset_name, seed, epochs, width, options, device)
     return train_vae(data, run, latent, epochs, width, seed, preset_name, progress, device,
                      **options)  # fmt: skip

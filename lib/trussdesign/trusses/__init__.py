@@ -12,7 +12,8 @@
 * :mod:`.dataset` - the labelled, sharded dataset (generation + FE labels);
 * :mod:`.eth` - the authors' public file format;
 * :mod:`.structures` - the JSON structure format of ``trussdesign homogenize``;
-* :mod:`.export` - STL and JSON export.
+* :mod:`.export` - STL and JSON export;
+* :mod:`.symmetry` - the six axis permutations of the octant (exact symmetries of the labels).
 """
 
 from . import fem as _fem  # noqa: F401  (registers the octant solver)

@@ -29,6 +29,7 @@ from ..ml.nn import kl_divergence
 from ..ml.scaling import nested_subset
 from ..ml.train import TrainConfig, cyclical_beta, fit, load_weights
 from ..trusses.octant import FEATURE_INDEX, TRIU
+from ..trusses.symmetry import PERMUTATIONS, gather_tables, permute_stiffness
 from .model import TrussVAE, VAEConfig, feature_mask
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "vae_loss",
     "train_vae",
     "load_vae",
+    "PermutationAugmentedLoss",
 ]
 
 VAE_VERSION = "truss-vae-2"
@@ -136,7 +138,7 @@ def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: f
               beta_max: float = 1.0, patience: int | None = None, batch_size: int = 512,
               lr: float = 5e-4, sigma_x_min: float | None = None,
               lambda_prop: float = 1.0, kl_warmup: float = KL_WARMUP,
-              train_size: int | None = None) -> tuple:  # fmt: skip
+              train_size: int | None = None, augment: bool = False) -> tuple:  # fmt: skip
     """Train (or load the finished, or resume the interrupted) VAE in ``run_dir``.
 
     ``data`` is a loaded dataset with its ``folder`` (where the split is kept). ``batch_size``
@@ -146,6 +148,9 @@ def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: f
     The ``model.json`` beside the weights records every option. ``train_size`` trains on a
     seeded subset of that many training records (:func:`~trussdesign.ml.scaling.nested_subset`,
     nested across sizes; validation and test sets unchanged), for learning curves.
+    ``augment``: train on the six axis permutations of the trusses
+    (:class:`PermutationAugmentedLoss`), with a stiffness scaler fitted on all six images so
+    that permuting commutes with scaling.
 
     Returns ``(model, scaler, info)``; ``info`` has the split, metrics and training history.
     """
@@ -154,14 +159,17 @@ def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: f
     split = dataset_split(folder, n, seed)
     if train_size is not None:
         split = {**split, "train": nested_subset(split["train"], train_size, [seed, 13])}
-    scaler = fit_standard_scaler(data["stiffness"][split["train"]])
+    S_train = data["stiffness"][split["train"]]
+    if augment:  # one mean and spread per orbit of components (C11/C22/C33, ...)
+        S_train = np.concatenate([permute_stiffness(S_train, p) for p in PERMUTATIONS])
+    scaler = fit_standard_scaler(S_train)
     cfg = VAEConfig(topo=latent[0], shared=latent[1], geom=latent[2], width=width)
     torch.manual_seed(seed)
     model = TrussVAE(cfg)
     loss_kw = dict(lambda_recon=lambda_recon, lambda_x=lambda_x, lambda_prop=lambda_prop,
                    beta_max=beta_max, sigma_x_min=sigma_x_min, kl_warmup=kl_warmup)  # fmt: skip
     weights = {**loss_kw, "patience": patience, "batch_size": batch_size, "lr": lr,
-               "train_size": train_size}  # fmt: skip
+               "train_size": train_size, "augment": augment}  # fmt: skip
     run = Path(run_dir)
     describe = {"config": cfg.to_dict(), "scaler": scaler_to_dict(scaler), "preset": preset_name,
                 "seed": seed, "version": VAE_VERSION, "dataset": str(folder), **weights,
@@ -177,11 +185,43 @@ def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: f
     tc = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device,
                      progress=progress, patience=patience)  # fmt: skip
 
-    def loss(m, b, e):
-        return vae_loss(m, b, e, epochs=epochs, **loss_kw)
+    if augment:
+        loss = PermutationAugmentedLoss(seed, epochs=epochs, **loss_kw)
+    else:
+
+        def loss(m, b, e):
+            return vae_loss(m, b, e, epochs=epochs, **loss_kw)
 
     res = fit(model, loss, train_t, val_t, tc, run, describe)
     return model.eval(), scaler, {"split": split, "run": run, **res, **describe}
+
+
+class PermutationAugmentedLoss:
+    """:func:`vae_loss` on training batches whose trusses are mapped by a random axis
+    permutation per record (:mod:`trussdesign.trusses.symmetry`): adjacency, node features and
+    standardized stiffness gathered alike. The FE labels are exactly invariant under these
+    maps, so this is data (up to six trusses per record), not regularization. The draws come
+    from a generator seeded by ``(seed, epoch)``, so a resumed run repeats them; validation
+    batches are left alone. Needs a stiffness scaler fitted on all six images."""
+
+    def __init__(self, seed: int = 0, **loss_kw):
+        tables = gather_tables()
+        self.tables = {k: torch.as_tensor(v) for k, v in tables.items()}
+        self.seed, self.loss_kw = seed, loss_kw
+        self._epoch, self._gen = None, None
+
+    def __call__(self, model, batch, epoch):
+        if model.training:
+            if epoch != self._epoch:
+                self._epoch = epoch
+                self._gen = torch.Generator().manual_seed(self.seed * 100_003 + epoch)
+            n = len(batch["a"])
+            g = torch.randint(0, len(PERMUTATIONS), (n,), generator=self._gen)
+            batch = {
+                k: torch.gather(v, 1, self.tables[k][g].to(v.device)) if k in self.tables else v
+                for k, v in batch.items()
+            }  # fmt: skip
+        return vae_loss(model, batch, epoch, **self.loss_kw)
 
 
 def _sha(path):
