@@ -27,6 +27,11 @@ def test_small_benchmarks_report_their_fields():
     d = bench.bench_dataset_scaling(shard=20, sizes=(1000, 5000))
     assert [r["N"] for r in d["rows"]] == [1000, 5000]
     assert d["rows"][1]["library"] == 1000 and all(r["ms_per_truss"] > 0 for r in d["rows"])
+    t = bench.bench_tiling_set(samples=3)
+    assert t["samples"] == 3 and t["paper_tilings"] == 8_156_900 and t["seconds_per_tiling"] > 0
+    assert t["hours_per_100_cores"] == pytest.approx(
+        8_156_900 * t["seconds_per_tiling"] / 100 / 3600
+    )
 
 
 def test_cli_benchmark_and_the_readme_table(tmp_path):

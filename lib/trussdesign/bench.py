@@ -49,6 +49,7 @@ __all__ = [
     "bench_flops",
     "bench_tilings",
     "bench_dataset_scaling",
+    "bench_tiling_set",
     "bench_homogenize",
     "bench_specimen",
     "bench_dataset",
@@ -356,6 +357,39 @@ def bench_tilings(size: int = 20, count: int = 6, seed: int = 0) -> dict:
             "speedup": out["symmetric"] / out["full"]}  # fmt: skip
 
 
+def bench_tiling_set(samples: int = 100, seed: int = 0) -> dict:
+    """The time of the paper's full tiling set (8,156,900 = 81,569 balanced cells x the 100
+    sizes D1, D2 in {2, ..., 20}), estimated by sampling: ``samples`` random (cell, D1, D2)
+    triples, each size equally likely as in the full set, tiled and tested one by one in one
+    process (the per-tiling cost grows with D1 D2, so the mean over sizes is what counts).
+    Returns the mean seconds per tiling with its standard error, and the estimates on this
+    machine's cores and per 100 cluster cores (at this machine's per-core rate; the FE runs
+    one thread per process, so the estimate scales with cores)."""
+    import numpy as np
+
+    from .networks.datasets import even_sizes
+    from .networks.network import random_designs
+    from .networks.specimen import specimen_properties
+
+    rng = np.random.default_rng(seed)
+    sizes = even_sizes(20)
+    pick = rng.integers(0, len(sizes), samples)
+    designs = random_designs(rng, 28, samples)
+    specimen_properties(designs[:1], 2, 2)  # warm-up
+    seconds = np.empty(samples)
+    for k, (d, i) in enumerate(zip(designs, pick, strict=True)):
+        t0 = time.perf_counter()
+        specimen_properties(d[None], *sizes[i])
+        seconds[k] = time.perf_counter() - t0
+    total = PAPER["pahlavani2023.tilings"].value * seconds.mean()
+    cores = default_workers()
+    return {"samples": samples, "seconds_per_tiling": float(seconds.mean()),
+            "standard_error": float(seconds.std(ddof=1) / np.sqrt(samples)),
+            "paper_tilings": PAPER["pahlavani2023.tilings"].value, "cores": cores,
+            "hours_this_machine": total / cores / 3600,
+            "hours_per_100_cores": total / 100 / 3600}  # fmt: skip
+
+
 def bench_dataset_scaling(shard: int = 1000, sizes=(10_000, 100_000, 1_000_000),
                           seed: int = 0) -> dict:  # fmt: skip
     """Cost per truss of one dataset shard (generation + FE labels) when the library has the
@@ -407,6 +441,7 @@ def bench_all(quick: bool = False) -> dict:
         for name, fn in runs.items():
             out["busy"][name] = fn()
     out["flops"] = bench_flops(count=300 if quick else 1000)
+    out["tiling_set"] = bench_tiling_set(samples=20 if quick else 100)
     out["dataset_scaling"] = bench_dataset_scaling(
         sizes=(10_000, 100_000) if quick else (10_000, 100_000, 1_000_000),
         shard=300 if quick else 1000,
@@ -510,6 +545,12 @@ def _print_all(r: dict) -> None:
     print(f"octant FLOP bound: {f['bound_trusses_per_s']:,.0f} trusses/s at "
           f"{f['gemm_flops_per_s'] / 1e9:.1f} GFLOP/s DGEMM ({f['flops_per_truss'] / 1e6:.2f} "
           f"MFLOP per truss); reached {100 * f['fraction']:.1f}%")  # fmt: skip
+    if "tiling_set" in r:
+        t = r["tiling_set"]
+        print(f"paper's tiling set ({t['paper_tilings']:,}): {1e3 * t['seconds_per_tiling']:.1f} "
+              f"+- {1e3 * t['standard_error']:.1f} ms per tiling (sampled over the 100 sizes): "
+              f"{t['hours_this_machine']:.1f} h on {t['cores']} cores, "
+              f"{t['hours_per_100_cores']:.2f} h per 100 cores")  # fmt: skip
     d = r["dataset_scaling"]
     for row in d["rows"]:
         print(f"dataset shard at N = {row['N']:>9,}: library {row['library']:>7,}, "

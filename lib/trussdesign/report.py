@@ -393,6 +393,12 @@ def bench_table(r: dict) -> str:
     rows.append(f"| octant FLOP bound ({f['flops_per_truss'] / 1e6:.2f} MFLOP per truss at "
                 f"{f['gemm_flops_per_s'] / 1e9:.1f} GFLOP/s) | {f['bound_trusses_per_s']:,.0f} | "
                 f"| {100 * f['fraction']:.1f}% reached | trusses/s | | |")  # fmt: skip
+    if "tiling_set" in r:
+        t = r["tiling_set"]
+        rows.append(f"| the paper's {t['paper_tilings']:,} tilings (sizes 2..20), sampled: "
+                    f"{1e3 * t['seconds_per_tiling']:.1f} +- {1e3 * t['standard_error']:.1f} ms "
+                    f"per tiling | {t['hours_this_machine']:.1f} | | | hours on {t['cores']} cores "
+                    f"| | {t['hours_per_100_cores']:.2f} h per 100 cores |")  # fmt: skip
     for row in r["dataset_scaling"]["rows"]:
         rows.append(f"| dataset shard, library of a {row['N']:,}-truss set ({row['library']:,}) "
                     f"| {row['ms_per_truss']:.2f} | | | ms per truss | | |")  # fmt: skip
