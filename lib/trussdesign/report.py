@@ -22,6 +22,7 @@ from pathlib import Path
 
 from . import ledger
 from .paths import build_dir, results_dir, source_root
+from .presets import preset
 
 __all__ = [
     "TABLES",
@@ -38,6 +39,7 @@ __all__ = [
     "deepdram_table",
     "stress_table",
     "scaling_table",
+    "paper_run_table",
     "floors_table",
     "bench_table",
     "generator_table",
@@ -334,6 +336,60 @@ def scaling_table(r11: dict) -> str:
     return "\n".join(rows)
 
 
+def _hours(seconds: float) -> str:
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    if seconds < 3600:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def paper_run_table(r11: dict, bench: dict) -> str:
+    """Markdown: what the ``paper`` preset computes beyond ``default``, each stage's rate
+    measured here (notebook 11's trainings and ``bench all``) and the time it gives at the
+    paper's size on this machine; stated assumptions where the rate is extrapolated."""
+    v, d = r11["vae"], r11["deepdram"]
+    rows = ["| stage of the `paper` preset | the paper's size | measured here | estimate on this "
+            "machine (2 CPU cores) | per 100 cores |", "|---|---|---|---|---|"]  # fmt: skip
+    q = bench["quiet"]
+    shard = bench["dataset_scaling"]["rows"][-1]["ms_per_truss"] / 1e3
+    n_trusses = _v("zheng2023.dataset_size")
+    rows.append(f"| truss dataset, generation + FE labels (paper's text) | {n_trusses:,} trusses "
+                f"| {1e3 * shard:.2f} ms per truss and process in a shard at N = 10^6, library "
+                f"stage {bench['dataset_scaling']['library_chains_per_s']:.0f} chains/s in one "
+                f"process (`bench all`) | {_hours(n_trusses * shard / 2)} + the library stage | "
+                f"{_hours(n_trusses * shard / 100)} + the library stage |")  # fmt: skip
+    cells = _v("pahlavani2023.cells")
+    rate = q["specimen"]["cells_per_s"]
+    rows.append(f"| Deep-DRAM unit cells | {cells:,} cells | {rate:,.0f} cells/s on 2 cores "
+                f"(`bench all`) | {_hours(cells / rate)} | {_hours(cells / rate * 2 / 100)} |")  # fmt: skip
+    if "tiling_set" in bench:
+        t = bench["tiling_set"]
+        rows.append(f"| Deep-DRAM tilings, sizes 2..20 | {t['paper_tilings']:,} tilings | "
+                    f"{1e3 * t['seconds_per_tiling']:.1f} ms per tiling and process, sampled "
+                    f"over the 100 sizes (`bench all`) | {t['hours_this_machine']:.1f} h | "
+                    f"{t['hours_per_100_cores']:.1f} h |")  # fmt: skip
+    full = max(v["by_steps"], key=lambda r: r["steps"])
+    per_step = full["train_seconds"] / full["steps"]
+    # per step, the paper's batch has 512 / batch the samples, and its full width about
+    # (1 / width)^2 the weights of the preset's model, so about that much more work per sample
+    P = preset(r11.get("_run", {}).get("scale", "default"))
+    factor = _v("zheng2023.batch_size") / P.vae_batch_size / P.vae_width**2
+    rows.append(f"| truss VAE, {v['paper_steps']:,} steps at batch 512, full width | "
+                f"{v['paper_n_train']:,} trusses | {1e3 * per_step:.0f} ms per step at batch "
+                f"{P.vae_batch_size}, width {P.vae_width} (notebook 11, {full['steps']:,} steps) "
+                f"| {_hours(per_step * factor * v['paper_steps'])} ({factor:.0f}x per step: the "
+                f"batch and about the weights) | a GPU: not measured |")  # fmt: skip
+    chain = max(d["forward_by_epochs"], key=lambda r: r["epochs"])
+    per_epoch_cell = chain["train_seconds"] / chain["epochs"] / chain["n_train"]
+    n_cells = d["paper_cells"]
+    rows.append(f"| Deep-DRAM forward model, {d['paper_epochs']} epochs | {n_cells:,} training "
+                f"cells | {_hours(chain['train_seconds'])} for {chain['epochs']} epochs on "
+                f"{chain['n_train']:,} cells (notebook 11) | "
+                f"{_hours(per_epoch_cell * n_cells * d['paper_epochs'])} | |")  # fmt: skip
+    return "\n".join(rows)
+
+
 def floors_table(records: dict, scale: str = "default") -> str:
     """Markdown: every floor of the ledger at ``scale`` with our recorded value and the
     paper's value beside it."""
@@ -469,6 +525,10 @@ def render(text: str, records: dict, bench: dict | None = None) -> str:
         text = fill_block(text, "notebook-table", notebook_runtimes(block, records))
     if bench is not None:
         text = fill_block(text, "bench-table", bench_table(bench))
+        if "11_scaling" in records:
+            text = fill_block(
+                text, "paper-run-table", paper_run_table(records["11_scaling"], bench)
+            )
     return text
 
 
