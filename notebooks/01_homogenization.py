@@ -35,6 +35,7 @@ figures_dir = None
 results_path = None
 
 # %%
+import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.bench import PAPER_TRUSSES_PER_CORE_SECOND, bench_homogenize
@@ -58,7 +59,27 @@ names = list(ELEMENTARY_LATTICES)
 images = [render.snapshot(render.plot_candidate_nodes(truss=elementary("octet")))]
 images += [render.snapshot(render.plot_truss(elementary(n))) for n in names]
 fig = charts.image_grid(images, ["octant, 27 nodes"] + names, ncols=4)
+charts.node_type_legend(fig)
 savefig(fig, "zheng2023_fig1ab_octant_and_elementary_lattices", figures_dir, scale)
+
+# %% [markdown]
+# **The graph representation (Fig. 1b).** What the VAE reads of a truss: the 27 x 27 adjacency
+# matrix (the upper triangle with its diagonal, 378 entries, is the connectivity encoder's
+# input) and the 27 node features, the offsets along each node's free directions (vertex nodes
+# have none, edge nodes one, face nodes two, the body node three). A random octant truss of
+# 16 struts:
+
+# %%
+example = random_trusses(seed=seed, count=1, n_struts=(16, 16))[0]  # a readable size
+fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), width_ratios=[1, 1, 1.7])
+axes[0].imshow(render.snapshot(render.plot_truss(example)))
+axes[0].set_axis_off()
+axes[0].set_title("octant truss")
+charts.graph_representation(example, axes[1:])
+charts.node_type_legend(fig, loc="lower left", ncol=2)
+fig.tight_layout()
+savefig(fig, "zheng2023_fig1b_graph_representation", figures_dir, scale)
+rec["fig1b_struts"] = int(example.adjacency.sum() // 2)
 
 # %% [markdown]
 # ## Validation against closed forms: stiffness versus relative density
@@ -87,7 +108,6 @@ for name in ("sc", "bcc", "octet"):
         b, _ = fit_power_law(rho[low], y[low])
         slopes[f"{name}_{key}"] = b
         series[key].append({"y": y, "label": name, "reference": ref, "slope": b})
-import matplotlib.pyplot as plt
 
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
 for ax, key, lab in zip(axes, series, ("$C_{11}/E_s$", "$C_{44}/E_s$", "$E_1/E_s$"), strict=True):

@@ -128,36 +128,57 @@ savefig(fig, "zheng2023_fig1c_gallery", figures_dir, scale)
 # ## The property cloud (Fig. 1d)
 # Directional Young's moduli and shear moduli of randomly drawn structures (normalized by
 # $E_s$ and $G_s$), with their projections; marker size $\propto$ strut radius, colour = Voigt
-# bulk modulus. Dashed in the projections: the Voigt bound $\rho$ (all material aligned
-# with the load) of each modulus.
+# bulk modulus. The axes end at the data (the Voigt bound $\rho$ of each modulus, all material
+# aligned with the load, lies beyond them and is given in the title); the structures with the
+# largest modulus along each axis are ringed, numbered and drawn below (the paper's extreme
+# examples).
 
 # %%
 m = min(P.property_cloud, n)
 sel = rng.choice(n, size=m, replace=False)
 size = 30 * (data["radius"][sel] / data["radius"].max()) ** 2
-fig = plt.figure(figsize=(15, 7.2), layout="constrained")
+fig = plt.figure(figsize=(15, 10.5), layout="constrained")
+# a narrow empty column keeps the 3D panel's z label apart from the next panel's y label
+gs = fig.add_gridspec(3, 5, height_ratios=[1, 1, 0.75], width_ratios=[1.35, 0.15, 1, 1, 1])
+extremes = []
 for row, (key, norm, lab) in enumerate((("E", 1.0, "E"), ("G", G_S, "G"))):
     vals = data[key][sel] / norm
     names = ("11", "22", "33") if key == "E" else ("23", "31", "12")
     labels = [f"${lab}_{{{c}}}/{lab}_s$" for c in names]
-    ax = fig.add_subplot(2, 4, 4 * row + 1, projection="3d")
+    top = 1.08 * vals.max()
+    ax = fig.add_subplot(gs[row, 0], projection="3d")
     sc = ax.scatter(*vals.T, s=size, c=data["K_V"][sel], cmap="viridis", depthshade=False)
-    ax.set_xlabel(labels[0])
-    ax.set_ylabel(labels[1])
-    ax.set_zlabel(labels[2])
+    for setter, label in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), labels, strict=True):
+        setter(label, labelpad=6)
+    ax.locator_params(nbins=4)
+    ax.set_box_aspect(None, zoom=0.8)  # keeps the z label inside its cell
+    best = [int(np.argmax(vals[:, i])) for i in range(3)]
+    for i, b in enumerate(best):
+        extremes.append((sel[b], f"{len(extremes) + 1}: max {labels[i]} = {vals[b, i]:.3f}"))
     for col, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
-        ax2 = fig.add_subplot(2, 4, 4 * row + 2 + col)
+        ax2 = fig.add_subplot(gs[row, 2 + col])
         ax2.scatter(vals[:, i], vals[:, j], s=size, c=data["K_V"][sel], cmap="viridis")
-        ax2.axvline(RHO, ls="--", c="k", lw=0.8)
-        ax2.axhline(RHO, ls="--", c="k", lw=0.8)
-        ax2.set_xlim(0, 1.08 * RHO)
-        ax2.set_ylim(0, 1.08 * RHO)
+        for k, b in enumerate(best):
+            number = len(extremes) - 3 + k + 1
+            ax2.scatter(vals[b, i], vals[b, j], s=90, facecolors="none", edgecolors="r", lw=1.2)
+            ax2.annotate(str(number), (vals[b, i], vals[b, j]), xytext=(4, 4),
+                         textcoords="offset points", color="r", fontsize=8)  # fmt: skip
+        ax2.set_xlim(0, top)
+        ax2.set_ylim(0, top)
         ax2.set_xlabel(labels[i])
         ax2.set_ylabel(labels[j])
         ax2.set_aspect("equal")
-fig.colorbar(sc, ax=fig.axes, shrink=0.6, label="$K_V/E_s$")
-fig.suptitle(f"{m} random structures; dashed: Voigt bound rho = {RHO}")
+fig.colorbar(sc, ax=fig.axes, shrink=0.5, label="$K_V/E_s$")
+sub = gs[2, :].subgridspec(1, len(extremes))
+for k, (index, title) in enumerate(extremes):
+    ax = fig.add_subplot(sub[0, k])
+    ax.imshow(render.snapshot(render.plot_truss(trusses_of(data, [index])[0])))
+    ax.set_title(title, fontsize=8)
+    ax.set_axis_off()
+fig.suptitle(f"{m} random structures at relative density {RHO} (Voigt bound: {RHO} for each "
+             "modulus, beyond the axes); 1-6: the extremes, drawn below")  # fmt: skip
 savefig(fig, "zheng2023_fig1d_property_cloud", figures_dir, scale)
+rec["fig1d_extremes"] = [title for _, title in extremes]
 
 # %% [markdown]
 # ## Two generators side by side

@@ -153,8 +153,10 @@ EXPECTATIONS = {
         ("octant_vs_general_max_rel_diff", "<", 1e-10),
         # a correctness floor, not a speed claim (speed is reported by the benchmark)
         ("bench", lambda b: b["trusses_per_s"] > 0 and b["count"] >= 100, None),
+        ("fig1b_struts", "==", 16),
     ],
     "02_design_space": [
+        ("fig1d_extremes", lambda e: len(e) == 6 and all("max" in t for t in e), None),
         ("n_trusses", lambda n: 280 <= n <= 300, None),
         ("counts", lambda c: c["kept"] == 300 and c["generated"] > 300, None),
         ("library", ">", 20),

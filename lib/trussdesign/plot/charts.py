@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
 __all__ = [
+    "node_type_legend",
+    "graph_representation",
     "learning_curve",
     "image_grid",
     "loglog_scaling",
@@ -164,6 +167,58 @@ def plot_specimen(
         undeformed=undeformed,
         colorbar=label,
     )
+
+
+def node_type_legend(ax_or_fig, loc="lower center", ncol=4):
+    """A legend of the four octant node types in the colours of
+    :data:`~trussdesign.plot.render.NODE_TYPE_COLORS` (vertex nodes fixed, edge nodes free
+    along their edge, face nodes in their face, the body node anywhere)."""
+    from matplotlib.patches import Patch
+
+    from .render import NODE_TYPE_COLORS
+
+    what = {"vertex": "vertex (fixed)", "edge": "edge (1 free direction)",
+            "face": "face (2 free directions)", "body": "body (3 free directions)"}  # fmt: skip
+    handles = [Patch(color=c, label=what[k]) for k, c in NODE_TYPE_COLORS.items()]
+    return ax_or_fig.legend(handles=handles, loc=loc, ncol=ncol, frameon=False, fontsize=8)
+
+
+def graph_representation(truss, axes=None):
+    """The VAE's view of an octant truss (Zheng et al., Fig. 1b): its 27 x 27 adjacency matrix
+    (black: a strut; node-type colour bands along both edges) and its node-feature vector (the
+    27 free-direction offsets, natural coordinates, coloured by node type; nodes without a
+    strut have none and are zero). ``axes``: two axes, or None for a new figure."""
+    from ..trusses.octant import FEATURE_INDEX, NODE_TYPE
+    from .render import NODE_TYPE_COLORS
+
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), width_ratios=[1, 1.6])
+    ax_a, ax_x = axes
+    fig = ax_a.figure
+    A = np.asarray(truss.adjacency, bool)
+    rgb = np.where(A[..., None], 0.0, 1.0) * np.ones(3)
+    band = np.array([mpl.colors.to_rgb(NODE_TYPE_COLORS[t]) for t in NODE_TYPE])
+    img = np.ones((29, 29, 3))
+    img[2:, 2:] = rgb
+    img[0, 2:] = img[2:, 0] = band
+    ax_a.imshow(img, extent=(-2.5, 26.5, 26.5, -2.5), interpolation="nearest")
+    ax_a.set_xlim(-2.5, 26.5)
+    ax_a.set_ylim(26.5, -2.5)
+    ax_a.set_xticks(range(0, 27, 5))
+    ax_a.set_yticks(range(0, 27, 5))
+    ax_a.set_xlabel("node j")
+    ax_a.set_ylabel("node i")
+    ax_a.set_title(f"adjacency ({int(A.sum()) // 2} struts)")
+    feats = np.asarray(truss.offsets)[FEATURE_INDEX[:, 0], FEATURE_INDEX[:, 1]]
+    colors = [NODE_TYPE_COLORS[NODE_TYPE[k]] for k in FEATURE_INDEX[:, 0]]
+    ax_x.bar(np.arange(len(feats)), feats, color=colors)
+    ax_x.axhline(0, color="k", lw=0.6)
+    ax_x.set_xticks(range(len(feats)))
+    ax_x.set_xticklabels([f"{k}{'xyz'[c]}" for k, c in FEATURE_INDEX], rotation=90, fontsize=7)
+    ax_x.set_xlabel("node and free direction")
+    ax_x.set_ylabel("offset (natural coordinates)")
+    ax_x.set_title("node features (27 free directions)")
+    return fig
 
 
 def learning_curve(x, metric, fit=None, paper=None, ax=None, label=None, xlabel="training records",
