@@ -56,12 +56,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.core.elasticity import ORTHOTROPIC_COMPONENTS
+from trussdesign.core.homogenize import homogenize
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import preset_vae
 from trussdesign.plot import charts, render, savefig
 from trussdesign.trusses import Truss
 from trussdesign.trusses.dataset import trusses_of
 from trussdesign.trusses.octant import NODES
+from trussdesign.vae.decode import repair
 from trussdesign.vae.evaluate import evaluate_vae
 
 rec, P = setup(scale, results_path)
@@ -161,7 +163,7 @@ savefig(fig, "zheng2023_supfig6b_reconstructed_trusses", figures_dir, scale)
 
 # %%
 table = {"8/32/8": metrics}
-for split in ((20, 8, 20), (4, 40, 4)):
+for split in ((20, 8, 20), (16, 16, 16), (4, 40, 4)):
     _, m, sc, inf = preset_vae(scale, seed, latent=split, data=data)
     e = evaluate_vae(m, sc, data, test, n_prior=P.vae_prior_samples // 5, seed=seed,
                      train_index=inf["split"]["train"])  # fmt: skip
@@ -173,3 +175,58 @@ for name, m in table.items():
     acc, r2x = m["adjacency_accuracy_all_pairs"], np.mean(m["r2_offsets"])
     print(f"{name:8s} {acc:7.4f} {r2x:7.3f} {row}")
 rec["latent_splits"] = table
+
+# %% [markdown]
+# ## The reconstruction weight (Supplementary Fig. 8, Supplementary Table 3)
+# The two test trusses whose reconstructed node positions are farthest from the truth (largest
+# position error over their used nodes), true against reconstructed, with the elastic surfaces
+# of both by FE (Supp. Fig. 8a); then the same model trained with the reconstruction loss
+# weighted by $\lambda_{recon} = 5$ (Supplementary eq. 10): positions against stiffness
+# accuracy (Supp. Table 3; paper: positions 0.999 either way, stiffness 0.982-0.995 at 1 and
+# 0.961-0.981 at 5), and its position parity plot (Supp. Fig. 8b).
+
+# %%
+err = np.linalg.norm(data["offsets"][test] - ev["reconstructed_offsets"], axis=2)
+err = np.where(data["adjacency"][test].any(axis=2), err, 0.0).max(axis=1)
+worst = np.argsort(err)[-2:][::-1]
+shown, stiff, titles, values = [], [], [], []
+for i in worst:
+    A = np.zeros((27, 27), np.int8)
+    A[np.triu_indices(27)] = ev["reconstructed_adjacency"][i]
+    np.fill_diagonal(A, 0)
+    pair = (trusses_of(data, test[[i]])[0], Truss(A | A.T, ev["reconstructed_offsets"][i]))
+    for label, t in zip(("true", "reconstructed"), pair, strict=True):
+        if t.n_struts and t.problems():  # FE of the repaired reconstruction, as for decodes
+            t, label = repair(t), f"{label}, repaired"
+        ok = t is not None and t.n_struts > 0
+        shown.append(t if ok else None)
+        stiff.append(homogenize(t).C if ok else np.full((6, 6), np.nan))
+        titles.append(f"test {test[i]}: {label}")
+        values.append(err[i] if label == "true" else np.nan)
+fig = render.design_strip(
+    shown, np.array(stiff), titles, resolution=P.surface_resolution, values=values,
+    value_label="max position error",
+    title="Supp. Fig. 8a: the two largest node-position errors, true and reconstructed (FE)",
+)  # fmt: skip
+savefig(fig, "zheng2023_supfig8a_outliers", figures_dir, scale)
+
+_, m5, sc5, inf5 = preset_vae(scale, seed, data=data, lambda_recon=5.0)
+e5 = evaluate_vae(m5, sc5, data, test, n_prior=P.vae_prior_samples // 5, seed=seed,
+                  train_index=inf5["split"]["train"])  # fmt: skip
+rec["supp_table3"] = {
+    str(w): {"r2_positions": e["r2_positions"], "r2_stiffness": e["r2_stiffness"],
+             "r2_offsets": e["r2_offsets"]}
+    for w, e in ((1, ev), (5, e5))
+}  # fmt: skip
+pos_hat5 = (NODES[None] + e5["reconstructed_offsets"])[used]
+fig, axes = plt.subplots(1, 3, figsize=(8, 2.8))
+for k, ax in enumerate(axes):
+    charts.parity(pos_true[:, k], pos_hat5[:, k], ax=ax, label="xyz"[k], r2=e5["r2_positions"][k])
+fig.suptitle(r"Supp. Fig. 8b: node positions with $\lambda_{recon} = 5$")
+fig.tight_layout()
+savefig(fig, "zheng2023_supfig8b_node_reconstruction_recon5", figures_dir, scale)
+for w, t3 in rec["supp_table3"].items():
+    print(
+        f"lambda_recon = {w}: positions R^2 {np.round(t3['r2_positions'], 3)}, free offsets "
+        f"{np.round(t3['r2_offsets'], 3)}, stiffness R^2 {np.round(t3['r2_stiffness'], 3)}"
+    )

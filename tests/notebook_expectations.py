@@ -180,7 +180,12 @@ EXPECTATIONS = {
             ),
             None,
         ),
-        ("latent_splits", lambda t: set(t) == {"8/32/8", "20/8/20", "4/40/4"}, None),
+        ("latent_splits", lambda t: set(t) == {"8/32/8", "20/8/20", "16/16/16", "4/40/4"}, None),
+        (
+            "supp_table3",
+            lambda t: set(t) == {"1", "5"} and all(len(v["r2_stiffness"]) == 9 for v in t.values()),
+            None,
+        ),
     ],
     "04_latent_space": [
         ("validity_raw", lambda v: 0 <= v <= 1, None),

@@ -52,16 +52,17 @@ def cached_vae(data: dict, latent=(8, 32, 8), epochs: int = 40, width: float = 1
 
 
 def preset_vae(scale: str, seed: int = 0, progress: bool = False, latent=(8, 32, 8),
-               data: dict | None = None) -> tuple:  # fmt: skip
+               data: dict | None = None, lambda_recon: float = 1.0) -> tuple:  # fmt: skip
     """The dataset of a scale preset and its VAE (the preset's epochs, width, batch size and
     learning rate), trained once and loaded afterwards: ``(data, model, scaler, info)``.
     Notebooks 03-06 and ``trussdesign design`` all use the main 8/32/8 model; notebook 03 also
-    trains other ``latent`` splits, passing the already loaded ``data`` of the same scale and
-    seed so it is not read again."""
+    trains other ``latent`` splits and the reconstruction weight ``lambda_recon`` = 5 of
+    Supplementary Table 3, passing the already loaded ``data`` of the same scale and seed so it
+    is not read again."""
     P = preset(scale)
     data = truss_dataset(scale, seed, progress=progress) if data is None else data
     model, scaler, info = cached_vae(
         data, tuple(latent), P.vae_epochs, P.vae_width, seed, scale, progress=progress,
-        batch_size=P.vae_batch_size, lr=P.vae_lr,
+        batch_size=P.vae_batch_size, lr=P.vae_lr, lambda_recon=lambda_recon,
     )  # fmt: skip
     return data, model, scaler, info
