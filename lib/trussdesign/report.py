@@ -40,6 +40,7 @@ __all__ = [
     "stress_table",
     "scaling_table",
     "paper_run_table",
+    "augmentation_table",
     "floors_table",
     "bench_table",
     "generator_table",
@@ -336,6 +337,20 @@ def scaling_table(r11: dict) -> str:
     return "\n".join(rows)
 
 
+def augmentation_table(r11: dict) -> str:
+    """Markdown: the truss VAE plain against trained on the six axis permutations, at the same
+    optimizer steps (notebook 11's ``augmentation`` record), per training-set size."""
+    names = {"r2_stiffness_min": "stiffness R^2, smallest of 9", "link_accuracy":
+             "links correct, strut pairs", "r2_offsets": "free-offset R^2",
+             "validity_raw": "prior validity, raw"}  # fmt: skip
+    rows = ["| training trusses | " + " | ".join(f"{v}: plain / augmented" for v in names.values())
+            + " |", "|---" * (len(names) + 1) + "|"]  # fmt: skip
+    for r in r11["augmentation"]:
+        cells = [f"{r[m + '_plain']:.3f} / {r[m + '_augmented']:.3f}" for m in names]
+        rows.append(f"| {r['n_train']:,} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
 def _hours(seconds: float) -> str:
     if seconds < 60:
         return f"{seconds:.0f} s"
@@ -497,6 +512,7 @@ TABLES = {
                        lambda r: deepdram_table(*r)),
     "stress-table": (("10_deepdram_stress_and_features",), lambda r: stress_table(r[0])),
     "scaling-table": (("11_scaling",), lambda r: scaling_table(r[0])),
+    "augmentation-table": (("11_scaling",), lambda r: augmentation_table(r[0])),
 }  # fmt: skip
 
 
