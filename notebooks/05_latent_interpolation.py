@@ -38,7 +38,7 @@ import torch
 from trussdesign.core import elasticity as el
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import preset_vae
-from trussdesign.plot import render, savefig
+from trussdesign.plot import render, savefig, widgets
 from trussdesign.vae.decode import decode_and_homogenize
 from trussdesign.vae.latent import axis_groups, lerp, path_roughness, slerp, traverse
 from trussdesign.vae.training import tensors
@@ -116,3 +116,24 @@ for key, vals, prop in (
 rec["interpolation"] = rough
 for k, v in rough.items():
     print(f"{k:12s} roughness {v['roughness']:.3g} ({v['valid']}/{n} valid)")
+
+# %% [markdown]
+# **Choose the ends.** In JupyterLab (`make lab`) this form interpolates between any two test
+# trusses (their index in the test set), by slerp or lerp, and draws the decoded path with FE
+# elastic surfaces on one scale. Batch runs show no form.
+
+
+# %%
+def interpolate(start, end, method, points):
+    fn = slerp if method == "slerp" else lerp
+    res = decode_and_homogenize(model, fn(mu[start], mu[end], points))
+    p = np.full(points, np.nan)
+    if res.valid.any():
+        p[res.valid] = el.engineering_constants(res.C[res.valid])["E"][:, 0]
+    fig = strip(res, f"{method} {start} -> {end}:", p, "$E_{11}$")
+    widgets.show(fig)
+
+
+widgets.controls(interpolate, start=(0, len(test) - 1, 1), end=(0, len(test) - 1, 1),
+                 method=["slerp", "lerp"], points=(3, 11, 2),
+                 values={"end": min(1, len(test) - 1), "points": n})  # fmt: skip

@@ -56,7 +56,7 @@ from trussdesign.core.homogenize import DEFAULT_OPTIONS
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
 from trussdesign.pipelines import preset_vae
-from trussdesign.plot import charts, render, savefig
+from trussdesign.plot import charts, render, savefig, widgets
 from trussdesign.vae.decode import decode_and_homogenize
 from trussdesign.vae.inverse import fe_property, inverse_design, path_objective, to_property
 from trussdesign.vae.latent import neighbourhood
@@ -241,3 +241,30 @@ for name, run in runs.items():
         )  # fmt: skip
         savefig(fig, "zheng2023_suppfig12b_nu21_neighbourhood", figures_dir, scale)
 rec["designs"] = summary
+
+# %% [markdown]
+# **Pick a target.** In JupyterLab (`make lab`) this form runs the inverse design for one
+# target with fewer starts and steps than above (seconds to a minute), and draws the best
+# structure by FE with its elastic surface. Batch runs show no form.
+
+
+# %%
+def design(target, starts, steps, refine):
+    res = inverse_design(model, scaler, data, target, train, n_init=starts, steps=steps,
+                         refine_rounds=refine, seed=seed)  # fmt: skip
+    best = res.refinement.best if res.refinement is not None else res.search.best
+    if best is None:
+        print("no valid design found")
+        return
+    print(f"{target}: {res.property} = {res.value(best):.4g} by FE (training extreme "
+          f"{res.training_extreme:.4g})")  # fmt: skip
+    fig = render.design_strip([best.truss], best.C[None], [target], P.surface_resolution,
+                              values=[res.value(best)], value_label=res.property)  # fmt: skip
+    widgets.show(fig)
+
+
+widgets.controls(design, target=list(TARGETS), starts=(2, P.design_init, 2),
+                 steps=(10, P.design_steps, 10), refine=(0, P.design_refine_rounds, 1),
+                 values={"target": "maximize-KV/GV", "starts": min(8, P.design_init),
+                         "steps": min(50, P.design_steps),
+                         "refine": min(2, P.design_refine_rounds)})  # fmt: skip

@@ -58,9 +58,10 @@ from trussdesign.deepdram.design import (
 from trussdesign.deepdram.training import generate, predict_sizes
 from trussdesign.ml.metrics import mean_baseline_r2
 from trussdesign.networks import PROPERTY_LABELS, PROPERTY_NAMES
+from trussdesign.networks.network import tile
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import pipeline_models
-from trussdesign.plot import charts, savefig
+from trussdesign.plot import charts, savefig, widgets
 
 rec, P = setup(scale, results_path, render3d=False)
 rng = np.random.default_rng(seed)
@@ -257,3 +258,28 @@ ax.set_ylabel("MSE (FE)")
 fig.colorbar(sc, ax=ax, label=r"$D_1 D_2$")
 savefig(fig, "pahlavani2023_fig5b_fe_check", figures_dir, scale)
 print(rec["fe_check"])
+
+# %% [markdown]
+# **Ask for a tiling.** In JupyterLab (`make lab`) this form sends any target and size through
+# the pipeline: CVAE candidates, the size-agnostic model's ranking, and the FE check of the
+# best five; the best tiling is drawn. Batch runs show no form.
+
+
+# %%
+def request(E11, E22, nu12, nu21, D1, D2):
+    target = np.array([E11, E22, nu12, nu21])
+    r = design_tiling(models, target, D1, D2, n=P.deepdram_candidates, seed=seed)
+    fe = fe_check(r.designs[:5], D1, D2)
+    for k, (m, f) in enumerate(zip(r.mse[:5], tiling_mse(fe, target), strict=True)):
+        print(f"#{k + 1}: model MSE {m:.4f}, FE MSE {f:.4f}, FE {np.round(fe[k], 3)}")
+    net = tile(r.designs[0], D1, D2)
+    fig = charts.plot_network(net.nodes, net.edges)
+    fig.axes[0].set_title(f"best {D1} x {D2} tiling, FE MSE {tiling_mse(fe[:1], target)[0]:.3f}")
+    widgets.show(fig)
+
+
+sizes_max = P.tiling_max
+widgets.controls(request, E11=(0.0, 0.1, 0.005), E22=(0.0, 0.1, 0.005), nu12=(-1.0, 1.6, 0.1),
+                 nu21=(-1.0, 1.6, 0.1), D1=(2, sizes_max, 2), D2=(2, sizes_max, 2),
+                 values={"E11": 0.03, "E22": 0.03, "nu12": -0.2, "nu21": 0.2, "D1": 4,
+                         "D2": 4})  # fmt: skip

@@ -8,6 +8,8 @@ os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
 # every figure a notebook saves must pass plot.figures.figure_problems (labels, colour bars,
 # no blank axes): savefig raises, so the notebook test fails naming the figure
 os.environ.setdefault("TRUSSDESIGN_FIGURE_CHECK", "raise")
+# every notebook's controls (plot.widgets) run once with their initial values in batch runs
+os.environ.setdefault("TRUSSDESIGN_CHECK_CONTROLS", "1")
 # Isolation: the suite writes its data, build outputs and figures under a temporary root (set
 # TRUSSDESIGN_ROOT to keep a cache between runs); the checkout stays as it was.
 if "TRUSSDESIGN_ROOT" not in os.environ:
