@@ -64,3 +64,27 @@ def test_size_agnostic_training(cells, tmp_path):
         tilings[k] = np.repeat(cells[k][:n], 2) * np.tile([1.0, 1.1], n)
     model, (xs, ys), info = train_size_agnostic(tilings, tmp_path / "s", epochs=5, width=0.2)
     assert len(info["test"]["r2"]) == 4 and xs.n_features_in_ == 44
+
+
+def test_forward_learning_curve_points_continue_one_training(tmp_path):
+    """forward_point: a longer training continues the shorter one and equals it run straight;
+    an earlier epoch keeps its own model and evaluation; an epoch asked out of order fails
+    with a clear error (its weights are gone)"""
+    from trussdesign.networks.network import random_designs
+    from trussdesign.pipelines.scaling import forward_point
+
+    rng = np.random.default_rng(0)
+    designs = random_designs(rng, 28, 300)
+    props = {k: rng.random(300) for k in ("E11_rel", "E22_rel", "nu12", "nu21")}
+    cells = {"all": {"design": designs, **props}, "folder": tmp_path / "cells"}
+    r2, m2, s2 = forward_point(cells, 200, 2, tmp_path / "a")
+    r4, _, _ = forward_point(cells, 200, 4, tmp_path / "a")  # continued
+    straight, _, _ = forward_point(cells, 200, 4, tmp_path / "b")
+    assert r4["r2"] == straight["r2"] and r4["epochs"] == 4 and r2["epochs"] == 2
+    again, m2b, _ = forward_point(cells, 200, 2, tmp_path / "a")  # after the training went on
+    assert again == r2
+    x = torch.as_tensor(designs[:20], dtype=torch.float32)
+    with torch.no_grad():
+        assert torch.equal(m2(x), m2b(x))
+    with pytest.raises(RuntimeError, match="ascending order"):
+        forward_point(cells, 200, 3, tmp_path / "a")

@@ -103,3 +103,32 @@ def test_fit_is_idempotent_after_early_stopping(tmp_path):
     assert res["metrics"]["epochs_run"] == 3 and res["metrics"]["best_epoch"] == 1
     _, again = _noisy_fit(tmp_path / "r", 10, patience=2, rising_val=True)
     assert again["metrics"]["epochs_run"] == 3  # stopped runs are not trained further
+
+
+def test_learning_curve_helpers():
+    """nested subsets are nested and sorted; the step budget and the power law pin closed
+    forms; bad inputs name the problem"""
+    from trussdesign.ml.scaling import epochs_for_steps, fit_power_law, nested_subset
+
+    pool = np.arange(100, 300)
+    small, large = nested_subset(pool, 20, [0, 13]), nested_subset(pool, 120, [0, 13])
+    assert set(small) <= set(large) and (np.diff(large) > 0).all() and len(large) == 120
+    assert not np.array_equal(nested_subset(pool, 20, [1, 13]), small)  # the seed matters
+    with pytest.raises(ValueError, match="cannot take 201"):
+        nested_subset(pool, 201, 0)
+    assert epochs_for_steps(4000, 1000, 128) == 500  # 8 batches per epoch
+    assert epochs_for_steps(4000, 95_683, 128) == 6  # 748 per epoch: 4,488 steps
+    assert epochs_for_steps(1, 10, 512) == 1
+    with pytest.raises(ValueError, match="positive"):
+        epochs_for_steps(0, 10, 4)
+    x = np.array([1e3, 4e3, 1.6e4, 6.4e4])
+    fit = fit_power_law(x, 2.0 * x**-0.5)
+    assert fit.a == pytest.approx(2.0) and fit.b == pytest.approx(0.5) and fit.r2_log == 1.0
+    assert fit.metric(1e6) == pytest.approx(1 - 2.0 * 1e-3)
+    assert fit.extrapolation(6.4e5) == pytest.approx(1.0) and fit.extrapolation(2e4) == 0.0
+    noisy = fit_power_law(x, 2.0 * x**-0.5 * np.array([1.1, 0.9, 1.05, 0.97]))
+    assert 0.4 < noisy.b < 0.6 and 0.9 < noisy.r2_log < 1.0
+    with pytest.raises(ValueError, match="positive and finite"):
+        fit_power_law(x, [0.1, 0.0, 0.01, 0.001])  # a metric of exactly 1
+    with pytest.raises(ValueError, match="two distinct"):
+        fit_power_law([5, 5], [0.1, 0.2])
