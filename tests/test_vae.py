@@ -91,6 +91,11 @@ def test_kl_closed_form_and_reparameterization():
 
 
 def test_cyclical_schedule():
+    # a short training evaluated per batch anneals: 6 epochs, 10 batches each
+    short = [
+        cyclical_beta(e + b / 10, 6, cycles=4, warmup=0.25) for e in range(6) for b in range(10)
+    ]
+    assert short[:15] == [0.0] * 15 and max(short) == 1.0 and short.count(1.0) > 10
     b = [cyclical_beta(e, 40, cycles=4, ratio=0.5) for e in range(40)]
     assert b[0] == 0 and b[5] == pytest.approx(1.0) and b[9] == 1 and b[10] == 0
     assert all(0 <= v <= 1 for v in b)
@@ -230,7 +235,7 @@ def test_permutation_augmented_training(tiny, tmp_path):
     import torch
 
     from trussdesign.vae.model import TrussVAE, VAEConfig
-    from trussdesign.vae.training import PermutationAugmentedLoss, tensors, vae_loss
+    from trussdesign.vae.training import VAELoss, tensors, vae_loss
 
     model, scaler, info = cached_vae(tiny, (2, 4, 2), epochs=2, width=0.05, preset_name="t",
                                      progress=False, batch_size=32, augment=True)  # fmt: skip
@@ -241,7 +246,7 @@ def test_permutation_augmented_training(tiny, tmp_path):
     batch = tensors(tiny, info["split"]["train"][:64], scaler)
     torch.manual_seed(0)
     m = TrussVAE(VAEConfig(topo=2, shared=4, geom=2, width=0.05))
-    aug = PermutationAugmentedLoss(seed=0, epochs=2)
+    aug = VAELoss(n_batches=1, seed=0, augment=True, epochs=2)
     losses = {}
     for mode in ("train", "eval"):
         getattr(m, mode)()
@@ -251,3 +256,22 @@ def test_permutation_augmented_training(tiny, tmp_path):
         losses[mode] = (plain, aug(m, batch, 0)[0].item())
     assert losses["train"][0] != pytest.approx(losses["train"][1], rel=1e-6)
     assert losses["eval"][0] == losses["eval"][1]
+
+
+def test_vae_loss_evaluates_the_kl_schedule_per_batch(tiny):
+    """the third training batch of epoch 2 (of 4 per epoch) is scored at epoch 2.5"""
+    import torch
+
+    from trussdesign.vae.model import TrussVAE, VAEConfig
+    from trussdesign.vae.training import VAELoss, tensors, vae_loss
+
+    sc = fit_standard_scaler(tiny["stiffness"])
+    batch = tensors(tiny, np.arange(32), sc)
+    m = TrussVAE(VAEConfig(topo=2, shared=4, geom=2, width=0.05)).train()
+    loss = VAELoss(n_batches=4, epochs=8, kl_warmup=0.0)
+    for _ in range(2):
+        loss(m, batch, 2)
+    torch.manual_seed(3)
+    third = loss(m, batch, 2)[1]["beta"]
+    assert third == pytest.approx(vae_loss(m, batch, 2.5, epochs=8, kl_warmup=0.0)[1]["beta"])
+    assert third != vae_loss(m, batch, 2, epochs=8, kl_warmup=0.0)[1]["beta"]

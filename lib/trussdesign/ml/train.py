@@ -40,18 +40,22 @@ def pick_device(device: str | None = None) -> torch.device:
 
 
 def cyclical_beta(
-    epoch: int, epochs: int, cycles: int = 4, ratio: float = 0.5, warmup: float = 0.0
+    epoch: float, epochs: int, cycles: int = 4, ratio: float = 0.5, warmup: float = 0.0
 ) -> float:
     """Cyclical KL annealing (Fu et al. 2019; Supplementary Fig. 3): training is split into
     ``cycles``; within each, beta rises linearly from 0 to 1 over the first ``ratio`` of the
     cycle and stays at 1 for the rest. With ``warmup > 0`` the first ``warmup`` fraction of the
-    epochs runs at beta = 0 (a plain autoencoder) and the cycles share the rest."""
-    w = int(round(warmup * epochs))
+    epochs runs at beta = 0 (a plain autoencoder) and the cycles share the rest.
+
+    ``epoch`` is the training progress in epochs and may be fractional (the VAE evaluates the
+    schedule per batch, :class:`trussdesign.vae.training.VAELoss`): a schedule sampled once
+    per epoch aliases when a cycle lasts about an epoch (a 6-epoch training sampled at whole
+    epochs never leaves beta = 0)."""
+    w = warmup * epochs
     if epoch < w:
         return 0.0
-    epoch, epochs = epoch - w, epochs - w
-    period = max(1, epochs / cycles)
-    t = (epoch % period) / period
+    period = (epochs - w) / cycles
+    t = ((epoch - w) % period) / period
     return float(min(1.0, t / ratio))
 
 

@@ -55,7 +55,7 @@ def vae_point(data: dict, n_train: int, steps: int, scale: str, seed: int = 0,
     least ``steps`` optimizer steps, evaluated on the test split
     (:func:`~trussdesign.vae.evaluate.evaluate_vae`, ``scaling_vae_prior`` prior samples);
     ``augment``: on the six axis permutations of the trusses (the same steps, so the same
-    cost; :class:`~trussdesign.vae.training.PermutationAugmentedLoss`).
+    cost; :class:`~trussdesign.vae.training.VAELoss`).
 
     Returns a dict: ``n_train``, ``steps`` (made), ``epochs``, ``r2_stiffness`` (mean of the
     nine), ``r2_stiffness_min``, ``link_accuracy`` (over strut pairs), ``link_accuracy_all``,

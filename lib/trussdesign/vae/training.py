@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -41,10 +42,10 @@ __all__ = [
     "vae_loss",
     "train_vae",
     "load_vae",
-    "PermutationAugmentedLoss",
+    "VAELoss",
 ]
 
-VAE_VERSION = "truss-vae-2"
+VAE_VERSION = "truss-vae-3"  # 3: the KL schedule per batch
 
 #: Weight of the node-feature squared error, i.e. a Gaussian decoder of the node offsets with
 #: standard deviation ``sigma_x = 1 / sqrt(2 * LAMBDA_X) = 0.041`` (natural coordinates; the
@@ -148,9 +149,9 @@ def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: f
     The ``model.json`` beside the weights records every option. ``train_size`` trains on a
     seeded subset of that many training records (:func:`~trussdesign.ml.scaling.nested_subset`,
     nested across sizes; validation and test sets unchanged), for learning curves.
-    ``augment``: train on the six axis permutations of the trusses
-    (:class:`PermutationAugmentedLoss`), with a stiffness scaler fitted on all six images so
-    that permuting commutes with scaling.
+    ``augment``: train on the six axis permutations of the trusses (:class:`VAELoss`), with a
+    stiffness scaler fitted on all six images so that permuting commutes with scaling. The KL
+    schedule is evaluated per batch (:class:`VAELoss`).
 
     Returns ``(model, scaler, info)``; ``info`` has the split, metrics and training history.
     """
@@ -185,43 +186,44 @@ def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: f
     tc = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device,
                      progress=progress, patience=patience)  # fmt: skip
 
-    if augment:
-        loss = PermutationAugmentedLoss(seed, epochs=epochs, **loss_kw)
-    else:
-
-        def loss(m, b, e):
-            return vae_loss(m, b, e, epochs=epochs, **loss_kw)
+    n_batches = math.ceil(len(split["train"]) / batch_size)
+    loss = VAELoss(n_batches, seed, augment, epochs=epochs, **loss_kw)
 
     res = fit(model, loss, train_t, val_t, tc, run, describe)
     return model.eval(), scaler, {"split": split, "run": run, **res, **describe}
 
 
-class PermutationAugmentedLoss:
-    """:func:`vae_loss` on training batches whose trusses are mapped by a random axis
-    permutation per record (:mod:`trussdesign.trusses.symmetry`): adjacency, node features and
-    standardized stiffness gathered alike. The FE labels are exactly invariant under these
-    maps, so this is data (up to six trusses per record), not regularization. The draws come
-    from a generator seeded by ``(seed, epoch)``, so a resumed run repeats them; validation
-    batches are left alone. Needs a stiffness scaler fitted on all six images."""
+class VAELoss:
+    """:func:`vae_loss` per training batch, with the KL schedule evaluated at the batch's
+    fractional epoch (``epoch + b / n_batches``; :func:`~trussdesign.ml.train.cyclical_beta`),
+    so that short trainings anneal as long ones do.
 
-    def __init__(self, seed: int = 0, **loss_kw):
-        tables = gather_tables()
-        self.tables = {k: torch.as_tensor(v) for k, v in tables.items()}
-        self.seed, self.loss_kw = seed, loss_kw
-        self._epoch, self._gen = None, None
+    With ``augment``, each training record is mapped by a random axis permutation
+    (:mod:`trussdesign.trusses.symmetry`): adjacency, node features and standardized stiffness
+    gathered alike. The FE labels are exactly invariant under these maps, so this is data (up
+    to six trusses per record), not regularization; it needs a stiffness scaler fitted on all
+    six images. The draws come from a generator seeded by ``(seed, epoch)``, so a resumed run
+    repeats them. Validation batches are left alone (and scored at the full KL weight).
+    """
+
+    def __init__(self, n_batches: int, seed: int = 0, augment: bool = False, **loss_kw):
+        self.n_batches, self.seed, self.augment, self.loss_kw = n_batches, seed, augment, loss_kw
+        self.tables = {k: torch.as_tensor(v) for k, v in gather_tables().items()} if augment else {}
+        self._epoch, self._count, self._gen = None, 0, None
 
     def __call__(self, model, batch, epoch):
+        progress = epoch
         if model.training:
             if epoch != self._epoch:
-                self._epoch = epoch
+                self._epoch, self._count = epoch, 0
                 self._gen = torch.Generator().manual_seed(self.seed * 100_003 + epoch)
-            n = len(batch["a"])
-            g = torch.randint(0, len(PERMUTATIONS), (n,), generator=self._gen)
-            batch = {
-                k: torch.gather(v, 1, self.tables[k][g].to(v.device)) if k in self.tables else v
-                for k, v in batch.items()
-            }  # fmt: skip
-        return vae_loss(model, batch, epoch, **self.loss_kw)
+            progress = epoch + self._count / self.n_batches
+            self._count += 1
+            if self.augment:
+                g = torch.randint(0, len(PERMUTATIONS), (len(batch["a"]),), generator=self._gen)
+                batch = {k: torch.gather(v, 1, self.tables[k][g].to(v.device))
+                         if k in self.tables else v for k, v in batch.items()}  # fmt: skip
+        return vae_loss(model, batch, progress, **self.loss_kw)
 
 
 def _sha(path):
