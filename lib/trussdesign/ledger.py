@@ -73,6 +73,8 @@ PAPER: dict[str, Value] = {
     "zheng2023.table2.16/16/16": Value((0.990, 0.996, 0.972, 0.969, 0.962, 0.989, 0.978, 0.932, 0.991, 0.971, 0.955), "", f"{Z}, Supp. Table 2"),
     "zheng2023.table2.4/40/4": Value((0.989, 0.994, 0.965, 0.990, 0.958, 0.977, 0.983, 0.954, 0.969, 0.958, 0.973), "", f"{Z}, Supp. Table 2"),
     # ---- Zheng 2023: inverse design (main text on Fig. 4)
+    "zheng2023.table3.1": Value((0.999, 0.999, 0.999, 0.995, 0.987, 0.989, 0.995, 0.990, 0.995, 0.983, 0.983, 0.982), "", f"{Z}, Supp. Table 3: positions x, y, z, then the nine stiffness components, lambda_recon = 1"),
+    "zheng2023.table3.5": Value((0.999, 0.999, 0.999, 0.982, 0.961, 0.966, 0.981, 0.965, 0.979, 0.980, 0.981, 0.976), "", f"{Z}, Supp. Table 3: the same at lambda_recon = 5"),
     "zheng2023.design.maximize-E22": Value(0.068 * 1.515, "E_s", f"{Z}, main text on Fig. 4a: 51.5% above E22,max = 0.068"),
     "zheng2023.design.minimize-nu21": Value(-2.711, "", f"{Z}, main text on Fig. 4b: nu21 = -2.711, 42.9% beyond -1.897"),
     "zheng2023.design.maximize-KV/GV": Value(14.0 * 1.286, "", f"{Z}, main text on Fig. 4c: 28.6% above the training maximum 14"),

@@ -34,6 +34,7 @@ __all__ = [
     "vae_table",
     "latent_splits_table",
     "design_table",
+    "supp_table3_table",
     "readout_table",
     "loose_places_table",
     "deepdram_table",
@@ -236,6 +237,18 @@ def latent_splits_table(r03: dict) -> str:
                     f"{pos:.3f} / {p[1]:.3f} | {_span(m['r2_stiffness'])} / {_span(p[2:])} | "
                     f"{_pct(m['adjacency_accuracy_strut_pairs'], 1)} | "
                     f"{_span(m['r2_offsets'])} |")  # fmt: skip
+    return "\n".join(rows)
+
+
+def supp_table3_table(r03: dict) -> str:
+    """Markdown: Supplementary Table 3 (notebook 03): node-position and stiffness R^2 at
+    reconstruction weights 1 and 5, ours beside the paper's."""
+    rows = ["| lambda_recon | positions R^2 (x, y, z): ours / paper | stiffness R^2, 9 "
+            "components: ours / paper | free offsets R^2, ours |", "|---|---|---|---|"]  # fmt: skip
+    for w, m in r03["supp_table3"].items():
+        p = _v(f"zheng2023.table3.{w}")
+        rows.append(f"| {w} | {_r2(m['r2_positions'])} / {_r2(p[:3])} | "
+                    f"{_span(m['r2_stiffness'])} / {_span(p[3:])} | {_r2(m['r2_offsets'])} |")  # fmt: skip
     return "\n".join(rows)
 
 
@@ -507,6 +520,7 @@ TABLES = {
     "generator-table": (("02_design_space",), lambda r: generator_table(r[0])),
     "vae-table": (("03_vae_training", "04_latent_space"), lambda r: vae_table(*r)),
     "latent-splits-table": (("03_vae_training",), lambda r: latent_splits_table(r[0])),
+    "supp-table3": (("03_vae_training",), lambda r: supp_table3_table(r[0])),
     "design-table": (("06_inverse_design",), lambda r: design_table(r[0])),
     "deepdram-table": (("08_deepdram_generative", "09_deepdram_heatmaps"),
                        lambda r: deepdram_table(*r)),
