@@ -44,9 +44,14 @@ results_path = None
 import math
 
 import matplotlib.pyplot as plt
+import numpy as np
 
+from trussdesign.deepdram.training import predict
+from trussdesign.deepdram.training import split as forward_split
 from trussdesign.ledger import PAPER
+from trussdesign.ml.metrics import regression_metrics
 from trussdesign.ml.scaling import fit_power_law
+from trussdesign.networks import PROPERTY_NAMES
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import (
     cvae_point,
@@ -64,14 +69,20 @@ rec, P = setup(scale, results_path, render3d=False)
 
 def curve(rows, x, metrics, paper_x):
     """Fit each metric's error against ``x`` (the rows where it is defined) and evaluate the
-    fit at ``paper_x``."""
+    fit at ``paper_x``; a trend whose error does not fall (exponent <= 0) predicts no gain
+    (None), since carrying a growing error on would leave the metric's range."""
     out = {}
     for name in metrics:
         have = [r for r in rows if r[name] is not None]
         fit = fit_power_law([r[x] for r in have], [1.0 - r[name] for r in have])
-        out[name] = {"fit": fit, "at_paper": float(fit.metric(paper_x)),
+        at_paper = float(fit.metric(paper_x)) if fit.b > 0 else None
+        out[name] = {"fit": fit, "at_paper": at_paper,
                      "decades": fit.extrapolation(paper_x)}  # fmt: skip
     return out
+
+
+def fmt(value):
+    return "no gain" if value is None else f"{value:.3f}"
 
 
 # %% [markdown]
@@ -113,8 +124,8 @@ for name, (label, key) in VAE_METRICS.items():
     v = rec["vae"][name]
     print(
         f"{label:30s} best {v['measured_best']:.3f}; fit at the paper's size "
-        f"{v['at_paper_size']:.3f} (error ~ x^{-v['exponent_size']:.2f}), at its steps "
-        f"{v['at_paper_steps']:.3f} (x^{-v['exponent_steps']:.2f}); paper {v['paper']}"
+        f"{fmt(v['at_paper_size'])} (error ~ x^{-v['exponent_size']:.2f}), at its steps "
+        f"{fmt(v['at_paper_steps'])} (x^{-v['exponent_steps']:.2f}); paper {v['paper']}"
     )
 
 # %%
@@ -216,6 +227,21 @@ CVAE_METRICS = {
 fwd_size = curve(fwd_by_size, "n_train", FWD_METRICS, paper_cells)
 fwd_epochs = curve(fwd_by_epochs, "epochs", FWD_METRICS, paper_epochs)
 cvae_size = curve(cvae_rows, "n_train", CVAE_METRICS, paper_cells)
+# the same test split, on the balanced cells in it only (the paper's test set is drawn from its
+# balanced, flattened distribution): does the test distribution account for the gap?
+last = max(P.scaling_epoch_list)
+_, model, model_scaler = at_epochs[last]
+split_test = forward_split(len(cells["all"]["design"]), seed)["test"]
+balanced_test = cells["balanced_index"][np.isin(cells["balanced_index"], split_test)]
+truth = np.column_stack([cells["all"][k][balanced_test] for k in PROPERTY_NAMES])
+pred = predict(model, model_scaler, cells["all"]["design"][balanced_test])
+r2_balanced = regression_metrics(truth, pred)["r2"]
+rec["forward_balanced_test"] = {"epochs": last, "n_train": n_max, "cells": int(len(balanced_test)),
+                                "r2": [float(v) for v in r2_balanced],
+                                "r2_all_cells": at_epochs[last][0]["r2"]}  # fmt: skip
+print(f"forward model, {last} epochs on {n_max:,} cells: R^2 on all test cells "
+      f"{np.round(at_epochs[last][0]['r2'], 3)}, on the {len(balanced_test):,} balanced test cells "
+      f"{np.round(r2_balanced, 3)}")  # fmt: skip
 rec["deepdram"] = {"forward_by_size": fwd_by_size, "forward_by_epochs": fwd_by_epochs,
                    "cvae_by_size": cvae_rows, "paper_cells": paper_cells,
                    "paper_epochs": paper_epochs}  # fmt: skip
@@ -232,7 +258,7 @@ for name, (label, key) in {**FWD_METRICS, **CVAE_METRICS}.items():
     }
     v = rec["deepdram"][name]
     print(f"{label:34s} best measured {v['measured_best']:.3f}; fit at the paper's cells "
-          f"{v['at_paper_cells']:.3f}" + (f", at its epochs {v['at_paper_epochs']:.3f}"
+          f"{fmt(v['at_paper_cells'])}" + (f", at its epochs {fmt(v['at_paper_epochs'])}"
           if "at_paper_epochs" in v else "") + f"; paper {v['paper']}")  # fmt: skip
 
 # %%
@@ -269,9 +295,9 @@ for group, table in (("vae", rec["vae"]), ("deepdram", rec["deepdram"])):
     for name, v in table.items():
         if not isinstance(v, dict) or "paper" not in v or v["paper"] is None:
             continue
-        predicted = [v[k] for k in v if k.startswith("at_paper")]
-        verdicts[f"{group}.{name}"] = bool(max(predicted) >= v["paper"])
+        predicted = [v[k] for k in v if k.startswith("at_paper") and v[k] is not None]
+        verdicts[f"{group}.{name}"] = bool(predicted) and max(predicted) >= v["paper"]
         print(f"{group}.{name:20s} best {v['measured_best']:.3f}  predicted "
-              f"{', '.join(f'{p:.3f}' for p in predicted)}  paper {v['paper']}  "
+              f"{', '.join(f'{p:.3f}' for p in predicted) or 'no gain'}  paper {v['paper']}  "
               f"{'closes' if verdicts[f'{group}.{name}'] else 'does not close'}")  # fmt: skip
 rec["closes_with_scale"] = verdicts

@@ -334,7 +334,10 @@ def scaling_table(r11: dict) -> str:
     closes = r11.get("closes_with_scale", {})
 
     def fmt(x, exponent):
-        return "" if x is None else f"{x:.3f} (error ~ x^{-exponent:.2f})"
+        if exponent is None:
+            return ""
+        value = "no gain" if x is None else f"{x:.3f}"  # None: the error does not fall
+        return f"{value} (error ~ x^{-exponent:.2f})"
 
     for group, name, label in _SCALING_ROWS:
         m = r11[group][name]
@@ -347,6 +350,12 @@ def scaling_table(r11: dict) -> str:
                     f"{fmt(m.get(f'at_paper_{size}'), m.get(f'exponent_{size}'))} | "
                     f"{fmt(m.get(f'at_paper_{steps}'), m.get(f'exponent_{steps}'))} | {paper} | "
                     f"{verdict} |")  # fmt: skip
+    b = r11.get("forward_balanced_test")
+    if b is not None:  # the paper's test set is drawn from its balanced cells
+        rows.append(f"| Deep-DRAM forward after {b['epochs']} epochs on {b['n_train']:,} cells, "
+                    f"Poisson's ratios R^2 on the {b['cells']:,} balanced test cells / on all "
+                    f"test cells | {_r2(b['r2'][2:])} / {_r2(b['r2_all_cells'][2:])} | | | "
+                    f"{_v('pahlavani2023.forward_r2_poisson')} | |")  # fmt: skip
     return "\n".join(rows)
 
 

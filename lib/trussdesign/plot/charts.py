@@ -246,6 +246,10 @@ def learning_curve(x, metric, fit=None, paper=None, ax=None, label=None, xlabel=
         ax.loglog([paper[0]], [max(1.0 - paper[1], 1e-6)], "*", color="k", ms=9, label="paper")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(f"1 - {label}" if label else "error")
+    for axis in (ax.xaxis, ax.yaxis):  # labels at 1, 2 and 5 per decade, no crowded minor ones
+        axis.set_major_locator(mpl.ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(mpl.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(mpl.ticker.NullFormatter())
     ax.legend(frameon=False, fontsize=7)
     return fig
 
