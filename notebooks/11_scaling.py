@@ -178,8 +178,9 @@ for ax, (name, (label, _)) in zip(axes, VAE_METRICS.items(), strict=True):
     ax.set_xticks(list(pos), [f"{r['n_train']:,}" for r in augmented])
     ax.set_xlabel("training trusses")
     ax.set_ylabel(label)
-axes[0].legend(frameon=False, fontsize=7)
-fig.suptitle(f"truss VAE at {P.scaling_vae_steps:,} steps: plain against augmented")
+handles, labels = axes[0].get_legend_handles_labels()
+fig.legend(handles, labels, loc="upper right", ncol=2, frameon=False, fontsize=8)
+fig.suptitle(f"truss VAE at {P.scaling_vae_steps:,} steps: plain against augmented", x=0.4)
 fig.tight_layout()
 savefig(fig, "beyond_scaling_truss_vae_symmetry", figures_dir, scale)
 for r in rec["augmentation"]:

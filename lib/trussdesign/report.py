@@ -245,6 +245,8 @@ def supp_table3_table(r03: dict) -> str:
     reconstruction weights 1 and 5, ours beside the paper's."""
     rows = ["| lambda_recon | positions R^2 (x, y, z): ours / paper | stiffness R^2, 9 "
             "components: ours / paper | free offsets R^2, ours |", "|---|---|---|---|"]  # fmt: skip
+    if "supp_table3" not in r03:  # a record of a run before notebook 03 trained it
+        return "\n".join([*rows, "| not in the record: rerun notebook 03 | | | |"])
     for w, m in r03["supp_table3"].items():
         p = _v(f"zheng2023.table3.{w}")
         rows.append(f"| {w} | {_r2(m['r2_positions'])} / {_r2(p[:3])} | "
