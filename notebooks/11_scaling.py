@@ -302,3 +302,9 @@ for group, table in (("vae", rec["vae"]), ("deepdram", rec["deepdram"])):
               f"{', '.join(f'{p:.3f}' for p in predicted) or 'no gain'}  paper {v['paper']}  "
               f"{'closes' if verdicts[f'{group}.{name}'] else 'does not close'}")  # fmt: skip
 rec["closes_with_scale"] = verdicts
+# what the curves cost to train (each point's own wall time, kept with it): a rerun loads them
+vae_runs = {(r["n_train"], r["steps"], r["augment"]): r for r in by_size + by_steps + augmented}
+points = [*vae_runs.values(), *[r for r in fwd_by_size if r["n_train"] != n_max], *cvae_rows]
+# the largest forward model's chain: its wall time accumulates over the continued training
+rec["train_seconds_total"] = float(sum(r["train_seconds"] for r in points)
+                                   + at_epochs[max(chain)][0]["train_seconds"])  # fmt: skip

@@ -352,6 +352,9 @@ def scaling_table(r11: dict) -> str:
                     f"{fmt(m.get(f'at_paper_{size}'), m.get(f'exponent_{size}'))} | "
                     f"{fmt(m.get(f'at_paper_{steps}'), m.get(f'exponent_{steps}'))} | {paper} | "
                     f"{verdict} |")  # fmt: skip
+    if "train_seconds_total" in r11:
+        rows.append(f"| the trainings behind this table (wall time on this machine, first run; "
+                    f"a rerun loads them) | {r11['train_seconds_total'] / 60:.0f} min | | | | |")  # fmt: skip
     b = r11.get("forward_balanced_test")
     if b is not None:  # the paper's test set is drawn from its balanced cells
         rows.append(f"| Deep-DRAM forward after {b['epochs']} epochs on {b['n_train']:,} cells, "
