@@ -198,9 +198,15 @@ for i in worst:
     for label, t in zip(("true", "reconstructed"), pair, strict=True):
         if t.n_struts and t.problems():  # FE of the repaired reconstruction, as for decodes
             t, label = repair(t), f"{label}, repaired"
-        ok = t is not None and t.n_struts > 0
+        # as in decode_and_homogenize: a design is valid, spans the cell and is no mechanism
+        ok = t is not None and t.n_struts > 0 and not t.problems() and t.spans_cell()
+        C = np.full((6, 6), np.nan)
+        if ok:
+            res = homogenize([t], on_mechanism="ignore")
+            ok = not res.mechanism[0]
+            C = res.C[0] if ok else C
         shown.append(t if ok else None)
-        stiff.append(homogenize(t).C if ok else np.full((6, 6), np.nan))
+        stiff.append(C)
         titles.append(f"test {test[i]}: {label}")
         values.append(err[i] if label == "true" else np.nan)
 fig = render.design_strip(
