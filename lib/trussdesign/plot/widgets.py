@@ -22,36 +22,41 @@ from .figures import is_batch
 __all__ = ["controls", "show"]
 
 
-def _widget(name: str, spec, widgets):
-    """An ipywidgets control from a spec: a widget as it is, ``(min, max, step)`` a slider
-    (integer when all three are), a list or tuple of strings a dropdown."""
-    if isinstance(spec, widgets.Widget):
-        return spec
+def _kind(name: str, spec) -> str:
+    """``"widget"`` (anything with a value), ``"dropdown"`` (a list or tuple of strings),
+    ``"slider"`` (``(min, max, step)``); anything else is an error naming the control."""
+    if hasattr(spec, "value"):
+        return "widget"
     if isinstance(spec, (list, tuple)) and spec and all(isinstance(v, str) for v in spec):
-        return widgets.Dropdown(options=list(spec), description=name)
+        return "dropdown"
     if isinstance(spec, tuple) and len(spec) == 3:
-        lo, hi, step = spec
-        if all(isinstance(v, int) for v in spec):
-            return widgets.IntSlider(min=lo, max=hi, step=step, value=lo, description=name)
-        return widgets.FloatSlider(min=lo, max=hi, step=step, value=lo, description=name,
-                                   readout_format=".3g")  # fmt: skip
+        return "slider"
     raise ValueError(f"control {name!r}: need a widget, (min, max, step) or a list of "
                      f"strings, got {spec!r}")  # fmt: skip
 
 
+def _widget(name: str, spec, widgets):
+    """An ipywidgets control from a spec (:func:`_kind`); a slider is an integer one when
+    all three of its numbers are integers."""
+    kind = _kind(name, spec)
+    if kind == "widget":
+        return spec
+    if kind == "dropdown":
+        return widgets.Dropdown(options=list(spec), description=name)
+    lo, hi, step = spec
+    if all(isinstance(v, int) for v in spec):
+        return widgets.IntSlider(min=lo, max=hi, step=step, value=lo, description=name)
+    return widgets.FloatSlider(min=lo, max=hi, step=step, value=lo, description=name,
+                               readout_format=".3g")  # fmt: skip
+
+
 def _initial(specs: dict, values: dict) -> dict:
-    """The form's initial values without ipywidgets (checked like :func:`_widget`)."""
+    """The form's initial values without ipywidgets: a widget's value, a dropdown's first
+    choice, a slider's minimum, then ``values``."""
     out = {}
     for name, spec in specs.items():
-        if hasattr(spec, "value"):
-            out[name] = spec.value
-        elif isinstance(spec, (list, tuple)) and spec and all(isinstance(v, str) for v in spec):
-            out[name] = spec[0]
-        elif isinstance(spec, tuple) and len(spec) == 3:
-            out[name] = spec[0]
-        else:
-            raise ValueError(f"control {name!r}: need a widget, (min, max, step) or a list of "
-                             f"strings, got {spec!r}")  # fmt: skip
+        kind = _kind(name, spec)
+        out[name] = spec.value if kind == "widget" else spec[0]
     for name, value in values.items():
         if name not in out:
             raise ValueError(f"initial value for {name!r}, which is not a control")
