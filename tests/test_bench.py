@@ -15,8 +15,9 @@ def test_busy_core_starts_and_stops_its_load():
 
 
 def test_small_benchmarks_report_their_fields():
-    t = bench.bench_tilings(size=4, count=2)
+    t = bench.bench_tilings(size=4, count=3, full=2)
     assert t["size"] == 4 and t["tilings_per_s"] > 0 and t["full_solve_per_s"] > 0
+    assert t["sparse_kernel_per_s"] > 0 and t["specimen_test_per_s"] > 0 and t["setup_seconds"] > 0
     f = bench.bench_flops(count=20)
     # reduced octant systems have at most 4 x 52 free DOFs: 4 * 52^3 / 3 + solves
     assert 1e3 < f["flops_per_truss"] < 4 * (52**3 / 3 + 2 * 52**2 * 3)
@@ -30,8 +31,9 @@ def test_small_benchmarks_report_their_fields():
     t = bench.bench_tiling_set(samples=3)
     assert t["samples"] == 3 and t["paper_tilings"] == 8_156_900 and t["seconds_per_tiling"] > 0
     assert t["hours_per_100_cores"] == pytest.approx(
-        8_156_900 * t["seconds_per_tiling"] / 100 / 3600
+        (8_156_900 * t["seconds_per_tiling"] / 100 + t["setup_seconds_all_sizes"]) / 3600
     )
+    assert 0 < t["setup_seconds_all_sizes"] < 600
 
 
 def test_cli_benchmark_and_the_readme_table(tmp_path):
@@ -40,7 +42,8 @@ def test_cli_benchmark_and_the_readme_table(tmp_path):
     c = bench.bench_cli(count=20)
     assert c["count"] == 20 and c["seconds"] >= c["startup_seconds"] * 0.5
     fields = ("trusses_per_s", "startup_seconds", "cells_per_s", "tilings_per_s",
-              "full_solve_per_s", "generate_and_label_per_s")  # fmt: skip
+              "sparse_kernel_per_s", "specimen_test_per_s", "full_solve_per_s",
+              "generate_and_label_per_s")  # fmt: skip
     row = dict.fromkeys(fields, 1.0)
     fake = {k: dict(row) for k in ("homogenize", "cli", "specimen", "tilings", "dataset",
                                    "dataset_authors")}  # fmt: skip

@@ -331,63 +331,84 @@ def bench_flops(count: int = 1000, seed: int = 0) -> dict:
             "bound_trusses_per_s": bound, "fraction": rate / bound}  # fmt: skip
 
 
-def bench_tilings(size: int = 20, count: int = 6, seed: int = 0) -> dict:
-    """``size`` x ``size`` tilings per second: the specimen solver (mirror-symmetric reduction)
-    against the full sparse solve it replaced (``symmetry=False``), in one run."""
+def bench_tilings(size: int = 20, count: int = 32, full: int = 4, seed: int = 0) -> dict:
+    """``size`` x ``size`` tilings per second, in one run: the batched strip solver
+    (:class:`~trussdesign.networks.tiling_solver.TilingSolver`, what ``specimen_properties``
+    and the tiling datasets use; ``count`` tilings after the size's one-off setup, timed
+    apart), the same batch on the sparse kernel (``method="sparse"``), one ``specimen_test``
+    per tiled network with its mirror reduction (the previous path), and the full sparse
+    solve (``symmetry=False``: the path issue 20 measured, on ``full`` tilings)."""
     import numpy as np
 
     from .networks.network import random_designs, tile
     from .networks.specimen import specimen_test
+    from .networks.tiling_solver import TilingSolver
 
     rng = np.random.default_rng(seed)
-    nets = [tile(d, size, size) for d in random_designs(rng, 28, count)]
+    designs = random_designs(rng, 28, count)
     out = {}
+    for method in ("strips", "sparse"):
+        t0 = time.perf_counter()
+        solver = TilingSolver(size, size, method)
+        out[f"setup_{method}"] = time.perf_counter() - t0
+        solver.properties(designs[:2])
+        t0 = time.perf_counter()
+        solver.properties(designs)
+        out[method] = count / (time.perf_counter() - t0)
+    nets = [tile(d, size, size) for d in designs[:full]]
     for name, sym in (("symmetric", True), ("full", False)):
         specimen_test(nets[0], symmetry=sym)
         t0 = time.perf_counter()
         for net in nets:
             specimen_test(net, symmetry=sym)
-        out[name] = count / (time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    for d in random_designs(rng, 28, count):
-        specimen_test(tile(d, size, size))
-    out["with_tiling"] = count / (time.perf_counter() - t0)
-    return {"size": size, "tilings_per_s": out["symmetric"], "full_solve_per_s": out["full"],
-            "tile_and_solve_per_s": out["with_tiling"],
-            "speedup": out["symmetric"] / out["full"]}  # fmt: skip
+        out[name] = len(nets) / (time.perf_counter() - t0)
+    return {"size": size, "tilings_per_s": out["strips"], "sparse_kernel_per_s": out["sparse"],
+            "specimen_test_per_s": out["symmetric"], "full_solve_per_s": out["full"],
+            "setup_seconds": out["setup_strips"],
+            "speedup": out["strips"] / out["full"]}  # fmt: skip
 
 
 def bench_tiling_set(samples: int = 100, seed: int = 0) -> dict:
     """The time of the paper's full tiling set (8,156,900 = 81,569 balanced cells x the 100
-    sizes D1, D2 in {2, ..., 20}), estimated by sampling: ``samples`` random (cell, D1, D2)
-    triples, each size equally likely as in the full set, tiled and tested one by one in one
-    process (the per-tiling cost grows with D1 D2, so the mean over sizes is what counts).
-    Returns the mean seconds per tiling with its standard error, and the estimates on this
-    machine's cores and per 100 cluster cores (at this machine's per-core rate; the FE runs
-    one thread per process, so the estimate scales with cores)."""
+    sizes D1, D2 in {2, 4, ..., 20}), estimated by sampling: ``samples`` random (cell, D1, D2)
+    triples, each size equally likely as in the full set, solved as a dataset build does
+    (grouped by size through ``specimen_properties``) in one process. The per-size setup of
+    the solver (once per size and process, whatever the number of tilings) is timed apart and
+    added once per size and core. Returns the mean seconds per tiling with its standard error
+    (over sizes, weighting each sampled tiling equally), and the estimates on this machine's
+    cores and per 100 cluster cores (at this machine's per-core rate; the FE runs one thread
+    per process, so the estimate scales with cores)."""
     import numpy as np
 
     from .networks.datasets import even_sizes
     from .networks.network import random_designs
-    from .networks.specimen import specimen_properties
+    from .networks.tiling_solver import tiling_solver
 
     rng = np.random.default_rng(seed)
     sizes = even_sizes(20)
     pick = rng.integers(0, len(sizes), samples)
     designs = random_designs(rng, 28, samples)
-    specimen_properties(designs[:1], 2, 2)  # warm-up
+    setup = 0.0
     seconds = np.empty(samples)
-    for k, (d, i) in enumerate(zip(designs, pick, strict=True)):
+    for i in np.unique(pick):
         t0 = time.perf_counter()
-        specimen_properties(d[None], *sizes[i])
-        seconds[k] = time.perf_counter() - t0
-    total = PAPER["pahlavani2023.tilings"].value * seconds.mean()
+        solver = tiling_solver(*sizes[i])
+        setup += time.perf_counter() - t0
+        rows = np.flatnonzero(pick == i)
+        solver.properties(designs[rows[:1]])  # warm caches
+        t0 = time.perf_counter()
+        solver.properties(designs[rows])
+        seconds[rows] = (time.perf_counter() - t0) / len(rows)
+    setup_all = setup / len(np.unique(pick)) * len(sizes)  # every size once
+    per_tiling = float(seconds.mean())
+    total = PAPER["pahlavani2023.tilings"].value * per_tiling
     cores = default_workers()
-    return {"samples": samples, "seconds_per_tiling": float(seconds.mean()),
+    return {"samples": samples, "seconds_per_tiling": per_tiling,
             "standard_error": float(seconds.std(ddof=1) / np.sqrt(samples)),
+            "setup_seconds_all_sizes": setup_all,
             "paper_tilings": PAPER["pahlavani2023.tilings"].value, "cores": cores,
-            "hours_this_machine": total / cores / 3600,
-            "hours_per_100_cores": total / 100 / 3600}  # fmt: skip
+            "hours_this_machine": (total / cores + setup_all) / 3600,
+            "hours_per_100_cores": (total / 100 + setup_all) / 3600}  # fmt: skip
 
 
 def bench_dataset_scaling(shard: int = 1000, sizes=(10_000, 100_000, 1_000_000),
@@ -428,7 +449,7 @@ def bench_all(quick: bool = False) -> dict:
         "homogenize": lambda: bench_homogenize(count=n, general=10, repeats=2),
         "cli": lambda: bench_cli(count=1000 if quick else 3000),
         "specimen": lambda: bench_specimen(cells=5000 if quick else 20_000, tilings=2),
-        "tilings": lambda: bench_tilings(count=3 if quick else 6),
+        "tilings": lambda: bench_tilings(count=8 if quick else 32, full=2 if quick else 4),
         "dataset": lambda: bench_dataset(count=500 if quick else 2000),
         "dataset_authors": lambda: bench_dataset(
             count=500 if quick else 2000, generator="authors"
@@ -488,14 +509,28 @@ _ALL_ROWS = (
         None,
     ),
     (
-        "20 x 20 tilings (mirror-symmetric solve)",
+        "20 x 20 tilings (batched strip solver)",
         ("tilings", "tilings_per_s"),
         "tilings/s",
         "",
         "tilings",
     ),
     (
-        "20 x 20 tilings (full solve, before)",
+        "  the same batch, sparse kernel",
+        ("tilings", "sparse_kernel_per_s"),
+        "tilings/s",
+        "",
+        None,
+    ),
+    (
+        "  one specimen_test each (mirror reduction)",
+        ("tilings", "specimen_test_per_s"),
+        "tilings/s",
+        "",
+        None,
+    ),
+    (
+        "  full solve (issue 20's baseline)",
         ("tilings", "full_solve_per_s"),
         "tilings/s",
         "",

@@ -42,6 +42,7 @@ __all__ = [
     "Network",
     "from_design",
     "tile",
+    "tile_candidates",
     "join_crossings",
     "design_from_edges",
 ]
@@ -288,7 +289,18 @@ def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merg
     if D1 < 1 or D2 < 1:
         raise ValueError(f"tiling sizes must be >= 1, got {D1} x {D2}")
     nx, ny = 3 * D1 + 1, 3 * D2 + 1
-    e = EDGES[d]
+    if shared == "merge":  # a subset of the size's candidate struts, in their order
+        cand, source = tile_candidates(D1, D2)
+        edges = cand[d[source]]
+    else:
+        edges = _place(EDGES[d], D1, D2)
+    return Network(node_positions(nx, ny, spacing), edges, grid=(nx, ny))
+
+
+def _place(e, D1, D2) -> np.ndarray:
+    """(D1 D2 len(e), 2) tiling node indices of the cell struts ``e`` in every cell, sorted per
+    row (cell ``(a, b)`` mirrored in x for odd ``a``, in y for odd ``b``)."""
+    nx = 3 * D1 + 1
     ja, ia = np.divmod(e[:, 0], GRID)
     jb, ib = np.divmod(e[:, 1], GRID)
     a, b = np.meshgrid(np.arange(D1), np.arange(D2), indexing="ij")
@@ -300,11 +312,42 @@ def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merg
         return j2 * nx + i2
 
     ka, kb = place(ia[None], ja[None]), place(ib[None], jb[None])
-    edges = np.sort(np.column_stack([ka.ravel(), kb.ravel()]), axis=1)
-    if shared == "merge":  # unique rows through a scalar key (np.unique(axis=0) is 10x slower)
-        key = np.unique(edges[:, 0] * (nx * ny) + edges[:, 1])
-        edges = np.column_stack(np.divmod(key, nx * ny))
-    return Network(node_positions(nx, ny, spacing), edges, grid=(nx, ny))
+    return np.sort(np.column_stack([ka.ravel(), kb.ravel()]), axis=1)
+
+
+_CANDIDATES: dict = {}
+
+
+def tile_candidates(D1: int, D2: int) -> tuple[np.ndarray, np.ndarray]:
+    """The candidate struts of a D1 x D2 tiling (``shared="merge"``) and their cell strut.
+
+    Returns
+    -------
+    edges : (m, 2) int array
+        Every strut a D1 x D2 tiling can have, without duplicates, sorted by
+        ``edges[:, 0] * (nx ny) + edges[:, 1]`` (the order :func:`tile` returns).
+    source : (m,) int array
+        The index (0..41) of the cell strut it comes from. A strut on the boundary of two
+        mirrored neighbours comes from the same cell strut in both, so the tiling of ``design``
+        has exactly the struts ``edges[design[source]]``.
+
+    Cached per size (read-only arrays).
+    """
+    key = (int(D1), int(D2))
+    if key not in _CANDIDATES:
+        nx, ny = 3 * D1 + 1, 3 * D2 + 1
+        e = _place(EDGES, D1, D2)
+        src = np.tile(np.arange(N_EDGES), D1 * D2)
+        code, first = np.unique(e[:, 0] * (nx * ny) + e[:, 1], return_index=True)
+        edges, source = np.column_stack(np.divmod(code, nx * ny)), src[first]
+        # the claim of the docstring: every copy of a merged strut has the same source
+        inv = np.searchsorted(code, e[:, 0] * (nx * ny) + e[:, 1])
+        if not np.array_equal(source[inv], src):
+            raise AssertionError("a merged tiling strut comes from two different cell struts")
+        for arr in (edges, source):
+            arr.setflags(write=False)
+        _CANDIDATES[key] = (edges, source)
+    return _CANDIDATES[key]
 
 
 def join_crossings(network: Network) -> Network:

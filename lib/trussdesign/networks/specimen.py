@@ -54,7 +54,7 @@ from scipy.sparse.csgraph import connected_components
 
 from ..core.beams import beam_shear, frame2d_local
 from ..core.linalg import cholesky_solve, fe_threads
-from .network import EDGES, GRID, N_EDGES, N_NODES, SPACING, Network, from_design, tile, validity
+from .network import EDGES, GRID, N_EDGES, N_NODES, SPACING, Network, from_design, validity
 
 __all__ = [
     "SpecimenError",
@@ -402,7 +402,7 @@ class _Mirror(NamedTuple):
     element_weight: np.ndarray
 
 
-def _mirror_reduction(nodes, edges, lo, size) -> _Mirror | None:
+def _mirror_reduction(nodes, edges, lo, size, axes=(0, 1)) -> _Mirror | None:
     """The symmetric-field map ``T`` (3n, r) sparse, ``u = T u_r``, over the mirror planes of
     the specimen (its mid-planes whose reflection maps the strut set onto itself), or None
     when there is none.
@@ -416,11 +416,12 @@ def _mirror_reduction(nodes, edges, lo, size) -> _Mirror | None:
     ``T^T K_e T``, so it is assembled from one strut per orbit weighted by the orbit's size
     (``element_weight``; a strut in a mirror plane is its own image). Every even D1 x D2
     tiling has both planes: the solve is 4x smaller, its sparse factorization about 8x cheaper.
+    ``axes`` limits the planes tried.
     """
     maps = []
     key = np.sort(edges, axis=1)
     flat = key[:, 0] * len(nodes) + key[:, 1]
-    for axis in (0, 1):
+    for axis in axes:
         m = _mirror_map(nodes, axis, lo, size)
         if m is None:
             continue
@@ -601,27 +602,23 @@ def _unit_cell_properties(designs, return_fields: bool = False, **params) -> dic
 def specimen_properties(
     designs, D1: int = 1, D2: int = 1, progress: bool = False, **params
 ) -> dict:
-    """Properties of the D1 x D2 tilings of a batch of designs: the vectorized unit-cell path
-    for 1 x 1, the sparse solver per tiling otherwise. Returns dict of (B,) arrays."""
+    """Properties of the D1 x D2 tilings of a batch of designs: dict of (B,) arrays with the
+    keys :data:`RESULT_FIELDS`.
+
+    1 x 1: the vectorized unit-cell path (:func:`unit_cell_properties`). Larger tilings: the
+    batched :class:`~trussdesign.networks.tiling_solver.TilingSolver` of the size (built once
+    per process; ``method="strips"``, the default, or ``"sparse"``), which sends an invalid
+    design to :func:`specimen_test`. Both equal ``specimen_test`` to 1e-10 (tested).
+
+    Raises
+    ------
+    SpecimenError
+        For a design with an undefined load case.
+    """
     D = np.atleast_2d(np.asarray(designs))
     if (D1, D2) == (1, 1):
+        params.pop("method", None)
         return unit_cell_properties(D, **params)
-    keys = RESULT_FIELDS
-    out = {k: np.full(len(D), np.nan) for k in keys}
-    it = range(len(D))
-    if progress:
-        from tqdm.auto import tqdm
+    from .tiling_solver import tiling_solver
 
-        it = tqdm(it, desc=f"specimens {D1}x{D2}", unit="spec")
-    with fe_threads():  # once for the whole loop
-        return _tilings(D, D1, D2, it, out, keys, params)
-
-
-def _tilings(D, D1, D2, it, out, keys, params) -> dict:
-    for b in it:
-        r = specimen_test(tile(D[b], D1, D2), **params)
-        if r.errors:
-            raise SpecimenError(f"design {b} at {D1}x{D2}: {r.to_record()['error']}")
-        for k in keys:
-            out[k][b] = getattr(r, k)
-    return out
+    return tiling_solver(D1, D2, **params).properties(D, progress=progress)

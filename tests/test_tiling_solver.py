@@ -1,0 +1,125 @@
+"""The batched tiling solver (networks.tiling_solver) against the general specimen solver."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from trussdesign.networks import (
+    EDGES,
+    RESULT_FIELDS,
+    SPACING,
+    Z_GROUPS,
+    SpecimenError,
+    SpecimenWarning,
+    random_designs,
+    specimen_properties,
+    specimen_test,
+    tile,
+    tile_candidates,
+    validity,
+)
+from trussdesign.networks.tiling_solver import TilingSolver, tiling_solver
+
+
+@pytest.fixture(scope="module")
+def designs():
+    rng = np.random.default_rng(11)
+    return np.concatenate([random_designs(rng, e, 2) for e in Z_GROUPS.values()])
+
+
+def _placed_unique(design, D1, D2):
+    """The tiling's struts by the definition (every cell's struts placed, duplicates merged)."""
+    from trussdesign.networks.network import _place
+
+    e = _place(EDGES[np.asarray(design, bool)], D1, D2)
+    n = (3 * D1 + 1) * (3 * D2 + 1)
+    return np.column_stack(np.divmod(np.unique(e[:, 0] * n + e[:, 1]), n))
+
+
+def test_tile_is_the_candidates_of_its_cell_struts(designs):
+    for D1, D2 in ((1, 1), (2, 3), (5, 4), (20, 20)):
+        cand, source = tile_candidates(D1, D2)
+        assert cand.shape == (len(source), 2) and source.min() == 0 and source.max() == 41
+        for d in designs[:4]:
+            np.testing.assert_array_equal(tile(d, D1, D2).edges, _placed_unique(d, D1, D2))
+        # a strut of the full tiling shared by two cells is counted once
+        assert len(cand) < 42 * D1 * D2 or D1 * D2 == 1
+
+
+@pytest.mark.parametrize("method", TilingSolver.METHODS)
+def test_batched_tilings_equal_the_general_solver(designs, method):
+    """Every read-out and peak stress of even, odd and mixed sizes, strips of one and many
+    rows, to 1e-10 of specimen_test (whose own mirror reduction is tested against the full
+    solve in test_randomnet)."""
+    for (D1, D2), rows in (((2, 2), slice(0, 4)), ((3, 2), slice(4, 7)), ((2, 5), slice(7, 10)),
+                           ((3, 3), slice(0, 3)), ((1, 4), slice(3, 6)), ((6, 1), slice(6, 9)),
+                           ((4, 6), slice(0, 2)), ((7, 4), slice(2, 4))):  # fmt: skip
+        got = TilingSolver(D1, D2, method).properties(designs[rows])
+        if D1 > D2:  # solved as the transposed tiling; and as it is
+            wide = TilingSolver(D1, D2, method, orient=False).properties(designs[rows])
+            for k in RESULT_FIELDS:
+                np.testing.assert_allclose(wide[k], got[k], rtol=1e-10, atol=1e-13)
+        for b, d in enumerate(designs[rows]):
+            ref = specimen_test(tile(d, D1, D2))
+            for k in RESULT_FIELDS:
+                assert got[k][b] == pytest.approx(getattr(ref, k), rel=1e-10, abs=1e-13), (
+                    D1, D2, k)  # fmt: skip
+
+
+def test_other_parameters_and_readouts_reach_the_solver(designs):
+    kw = {"readout": "two-edge", "beam": "euler-bernoulli", "strain": 0.02, "t": 1.5}
+    got = specimen_properties(designs[:3], 4, 2, **kw)
+    for b, d in enumerate(designs[:3]):
+        ref = specimen_test(tile(d, 4, 2), **kw)
+        assert got["nu12"][b] == pytest.approx(ref.nu12_two_edge, rel=1e-10)
+        assert got["E22_rel"][b] == pytest.approx(ref.E22_rel, rel=1e-10)
+    sparse = specimen_properties(designs[:3], 4, 2, method="sparse", **kw)
+    np.testing.assert_allclose(sparse["nu21"], got["nu21"], rtol=1e-10)
+    with pytest.raises(ValueError, match="method must be one of"):
+        TilingSolver(2, 2, method="dense")
+    with pytest.raises(TypeError, match="unknown parameter"):
+        TilingSolver(2, 2, stiffness=3)
+    with pytest.raises(ValueError, match="a design has 42 bits"):
+        tiling_solver(2, 2).properties(np.ones((2, 41)))
+    assert tiling_solver(2, 2) is tiling_solver(2, 2)
+
+
+def test_square_grid_closed_form():
+    """Horizontal and vertical struts only: the horizontal lines carry the load alone (every
+    column of nodes moves as one), so E11 / E_b = (3 D2 + 1) t / (3 D2 s) and nu = 0."""
+    grid = np.zeros(42, bool)
+    grid[:24] = True
+    for D1, D2 in ((4, 4), (3, 5), (2, 1)):
+        r = tiling_solver(D1, D2).properties(grid[None])
+        assert r["E11_rel"][0] == pytest.approx((3 * D2 + 1) * 1.0 / (3 * D2 * SPACING), rel=1e-12)
+        assert r["E22_rel"][0] == pytest.approx((3 * D1 + 1) * 1.0 / (3 * D1 * SPACING), rel=1e-12)
+        assert abs(r["nu12"][0]) < 1e-12 and abs(r["nu21"][0]) < 1e-12
+
+
+def test_invalid_designs_go_through_the_general_solver(designs):
+    """A design that leaves a node out is not on the fast path: it gets specimen_test's result
+    (and its warnings and errors)."""
+    full = np.ones(42, bool)
+    holed = full & ~(EDGES == 5).any(axis=1)  # node 5 = (1, 1) left out, the rest connected
+    assert not validity(holed[None])[0] and validity(full[None])[0]
+    ref = specimen_test(tile(holed, 2, 3))
+    assert not ref.errors
+    got = specimen_properties(np.stack([full, holed, designs[0]]), 2, 3)
+    for k in RESULT_FIELDS:
+        assert got[k][1] == pytest.approx(getattr(ref, k), rel=1e-12, abs=1e-15), k
+    assert got["E11_rel"][2] == pytest.approx(specimen_test(tile(designs[0], 2, 3)).E11_rel,
+                                              rel=1e-10)  # fmt: skip
+    # a floating piece (strut 5-6 inside a ring of boundary struts) warns as in specimen_test
+    ring = np.zeros(42, bool)
+    ring[[0, 1, 2, 9, 10, 11, 12, 13, 14, 21, 22, 23, 4]] = True
+    with pytest.warns(SpecimenWarning, match="not connected to a gripped edge were dropped"):
+        r = specimen_properties(ring[None], 2, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert r["E11_rel"][0] == pytest.approx(specimen_test(tile(ring, 2, 2)).E11_rel,
+                                                rel=1e-12)  # fmt: skip
+    bad = np.zeros((1, 42), bool)
+    bad[0, :3] = True  # one row of horizontal struts: no strut reaches the top or bottom
+    with pytest.raises(SpecimenError, match="design 0 at 2x2"):
+        specimen_properties(bad, 2, 2)
