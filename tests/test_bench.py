@@ -25,6 +25,8 @@ def test_small_benchmarks_report_their_fields():
     for generator in ("paper", "authors"):
         g = bench.bench_dataset(count=20, chains=20, generator=generator)
         assert g["count"] == 20 and g["generator"] == generator and g["label_per_s"] > 0
+    b = bench.bench_dataset_build(size=60, workers=2)
+    assert b["size"] == 60 and b["trusses_per_s"] > 0 and b["library_seconds"] > 0
     d = bench.bench_dataset_scaling(shard=20, sizes=(1000, 5000))
     assert [r["N"] for r in d["rows"]] == [1000, 5000]
     assert d["rows"][1]["library"] == 1000 and all(r["ms_per_truss"] > 0 for r in d["rows"])
@@ -46,7 +48,7 @@ def test_cli_benchmark_and_the_readme_table(tmp_path):
               "generate_and_label_per_s")  # fmt: skip
     row = dict.fromkeys(fields, 1.0)
     fake = {k: dict(row) for k in ("homogenize", "cli", "specimen", "tilings", "dataset",
-                                   "dataset_authors")}  # fmt: skip
+                                   "dataset_build", "dataset_authors")}  # fmt: skip
     r = {"quiet": fake, "busy": json.loads(json.dumps(fake)),
          "flops": {"flops_per_truss": 1e5, "gemm_flops_per_s": 1e10,
                    "bound_trusses_per_s": 1e5, "fraction": 0.01},

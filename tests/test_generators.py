@@ -163,3 +163,84 @@ def test_population_statistics_and_extremes_growth(tmp_path):
         assert worse  # a subset never beats the whole set
     table = generator_table({"generators": {"paper": p, "authors": p}})
     assert "| max K_V/G_V |" in table and "| 14 |" in table and f"{n:,}" in table
+
+
+def _one_at_a_time(rng, library, count, stats):
+    """The paper generator's loop one try at a time (the definition that the batched
+    design_space.generate must reproduce exactly)."""
+    from trussdesign.trusses.design_space import Distinct, rejection_reason, superpose
+
+    kept, tries = Distinct(stats), 0
+    while len(kept) < count and tries < 50 * count:
+        tries += 1
+        i, j = (int(v) for v in rng.integers(len(library), size=2))
+        stats["generated"] += 1
+        try:
+            t = superpose(library[i], library[j])
+        except ValueError:
+            stats["rejected_invalid"] += 1
+            continue
+        crossed = bool(len(t.crossing_pairs()))
+        if crossed:
+            stats["had_intersections"] += 1
+            t = split_intersections(t, stats=stats)
+            if t is None:
+                continue
+        reason = rejection_reason(t, check_crossings=crossed)
+        if reason is not None:
+            stats[f"rejected_{reason}"] += 1
+            continue
+        kept.add(t, (i, j))
+    return kept.result()
+
+
+def test_batched_paper_generation_is_the_one_at_a_time_loop():
+    """Same trusses (bitwise), parents, counters (in order) and final generator state, for
+    counts below, at and above one batch, and with a corrupt library entry."""
+    adj, off = gen.build_library("paper", np.random.default_rng([5, 0]), 30)
+    off = off.copy()
+    off[3, 0] = 0.9  # an entry out of range: its superpositions are rejected as invalid
+    for count, batch in ((7, 512), (300, 64), (300, 512)):
+        r1, r2 = np.random.default_rng([9, count]), np.random.default_rng([9, count])
+        s1, s2 = Counter(), Counter()
+        a, pa = _one_at_a_time(r1, _Library(adj, off), count, s1)
+        b, pb = paper_generate(r2, _Library(adj, off), count, s2, batch=batch)
+        assert len(a) == len(b) == count
+        for x, y in zip(a, b, strict=True):
+            assert np.array_equal(x.adjacency, y.adjacency)
+            assert np.array_equal(x.offsets, y.offsets)
+        np.testing.assert_array_equal(pa, pb)
+        assert list(s1.items()) == list(s2.items())
+        if count > 100:
+            assert s2["rejected_invalid"] > 0 and s2["had_intersections"] > 0
+        assert r1.integers(1 << 62) == r2.integers(1 << 62)
+
+
+def test_batched_checks_equal_the_per_truss_checks():
+    """rejection_reasons and crossing_any_batch against rejection_reason and crossing_pairs
+    on superpositions and on constructed trusses failing each check."""
+    from trussdesign.trusses import elementary
+    from trussdesign.trusses.design_space import rejection_reason, rejection_reasons, superpose
+    from trussdesign.trusses.octant import crossing_any_batch
+
+    adj, off = gen.build_library("paper", np.random.default_rng([6, 0]), 20)
+    lib = _Library(adj, off)
+    rng = np.random.default_rng(2)
+    ts = [superpose(lib[i], lib[j]) for i, j in rng.integers(len(adj), size=(150, 2))]
+    sc = elementary("sc")
+    A = sc.adjacency.copy()
+    A[0, 13] = A[13, 0] = True  # the cell diagonal: longer than sqrt(3)/2
+    too_long = Truss(A, sc.offsets)
+    one_strut = Truss.from_edges([(0, 1)])  # dangling ends
+    half = Truss.from_edges([(0, 1), (1, 4), (4, 3), (3, 0)])  # a square in one face
+    ts += [too_long, one_strut, half, elementary("octet"), elementary("bcc")]
+    As = np.stack([t.adjacency for t in ts])
+    Os = np.stack([t.offsets for t in ts])
+    crossed = np.array([len(t.crossing_pairs()) > 0 for t in ts])
+    np.testing.assert_array_equal(crossing_any_batch(As, Os), crossed)
+    for check in (True, False):
+        want = [rejection_reason(t, check_crossings=check) for t in ts]
+        assert rejection_reasons(As, Os, check) == want
+    want = [rejection_reason(t) for t in ts]
+    assert {"strut_too_long", "dangling_node", None} <= set(want)
+    assert crossed.any() and not crossed.all()

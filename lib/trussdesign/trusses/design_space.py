@@ -56,9 +56,12 @@ from .octant import (
     DisconnectedTrussError,
     StrutTooLongError,
     Truss,
+    connected_batch,
     connectivity_problem,
+    crossing_any_batch,
     elementary,
     segment_distance,
+    spans_cell_batch,
 )
 
 __all__ = [
@@ -68,8 +71,10 @@ __all__ = [
     "perturb_chain",
     "build_library",
     "superpose",
+    "superpose_batch",
     "split_intersections",
     "rejection_reason",
+    "rejection_reasons",
     "generate",
     "Distinct",
 ]
@@ -126,6 +131,54 @@ def rejection_reason(t: Truss, check_crossings: bool = True) -> str | None:
     if not t.spans_cell():
         return "mechanism_not_spanning"
     return None
+
+
+def rejection_reasons(adjacency, offsets, check_crossings=True) -> list[str | None]:
+    """:func:`rejection_reason` for a batch of ``(B, 27, 27)`` adjacencies and ``(B, 27, 3)``
+    offsets, vectorized, with the same checks in the same order (so the same answers;
+    tested); ``check_crossings`` a bool or a (B,) bool array."""
+    A = np.asarray(adjacency, bool)
+    B = len(A)
+    P = NODES + np.asarray(offsets, float)
+    used = A.any(axis=2)
+    # full degrees (Truss.full_degrees for the batch)
+    d = P[:, :, None, :] - P[:, None, :, :]  # (B, 27, 27, 3)
+    on = (np.abs(P) < 1e-12) | (np.abs(P - 1.0) < 1e-12)
+    off_plane = on[:, :, None, :] & (np.abs(d) > 1e-12)
+    deg = (A * 2 ** off_plane.sum(axis=3)).sum(axis=2)
+    dangling = ((deg < 2) & used).any(axis=1)
+    dist = np.sqrt((d * d).sum(axis=3))
+    too_long = (A & (dist > MAX_STRUT_LENGTH + 1e-9)).any(axis=(1, 2))
+    # connectivity_problem's checks: no struts, coincident used nodes, one component
+    empty = ~used.any(axis=1)
+    close = (dist < 1e-9) & used[:, :, None] & used[:, None, :] & ~np.eye(N_NODES, dtype=bool)
+    coincident = close.any(axis=(1, 2))
+    disconnected = ~connected_batch(A, used)
+    crossing = np.zeros(B, bool)
+    check = np.broadcast_to(np.asarray(check_crossings, bool), (B,))
+    rest = ~(dangling | too_long | empty | coincident | disconnected) & check
+    if rest.any():
+        crossing[rest] = crossing_any_batch(A[rest], P[rest] - NODES)
+    spans = spans_cell_batch(A, P - NODES)
+    out: list[str | None] = []
+    for b in range(B):
+        if dangling[b]:
+            out.append("dangling_node")
+        elif too_long[b]:
+            out.append("strut_too_long")
+        elif empty[b]:
+            out.append("disconnected")
+        elif coincident[b]:
+            out.append("coincident_nodes")
+        elif disconnected[b]:
+            out.append("disconnected")
+        elif crossing[b]:
+            out.append("crossing_struts")
+        elif not spans[b]:
+            out.append("mechanism_not_spanning")
+        else:
+            out.append(None)
+    return out
 
 
 def _random_offsets(rng, offsets, fraction=0.3):
@@ -338,8 +391,42 @@ class Distinct:
         return self.trusses, np.array(self.parents, dtype=np.int64).reshape(-1, 2)
 
 
-def generate(rng: np.random.Generator, library, count: int, stats=None, max_tries=None):
+def _library_arrays(library) -> tuple[np.ndarray, np.ndarray]:
+    """``(L, 27, 27)`` adjacency and ``(L, 27, 3)`` offsets of a library: its arrays where it
+    has them (:class:`~trussdesign.trusses.generators` passes them), else stacked trusses."""
+    if hasattr(library, "adjacency") and hasattr(library, "offsets"):
+        return np.asarray(library.adjacency), np.asarray(library.offsets, float)
+    return np.stack([t.adjacency for t in library]), np.stack([t.offsets for t in library])
+
+
+def superpose_batch(adjacency, offsets, pairs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`superpose` of library entries ``pairs`` (B, 2), vectorized: ``(B, 27, 27)``
+    adjacency, ``(B, 27, 3)`` offsets and (B,) ``ok``, False where a parent is not a valid
+    truss (where :func:`superpose` raises). Same arithmetic, so the same arrays."""
+    from .octant import valid_arrays_batch
+
+    Aa, Ab = adjacency[pairs[:, 0]], adjacency[pairs[:, 1]]
+    Oa, Ob = offsets[pairs[:, 0]], offsets[pairs[:, 1]]
+    ok = valid_arrays_batch(Aa, Oa) & valid_arrays_batch(Ab, Ob)
+    Aa, Ab = Aa.astype(bool), Ab.astype(bool)
+    ua, ub = Aa.any(axis=2), Ab.any(axis=2)
+    O = np.where(ua[..., None], Oa, Ob)
+    both = ua & ub
+    O[both] = 0.5 * (Oa[both] + Ob[both])
+    return Aa | Ab, O, ok
+
+
+def generate(rng: np.random.Generator, library, count: int, stats=None, max_tries=None,
+             batch: int = 512):  # fmt: skip
     """``count`` valid, distinct superposed trusses (fewer if ``max_tries`` runs out).
+
+    One try draws two parents (``rng.integers(len(library), size=2)``) and superposes them;
+    a superposition with crossing struts goes through :func:`split_intersections`; the result
+    is kept when :func:`rejection_reason` finds nothing and it is not a duplicate. Tries run in
+    batches of up to ``batch``, their superpositions, crossing tests and rejection checks
+    vectorized over the batch, then walked in order as one at a time, so the trusses, their
+    order, the counters and the generator's final state are those of the one-at-a-time loop
+    (the draws past the last try are undone; tested).
 
     Returns
     -------
@@ -348,28 +435,47 @@ def generate(rng: np.random.Generator, library, count: int, stats=None, max_trie
     """
     stats = stats if stats is not None else Counter()
     max_tries = max_tries or 50 * count
+    adj, off = _library_arrays(library)
+    L = len(adj)
     kept = Distinct(stats)
     tries = 0
     while len(kept) < count and tries < max_tries:
-        tries += 1
-        i, j = (int(v) for v in rng.integers(len(library), size=2))
-        stats["generated"] += 1
-        try:
-            t = superpose(library[i], library[j])
-        except ValueError:
-            stats["rejected_invalid"] += 1
-            continue
-        crossed = bool(len(t.crossing_pairs()))
-        if crossed:
-            stats["had_intersections"] += 1
-            t = split_intersections(t, stats=stats)
-            if t is None:
+        B = int(min(batch, max_tries - tries, max(16, 2 * (count - len(kept)))))
+        state = rng.bit_generator.state
+        pairs = np.array([rng.integers(L, size=2) for _ in range(B)], dtype=np.int64)
+        A, O, ok = superpose_batch(adj, off, pairs)
+        crossed = np.zeros(B, bool)
+        crossed[ok] = crossing_any_batch(A[ok], O[ok])
+        plain = np.flatnonzero(ok & ~crossed)
+        reasons: list = [None] * B
+        for k, r in zip(plain, rejection_reasons(A[plain], O[plain], False), strict=True):
+            reasons[k] = r
+        used = B
+        for k in range(B):
+            tries += 1
+            stats["generated"] += 1
+            if not ok[k]:
+                stats["rejected_invalid"] += 1
                 continue
-        # a truss without crossings needs no second crossing test; a split one does (the
-        # split_intersections result is crossing-free by construction, checked again anyway)
-        reason = rejection_reason(t, check_crossings=crossed)
-        if reason is not None:
-            stats[f"rejected_{reason}"] += 1
-            continue
-        kept.add(t, (i, j))
+            if crossed[k]:
+                stats["had_intersections"] += 1
+                t = split_intersections(Truss._unchecked(A[k], O[k]), stats=stats)
+                if t is None:
+                    continue
+                # the split result is crossing-free by construction, checked again anyway
+                reason = rejection_reason(t, check_crossings=True)
+            else:
+                t, reason = None, reasons[k]
+            if reason is not None:
+                stats[f"rejected_{reason}"] += 1
+                continue
+            kept.add(t if t is not None else Truss._unchecked(A[k], O[k]),
+                     (int(pairs[k, 0]), int(pairs[k, 1])))  # fmt: skip
+            if len(kept) >= count:
+                used = k + 1
+                break
+        if used < B:  # undo the draws past the last try
+            rng.bit_generator.state = state
+            for _ in range(used):
+                rng.integers(L, size=2)
     return kept.result()

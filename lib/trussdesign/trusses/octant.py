@@ -54,6 +54,8 @@ __all__ = [
     "trusses_from_positions",
     "connected_batch",
     "spans_cell_batch",
+    "crossing_any_batch",
+    "valid_arrays_batch",
     "connectivity_problem",
     "check_trusses",
 ]
@@ -234,6 +236,19 @@ class Truss:
         object.__setattr__(self, "offsets", off)
 
     # ------------------------------------------------------------------ constructors
+    @classmethod
+    def _unchecked(cls, adjacency, offsets) -> Truss:
+        """A truss from arrays the caller has validated ((27, 27) bool, (27, 3) float): the
+        batched builders check a whole batch at once and skip ``__post_init__``."""
+        t = object.__new__(cls)
+        a = np.array(adjacency, dtype=bool)
+        o = np.array(offsets, dtype=float)
+        a.setflags(write=False)
+        o.setflags(write=False)
+        object.__setattr__(t, "adjacency", a)
+        object.__setattr__(t, "offsets", o)
+        return t
+
     @classmethod
     def from_edges(cls, edges, offsets=None) -> Truss:
         """From an edge list of candidate node indices ``[(i, j), ...]``."""
@@ -440,29 +455,8 @@ class Truss:
         m = len(e)
         if m < 2:
             return np.zeros((0, 2), dtype=np.int64)
-        P = self.positions
         i, j = _pair_indices(m)
-        shared = (e[i][:, :, None] == e[j][:, None, :]).any(axis=(1, 2))
-        bad = np.zeros(len(i), dtype=bool)
-        # only struts whose bounding boxes overlap (within tol) can come closer than tol
-        ends = P[e]  # (m, 2, 3)
-        lo, hi = ends.min(axis=1), ends.max(axis=1)
-        near = ~shared & ((lo[i] <= hi[j] + tol) & (lo[j] <= hi[i] + tol)).all(axis=1)
-        k = np.flatnonzero(near)
-        if len(k):
-            dist = segment_distance(P[e[i[k], 0]], P[e[i[k], 1]], P[e[j[k], 0]], P[e[j[k], 1]])
-            bad[k] = dist < tol
-        # struts sharing one node overlap when they leave it in the same direction
-        s = np.flatnonzero(shared)
-        if len(s):
-            ea, eb = e[i[s]], e[j[s]]
-            common = np.where((ea[:, :1] == eb).any(axis=1), ea[:, 0], ea[:, 1])
-            oa = np.where(ea[:, 0] == common, ea[:, 1], ea[:, 0])
-            ob = np.where(eb[:, 0] == common, eb[:, 1], eb[:, 0])
-            u = P[oa] - P[common]
-            v = P[ob] - P[common]
-            cos = (u * v).sum(1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
-            bad[s] = cos > 1 - 1e-9
+        bad = _bad_pairs(self.positions[e], e, i, j, tol)
         return np.column_stack([i[bad], j[bad]])
 
     def problems(self, check_crossings: bool = True) -> list[TrussError]:
@@ -532,6 +526,82 @@ def _pair_indices(m: int) -> tuple[np.ndarray, np.ndarray]:
     i.setflags(write=False)
     j.setflags(write=False)
     return i, j
+
+
+def _bad_pairs(ends, e, i, j, tol) -> np.ndarray:
+    """(K,) True where struts ``i[k]`` and ``j[k]`` (rows of ``e``, (m, 2) node indices, with
+    end positions ``ends`` (m, 2, 3)) cross, touch or overlap away from a shared node."""
+    a0, a1, b0, b1 = e[i, 0], e[i, 1], e[j, 0], e[j, 1]
+    shared = (a0 == b0) | (a0 == b1) | (a1 == b0) | (a1 == b1)
+    bad = np.zeros(len(i), dtype=bool)
+    # only struts whose bounding boxes overlap (within tol) can come closer than tol: narrowed
+    # axis by axis (the same comparisons as all three at once, on fewer pairs)
+    lo, hi = ends.min(axis=1), ends.max(axis=1)
+    hi_tol = hi + tol
+    k = np.flatnonzero(~shared)
+    for ax in range(3):
+        lo_a, hi_a = lo[:, ax], hi_tol[:, ax]
+        ik, jk = i[k], j[k]
+        k = k[(lo_a[ik] <= hi_a[jk]) & (lo_a[jk] <= hi_a[ik])]
+    if len(k):
+        ei, ej = ends[i[k]], ends[j[k]]
+        bad[k] = segment_distance(ei[:, 0], ei[:, 1], ej[:, 0], ej[:, 1]) < tol
+    # struts sharing one node overlap when they leave it in the same direction
+    s = np.flatnonzero(shared)
+    if len(s):
+        ea, eb = e[i[s]], e[j[s]]
+        pa, pb = ends[i[s]], ends[j[s]]
+        a_first = (ea[:, :1] == eb).any(axis=1)  # the common node is the first end of a
+        pc = np.where(a_first[:, None], pa[:, 0], pa[:, 1])
+        common = np.where(a_first, ea[:, 0], ea[:, 1])
+        u = np.where((ea[:, 0] == common)[:, None], pa[:, 1], pa[:, 0]) - pc
+        v = np.where((eb[:, 0] == common)[:, None], pb[:, 1], pb[:, 0]) - pc
+        cos = (u * v).sum(1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+        bad[s] = cos > 1 - 1e-9
+    return bad
+
+
+def valid_arrays_batch(adjacency, offsets) -> np.ndarray:
+    """(B,) bool: each ``(27, 27)`` adjacency and ``(27, 3)`` offsets pass the checks of
+    :class:`Truss` (entries 0/1, symmetric, no self-loop, finite offsets, zero along fixed
+    axes, within [-0.5, 0.5]), vectorized."""
+    A = np.asarray(adjacency)
+    O = np.asarray(offsets, float)
+    ok = ((A == 0) | (A == 1)).all(axis=(1, 2)) if A.dtype != bool else np.ones(len(A), bool)
+    Ab = A.astype(bool)
+    ok &= (Ab == Ab.transpose(0, 2, 1)).all(axis=(1, 2))
+    ok &= ~np.diagonal(Ab, axis1=1, axis2=2).any(axis=1)
+    with np.errstate(invalid="ignore"):
+        ok &= np.isfinite(O).all(axis=(1, 2))
+        ok &= ~(~FREE & (O != 0)).any(axis=(1, 2))
+        ok &= ~(np.abs(O) > 0.5 + 1e-12).any(axis=(1, 2))
+    return ok
+
+
+def crossing_any_batch(adjacency, offsets, tol: float = 1e-6) -> np.ndarray:
+    """(B,) bool: each truss has a pair of struts that cross, touch or overlap away from a
+    shared node (``len(Truss.crossing_pairs()) > 0`` for a batch of ``(B, 27, 27)``
+    adjacencies and ``(B, 27, 3)`` offsets; the same arithmetic, so the same answer)."""
+    A = np.asarray(adjacency, bool)
+    B = len(A)
+    b, r, c = np.nonzero(np.triu(A, 1))  # every truss's struts, in Truss.edges order
+    m = np.bincount(b, minlength=B)
+    start = np.cumsum(m) - m
+    ii, jj, owner = [], [], []
+    for t in np.flatnonzero(m >= 2):
+        i, j = _pair_indices(int(m[t]))
+        ii.append(i + start[t])
+        jj.append(j + start[t])
+        owner.append(np.full(len(i), t))
+    out = np.zeros(B, dtype=bool)
+    if not ii:
+        return out
+    i, j, owner = np.concatenate(ii), np.concatenate(jj), np.concatenate(owner)
+    P = NODES + np.asarray(offsets, float)
+    e = np.column_stack([r, c])
+    ends = np.stack([P[b, r], P[b, c]], axis=1)
+    out[np.unique(owner[_bad_pairs(ends, e, i, j, tol)])] = True
+    return out
 
 
 def features_to_offsets(features) -> np.ndarray:
@@ -628,15 +698,8 @@ def trusses_from_positions(nodes, counts, edges, edge_counts) -> list[Truss]:
     A = A.reshape(B, N_NODES, N_NODES)
     off = np.zeros((B, N_NODES, 3))
     off[owner, cand] = np.where(FREE[cand], P - 0.5, 0.0)
-    out = []
-    for b in range(B):  # checked above: skip __post_init__'s per-truss checks
-        t = object.__new__(Truss)
-        a, o = A[b], off[b]
-        a.setflags(write=False)
-        o.setflags(write=False)
-        object.__setattr__(t, "adjacency", a)
-        object.__setattr__(t, "offsets", o)
-        out.append(t)
+    # checked above: skip __post_init__'s per-truss checks
+    out = [Truss._unchecked(A[b], off[b]) for b in range(B)]
     return out
 
 
