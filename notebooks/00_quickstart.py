@@ -39,7 +39,7 @@ import trussdesign as td
 from trussdesign.notebooks import setup
 from trussdesign.plot import savefig
 
-rec, P = setup(scale, results_path, render3d=False)
+rec, P = setup(scale, results_path)
 print(f"trussdesign {td.__version__}, scale={scale!r}, repository root {td.paths.repo_root()}")
 
 # %% [markdown]
@@ -81,3 +81,16 @@ ax.set_title("Voigt index of tensor component ij\n(order " + ", ".join(labels) +
 files = savefig(fig, "quickstart_voigt_order", figures_dir, scale)
 rec["figures"] = [f.name for f in files]
 print("\n".join(str(f) for f in files))
+
+# %% [markdown]
+# ## A lattice in 3D
+# `render.show` puts a pyvista scene in the notebook: opened in JupyterLab with the `jupyter`
+# extra (`make lab`), a live view that the mouse rotates (pyvista's trame backend, rendered by
+# this kernel); in a batch run (papermill, the tests), a still image. Here the octet lattice:
+# the unit cell mirrored from its octant truss, struts at 15% relative density.
+
+# %%
+from trussdesign.plot import render
+from trussdesign.trusses import elementary
+
+backend = render.show(render.plot_truss(elementary("octet"), window_size=(360, 360)))

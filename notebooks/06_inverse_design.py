@@ -185,6 +185,15 @@ fig.tight_layout()
 savefig(fig, "zheng2023_fig4_inverse_design", figures_dir, scale)
 
 # %% [markdown]
+# The best design of the first target (by FE, gradient or refined) in 3D: in JupyterLab a
+# live view to turn with the mouse, in batch runs a still image.
+
+# %%
+first = next((run["res"].best for run in runs.values() if run["res"].best is not None), None)
+if first is not None:
+    backend = render.show(render.plot_truss(first.truss, color="#c44e52"))
+
+# %% [markdown]
 # ## Predictor vs FE along the paths
 # Every recorded point of the 100 paths: the predictor's property of the decoded truss
 # (through decode -> re-encode -> predict) against its FE value; dotted lines are the training

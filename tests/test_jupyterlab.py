@@ -1,5 +1,6 @@
 """JupyterLab as a new user meets it: headless Chromium opens notebook 00 by double-click in the
-file browser, runs all cells, and finds the figure and no error or warning output.
+file browser, runs all cells, finds the figure and no error or warning output, and turns the
+live 3D view (pyvista's trame backend) with a mouse drag.
 
 Needs Debian's ``chromium`` and ``chromium-driver`` (``.ci/run`` installs them) and the
 ``browser`` extra (selenium, JupyterLab; ``make test`` installs it); skipped without them.
@@ -134,6 +135,61 @@ def _double_click(driver, name: str):
     _wait(click, 60, f"{name} in the file browser")
 
 
+def _drag_turns_the_3d_view(driver):
+    """The notebook's 3D view is live (pyvista's trame backend, an iframe served by the
+    kernel): it shows a rendered picture, stays still on its own, and a mouse drag on it turns
+    the lattice, so what it shows changes."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    frames = _wait(lambda: [f for f in driver.find_elements(By.CSS_SELECTOR,
+                   ".jp-OutputArea-output iframe") if f.is_displayed()], 120,
+                   "the live 3D view (an iframe in the output)")  # fmt: skip
+    frame = frames[0]
+    driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", frame)
+
+    def picture():
+        driver.switch_to.frame(frame)
+        try:
+            shown = [e for e in driver.find_elements(By.CSS_SELECTOR, "canvas, img")
+                     if e.is_displayed() and e.size["width"] > 100]  # fmt: skip
+            return bool(shown)
+        finally:
+            driver.switch_to.default_content()
+
+    _wait(picture, 120, "the 3D view's picture")
+
+    def still():  # two looks a second apart agree: the view has loaded and does not move
+        a = frame.screenshot_as_png
+        time.sleep(1.0)
+        return frame.screenshot_as_png if frame.screenshot_as_png == a else None
+
+    before = _wait(still, 60, "the 3D view to settle")
+    ActionChains(driver).move_to_element(frame).click_and_hold().move_by_offset(60, 25).pause(
+        0.3
+    ).move_by_offset(60, 25).release().perform()
+
+    # the kernel renders the turned view and streams it: a clearly different picture (a
+    # streaming artefact changes a few pixels, a turn of the lattice a tenth of them or more)
+    _wait(lambda: _changed_fraction(before, frame.screenshot_as_png) > 0.02, 30,
+          "the 3D view to turn after a drag", poll=1.0)  # fmt: skip
+
+
+def _changed_fraction(png_a: bytes, png_b: bytes) -> float:
+    """The fraction of pixels that differ clearly (by more than a quarter of the range in some
+    channel) between two screenshots of the same size."""
+    import io
+
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    a = mpimg.imread(io.BytesIO(png_a), format="png")[..., :3]
+    b = mpimg.imread(io.BytesIO(png_b), format="png")[..., :3]
+    if a.shape != b.shape:
+        return 1.0
+    return float((np.abs(a - b).max(axis=2) > 0.25).mean())
+
+
 def test_notebook_00_opens_by_double_click_and_runs_clean(lab, browser):
     from selenium.webdriver.common.by import By
 
@@ -171,6 +227,7 @@ def test_notebook_00_opens_by_double_click_and_runs_clean(lab, browser):
                                    "'application/vnd.jupyter.stderr']")  # fmt: skip
     assert not [e.text for e in errors if e.text.strip()], "stderr output in a clean run"
     assert browser.find_elements(By.CSS_SELECTOR, ".jp-OutputArea-output img"), "no figure"
+    _drag_turns_the_3d_view(browser)
     # opening and running does not change the file (its header is what JupyterLab writes)
     browser.execute_script("window.jupyterapp.commands.execute('docmanager:save');")
     time.sleep(2)

@@ -25,6 +25,7 @@ __all__ = [
     "plot_candidate_nodes",
     "plot_elastic_surface",
     "snapshot",
+    "show",
     "design_strip",
     "NODE_TYPE_COLORS",
 ]
@@ -190,6 +191,17 @@ def snapshot(plotter, close: bool = True) -> np.ndarray:
     if close:
         plotter.close()
     return np.asarray(img)
+
+
+def show(plotter) -> str:
+    """Display a scene in a notebook with the backend :func:`setup_notebook` chose: a live view
+    that the mouse rotates (pyvista's trame backend, rendered by the kernel) in an interactive
+    JupyterLab session, a still image in batch runs (papermill, the tests). Returns the
+    backend used."""
+    pv = _pv()
+    backend = pv.global_theme.jupyter_backend or "static"
+    plotter.show(jupyter_backend=backend)
+    return backend
 
 
 def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: float = 1.8,
