@@ -28,7 +28,8 @@ from trussdesign.networks import PROPERTY_NAMES, unit_cell_properties
 from trussdesign.networks.datasets import _Triples, build_tiling_samples, sample_tilings
 from trussdesign.networks.export import network_stl
 from trussdesign.networks.network import from_design, tile
-from trussdesign.networks.specimen import MATERIAL, specimen_properties
+from trussdesign.networks.specimen import MATERIAL
+from trussdesign.networks.tiling_solver import specimen_properties
 
 
 @pytest.fixture(scope="module")

@@ -111,7 +111,8 @@ def bench_specimen(cells: int = 20_000, tilings: int = 5, seed: int = 0) -> dict
     import numpy as np
 
     from .networks.network import Z_GROUPS, random_designs
-    from .networks.specimen import specimen_properties, unit_cell_properties
+    from .networks.specimen import unit_cell_properties
+    from .networks.tiling_solver import specimen_properties
 
     rng = np.random.default_rng(seed)
     per = max(1, cells // len(Z_GROUPS))

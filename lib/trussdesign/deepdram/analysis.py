@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..networks.specimen import PROPERTY_NAMES, specimen_properties
+from ..networks.specimen import PROPERTY_NAMES
+from ..networks.tiling_solver import specimen_properties
 from .design import (
     MSE_THRESHOLD,
     DeepDRAMModels,

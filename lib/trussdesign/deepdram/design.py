@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..networks.network import N_EDGES, Z_GROUPS, random_designs, strut_count_in_space, validity
-from ..networks.specimen import PROPERTY_NAMES, specimen_properties
+from ..networks.specimen import PROPERTY_NAMES
+from ..networks.tiling_solver import specimen_properties
 from .training import generate, predict_sizes
 
 __all__ = [

@@ -4,7 +4,8 @@
 * :mod:`.specimen` - the finite-specimen FE (both load cases, moduli, Poisson's ratios, von
   Mises stresses), batched for unit cells;
 * :mod:`.tiling_solver` - the same for batches of D1 x D2 tilings, with each size's
-  structure built once and the rows of identical strips condensed once per tiling;
+  structure built once and the rows of identical strips condensed once per tiling, and
+  ``specimen_properties`` (cells or tilings of any size, batched);
 * :mod:`.datasets` - the sharded unit-cell and tiling datasets and the balanced undersample;
 * :mod:`.features` - the analysis of Figs. 6-7 (peak-stress extremes, stiffness zones, strut
   probability maps, dominant structures);

@@ -19,7 +19,8 @@ import numpy as np
 from ..io.parallel import run_shards
 from ..io.store import ShardedStore
 from .network import N_EDGES, Z_GROUPS, random_designs
-from .specimen import RESULT_FIELDS, specimen_properties, unit_cell_properties
+from .specimen import RESULT_FIELDS, unit_cell_properties
+from .tiling_solver import specimen_properties
 
 __all__ = [
     "STREAMS",

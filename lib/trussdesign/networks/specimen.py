@@ -63,7 +63,6 @@ __all__ = [
     "MATERIAL",
     "specimen_test",
     "unit_cell_properties",
-    "specimen_properties",
     "PROPERTY_NAMES",
     "READOUTS",
     "READOUT_FIELDS",
@@ -597,28 +596,3 @@ def _unit_cell_properties(designs, return_fields: bool = False, **params) -> dic
         res["displacement"] = np.stack(fields_u)
         res["von_mises"] = np.stack(fields_vm)
     return res
-
-
-def specimen_properties(
-    designs, D1: int = 1, D2: int = 1, progress: bool = False, **params
-) -> dict:
-    """Properties of the D1 x D2 tilings of a batch of designs: dict of (B,) arrays with the
-    keys :data:`RESULT_FIELDS`.
-
-    1 x 1: the vectorized unit-cell path (:func:`unit_cell_properties`). Larger tilings: the
-    batched :class:`~trussdesign.networks.tiling_solver.TilingSolver` of the size (built once
-    per process; ``method="strips"``, the default, or ``"sparse"``), which sends an invalid
-    design to :func:`specimen_test`. Both equal ``specimen_test`` to 1e-10 (tested).
-
-    Raises
-    ------
-    SpecimenError
-        For a design with an undefined load case.
-    """
-    D = np.atleast_2d(np.asarray(designs))
-    if (D1, D2) == (1, 1):
-        params.pop("method", None)
-        return unit_cell_properties(D, **params)
-    from .tiling_solver import tiling_solver
-
-    return tiling_solver(D1, D2, **params).properties(D, progress=progress)

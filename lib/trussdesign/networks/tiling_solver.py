@@ -49,9 +49,10 @@ from .specimen import (
     _spd_solve,
     _von_mises,
     specimen_test,
+    unit_cell_properties,
 )
 
-__all__ = ["TilingSolver", "tiling_solver"]
+__all__ = ["TilingSolver", "tiling_solver", "specimen_properties"]
 
 
 class _LoadCase:
@@ -562,3 +563,28 @@ def tiling_solver(D1: int, D2: int, method: str = "strips", **params) -> TilingS
             _SOLVERS.pop(next(iter(_SOLVERS)))
         _SOLVERS[key] = TilingSolver(D1, D2, method, **params)
     return _SOLVERS[key]
+
+
+def specimen_properties(
+    designs, D1: int = 1, D2: int = 1, progress: bool = False, **params
+) -> dict:
+    """Properties of the D1 x D2 tilings of a batch of designs: dict of (B,) arrays with the
+    keys :data:`~trussdesign.networks.specimen.RESULT_FIELDS`.
+
+    1 x 1: the vectorized unit-cell path
+    (:func:`~trussdesign.networks.specimen.unit_cell_properties`). Larger tilings: the
+    batched :class:`TilingSolver` of the size (built once
+    per process; ``method="strips"``, the default, or ``"sparse"``), which sends an invalid
+    design to :func:`~trussdesign.networks.specimen.specimen_test`. Both equal
+    ``specimen_test`` to 1e-10 (tested).
+
+    Raises
+    ------
+    SpecimenError
+        For a design with an undefined load case.
+    """
+    D = np.atleast_2d(np.asarray(designs))
+    if (D1, D2) == (1, 1):
+        params.pop("method", None)
+        return unit_cell_properties(D, **params)
+    return tiling_solver(D1, D2, **params).properties(D, progress=progress)
