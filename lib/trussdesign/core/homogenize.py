@@ -150,7 +150,7 @@ def homogenize(
     beam: str = DEFAULT_OPTIONS["beam"],
     shear_coefficient: float | None = None,
     on_mechanism: str = "warn",
-    chunk_size: int = 256,
+    chunk_size: int = 64,
     progress: bool = False,
 ) -> Homogenized:
     """Effective stiffness of one lattice or a batch.
@@ -170,7 +170,9 @@ def homogenize(
     on_mechanism : {"warn", "raise", "ignore"}
         What to do besides setting the ``mechanism`` flag.
     chunk_size : int
-        Items a batched solver assembles and solves together.
+        Items a batched solver assembles and solves together (default 64: measured on 2,000
+        random octant trusses, 3,232 trusses/s against 2,490 at 256, the earlier default, and
+        2,756 at 128; the arrays of a smaller chunk stay in cache; results agree to 1e-16).
     progress : bool
         Show a tqdm bar over chunks.
 
