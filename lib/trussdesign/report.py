@@ -396,11 +396,19 @@ def paper_run_table(r11: dict, bench: dict) -> str:
     q = bench["quiet"]
     shard = bench["dataset_scaling"]["rows"][-1]["ms_per_truss"] / 1e3
     n_trusses = _v("zheng2023.dataset_size")
+    from .trusses.generators import library_size
+
+    chains = library_size("paper", n_trusses)
+    lib_s = chains / bench["dataset_scaling"]["library_chains_per_s"]  # one process, sequential
+    # the measured 2-worker build (older records: two shard processes at the per-shard rate)
+    two_cores = q.get("dataset_build", {}).get("trusses_per_s", 2 / shard)
     rows.append(f"| truss dataset, generation + FE labels (paper's text) | {n_trusses:,} trusses "
                 f"| {1e3 * shard:.2f} ms per truss and process in a shard at N = 10^6, library "
                 f"stage {bench['dataset_scaling']['library_chains_per_s']:.0f} chains/s in one "
-                f"process (`bench all`) | {_hours(n_trusses * shard / 2)} + the library stage | "
-                f"{_hours(n_trusses * shard / 100)} + the library stage |")  # fmt: skip
+                f"process, a build on 2 workers {two_cores:,.0f} trusses/s (`bench all`) | "
+                f"{_hours(n_trusses / two_cores)} + {_hours(lib_s)} "
+                f"library stage ({chains:,} chains, one process) | "
+                f"{_hours(n_trusses * shard / 100)} + {_hours(lib_s)} library stage |")  # fmt: skip
     cells = _v("pahlavani2023.cells")
     rate = q["specimen"]["cells_per_s"]
     rows.append(f"| Deep-DRAM unit cells | {cells:,} cells | {rate:,.0f} cells/s on 2 cores "

@@ -5,14 +5,24 @@ Every D1 x D2 tiling of a valid design has the same nodes (the whole ``(3 D1 + 1
 struts (:func:`~trussdesign.networks.network.tile_candidates`). :class:`TilingSolver` builds, once
 per size, everything that does not depend on the design: the strut stiffness matrices, the
 mirror-symmetric reduction of :func:`~trussdesign.networks.specimen.specimen_test` (a quarter of
-the unknowns for even sizes), the sparsity pattern of both load cases' reduced systems with
-sparse operators that scatter the present struts into it and read the results out (reactions,
-edge displacements, von Mises stresses). Per tiling what is left is one sparse product that
-assembles the reduced stiffness (for a batch of tilings at once), one sparse SPD
-factorization per load case and a few sparse mat-vecs. It solves the same problem as
-:func:`~trussdesign.networks.specimen.specimen_test` (equal to 1e-10, tested); an invalid design
-(nodes left out, or pieces not connected to the grips) goes through ``specimen_test`` and gets
-its warnings and errors.
+the unknowns for even sizes), sparse operators that scatter the present struts of a batch of
+tilings into their reduced systems (one sparse product for the batch), and the read-out
+operators (reactions, edge displacements, von Mises stresses). Per tiling and load case:
+
+``method="strips"`` (the default; :class:`_Strips`)
+    the reduced tiling's cell rows are identical strips between grid lines (two kinds, the
+    cell and its y-mirror), so each kind's interior is condensed onto its two interface
+    lines once per tiling, and the interfaces are solved by block Cholesky: dense LAPACK on
+    blocks of ``3 (3 D1 / 2 + 1)`` unknowns, no sparse ordering or fill. A wide tiling is
+    solved as the tall tiling of the transposed cell (the strips' cost grows with the cube of
+    their width).
+``method="sparse"``
+    one SuperLU factorization of the reduced system (what ``specimen_test`` does, without its
+    per-tiling set-up).
+
+Both solve the same problem as :func:`~trussdesign.networks.specimen.specimen_test` (equal to
+1e-10, tested); an invalid design (nodes left out, or pieces not connected to the grips) goes
+through ``specimen_test`` and gets its warnings and errors.
 
 The peak von Mises stress is taken over one strut per symmetry orbit: under a mirror the
 symmetric field maps a strut's local end forces to its image's with the shear and the moments
@@ -488,6 +498,8 @@ class TilingSolver:
             if self._inner is not None:
                 solver, Dv = self._inner, transpose_design(D)
                 res = {k: np.full(len(D), np.nan) for k in RESULT_FIELDS}
+            if solver.method == "strips":  # the batch's dense blocks: at most ~32 MB
+                batch = max(1, min(batch, 4_000_000 // solver._strips.nbuf))
             for s in range(0, len(ok), batch):
                 idx = ok[s : s + batch]
                 solver._solve_batch(Dv[idx], idx, res)
