@@ -160,24 +160,12 @@ def rejection_reasons(adjacency, offsets, check_crossings=True) -> list[str | No
     if rest.any():
         crossing[rest] = crossing_any_batch(A[rest], P[rest] - NODES)
     spans = spans_cell_batch(A, P - NODES)
-    out: list[str | None] = []
-    for b in range(B):
-        if dangling[b]:
-            out.append("dangling_node")
-        elif too_long[b]:
-            out.append("strut_too_long")
-        elif empty[b]:
-            out.append("disconnected")
-        elif coincident[b]:
-            out.append("coincident_nodes")
-        elif disconnected[b]:
-            out.append("disconnected")
-        elif crossing[b]:
-            out.append("crossing_struts")
-        elif not spans[b]:
-            out.append("mechanism_not_spanning")
-        else:
-            out.append(None)
+    # the checks in rejection_reason's order: each truss gets the name of the first it fails
+    failed = np.stack([dangling, too_long, empty, coincident, disconnected, crossing, ~spans])
+    names = ("dangling_node", "strut_too_long", "disconnected", "coincident_nodes",
+             "disconnected", "crossing_struts", "mechanism_not_spanning")  # fmt: skip
+    first = np.argmax(failed, axis=0)
+    out: list[str | None] = [names[f] if failed[f, b] else None for b, f in enumerate(first)]
     return out
 
 
