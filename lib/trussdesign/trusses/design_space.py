@@ -177,13 +177,17 @@ def _random_offsets(rng, offsets, fraction=0.3):
     return new
 
 
+#: the topology moves of a perturbation step (drawn with ``rng.choice``, as from the list)
+_MOVES = np.array(["insert_node", "remove_node", "add_strut", "remove_strut"])
+
+
 def _move(rng, t: Truss) -> Truss:
     A = t.adjacency.astype(np.int8).copy()
     off = t.offsets
     used = np.flatnonzero(t.used)
     unused = np.flatnonzero(~t.used)
     P = t.positions
-    op = rng.choice(["insert_node", "remove_node", "add_strut", "remove_strut"])
+    op = rng.choice(_MOVES)
     if op == "insert_node" and len(unused):
         k = int(rng.choice(unused))
         off = off.copy()
@@ -200,7 +204,9 @@ def _move(rng, t: Truss) -> Truss:
     elif op == "remove_strut" and t.n_struts > 1:
         a, b = t.edges[int(rng.integers(t.n_struts))]
         A[a, b] = A[b, a] = 0
-    return Truss(A, _random_offsets(rng, off))
+    # valid by construction (symmetric edits between distinct nodes, offsets drawn in range
+    # along free axes): skip the constructor's checks
+    return Truss._unchecked(A, _random_offsets(rng, off))
 
 
 def perturb_chain(
