@@ -244,3 +244,21 @@ def test_batched_checks_equal_the_per_truss_checks():
     want = [rejection_reason(t) for t in ts]
     assert {"strut_too_long", "dangling_node", None} <= set(want)
     assert crossed.any() and not crossed.all()
+
+
+def test_paper_library_and_generation_are_pinned():
+    """A small library and 60 trusses of the paper generator, pinned by their bytes: a change
+    of the generator's output (its draws, checks or arithmetic) fails here and needs a new
+    GENERATOR_VERSION (cached datasets are keyed by it). Pinned on the one-try-at-a-time code
+    (commit 5c430a0), which the batched generation reproduces."""
+    import hashlib
+
+    adj, off = gen.build_library("paper", np.random.default_rng([3, 0]), 8)
+    trusses, parents = gen.generate("paper", np.random.default_rng([3, 1]), adj, off, 60,
+                                    Counter())  # fmt: skip
+    h = hashlib.sha256()
+    for a in (adj, off, np.stack([t.adjacency for t in trusses]),
+              np.stack([t.offsets for t in trusses]), parents):  # fmt: skip
+        h.update(np.ascontiguousarray(a).tobytes())
+    assert len(adj) == 61
+    assert h.hexdigest() == "a082aa9e81059c263a339664761aeba886dbbaedcdcf7b583c1783ab599df62b"
