@@ -68,7 +68,9 @@ def test_the_readme_results_are_generated_from_the_tracked_default_records():
     text = (source_root() / "README.md").read_text()
     bench = source_root() / "results" / "bench" / "all.json"
     bench = json.loads(bench.read_text()) if bench.is_file() else None
-    assert report.render(text, records, bench) == text, (
+    ci = report.load_ci_timings(source_root() / "results" / "ci" / "timings.json")
+    assert ci, "no results/ci/timings.json: run `python -m trussdesign.notebooks run --scale ci`"
+    assert report.render(text, records, bench, ci) == text, (
         "README differs from the records: run `python -m trussdesign.report`"
     )
     assert report.check_floors(records) == []
@@ -117,5 +119,9 @@ def test_report_tables_from_records(tmp_path):
     block = (
         "| notebook | reproduces | figures | default |\n|---|---|---|---|\n| `03_x` | a | `f` | |"
     )
-    out = report.notebook_runtimes(block, {"03_x": {"_run": {"seconds": 754.0}}})
-    assert "| `03_x` | a | `f` | 13 min |" in out and "| total | | | 13 min (754 s) |" in out
+    out = report.notebook_runtimes(block, {"03_x": {"_run": {"seconds": 754.0}}},
+                                   {"03_x": {"seconds": 41.3}})  # fmt: skip
+    assert "| `03_x` | a | `f` | 41 s | 13 min |" in out
+    assert "| total | | | 41 s | 13 min (754 s) |" in out
+    again = report.notebook_runtimes(out, {"03_x": {"_run": {"seconds": 754.0}}})
+    assert "| `03_x` | a | `f` |  | 13 min |" in again  # the new layout reads back

@@ -206,8 +206,10 @@ def test_readme_table_matches_notebooks_and_figures():
         assert [a for a, b in links if a == b] == figures, f"{name}: every figure linked"
         for fig in figures:
             assert (ROOT / "figures" / f"{fig}.png").is_file(), f"figures/{fig}.png missing"
-        # the default runtime, generated from the record's _run.seconds (trussdesign.report)
-        assert re.fullmatch(r"\d+ (s|min)", cells[3]), f"{name}: runtime {cells[3]!r}"
+        # the ci and default runtimes, generated from results/ci/timings.json and the
+        # record's _run.seconds (trussdesign.report)
+        assert re.fullmatch(r"\d+ s", cells[3]), f"{name}: ci runtime {cells[3]!r}"
+        assert re.fullmatch(r"\d+ (s|min)", cells[4]), f"{name}: runtime {cells[4]!r}"
 
 
 def test_notebooks_open_and_save_unchanged_in_jupyterlab():

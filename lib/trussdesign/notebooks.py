@@ -12,8 +12,9 @@ and its recorded key numbers (see :class:`Recorder`) to ``NN_topic.json`` beside
 ``_run`` entry (seconds, scale, seed, the commit of the sources). A run that publishes its
 figures (``default`` and ``paper``, no ``fig_dir`` given) also publishes that JSON to
 ``results/<scale>/`` (tracked for ``default``: the README's results tables and the floors of
-:mod:`trussdesign.report` read it). The run stops at the first failing notebook and names it
-with the failing cell.
+:mod:`trussdesign.report` read it); a ``ci`` run from this command line publishes its times to
+``results/ci/timings.json`` (the README's ``ci`` column). The run stops at the first failing
+notebook and names it with the failing cell.
 """
 
 from __future__ import annotations
@@ -259,7 +260,19 @@ def run_all(selection=None, scale="ci", seed=None, stream=sys.stdout) -> list[No
             print(_table(runs), file=stream)
             timing = build_dir() / "notebooks" / scale / "timings.json"
             atomic_write_json(timing, {r.name: round(r.seconds, 1) for r in runs})
+            if scale == "ci":  # the README's ci column: the latest time of each notebook
+                _publish_ci_timings(runs)
     return runs
+
+
+def _publish_ci_timings(runs: list[NotebookRun]) -> None:
+    """Merge the runs' seconds into ``results/ci/timings.json`` (``{stem: {"seconds": s,
+    "commit": c}}``; tracked, read by :func:`trussdesign.report.notebook_runtimes`)."""
+    path = results_dir("ci") / "timings.json"
+    data = json.loads(path.read_text()) if path.is_file() else {}
+    for r in runs:
+        data[r.name] = {"seconds": round(r.seconds, 1), "commit": r.results["_run"]["commit"]}
+    atomic_write_json(path, dict(sorted(data.items())))
 
 
 def _table(runs: list[NotebookRun]) -> str:

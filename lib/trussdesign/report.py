@@ -31,6 +31,7 @@ __all__ = [
     "render",
     "check_floors",
     "notebook_runtimes",
+    "load_ci_timings",
     "vae_table",
     "latent_splits_table",
     "design_table",
@@ -515,23 +516,28 @@ def _runtime(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 600 else f"{seconds / 60:.0f} min"
 
 
-def notebook_runtimes(block: str, records: dict) -> str:
-    """The README's notebook table (``block``: notebook | reproduces | figures | default) with
-    the ``default`` column set from each record's ``_run.seconds`` and a total row."""
+def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
+    """The README's notebook table (``block``: notebook | reproduces | figures | ci | default;
+    an older block without the ``ci`` column is read too) with the ``default`` column set from
+    each record's ``_run.seconds``, the ``ci`` column from ``ci`` (``{stem: {"seconds": s}}``,
+    ``results/ci/timings.json``) and a total row."""
     lines = [ln for ln in block.strip().splitlines() if ln.strip()]
-    out = ["| notebook | reproduces | figures | default |", "|---|---|---|---|"]
-    total = 0.0
+    ci = ci or {}
+    out = ["| notebook | reproduces | figures | ci | default |", "|---|---|---|---|---|"]
+    total = total_ci = 0.0
     for line in lines[2:]:
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         name = cells[0].strip("`")
         if name.startswith("total"):
             continue
-        run = records.get(name, {}).get("_run", {})
-        seconds = run.get("seconds")
+        seconds = records.get(name, {}).get("_run", {}).get("seconds")
+        fast = ci.get(name, {}).get("seconds")
         total += seconds or 0.0
+        total_ci += fast or 0.0
         out.append(f"| {cells[0]} | {cells[1]} | {cells[2]} | "
+                   f"{'' if fast is None else f'{fast:.0f} s'} | "
                    f"{'' if seconds is None else _runtime(seconds)} |")  # fmt: skip
-    out.append(f"| total | | | {_runtime(total)} ({total:,.0f} s) |")
+    out.append(f"| total | | | {_runtime(total_ci)} | {_runtime(total)} ({total:,.0f} s) |")
     return "\n".join(out)
 
 
@@ -565,8 +571,15 @@ def load_records(folder: str | Path | None = None) -> dict:
     return out
 
 
-def render(text: str, records: dict, bench: dict | None = None) -> str:
-    """``text`` (the README) with every block whose records are present regenerated."""
+def load_ci_timings(path: str | Path | None = None) -> dict | None:
+    """``results/ci/timings.json`` (the latest ``ci`` time of each notebook), or None."""
+    path = Path(path) if path else results_dir("ci") / "timings.json"
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def render(text: str, records: dict, bench: dict | None = None, ci: dict | None = None) -> str:
+    """``text`` (the README) with every block whose records are present regenerated (``ci``:
+    :func:`load_ci_timings`, the notebook table's ``ci`` column)."""
     for name, (needs, fn) in TABLES.items():
         if all(n in records for n in needs):
             text = fill_block(text, name, fn([records[n] for n in needs]))
@@ -574,7 +587,7 @@ def render(text: str, records: dict, bench: dict | None = None) -> str:
         text = fill_block(text, "floors-table", floors_table(records))
         start, end = "<!-- notebook-table:start -->", "<!-- notebook-table:end -->"
         block = text.split(start, 1)[1].split(end, 1)[0]
-        text = fill_block(text, "notebook-table", notebook_runtimes(block, records))
+        text = fill_block(text, "notebook-table", notebook_runtimes(block, records, ci))
     if bench is not None:
         text = fill_block(text, "bench-table", bench_table(bench))
         if "11_scaling" in records:
@@ -614,7 +627,7 @@ def main(argv=None) -> int:
     bench = json.loads(bench_path.read_text()) if bench_path.is_file() else None
     readme = source_root() / "README.md"
     text = readme.read_text()
-    new = render(text, records, bench)
+    new = render(text, records, bench, load_ci_timings())
     status = 0
     if args.check:
         print("README up to date" if new == text else "README differs from the records")
