@@ -68,7 +68,8 @@ __all__ = ["TilingSolver", "tiling_solver", "specimen_properties"]
 class _LoadCase:
     """The size-only parts of one load case (``axis`` 0: load case 1, 1: load case 2)."""
 
-    def __init__(self, axis, nodes, lo, size, T, cols, rd, Kr, Ke_full, F_rep, dof, rep, p):
+    def __init__(self, axis, nodes, lo, size, T, cols, rd, Kr, Ke_full, F_rep, dof, rep, p,
+                 sparse=True):  # fmt: skip
         n3, r = T.shape
         other = 1 - axis
         x, y = nodes[:, axis], nodes[:, other]
@@ -92,6 +93,48 @@ class _LoadCase:
         self.nF = nF
         self.ur0 = np.zeros(r)
         self.ur0[P] = (u - self.shift)[cols[P]]
+        if sparse:
+            self._sparse_system(r, nF, rd, Kr)
+        Tr = T.tocsr()
+        # reaction: the axis forces of the struts at the far grip on its nodes
+        hi_el = np.flatnonzero(on_hi[dof[:, [0, 3]] // 3].any(axis=1))
+        dh = dof[hi_el]
+        mask = np.zeros((len(hi_el), 6))
+        mask[on_hi[dh // 3] & (dh % 3 == axis)] = 1.0
+        w = np.einsum("ek,ekj->ej", mask, Ke_full[hi_el])  # (h, 6) rows summed
+        Wsp = scipy.sparse.csr_matrix(
+            (w.ravel(), (np.repeat(np.arange(len(hi_el)), 6), dh.ravel())),
+            shape=(len(hi_el), n3),
+        )
+        self.hi_el = hi_el
+        self.reaction_op = (Wsp @ Tr).tocsr()
+        self.reaction_shift = Wsp @ self.shift
+        self.area = size[other] * p["T"]
+        # transverse displacement of the far (top / right) and near edges
+        free_edge = ~on_lo & ~on_hi
+        sel = {"far": on_far & free_edge, "near": on_near & free_edge, "all": on_far}
+        # (3, r): the mean transverse displacement of each node set
+        self.edge_op = np.vstack(
+            [np.asarray(Tr[3 * np.flatnonzero(s) + other].mean(axis=0)).ravel()
+             for s in sel.values()]
+        )  # fmt: skip
+        self.scale = -1.0 / size[other] / p["strain"]
+        # local end forces of the representative struts: f = FT @ ur + F @ shift
+        R = len(rep)
+        D = dof[rep]
+        FT = scipy.sparse.csr_matrix(
+            (F_rep.reshape(R * 6, 6).ravel(),
+             (np.repeat(np.arange(R * 6), 6), np.repeat(D, 6, axis=0).ravel())),
+            shape=(R * 6, n3),
+        )  # fmt: skip
+        self.force_op = (FT @ Tr).tocsr()
+        self.force_shift = FT @ self.shift
+        self.R = R
+
+    def _sparse_system(self, r, nF, rd, Kr):
+        """The operators of ``method="sparse"``: the pattern of the reduced K_FF in CSC order,
+        ``M_ff`` (its data from a batch's present struts), ``M_has`` (which entries a tiling
+        has) and ``M_fp`` (the right-hand side of the prescribed DOFs)."""
         fidx = np.full(r, -1)
         fidx[self.free] = np.arange(nF)
         R = len(rd)
@@ -123,40 +166,6 @@ class _LoadCase:
         self.M_fp = scipy.sparse.csr_matrix(
             (-Kr[fp] * self.ur0[colsr[fp]], (fi[fp], elem[fp])), shape=(nF, R)
         )
-        Tr = T.tocsr()
-        # reaction: the axis forces of the struts at the far grip on its nodes
-        hi_el = np.flatnonzero(on_hi[dof[:, [0, 3]] // 3].any(axis=1))
-        dh = dof[hi_el]
-        mask = np.zeros((len(hi_el), 6))
-        mask[on_hi[dh // 3] & (dh % 3 == axis)] = 1.0
-        w = np.einsum("ek,ekj->ej", mask, Ke_full[hi_el])  # (h, 6) rows summed
-        Wsp = scipy.sparse.csr_matrix(
-            (w.ravel(), (np.repeat(np.arange(len(hi_el)), 6), dh.ravel())),
-            shape=(len(hi_el), n3),
-        )
-        self.hi_el = hi_el
-        self.reaction_op = (Wsp @ Tr).tocsr()
-        self.reaction_shift = Wsp @ self.shift
-        self.area = size[other] * p["T"]
-        # transverse displacement of the far (top / right) and near edges
-        free_edge = ~on_lo & ~on_hi
-        sel = {"far": on_far & free_edge, "near": on_near & free_edge, "all": on_far}
-        # (3, r): the mean transverse displacement of each node set
-        self.edge_op = np.vstack(
-            [np.asarray(Tr[3 * np.flatnonzero(s) + other].mean(axis=0)).ravel()
-             for s in sel.values()]
-        )  # fmt: skip
-        self.scale = -1.0 / size[other] / p["strain"]
-        # local end forces of the representative struts: f = FT @ ur + F @ shift
-        D = dof[rep]
-        FT = scipy.sparse.csr_matrix(
-            (F_rep.reshape(R * 6, 6).ravel(),
-             (np.repeat(np.arange(R * 6), 6), np.repeat(D, 6, axis=0).ravel())),
-            shape=(R * 6, n3),
-        )  # fmt: skip
-        self.force_op = (FT @ Tr).tocsr()
-        self.force_shift = FT @ self.shift
-        self.R = R
 
 
 def _chol(A):
@@ -444,7 +453,22 @@ class TilingSolver:
         rd = rmap[dof[self.rep]]
         self.reduced = T.shape[1]
         self.cases = [
-            _LoadCase(axis, nodes, lo, size, T, cols, rd, Kr, Ke, F[self.rep], dof, self.rep, p)
+            _LoadCase(
+                axis,
+                nodes,
+                lo,
+                size,
+                T,
+                cols,
+                rd,
+                Kr,
+                Ke,
+                F[self.rep],
+                dof,
+                self.rep,
+                p,
+                sparse=method == "sparse",
+            )  # fmt: skip
             for axis in (0, 1)
         ]
         if method == "strips":
