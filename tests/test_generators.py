@@ -262,3 +262,36 @@ def test_paper_library_and_generation_are_pinned():
         h.update(np.ascontiguousarray(a).tobytes())
     assert len(adj) == 61
     assert h.hexdigest() == "a082aa9e81059c263a339664761aeba886dbbaedcdcf7b583c1783ab599df62b"
+
+
+def test_per_chain_library_runs_in_blocks_anywhere_with_the_same_result(tmp_path, monkeypatch):
+    """library_streams="per-chain": chain k draws from default_rng([seed, 0, k]), so blocks of
+    chains on any number of workers give the same library and dataset; the choice is in the
+    meta (absent for the default, so earlier stores still match); it names bad input."""
+    from trussdesign.trusses import dataset as ds
+
+    monkeypatch.setattr(ds, "LIBRARY_BLOCK", 7)  # 25 chains: four blocks, the last short
+    kw = dict(seed=4, chains=25, shard_size=40, progress=False, library_streams="per-chain")
+    one = build_dataset(tmp_path / "one", 80, workers=1, **kw)
+    two = build_dataset(tmp_path / "two", 80, workers=2, **kw)
+    shared = build_dataset(tmp_path / "shared", 80, seed=4, chains=25, shard_size=40,
+                           progress=False, workers=1)  # fmt: skip
+    libs = {k: np.load(tmp_path / k / "library.npz") for k in ("one", "two", "shared")}
+    np.testing.assert_array_equal(libs["one"]["adjacency"], libs["two"]["adjacency"])
+    np.testing.assert_array_equal(libs["one"]["offsets"], libs["two"]["offsets"])
+    a, b = load_dataset(tmp_path / "one"), load_dataset(tmp_path / "two")
+    np.testing.assert_array_equal(a["stiffness"], b["stiffness"])
+    assert len(ds.ShardedStore(tmp_path / "one" / "library-chains").done()) == 4
+    assert one.meta["library_streams"] == "per-chain" == two.meta["library_streams"]
+    assert "library_streams" not in shared.meta
+    assert not np.array_equal(libs["one"]["offsets"][:50], libs["shared"]["offsets"][:50])
+    # the library's first entries are the starting lattices, then the chains' states
+    from trussdesign.trusses import elementary
+    from trussdesign.trusses.design_space import PAPER_STARTING
+
+    first = Truss(libs["one"]["adjacency"][0], libs["one"]["offsets"][0])
+    assert first.key() == elementary(PAPER_STARTING[0]).key()
+    with pytest.raises(ValueError, match="library_streams must be one of"):
+        build_dataset(tmp_path / "bad", 10, library_streams="parallel")
+    with pytest.raises(ValueError, match="for the 'paper' generator"):
+        build_dataset(tmp_path / "bad2", 10, generator="authors", library_streams="per-chain")

@@ -251,6 +251,7 @@ def _cmd_dataset(args) -> int:
                 workers=args.workers,
                 generator=args.generator,
                 starting=args.starting,
+                library_streams=args.library_streams,
             )
             info = store.summary()
         else:
@@ -424,6 +425,13 @@ def main(argv=None) -> int:
         help="library size: perturbation chains (paper) or re-wiring draws (authors)",
     )
     b.add_argument("--shard-size", type=int, default=1000)
+    b.add_argument(
+        "--library-streams",
+        choices=("shared", "per-chain"),
+        default="shared",
+        help="per-chain: one random stream per perturbation chain, so the library stage runs "
+        "in parallel too (a different library from the same seed; paper generator only)",
+    )
     b.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     b.add_argument(
         "--scheduler",

@@ -15,7 +15,8 @@ set are in the manifest's meta and the cache key.
 Labels: :data:`trussdesign.core.homogenize.DEFAULT_OPTIONS` (relative density 0.15, E_s = 1,
 nu_s = 0.3, Timoshenko beams). The per-scale cached dataset is
 :func:`trussdesign.pipelines.truss_dataset`.
-Randomness: the library from ``default_rng([seed, 0])``, shard ``s`` from
+Randomness: the library from ``default_rng([seed, 0])`` (or chain ``k`` from
+``default_rng([seed, 0, k])`` with ``library_streams="per-chain"``), shard ``s`` from
 ``default_rng([seed, 1, s])``: one seed fixes the dataset wherever its shards run.
 Duplicates: removed within a shard while generating and across shards when loading (the first
 occurrence in shard order is kept; their count is in the manifest).
@@ -50,11 +51,13 @@ from .generators import (
     library_size,
 )
 from .octant import Truss
+from .octant import elementary as elementary_truss
 
 __all__ = [
     "DATASET_VERSION",
     "dataset_version",
     "build_dataset",
+    "LIBRARY_STREAMS",
     "load_dataset",
     "dataset_info",
     "trusses_of",
@@ -111,15 +114,64 @@ def _shard_task(shard, lib_adj, lib_off, seed, shard_size, size, generator=DEFAU
     return arrays, {"stats": dict(stats)}
 
 
+#: how the preliminary library draws its random numbers (``build_dataset(library_streams=)``)
+LIBRARY_STREAMS = ("shared", "per-chain")
+#: perturbation chains per task of the per-chain library stage
+LIBRARY_BLOCK = 200
+
+
+def _library_block(block, seed, chains, starting):
+    """Task of the per-chain library stage: chains ``block * LIBRARY_BLOCK ..`` as arrays."""
+    from .design_space import library_chains
+
+    first = block * LIBRARY_BLOCK
+    stats = Counter()
+    ts = library_chains(seed, first, min(LIBRARY_BLOCK, chains - first), starting=starting,
+                        stats=stats)  # fmt: skip
+    arrays = {
+        "adjacency": np.array([t.adjacency for t in ts], bool).reshape(-1, 27, 27),
+        "offsets": np.array([t.offsets for t in ts], float).reshape(-1, 27, 3),
+    }
+    return arrays, {"stats": dict(stats)}
+
+
 def _library(store: ShardedStore, seed: int, chains: int, progress: bool = False,
-             generator=DEFAULT_GENERATOR, starting=None):  # fmt: skip
+             generator=DEFAULT_GENERATOR, starting=None, streams="shared", scheduler=None,
+             workers=None):  # fmt: skip
     path = store.root / "library.npz"
     if path.is_file():
         with np.load(path) as z:
             return z["adjacency"], z["offsets"]
     stats = Counter()
-    rng = np.random.default_rng([seed, 0])
-    adj, off = build_library(generator, rng, chains, stats, progress, starting)
+    if streams == "shared":
+        rng = np.random.default_rng([seed, 0])
+        adj, off = build_library(generator, rng, chains, stats, progress, starting)
+    else:  # per-chain streams: blocks of chains on the workers, resumable block by block
+        from .design_space import PAPER_STARTING
+
+        starting = tuple(starting or PAPER_STARTING)
+        blocks = ShardedStore(store.root / "library-chains",
+                              {"seed": seed, "chains": chains, "starting": list(starting),
+                               "block": LIBRARY_BLOCK})  # fmt: skip
+        task = functools.partial(_library_block, seed=seed, chains=chains, starting=starting)
+        n_blocks = -(-chains // LIBRARY_BLOCK)
+        run_shards(task, range(n_blocks), blocks, scheduler, workers, progress, "library")
+        chained = blocks.read(["adjacency", "offsets"])
+        for s in blocks.manifest["shards"].values():
+            stats.update(s.get("stats", {}))
+        # the starting lattices, then every chain's kept states in chain order; de-duplicated
+        lib = [elementary_truss(n) for n in starting]
+        lib += [Truss._unchecked(a, o) for a, o in zip(chained["adjacency"], chained["offsets"],
+                                                       strict=True)]  # fmt: skip
+        seen, unique = set(), []
+        for t in lib:
+            if t.key() not in seen:
+                seen.add(t.key())
+                unique.append(t)
+        stats["library_duplicates"] += len(lib) - len(unique)
+        stats["library"] = len(unique)
+        adj = np.stack([t.adjacency for t in unique])
+        off = np.stack([t.offsets for t in unique])
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, adjacency=adj, offsets=off)
@@ -138,6 +190,7 @@ def build_dataset(
     progress: bool = True,
     generator: str = DEFAULT_GENERATOR,
     starting=None,
+    library_streams: str = "shared",
 ) -> ShardedStore:
     """Generate and label ``size`` trusses into folder ``out`` (resumable).
 
@@ -154,8 +207,23 @@ def build_dataset(
         :mod:`trussdesign.trusses.generators`.
     starting : sequence of str, optional
         Starting lattices (default: the generator's own set).
+    library_streams : {"shared", "per-chain"}
+        ``"shared"`` (the default; every cached dataset): the library's perturbation chains
+        draw from one generator, ``default_rng([seed, 0])``, in order, in one process.
+        ``"per-chain"`` (``"paper"`` generator only): chain ``k`` draws from
+        ``default_rng([seed, 0, k])``, so the library stage runs in blocks of
+        :data:`LIBRARY_BLOCK` chains on the workers (or the cluster) like the shards, resumable
+        block by block, with the same library for any number of workers. A different library
+        from the same seed (a different random layout of the same generator): the choice is in
+        the meta and the cache key.
     """
     version = dataset_version(generator)  # names an unknown generator
+    if library_streams not in LIBRARY_STREAMS:
+        raise ValueError(f"library_streams must be one of {LIBRARY_STREAMS}, got "
+                         f"{library_streams!r}")  # fmt: skip
+    if library_streams != "shared" and generator != "paper":
+        raise ValueError("library_streams='per-chain' is for the 'paper' generator (the "
+                         "authors' library is one batch of re-wiring draws)")  # fmt: skip
     chains = chains or library_size(generator, size)
     starting = list(starting or STARTING[generator])
     shard_size = min(shard_size, size)
@@ -170,9 +238,12 @@ def build_dataset(
         "shard_size": shard_size,
         **DEFAULT_OPTIONS,
     }
+    if library_streams != "shared":  # absent for "shared": the stores built before it match
+        meta["library_streams"] = library_streams
     store = ShardedStore(out, meta)
     t0 = time.perf_counter()
-    adj, off = _library(store, seed, chains, progress, generator, starting)
+    adj, off = _library(store, seed, chains, progress, generator, starting, library_streams,
+                        scheduler, workers)  # fmt: skip
     t_lib = time.perf_counter() - t0
     task = functools.partial(
         _shard_task,

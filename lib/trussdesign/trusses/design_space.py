@@ -70,6 +70,7 @@ __all__ = [
     "REJECTION_LABELS",
     "perturb_chain",
     "build_library",
+    "library_chains",
     "superpose",
     "superpose_batch",
     "split_intersections",
@@ -263,6 +264,22 @@ def build_library(rng: np.random.Generator, chains: int, iterations: int = 10, s
     stats["library_duplicates"] += len(lib) - len(unique)
     stats["library"] = len(unique)
     return unique
+
+
+def library_chains(seed: int, first: int, count: int, iterations: int = 10,
+                   starting=PAPER_STARTING, stats=None) -> list[Truss]:  # fmt: skip
+    """The kept states of perturbation chains ``first .. first + count - 1`` of the
+    per-chain-stream library: chain ``k`` draws everything (its starting lattice, its moves)
+    from ``numpy.random.default_rng([seed, 0, k])``, so any block of chains can run anywhere
+    and the library is the same whatever the blocks and workers (the shared-stream
+    :func:`build_library` must run its chains in order, in one process)."""
+    names = list(starting)
+    out: list[Truss] = []
+    for k in range(first, first + count):
+        rng = np.random.default_rng([seed, 0, k])
+        out += perturb_chain(rng, elementary(names[int(rng.integers(len(names)))]), iterations,
+                             stats)  # fmt: skip
+    return out
 
 
 def superpose(a: Truss, b: Truss) -> Truss:
