@@ -67,3 +67,20 @@ def test_cli_benchmark_and_the_readme_table(tmp_path):
     assert fill_block(text, "bench-table", table).count("old") == 0
     with pytest.raises(ValueError, match="no block"):
         fill_block("plain", "bench-table", table)
+
+
+def test_a_timed_build_is_read_back_and_reaches_the_paper_table(tmp_path):
+    """bench dataset-build on a finished folder reads its recorded times (no rebuild), and the
+    README's paper table has a row for a published whole build."""
+    from trussdesign import report
+
+    first = bench.bench_dataset_build(60, 2, library_streams="per-chain", out=tmp_path / "b")
+    again = bench.bench_dataset_build(60, 2, library_streams="per-chain", out=tmp_path / "b")
+    assert again["build_seconds"] == first["build_seconds"] > 0
+    assert first["library_streams"] == "per-chain" and first["unique"] <= 60
+    row = report.dataset_build_row({**first, "size": 965_736, "library_seconds": 157.0,
+                                    "shard_seconds": 322.0, "build_seconds": 479.0,
+                                    "trusses_per_s": 2997.0})  # fmt: skip
+    assert row == ("| truss dataset, the whole build measured | 965,736 trusses | `trussdesign "
+                   "dataset build` on 2 workers, library streams per-chain: library stage 3 min, "
+                   "shards 5 min (2,997 trusses/s) | 8 min | |")  # fmt: skip

@@ -70,7 +70,9 @@ def test_the_readme_results_are_generated_from_the_tracked_default_records():
     bench = json.loads(bench.read_text()) if bench.is_file() else None
     ci = report.load_ci_timings(source_root() / "results" / "ci" / "timings.json")
     assert ci, "no results/ci/timings.json: run `python -m trussdesign.notebooks run --scale ci`"
-    assert report.render(text, records, bench, ci) == text, (
+    build = source_root() / "results" / "bench" / "dataset_build.json"
+    build = json.loads(build.read_text()) if build.is_file() else None
+    assert report.render(text, records, bench, ci, build) == text, (
         "README differs from the records: run `python -m trussdesign.report`"
     )
     assert report.check_floors(records) == []

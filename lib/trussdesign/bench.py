@@ -169,23 +169,28 @@ def bench_dataset(count: int = 2000, seed: int = 0, chains: int | None = None,
 
 
 def bench_dataset_build(size: int = 8000, workers: int = 2, seed: int = 0,
-                        generator: str = "paper") -> dict:  # fmt: skip
+                        generator: str = "paper", library_streams: str = "shared",
+                        out=None) -> dict:  # fmt: skip
     """``trussdesign dataset build`` as a user runs it: ``size`` trusses in shards of 1,000 on
-    ``workers`` processes (the default library size for ``size``), into a temporary folder.
-    Returns the rate of the shard stage (generation + FE labels, trusses/s over the wall
-    time, all workers together) and the library stage's seconds (one process)."""
+    ``workers`` processes (the default library size for ``size``), into a temporary folder or
+    ``out`` (a finished build there is not rebuilt: its recorded times are read back, so a
+    long build can be timed once and published). Returns the rate of the shard stage
+    (generation + FE labels, trusses/s over the wall time, all workers together), the library
+    stage's seconds and the whole build's."""
     import tempfile
 
     from .trusses.dataset import build_dataset
 
     with tempfile.TemporaryDirectory() as tmp:
-        store = build_dataset(tmp, size, seed=seed, workers=workers, progress=False,
-                              generator=generator)  # fmt: skip
+        store = build_dataset(out or tmp, size, seed=seed, workers=workers,
+                              progress=out is not None, generator=generator,
+                              library_streams=library_streams)  # fmt: skip
         info = store.manifest["info"]
     shards = info["build_seconds"] - info["library_seconds"]
     return {"size": size, "workers": workers, "generator": generator,
-            "library_seconds": info["library_seconds"], "shard_seconds": shards,
-            "trusses_per_s": size / shards}  # fmt: skip
+            "library_streams": library_streams, "library_seconds": info["library_seconds"],
+            "shard_seconds": shards, "build_seconds": info["build_seconds"],
+            "unique": info.get("unique"), "trusses_per_s": size / shards}  # fmt: skip
 
 
 def bench_deepdram(
@@ -646,6 +651,16 @@ def main(argv=None) -> int:
     d.add_argument("--count", type=int, default=2000)
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--generator", choices=("paper", "authors"), default="paper")
+    db = sub.add_parser("dataset-build", help="a whole dataset build (published with --publish)")
+    db.add_argument("--size", type=int, default=8000)
+    db.add_argument("--workers", type=int, default=2)
+    db.add_argument("--library-streams", choices=("shared", "per-chain"), default="shared")
+    db.add_argument("--out", default=None, help="build folder (default: a temporary one)")
+    db.add_argument(
+        "--publish",
+        action="store_true",
+        help="write results/bench/dataset_build.json (the README's paper table)",
+    )
     dd = sub.add_parser("deepdram", help="Deep-DRAM candidate generation and 196-target sweep")
     dd.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     dd.add_argument("--candidates", type=int, default=100_000)
@@ -703,6 +718,21 @@ def main(argv=None) -> int:
         print(
             f"generation + labels  : {r['generate_and_label_per_s']:8.0f} trusses/s (one process)"
         )
+    if args.what == "dataset-build":
+        r = bench_dataset_build(args.size, args.workers, library_streams=args.library_streams,
+                                out=args.out)  # fmt: skip
+        print(f"{r['size']:,} trusses on {r['workers']} workers (library "
+              f"{r['library_streams']}): library stage {r['library_seconds']:.0f} s, shards "
+              f"{r['shard_seconds']:.0f} s ({r['trusses_per_s']:,.0f} trusses/s), build "
+              f"{r['build_seconds']:.0f} s")  # fmt: skip
+        if args.publish:
+            import json
+
+            from .io.cache import atomic_write_text
+            from .paths import results_dir
+
+            atomic_write_text(results_dir("bench") / "dataset_build.json",
+                              json.dumps(r, indent=1) + "\n")  # fmt: skip
     if args.what == "specimen":
         r = bench_specimen(args.cells, args.tilings, args.seed)
         print(f"unit cells (batched) : {r['cells_per_s']:10.0f} cells/s on {r['cores']} cores")

@@ -387,7 +387,17 @@ def _hours(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
-def paper_run_table(r11: dict, bench: dict) -> str:
+def dataset_build_row(build: dict) -> str:
+    """The paper table's row of a whole dataset build, timed by
+    ``python -m trussdesign.bench dataset-build --publish`` (``results/bench/dataset_build.json``)."""
+    return (f"| truss dataset, the whole build measured | {build['size']:,} trusses | "
+            f"`trussdesign dataset build` on {build['workers']} workers, library streams "
+            f"{build['library_streams']}: library stage {_hours(build['library_seconds'])}, "
+            f"shards {_hours(build['shard_seconds'])} ({build['trusses_per_s']:,.0f} trusses/s)"
+            f" | {_hours(build['build_seconds'])} | |")  # fmt: skip
+
+
+def paper_run_table(r11: dict, bench: dict, build: dict | None = None) -> str:
     """Markdown: what the ``paper`` preset computes beyond ``default``, each stage's rate
     measured here (notebook 11's trainings and ``bench all``) and the time it gives at the
     paper's size on this machine; stated assumptions where the rate is extrapolated."""
@@ -410,6 +420,8 @@ def paper_run_table(r11: dict, bench: dict) -> str:
                 f"{_hours(n_trusses / two_cores)} + {_hours(lib_s)} "
                 f"library stage ({chains:,} chains, one process) | "
                 f"{_hours(n_trusses * shard / 100)} + {_hours(lib_s)} library stage |")  # fmt: skip
+    if build is not None:
+        rows.append(dataset_build_row(build))
     cells = _v("pahlavani2023.cells")
     rate = q["specimen"]["cells_per_s"]
     rows.append(f"| Deep-DRAM unit cells | {cells:,} cells | {rate:,.0f} cells/s on 2 cores "
@@ -577,9 +589,11 @@ def load_ci_timings(path: str | Path | None = None) -> dict | None:
     return json.loads(path.read_text()) if path.is_file() else None
 
 
-def render(text: str, records: dict, bench: dict | None = None, ci: dict | None = None) -> str:
+def render(text: str, records: dict, bench: dict | None = None, ci: dict | None = None,
+           build: dict | None = None) -> str:  # fmt: skip
     """``text`` (the README) with every block whose records are present regenerated (``ci``:
-    :func:`load_ci_timings`, the notebook table's ``ci`` column)."""
+    :func:`load_ci_timings`, the notebook table's ``ci`` column; ``build``:
+    ``results/bench/dataset_build.json``, a whole dataset build timed)."""
     for name, (needs, fn) in TABLES.items():
         if all(n in records for n in needs):
             text = fill_block(text, name, fn([records[n] for n in needs]))
@@ -592,7 +606,7 @@ def render(text: str, records: dict, bench: dict | None = None, ci: dict | None 
         text = fill_block(text, "bench-table", bench_table(bench))
         if "11_scaling" in records:
             text = fill_block(
-                text, "paper-run-table", paper_run_table(records["11_scaling"], bench)
+                text, "paper-run-table", paper_run_table(records["11_scaling"], bench, build)
             )
     return text
 
@@ -627,7 +641,9 @@ def main(argv=None) -> int:
     bench = json.loads(bench_path.read_text()) if bench_path.is_file() else None
     readme = source_root() / "README.md"
     text = readme.read_text()
-    new = render(text, records, bench, load_ci_timings())
+    build_path = results_dir("bench") / "dataset_build.json"
+    build = json.loads(build_path.read_text()) if build_path.is_file() else None
+    new = render(text, records, bench, load_ci_timings(), build)
     status = 0
     if args.check:
         print("README up to date" if new == text else "README differs from the records")
