@@ -96,6 +96,21 @@ def test_presets_cover_every_scale_and_grow():
     ci, default, paper = (td.preset(s) for s in td.SCALES)
     assert ci.dataset_size < default.dataset_size < paper.dataset_size
     assert paper.dataset_size == 965_736 and paper.vae_epochs == 200
+    # the cached ci and default datasets were built with one library stream; the paper-size
+    # library runs in parallel blocks (per-chain streams), and its folder key says so
+    assert (ci.library_streams, default.library_streams, paper.library_streams) == (
+        "shared", "shared", "per-chain")  # fmt: skip
+    from trussdesign.pipelines.artifacts import artifact_folder
+    from trussdesign.pipelines.trusses import dataset_folder
+    from trussdesign.trusses.dataset import dataset_version
+
+    def shared_key(p):  # the key of a shared-stream dataset (every one cached before)
+        params = {"size": p.dataset_size, "seed": 0, "generator": "paper"}
+        return artifact_folder(p.scale, "zheng2023-trusses", "d", params, dataset_version("paper"))
+
+    assert dataset_folder("default") == shared_key(default)
+    assert dataset_folder("ci") == shared_key(ci)
+    assert dataset_folder("paper") != shared_key(paper)
     for p in (ci, default, paper):  # the learning curves of notebook 11
         for sizes in (p.scaling_vae_sizes, p.scaling_vae_step_list, p.scaling_cells,
                       p.scaling_epoch_list, p.scaling_cvae_sizes,

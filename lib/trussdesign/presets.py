@@ -38,6 +38,12 @@ class Preset:
     #: the generator behind the dataset (:mod:`trussdesign.trusses.generators`): ``"paper"``
     #: (the paper's text) at every scale; notebook 02 builds an ``"authors"`` set beside it
     dataset_generator: str
+    #: random streams of the paper generator's library stage
+    #: (:func:`~trussdesign.trusses.dataset.build_dataset`): ``"shared"`` (one stream, chains in
+    #: order in one process) at ``ci`` and ``default``, whose cached datasets it built;
+    #: ``"per-chain"`` at ``paper``, whose 19,314 chains then run on the workers too (the
+    #: 965,736-truss build: 8 min on 2 workers, measured)
+    library_streams: str
     #: structures in the property cloud of Fig. 1d (paper: 3,000)
     property_cloud: int
     #: VAE training epochs (paper: 200)
@@ -126,6 +132,7 @@ _PRESETS = {
         surface_resolution=24,
         dataset_size=300,
         dataset_generator="paper",
+        library_streams="shared",
         property_cloud=300,
         vae_epochs=30,
         vae_width=0.25,
@@ -169,6 +176,7 @@ _PRESETS = {
         surface_resolution=48,
         dataset_size=100_000,
         dataset_generator="paper",
+        library_streams="shared",
         property_cloud=3_000,
         vae_epochs=20,
         vae_width=0.5,
@@ -212,6 +220,7 @@ _PRESETS = {
         surface_resolution=96,
         dataset_size=965_736,
         dataset_generator="paper",
+        library_streams="per-chain",
         property_cloud=3_000,
         vae_epochs=200,
         vae_width=1.0,

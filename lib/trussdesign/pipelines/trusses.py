@@ -17,7 +17,15 @@ def dataset_folder(scale: str, seed: int = 0, generator: str | None = None) -> P
     :attr:`~trussdesign.presets.Preset.dataset_generator`) lives."""
     generator = generator or preset(scale).dataset_generator
     params = {"size": preset(scale).dataset_size, "seed": seed, "generator": generator}
+    streams = _library_streams(scale, generator)
+    if streams != "shared":  # absent for "shared": the folders cached before it keep their key
+        params["library_streams"] = streams
     return artifact_folder(scale, "zheng2023-trusses", "d", params, dataset_version(generator))
+
+
+def _library_streams(scale: str, generator: str) -> str:
+    """The preset's library streams for the paper generator; the authors' have one kind."""
+    return preset(scale).library_streams if generator == "paper" else "shared"
 
 
 def truss_dataset(scale: str, seed: int = 0, progress: bool = True, generator: str | None = None,
@@ -27,6 +35,7 @@ def truss_dataset(scale: str, seed: int = 0, progress: bool = True, generator: s
     :func:`~trussdesign.trusses.dataset.build_dataset` (scheduler, workers)."""
     generator = generator or preset(scale).dataset_generator
     folder = dataset_folder(scale, seed, generator)
+    kw.setdefault("library_streams", _library_streams(scale, generator))
     build_dataset(
         folder, preset(scale).dataset_size, seed=seed, progress=progress, generator=generator, **kw
     )
