@@ -147,7 +147,7 @@ def _library(store: ShardedStore, seed: int, chains: int, progress: bool = False
         rng = np.random.default_rng([seed, 0])
         adj, off = build_library(generator, rng, chains, stats, progress, starting)
     else:  # per-chain streams: blocks of chains on the workers, resumable block by block
-        from .design_space import PAPER_STARTING
+        from .design_space import PAPER_STARTING, distinct_library
 
         starting = tuple(starting or PAPER_STARTING)
         blocks = ShardedStore(store.root / "library-chains",
@@ -163,13 +163,7 @@ def _library(store: ShardedStore, seed: int, chains: int, progress: bool = False
         lib = [elementary_truss(n) for n in starting]
         lib += [Truss._unchecked(a, o) for a, o in zip(chained["adjacency"], chained["offsets"],
                                                        strict=True)]  # fmt: skip
-        seen, unique = set(), []
-        for t in lib:
-            if t.key() not in seen:
-                seen.add(t.key())
-                unique.append(t)
-        stats["library_duplicates"] += len(lib) - len(unique)
-        stats["library"] = len(unique)
+        unique = distinct_library(lib, stats)
         adj = np.stack([t.adjacency for t in unique])
         off = np.stack([t.offsets for t in unique])
     with atomic_path(path) as tmp:

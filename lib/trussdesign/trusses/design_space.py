@@ -71,6 +71,7 @@ __all__ = [
     "perturb_chain",
     "build_library",
     "library_chains",
+    "distinct_library",
     "superpose",
     "superpose_batch",
     "split_intersections",
@@ -256,10 +257,17 @@ def build_library(rng: np.random.Generator, chains: int, iterations: int = 10, s
         lib += perturb_chain(
             rng, elementary(names[int(rng.integers(len(names)))]), iterations, stats
         )
+    return distinct_library(lib, stats)
+
+
+def distinct_library(lib, stats) -> list[Truss]:
+    """The library's trusses without repeats (same :meth:`Truss.key`), first occurrence kept, in
+    order; counts ``library_duplicates`` and ``library`` in ``stats``."""
     seen, unique = set(), []
     for t in lib:
-        if t.key() not in seen:
-            seen.add(t.key())
+        key = t.key()
+        if key not in seen:
+            seen.add(key)
             unique.append(t)
     stats["library_duplicates"] += len(lib) - len(unique)
     stats["library"] = len(unique)
