@@ -267,10 +267,11 @@ class _StripCase:
         red = rmap[full]  # reduced unknown, -1: eliminated (zero)
         free_q = (red >= 0) & full_free[full]
         value_q = np.where(red >= 0, full_value[full], 0.0)
-        # strip interiors: the same constraints in every strip (checked)
+        # strip interiors (quarter DOFs of the two inner lines of each cell row): the same
+        # constraints in every strip (checked)
+        inner = [np.flatnonzero((jq == 3 * k + 1) | (jq == 3 * k + 2)) for k in range(st.nS)]
         interior = []
-        for k in range(st.nS):
-            sel = (jq == 3 * k + 1) | (jq == 3 * k + 2)
+        for k, sel in enumerate(inner):
             interior.append((free_q[sel], value_q[sel]))
             same = np.array_equal(interior[k][0], interior[0][0]) and np.allclose(
                 interior[k][1], interior[0][1], rtol=0, atol=1e-14
@@ -289,8 +290,7 @@ class _StripCase:
             self.line_free.append(np.flatnonzero(free_q[sel]))
             self.line_value.append(np.where(free_q[sel], 0.0, value_q[sel]))
         # where the solution goes: quarter DOFs of the strip interiors and the lines
-        self.q_interior = [np.flatnonzero((jq == 3 * k + 1) | (jq == 3 * k + 2))[self.fi]
-                           for k in range(st.nS)]  # fmt: skip
+        self.q_interior = [sel[self.fi] for sel in inner]
         self.q_line = [np.flatnonzero(jq == 3 * k) for k in range(st.nI)]
         # flat gathers of the free blocks (faster than np.ix_ per tiling)
         gg = 2 * g
@@ -300,8 +300,7 @@ class _StripCase:
             for k in range(st.nS)
         ]
         self.has_value = [bool(np.any(v)) for v in self.line_value]
-        self.q_constrained = [np.flatnonzero((jq == 3 * k + 1) | (jq == 3 * k + 2))[self.pi]
-                              for k in range(st.nS)]  # fmt: skip
+        self.q_constrained = [sel[self.pi] for sel in inner]
         # the reduced unknowns are the non-eliminated quarter DOFs: check the maps agree
         has = red >= 0
         if not np.array_equal(np.sort(red[has]), np.arange(r)):

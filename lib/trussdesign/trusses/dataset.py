@@ -147,9 +147,9 @@ def _library(store: ShardedStore, seed: int, chains: int, progress: bool = False
         rng = np.random.default_rng([seed, 0])
         adj, off = build_library(generator, rng, chains, stats, progress, starting)
     else:  # per-chain streams: blocks of chains on the workers, resumable block by block
-        from .design_space import PAPER_STARTING, distinct_library
+        from .design_space import distinct_library
 
-        starting = tuple(starting or PAPER_STARTING)
+        starting = tuple(starting or STARTING[generator])
         blocks = ShardedStore(store.root / "library-chains",
                               {"seed": seed, "chains": chains, "starting": list(starting),
                                "block": LIBRARY_BLOCK})  # fmt: skip
