@@ -18,9 +18,11 @@
 #
 # The model of notebook 03 (trained here, or loaded from the cache when 03 ran first). We look
 # at the distribution of latent means and standard deviations, decode samples of the prior
-# $z \sim \mathcal N(0, I)$ and count how many are valid trusses (the *validity score*, raw and
-# after a light repair that drops struts longer than the design space allows, keeps the largest
-# connected component and drops dangling struts),
+# $z \sim \mathcal N(0, I)$ and count how many are valid trusses: the paper's *validity score*
+# (the decoded struts form one connected component, as the authors' code counts it) and our
+# stricter ones (every constraint of the design space as decoded, and after a light repair
+# that drops struts longer than the design space allows, keeps the largest connected component
+# and drops dangling struts),
 # project the latent means of the test set with PCA and t-SNE, and sample the neighbourhood
 # $z = z_0 + \beta\varepsilon$ of one truss (Supp. eq. 11). Neighbourhood samples are checked by
 # our FE, not by the predictor.
@@ -81,10 +83,12 @@ print(f"{rec['active_dims']} of {c.d} dimensions have mean sigma < 0.5")
 # %%
 prior = prior_samples(model, P.vae_prior_samples, seed)
 valid, valid_rep, repaired = prior["valid"], prior["valid_repaired"], prior["repaired"]
+rec["validity_connected"] = float(prior["connected"].mean())
 rec["validity_raw"] = float(valid.mean())
 rec["validity_repaired"] = float(valid_rep.mean())
-print(f"validity score: raw {100 * valid.mean():.1f}%, after repair {100 * valid_rep.mean():.1f}%"
-      " (paper: 82.3%)")  # fmt: skip
+print(f"validity score, the paper's measure (one connected component): "
+      f"{100 * rec['validity_connected']:.1f}%; every constraint as decoded: "
+      f"{100 * valid.mean():.1f}%, after repair {100 * valid_rep.mean():.1f}%")  # fmt: skip
 show = [r for r, v in zip(repaired, valid_rep, strict=True) if v][:6]
 if show:
     fig = charts.image_grid([render.snapshot(render.plot_truss(t)) for t in show],

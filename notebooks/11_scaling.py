@@ -106,7 +106,8 @@ VAE_METRICS = {
     "r2_stiffness_min": ("stiffness $R^2$ (smallest of 9)", "zheng2023.r2_stiffness_min"),
     "link_accuracy": ("link accuracy (strut pairs)", None),
     "r2_offsets": ("free-offset $R^2$", None),
-    "validity_raw": ("prior validity (raw)", "zheng2023.validity_raw"),
+    "validity_connected": ("prior validity (one component)", "zheng2023.validity"),
+    "validity_raw": ("prior validity (every constraint)", None),
 }
 vae_size = curve(by_size, "n_train", VAE_METRICS, paper_n)
 vae_steps = curve(by_steps, "steps", VAE_METRICS, paper_steps)

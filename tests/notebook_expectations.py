@@ -188,6 +188,7 @@ EXPECTATIONS = {
         ),
     ],
     "04_latent_space": [
+        ("validity_connected", lambda v: 0 <= v <= 1, None),
         ("validity_raw", lambda v: 0 <= v <= 1, None),
         ("validity_repaired", lambda v: 0 <= v <= 1, None),
         ("pca_explained", lambda p: len(p) == 2 and 0 < sum(p) <= 1, None),

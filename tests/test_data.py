@@ -85,6 +85,7 @@ def test_model_cache_keys_follow_every_option_and_the_code(tmp_path, monkeypatch
     from trussdesign.pipelines import artifacts
     from trussdesign.pipelines.deepdram import _version, deepdram_params
     from trussdesign.pipelines.vae import vae_run_dir
+    from trussdesign.vae.training import VAEOptions
     from trussdesign.presets import preset
 
     P = preset("ci")
@@ -101,11 +102,14 @@ def test_model_cache_keys_follow_every_option_and_the_code(tmp_path, monkeypatch
     monkeypatch.setenv("TRUSSDESIGN_DEVICE", "meta")
     assert folder(P) != base  # the device the models train on
     monkeypatch.delenv("TRUSSDESIGN_DEVICE")
-    opts = {"lr": 1e-3, "batch_size": 128}
-    run = vae_run_dir(tmp_path, (8, 32, 8), "ci", 0, 30, 0.25, opts)
-    assert run == vae_run_dir(tmp_path, (8, 32, 8), "ci", 0, 30, 0.25, dict(opts))
-    assert run != vae_run_dir(tmp_path, (8, 32, 8), "ci", 0, 30, 0.25, {**opts, "lr": 2e-3})
-    assert run != vae_run_dir(tmp_path, (8, 32, 8), "ci", 0, 30, 0.25, {**opts, "batch_size": 64})
+    opts = VAEOptions(epochs=30, width=0.25, lr=1e-3, batch_size=128)
+    run = vae_run_dir(tmp_path, opts, "ci")
+    assert run == vae_run_dir(tmp_path, VAEOptions(**dataclasses.asdict(opts)), "ci")
+    assert run != vae_run_dir(tmp_path, opts.replace(lr=2e-3), "ci")
+    assert run != vae_run_dir(tmp_path, opts.replace(batch_size=64), "ci")
+    assert run != vae_run_dir(tmp_path, opts.replace(recipe="authors"), "ci")
+    assert run != vae_run_dir(tmp_path, opts, "default")
+    assert "recipe" not in opts.key() and opts.replace(recipe="authors").key()["recipe"]
     # the code hash: stable, and different for different code
     assert code_version("trussdesign.ml.nn") == code_version("trussdesign.ml.nn")
     assert code_version("trussdesign.ml.nn") != code_version("trussdesign.ml.data")

@@ -19,7 +19,7 @@ from trussdesign.ml.nn import normal_like
 from trussdesign.networks.specimen import PROPERTY_NAMES
 from trussdesign.trusses.dataset import build_dataset, load_dataset
 from trussdesign.vae.decode import decode_trusses
-from trussdesign.vae.training import train_vae
+from trussdesign.vae.training import VAEOptions, train_vae
 
 DEVICES = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
 
@@ -65,8 +65,8 @@ def test_truss_vae_trains_on_the_device_and_decodes(tmp_path, device):
     build_dataset(tmp_path / "d", 120, seed=2, chains=10, shard_size=120, workers=1,
                   progress=False)  # fmt: skip
     data = {**load_dataset(tmp_path / "d"), "folder": tmp_path / "d"}
-    model, scaler, info = train_vae(data, tmp_path / "run", (2, 4, 2), 2, 0.05, 0, "t", False,
-                                    device)  # fmt: skip
+    options = VAEOptions(latent=(2, 4, 2), epochs=2, width=0.05)
+    model, scaler, info = train_vae(data, tmp_path / "run", options, "t", False, device)
     assert info["metrics"]["device"].startswith(device)
     assert {p.device.type for p in model.parameters()} == {"cpu"}
     assert len(decode_trusses(model, torch.zeros(3, 8))) == 3

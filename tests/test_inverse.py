@@ -86,14 +86,14 @@ def tiny_vae(tmp_path_factory):
     """A 120-truss dataset and a 10-epoch VAE whose decoded trusses are valid: enough to
     exercise the loops, not to design."""
     from trussdesign.pipelines import cached_vae
+    from trussdesign.vae.training import VAEOptions
     from trussdesign.trusses.dataset import build_dataset, load_dataset
 
     folder = tmp_path_factory.mktemp("inverse") / "ds"
     build_dataset(folder, 120, seed=1, chains=10, shard_size=60, workers=1, progress=False)
     data = {**load_dataset(folder), "folder": folder}
-    model, scaler, info = cached_vae(
-        data, (2, 4, 2), 10, 0.1, progress=False, batch_size=32, lr=2e-3
-    )
+    options = VAEOptions(latent=(2, 4, 2), epochs=10, width=0.1, batch_size=32, lr=2e-3)
+    model, scaler, info = cached_vae(data, options, progress=False)
     return data, model, scaler, info
 
 

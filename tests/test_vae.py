@@ -22,7 +22,7 @@ from trussdesign.vae.decode import decode_trusses, repair
 from trussdesign.vae.evaluate import evaluate_vae
 from trussdesign.vae.latent import neighbourhood
 from trussdesign.vae.model import TrussVAE, VAEConfig, feature_mask, node_presence
-from trussdesign.vae.training import LAMBDA_X, dataset_split, load_vae, vae_loss
+from trussdesign.vae.training import LAMBDA_X, VAEOptions, dataset_split, load_vae, vae_loss
 
 
 def test_overlapping_embedding_follows_eq3():
@@ -147,7 +147,7 @@ def test_train_resume_safe_load_and_evaluate(tiny):
     split = dataset_split(tiny["folder"], len(tiny["stiffness"]), seed=0)
     again = dataset_split(tiny["folder"], len(tiny["stiffness"]), seed=0)
     assert set(split["test"]).isdisjoint(split["train"]) and (split["test"] == again["test"]).all()
-    model, scaler, info = cached_vae(tiny, (2, 4, 2), epochs=3, width=0.05, preset_name="t",
+    model, scaler, info = cached_vae(tiny, VAEOptions(latent=(2, 4, 2), epochs=3, width=0.05), "t",
                                     progress=False)  # fmt: skip
     run = info["run"]
     meta = json.loads((run / "model.json").read_text())
@@ -158,11 +158,11 @@ def test_train_resume_safe_load_and_evaluate(tiny):
     x = torch.rand(3, 27) - 0.5
     torch.testing.assert_close(loaded.encode(a, x)[0], model.encode(a, x)[0])
     # a second call loads the finished run instead of training again
-    _, _, info2 = cached_vae(tiny, (2, 4, 2), epochs=3, width=0.05, preset_name="t", progress=False)
+    _, _, info2 = cached_vae(tiny, VAEOptions(latent=(2, 4, 2), epochs=3, width=0.05), "t", False)
     assert info2["metrics"] == meta["metrics"]
     # an interrupted run (model.json missing) resumes from last.pt at the saved epoch
     (run / "model.json").unlink()
-    _, _, info3 = cached_vae(tiny, (2, 4, 2), epochs=5, width=0.05, preset_name="t", progress=False)
+    _, _, info3 = cached_vae(tiny, VAEOptions(latent=(2, 4, 2), epochs=5, width=0.05), "t", False)
     assert info3["metrics"]["epochs_run"] == 5
     ev = evaluate_vae(model, scaler, tiny, split["test"], n_prior=10)
     assert 0 <= ev["adjacency_accuracy_all_pairs"] <= 1 and len(ev["r2_stiffness"]) == 9
@@ -176,9 +176,9 @@ def test_offset_weight_decides_whether_the_geometry_is_encoded(tiny):
 
     r2 = {}
     for lam in (1.0, LAMBDA_X):
-        model, scaler, info = cached_vae(tiny, (2, 8, 4), epochs=40, width=0.1,
-                                        preset_name="g", progress=False, lambda_x=lam,
-                                        batch_size=32, lr=2e-3)  # fmt: skip
+        options = VAEOptions(latent=(2, 8, 4), epochs=40, width=0.1, lambda_x=lam,
+                             batch_size=32, lr=2e-3)  # fmt: skip
+        model, scaler, info = cached_vae(tiny, options, "g", progress=False)
         ev = evaluate_vae(model, scaler, tiny, info["split"]["train"], n_prior=1)
         r2[lam] = float(np.mean(ev["r2_offsets"]))
     assert r2[LAMBDA_X] > 0.6 and r2[LAMBDA_X] > r2[1.0] + 0.3
@@ -237,8 +237,8 @@ def test_permutation_augmented_training(tiny, tmp_path):
     from trussdesign.vae.model import TrussVAE, VAEConfig
     from trussdesign.vae.training import VAELoss, tensors, vae_loss
 
-    model, scaler, info = cached_vae(tiny, (2, 4, 2), epochs=2, width=0.05, preset_name="t",
-                                     progress=False, batch_size=32, augment=True)  # fmt: skip
+    options = VAEOptions(latent=(2, 4, 2), epochs=2, width=0.05, batch_size=32, augment=True)
+    model, scaler, info = cached_vae(tiny, options, "t", progress=False)
     assert info["augment"] is True
     for orbit in ([0, 3, 5], [1, 2, 4], [6, 7, 8]):  # C11/C22/C33, C12/C13/C23, C44/C55/C66
         np.testing.assert_allclose(scaler.mean_[orbit], scaler.mean_[orbit[0]], rtol=1e-10)
@@ -275,3 +275,68 @@ def test_vae_loss_evaluates_the_kl_schedule_per_batch(tiny):
     third = loss(m, batch, 2)[1]["beta"]
     assert third == pytest.approx(vae_loss(m, batch, 2.5, epochs=8, kl_warmup=0.0)[1]["beta"])
     assert third != vae_loss(m, batch, 2, epochs=8, kl_warmup=0.0)[1]["beta"]
+
+
+def test_authors_recipe_model_loss_and_training(tiny):
+    """the authors' recipe: their architecture (heads, bias-free predictor on the mean), one
+    noise draw per sample with sigma = exp(logvar), their summed loss on raw stiffness with
+    the per-component weights, the step-decayed learning rate, an identity scaler"""
+    from trussdesign.vae.model import AuthorsTrussVAE, build_vae
+    from trussdesign.vae.training import (AUTHORS_STIFFNESS_WEIGHTS, VAEOptions, authors_loss,
+                                          tensors)  # fmt: skip
+
+    o = VAEOptions(latent=(2, 4, 2), epochs=4, width=0.05, batch_size=32, recipe="authors")
+    m = build_vae(o.config())
+    assert isinstance(m, AuthorsTrussVAE) and m.config.dec_x == (640, 640, 512, 256)
+    assert all(lin.bias is None for lin in m.predictor if isinstance(lin, torch.nn.Linear))
+    assert m.predictor[0].out_features == 8  # first hidden layer as wide as the latent
+    # one standard-normal draw per sample, scaled by exp(logvar)
+    mu, lv = torch.zeros(5, 8), torch.log(torch.arange(1.0, 9.0)).expand(5, 8)
+    z = m.reparameterize(mu, lv, torch.Generator().manual_seed(0))
+    torch.testing.assert_close(z / torch.arange(1.0, 9.0), (z[:, :1]).expand(5, 8))
+    # the loss by hand
+    a = (torch.rand(6, 378, generator=torch.Generator().manual_seed(1)) < 0.1).float()
+    x = 0.3 * (torch.rand(6, 27) - 0.5)
+    s = torch.rand(6, 9) * 0.05
+    m.eval()
+    with torch.no_grad():
+        loss, parts = authors_loss(m, {"a": a, "x": x, "s": s})
+        out = m(a, x)
+    p = torch.sigmoid(out["logits"])
+    w = torch.tensor(AUTHORS_STIFFNESS_WEIGHTS)
+    expect = (((p - a) ** 2).sum() + ((p.sum(1) - a.sum(1)) ** 2).sum()
+              + kl_divergence(out["mu"], out["logvar"]).sum()
+              + 100 * ((out["features"] - x * feature_mask(a)) ** 2).sum()
+              + 1e4 * (w * (out["properties"] - s) ** 2).sum())  # fmt: skip
+    assert float(loss) == pytest.approx(float(expect), rel=1e-5)
+    assert parts["strut_count"] == pytest.approx(float(((p.sum(1) - a.sum(1)) ** 2).mean()),
+                                                 rel=1e-5)  # fmt: skip
+    # the loss weights of ours do not apply
+    with pytest.raises(ValueError, match="lambda_x"):
+        o.replace(lambda_x=1.0)
+    with pytest.raises(ValueError, match="unknown VAE recipe"):
+        VAEOptions(recipe="nobody")
+    # training: raw stiffness (identity scaler), lr halved every tenth of the epochs
+    model, scaler, info = cached_vae(tiny, o, "t", progress=False)
+    assert isinstance(model, AuthorsTrussVAE) and info["recipe"] == "authors"
+    np.testing.assert_array_equal(scaler.mean_, 0.0)
+    np.testing.assert_array_equal(scaler.scale_, 1.0)
+    assert [h["lr"] for h in info["history"]] == [5e-4 * 0.5**e for e in range(4)]
+    t = tensors(tiny, info["split"]["test"], scaler)
+    torch.testing.assert_close(t["s"], torch.as_tensor(tiny["stiffness"][info["split"]["test"]],
+                                                       dtype=torch.float32))  # fmt: skip
+    loaded, _ = load_vae(info["run"])
+    assert isinstance(loaded, AuthorsTrussVAE)
+    ev = evaluate_vae(model, scaler, tiny, info["split"]["test"], n_prior=20)
+    assert 0 <= ev["validity_raw"] <= ev["validity_connected"] <= 1
+
+
+def test_validity_connected_is_the_one_component_count():
+    """the paper's validity: one connected component of the decoded struts, nothing else"""
+    from trussdesign.trusses.octant import connected_batch
+
+    A = np.zeros((3, 27, 27), bool)
+    A[0, 0, 1] = A[0, 1, 0] = True  # one dangling strut: connected (invalid by our checks)
+    A[1, 0, 1] = A[1, 1, 0] = A[1, 5, 6] = A[1, 6, 5] = True  # two pieces
+    assert connected_batch(A).tolist() == [True, False, False]  # no strut: not valid
+    assert Truss(A[0].astype(np.int8), np.zeros((27, 3))).problems()

@@ -15,7 +15,7 @@
 ``trussdesign dataset info DIR``
     Counts, rejections and parameters of a dataset folder.
 
-``trussdesign train vae --scale S [--latent 8 32 8] [--epochs N] [--device cuda]``
+``trussdesign train vae --scale S [--latent 8 32 8] [--epochs N] [--recipe authors] [--device cuda]``
     Train (or resume, or load) the truss VAE on the scale's dataset; prints test metrics.
 
 ``trussdesign design --target maximize-E22 [--scale S] [--refine R] [--stl best.stl]``
@@ -264,27 +264,23 @@ def _cmd_dataset(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from .pipelines import cached_vae, truss_dataset
+    from .pipelines import cached_vae, preset_vae_options, truss_dataset
     from .presets import preset
-    from .vae.evaluate import evaluate_vae
-    from .vae.training import LAMBDA_X
 
     P = preset(args.scale)
+    changes = {k: v for k, v in (("epochs", args.epochs), ("width", args.width),
+               ("lambda_recon", args.lambda_recon), ("lambda_x", args.lambda_x),
+               ("patience", args.patience)) if v is not None}  # fmt: skip
+    try:
+        options = preset_vae_options(args.scale, args.seed, latent=tuple(args.latent),
+                                     recipe=args.recipe, **changes)  # fmt: skip
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    from .vae.evaluate import evaluate_vae
+
     data = truss_dataset(args.scale, args.seed)
-    model, scaler, info = cached_vae(
-        data,
-        tuple(args.latent),
-        args.epochs or P.vae_epochs,
-        args.width or P.vae_width,
-        args.seed,
-        args.scale,
-        device=args.device,
-        lambda_recon=args.lambda_recon,
-        lambda_x=LAMBDA_X if args.lambda_x is None else args.lambda_x,
-        patience=args.patience,
-        batch_size=P.vae_batch_size,
-        lr=P.vae_lr,
-    )
+    model, scaler, info = cached_vae(data, options, args.scale, device=args.device)
     ev = evaluate_vae(model, scaler, data, info["split"]["test"], n_prior=P.vae_prior_samples)
     out = {
         "run": str(info["run"]),
@@ -451,7 +447,7 @@ def main(argv=None) -> int:
     )
     v.add_argument("--epochs", type=int, default=None, help="default: the preset's")
     v.add_argument("--width", type=float, default=None, help="default: the preset's")
-    v.add_argument("--lambda-recon", type=float, default=1.0)
+    v.add_argument("--lambda-recon", type=float, default=None, help="default 1 (recipe ours)")
     v.add_argument(
         "--lambda-x",
         type=float,
@@ -459,6 +455,8 @@ def main(argv=None) -> int:
         help="weight of the node-offset squared error (default: vae.training.LAMBDA_X)",
     )
     v.add_argument("--patience", type=int, default=None, help="early stopping (epochs)")
+    v.add_argument("--recipe", default="ours", choices=("ours", "authors"),
+                   help="ours, or the authors' public code (architecture, loss, schedule)")
     v.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
     tr.set_defaults(func=_cmd_train)
     de = sub.add_parser("design", help="latent-space inverse design of trusses, FE-verified")

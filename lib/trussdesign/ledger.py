@@ -66,7 +66,7 @@ PAPER: dict[str, Value] = {
     "zheng2023.r2_stiffness_min": Value(0.982, "", f"{Z}, Supp. Table 2, 8/32/8: the smallest of the nine"),
     "zheng2023.epochs": Value(200, "epochs", f"{Z}, Supp. Fig. 3: the axis of the cyclical KL schedule (the text states no count)"),
     "zheng2023.batch_size": Value(512, "", f"{Z}, Supp. Table 1"),
-    "zheng2023.validity_raw": Value(0.823, "", f"{Z}, main text: 82.3% of 1,000 random prior samples valid"),
+    "zheng2023.validity": Value(0.823, "", f"{Z}, main text: 82.3% of 1,000 random prior samples valid; valid = the decoded struts form one connected component (Supp. Note 3.4.1 and constraint (1) of Supp. Note 1; the authors' invOpt/invOpt.py counts components)"),
     # Supp. Table 2: (A, (x, y, z), C1111, C1122, C1133, C2222, C2233, C3333, C2323, C3131, C1212)
     "zheng2023.table2.8/32/8": Value((0.999, 0.999, 0.995, 0.987, 0.989, 0.995, 0.990, 0.995, 0.983, 0.983, 0.982), "", f"{Z}, Supp. Table 2"),
     "zheng2023.table2.20/8/20": Value((0.990, 0.995, 0.985, 0.957, 0.974, 0.976, 0.967, 0.982, 0.970, 0.974, 0.968), "", f"{Z}, Supp. Table 2"),
@@ -162,10 +162,14 @@ FLOORS: tuple[Floor, ...] = (
           "zheng2023.r2_stiffness_min"),
     Floor("03_vae_training", "latent_splits.*.r2_stiffness", ">=", 0.75, BIG),
     # 04: prior samples
-    Floor("04_latent_space", "validity_repaired", ">=", 0.5, ALL, "zheng2023.validity_raw",
+    Floor("04_latent_space", "validity_repaired", ">=", 0.5, ALL, None,
           "most prior samples decode to a valid truss after the light repair"),
-    Floor("04_latent_space", "validity_repaired", ">=", 0.90, BIG, "zheng2023.validity_raw",
+    Floor("04_latent_space", "validity_repaired", ">=", 0.90, BIG, None,
           "prior samples that are a valid truss after the light repair"),
+    Floor("04_latent_space", "validity_connected", ">=", 0.5, ALL, "zheng2023.validity",
+          "most prior samples decode to one connected truss (the paper's validity score)"),
+    Floor("04_latent_space", "validity_connected", ">=", 0.85, BIG, "zheng2023.validity",
+          "the paper's validity score of the default model, with a margin"),
     Floor("04_latent_space", "active_dims", ">=", 4, BIG, None,
           "the model uses its latent space (no posterior collapse)"),
     # 05: paths through the latent space decode mostly to valid trusses

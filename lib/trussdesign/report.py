@@ -211,9 +211,13 @@ def vae_table(r03: dict, r04: dict | None = None) -> str:
                 f"{'' if base is None else 'training mean: ' + _span(base)} | "
                 f">= {_v('zheng2023.r2_stiffness_min')} |")  # fmt: skip
     src = r04 if r04 and "validity_raw" in r04 else m
-    rows.append(f"| validity of prior samples, raw / repaired | {_pct(src['validity_raw'])} / "
-                f"{_pct(src['validity_repaired'])} | | {_pct(_v('zheng2023.validity_raw'), 1)} "
-                "(raw) |")  # fmt: skip
+    if "validity_connected" in src:
+        rows.append(f"| validity of prior samples, the paper's measure (one connected component) "
+                    f"| {_pct(src['validity_connected'])} | | "
+                    f"{_pct(_v('zheng2023.validity'), 1)} |")  # fmt: skip
+    rows.append(f"| validity of prior samples, every constraint as decoded / after repair | "
+                f"{_pct(src['validity_raw'])} / {_pct(src['validity_repaired'])} | | "
+                "not reported |")  # fmt: skip
     if "train_seconds" in r03:
         rows.append(f"| training time, 8/32/8 | {r03['train_seconds'] / 60:.1f} min at "
                     f"{r03['samples_per_s']:,.0f} samples/s | | |")  # fmt: skip

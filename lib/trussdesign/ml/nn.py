@@ -13,13 +13,14 @@ def scaled_widths(hidden, width: float) -> tuple:
     return tuple(max(8, int(round(h * width))) for h in hidden)
 
 
-def mlp(n_in: int, hidden, n_out: int) -> nn.Sequential:
-    """Fully connected ReLU network ``n_in -> hidden... -> n_out`` (linear output)."""
+def mlp(n_in: int, hidden, n_out: int, bias: bool = True) -> nn.Sequential:
+    """Fully connected ReLU network ``n_in -> hidden... -> n_out`` (linear output); ``bias``
+    False leaves every layer without one."""
     layers, prev = [], n_in
     for h in hidden:
-        layers += [nn.Linear(prev, h), nn.ReLU()]
+        layers += [nn.Linear(prev, h, bias=bias), nn.ReLU()]
         prev = h
-    layers.append(nn.Linear(prev, n_out))
+    layers.append(nn.Linear(prev, n_out, bias=bias))
     return nn.Sequential(*layers)
 
 

@@ -68,7 +68,17 @@ class TrainConfig:
     seed: int = 0
     device: str | None = None
     progress: bool = True
+    #: step decay of the learning rate: ``lr * lr_gamma ** (epoch // lr_step)`` (torch's
+    #: ``StepLR``, evaluated from the epoch so a resumed run continues it); None: constant
+    lr_step: int | None = None
+    lr_gamma: float = 0.5
     extra: dict = field(default_factory=dict)
+
+    def lr_at(self, epoch: int) -> float:
+        """The learning rate of (0-based) ``epoch``."""
+        if self.lr_step is None:
+            return self.lr
+        return self.lr * self.lr_gamma ** (epoch // self.lr_step)
 
 
 def save_weights(model: torch.nn.Module, path) -> None:
@@ -158,6 +168,8 @@ def fit(
     try:
         for epoch in range(start, cfg.epochs if not stopped else start):
             t0 = time.perf_counter()
+            for group in opt.param_groups:
+                group["lr"] = cfg.lr_at(epoch)
             model.train()
             sums: dict[str, float] = {}
             for idx in _batches(n, cfg.batch_size, gen):
@@ -175,7 +187,7 @@ def fit(
             wall += dt
             rec = {"epoch": epoch + 1, **{f"train_{k}": v / n for k, v in sums.items()},
                    **{f"val_{k}": v for k, v in vparts.items()}, "val_loss": float(vloss),
-                   "samples_per_s": n / dt}  # fmt: skip
+                   "samples_per_s": n / dt, "lr": cfg.lr_at(epoch)}  # fmt: skip
             history.append(rec)
             if float(vloss) < best:
                 best, best_epoch = float(vloss), epoch + 1

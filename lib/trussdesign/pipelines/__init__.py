@@ -19,7 +19,7 @@ from .deepdram import (
 )
 from .scaling import cvae_point, deepdram_root, forward_point, vae_point
 from .trusses import dataset_folder, truss_dataset
-from .vae import cached_vae, preset_vae
+from .vae import cached_vae, preset_vae, preset_vae_options
 
 __all__ = [
     "deepdram_models",
@@ -32,6 +32,7 @@ __all__ = [
     "truss_dataset",
     "cached_vae",
     "preset_vae",
+    "preset_vae_options",
     "vae_point",
     "deepdram_root",
     "forward_point",

@@ -34,7 +34,7 @@ from ..ml.scaling import epochs_for_steps
 from ..presets import preset
 from .artifacts import artifact_folder
 from .deepdram import _version as _model_version
-from .vae import cached_vae
+from .vae import cached_vae, preset_vae_options
 
 __all__ = ["SCALING_VERSION", "vae_point", "deepdram_root", "forward_point", "cvae_point"]
 
@@ -59,17 +59,16 @@ def vae_point(data: dict, n_train: int, steps: int, scale: str, seed: int = 0,
 
     Returns a dict: ``n_train``, ``steps`` (made), ``epochs``, ``r2_stiffness`` (mean of the
     nine), ``r2_stiffness_min``, ``link_accuracy`` (over strut pairs), ``link_accuracy_all``,
-    ``r2_offsets`` (mean of the three axes), ``validity_raw``, ``validity_repaired``,
+    ``r2_offsets`` (mean of the three axes), ``validity_connected`` (the paper's measure),
+    ``validity_raw``, ``validity_repaired``,
     ``train_seconds``.
     """
     from ..vae.evaluate import evaluate_vae
 
     P = preset(scale)
     epochs = epochs_for_steps(steps, n_train, P.vae_batch_size)
-    model, scaler, info = cached_vae(
-        data, (8, 32, 8), epochs, P.vae_width, seed, f"{scale}-scaling", progress=progress,
-        batch_size=P.vae_batch_size, lr=P.vae_lr, train_size=n_train, augment=augment,
-    )  # fmt: skip
+    options = preset_vae_options(scale, seed, epochs=epochs, train_size=n_train, augment=augment)
+    model, scaler, info = cached_vae(data, options, f"{scale}-scaling", progress=progress)
 
     def evaluate():
         ev = evaluate_vae(model, scaler, data, info["split"]["test"], P.scaling_vae_prior, seed,
@@ -84,6 +83,7 @@ def vae_point(data: dict, n_train: int, steps: int, scale: str, seed: int = 0,
             "link_accuracy": ev["adjacency_accuracy_strut_pairs"],
             "link_accuracy_all": ev["adjacency_accuracy_all_pairs"],
             "r2_offsets": float(np.mean(ev["r2_offsets"])),
+            "validity_connected": ev["validity_connected"],
             "validity_raw": ev["validity_raw"],
             "validity_repaired": ev["validity_repaired"],
             "train_seconds": info["metrics"]["wall_seconds"],

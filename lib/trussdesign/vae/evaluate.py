@@ -3,7 +3,18 @@
 :func:`evaluate_vae` reports topology accuracy (all pairs, and pairs that are a strut in truth
 or reconstruction), node-position R^2 (the paper's metric; dominated by the fixed nominal
 coordinates, so also the R^2 of the free offsets alone), stiffness R^2 and the validity of
-prior samples (raw and after :func:`~trussdesign.vae.decode.repair`).
+prior samples, three ways:
+
+``validity_connected``
+    the paper's validity score as the authors' code computes it (``invOpt/invOpt.py``): the
+    graph of the decoded struts is one connected component (Supplementary Note 1's constraint
+    (1)); no length, dangling-strut or crossing check. The measure behind the paper's 82.3%.
+``validity_raw``
+    ours, stricter: every constraint of the design space holds as decoded
+    (:meth:`~trussdesign.trusses.octant.Truss.problems`: connected, struts at most
+    ``sqrt(3)/2``, no dangling strut, no crossing).
+``validity_repaired``
+    the same after the light post-processing of :func:`~trussdesign.vae.decode.repair`.
 """
 
 from __future__ import annotations
@@ -13,7 +24,7 @@ import torch
 
 from ..ml.data import scaler_inverse
 from ..ml.metrics import mean_baseline_r2, r2_columns
-from ..trusses.octant import FREE, NODES, TRIU, features_to_offsets
+from ..trusses.octant import FREE, NODES, TRIU, connected_batch, features_to_offsets
 from .decode import decode_trusses, repair
 from .training import tensors
 
@@ -71,6 +82,7 @@ def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0,
         "r2_positions": r2_pos.tolist(),
         "r2_offsets": r2_feat,
         "r2_stiffness": r2_S.tolist(),
+        "validity_connected": float(prior["connected"].mean()),
         "validity_raw": float(prior["valid"].mean()),
         "validity_repaired": float(prior["valid_repaired"].mean()),
         "valid_and_spanning_repaired": float(prior["spans"].mean()),
@@ -87,7 +99,8 @@ def prior_samples(model, count: int, seed: int = 0) -> dict:
     Returns
     -------
     dict with ``z`` (count, d), ``trusses`` (as decoded), ``repaired`` (:func:`repair`, None where
-    nothing is left), ``valid`` / ``valid_repaired`` (no violated constraint, before / after
+    nothing is left), ``connected`` (the decoded struts form one connected component: the
+    paper's validity), ``valid`` / ``valid_repaired`` (no violated constraint, before / after
     repair) and ``spans`` (valid after repair and spanning the cell), each (count,) bool
     """
     g = torch.Generator().manual_seed(seed)
@@ -99,6 +112,7 @@ def prior_samples(model, count: int, seed: int = 0) -> dict:
         "z": z.numpy(),
         "trusses": trusses,
         "repaired": repaired,
+        "connected": connected_batch(np.stack([t.adjacency for t in trusses]).astype(bool)),
         "valid": np.array([not t.problems() for t in trusses]),
         "valid_repaired": valid_rep,
         "spans": np.array([v and r.spans_cell() for v, r in zip(valid_rep, repaired, strict=True)]),

@@ -36,7 +36,8 @@ from torch import nn
 from ..ml.nn import mlp, normal_like, scaled_widths
 from ..trusses.octant import FEATURE_INDEX, N_NODES, TRIU
 
-__all__ = ["VAEConfig", "TrussVAE", "node_presence", "feature_mask"]
+__all__ = ["VAEConfig", "TrussVAE", "AuthorsTrussVAE", "build_vae", "node_presence",
+           "feature_mask"]
 
 
 def _row_index() -> np.ndarray:
@@ -75,6 +76,9 @@ class VAEConfig:
     dec_x: tuple = (256, 512, 640, 640)
     predictor: tuple = (400, 800, 1000, 400, 400, 200)
     width: float = 1.0
+    #: ``"ours"`` (:class:`TrussVAE`) or ``"authors"`` (:class:`AuthorsTrussVAE`); the widths
+    #: above are those of ``"ours"``, the authors' model has its own
+    recipe: str = "ours"
     n_adjacency: int = 378
     n_features: int = 27
     n_properties: int = 9
@@ -92,6 +96,14 @@ class VAEConfig:
     @classmethod
     def from_dict(cls, d: dict) -> VAEConfig:
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+    @classmethod
+    def authors(cls, topo=8, shared=32, geom=8, width=1.0) -> VAEConfig:
+        """The architecture of the authors' public code (``models/model.py`` of
+        li-zhengz/UnifyingTrussDesignSpace): the node decoder narrows 640, 640, 512, 256 (ours
+        widens), the predictor starts with a layer as wide as the latent."""
+        return cls(topo=topo, shared=shared, geom=geom, width=width, recipe="authors",
+                   dec_x=(640, 640, 512, 256), predictor=(400, 800, 1000, 400, 400, 200))
 
 
 class TrussVAE(nn.Module):
@@ -144,3 +156,80 @@ class TrussVAE(nn.Module):
         logits, feats = self.decode(z)
         return {"mu": mu, "logvar": logvar, "z": z, "logits": logits, "features": feats,
                 "properties": self.predict(mu)}  # fmt: skip
+
+
+def _xavier(m: nn.Module) -> None:
+    if isinstance(m, nn.Linear):
+        nn.init.xavier_uniform_(m.weight)
+        if m.bias is not None:
+            nn.init.zeros_(m.bias)
+
+
+class AuthorsTrussVAE(TrussVAE):
+    """The VAE as the authors' public code builds it (``recipe="authors"``), with the interface
+    of :class:`TrussVAE` (so decoding, evaluation and inverse design take either).
+
+    What differs from :class:`TrussVAE`, read from ``models/model.py``:
+
+    * each encoder ends in ``d_A`` (``d_x``) units followed by two linear heads of that width
+      for the mean and the log-variance (ours: one layer of twice the width, the same map);
+    * the reparameterization uses ``sigma = exp(logvar)`` (not ``exp(logvar / 2)``) and ONE
+      standard-normal draw per sample, broadcast over every latent dimension;
+    * node features ``sigmoid(h) - 0.5`` (ours ``tanh(h) / 2``, the same range);
+    * the property predictor ``d -> d -> 400 -> 800 -> 1000 -> 400 -> 400 -> 200 -> 9``
+      without biases, on raw stiffness (see :func:`~trussdesign.vae.training.authors_loss`);
+    * Xavier-uniform weights, zero biases.
+
+    Features of nodes without struts are zeroed in the input as in :class:`TrussVAE`: our
+    generator leaves random draws there, where the authors' data presumably hold zeros.
+    """
+
+    def __init__(self, config: VAEConfig | None = None):
+        nn.Module.__init__(self)
+        c = self.config = config or VAEConfig.authors()
+        d_a, d_x = c.topo + c.shared, c.shared + c.geom
+        self.enc_a = mlp(c.n_adjacency, c.scaled(c.enc_a), d_a)
+        self.enc_x = mlp(c.n_features, c.scaled(c.enc_x), d_x)
+        self.heads_a = nn.ModuleList([nn.Linear(d_a, d_a), nn.Linear(d_a, d_a)])
+        self.heads_x = nn.ModuleList([nn.Linear(d_x, d_x), nn.Linear(d_x, d_x)])
+        self.dec_a = mlp(d_a, c.scaled(c.dec_a), c.n_adjacency)
+        self.dec_x = mlp(d_x, c.scaled(c.dec_x), c.n_features)
+        self.predictor = mlp(c.d, (c.d, *c.scaled(c.predictor)), c.n_properties, bias=False)
+        self.apply(_xavier)
+
+    def encode(self, a, x):
+        c = self.config
+        h_a = self.enc_a(a)
+        h_x = self.enc_x(x * feature_mask(a))
+        (mu_a, lv_a), (mu_x, lv_x) = ([h(v) for h in heads] for heads, v in
+                                      ((self.heads_a, h_a), (self.heads_x, h_x)))  # fmt: skip
+
+        def merge(pa, px):
+            return torch.cat(
+                [pa[:, : c.topo], 0.5 * (pa[:, c.topo :] + px[:, : c.shared]), px[:, c.shared :]],
+                dim=-1,
+            )
+
+        return merge(mu_a, mu_x), merge(lv_a, lv_x)
+
+    @staticmethod
+    def reparameterize(mu, logvar, generator: torch.Generator | None = None):
+        """``z = mu + eps * exp(logvar)`` with one ``eps`` per sample for all dimensions."""
+        eps = normal_like(mu[:, :1], generator)
+        return mu + eps * torch.exp(logvar)
+
+    def decode(self, z):
+        c = self.config
+        logits = self.dec_a(z[:, : c.topo + c.shared])
+        feats = torch.sigmoid(self.dec_x(z[:, c.topo :])) - 0.5
+        return logits, feats
+
+
+def build_vae(config: VAEConfig) -> TrussVAE:
+    """The model of a config: :class:`TrussVAE` or, for ``recipe="authors"``,
+    :class:`AuthorsTrussVAE`."""
+    if config.recipe == "ours":
+        return TrussVAE(config)
+    if config.recipe == "authors":
+        return AuthorsTrussVAE(config)
+    raise ValueError(f"unknown VAE recipe {config.recipe!r}; expected 'ours' or 'authors'")

@@ -8,15 +8,19 @@
   paper writes a squared error of the sigmoid output), node features as squared error over
   the nodes that carry a strut, weighted by ``lambda_x`` (:data:`LAMBDA_X`), the property loss
   on standardized stiffness, KL of eq. 5.
+* :func:`authors_loss` - the loss of the authors' public code (``recipe="authors"``).
+* :class:`VAEOptions` - every option of one training, also its cache key.
 * :func:`train_vae` - a resumable training run in a given folder (:mod:`trussdesign.ml.train`);
   the per-scale cached model is :func:`trussdesign.pipelines.preset_vae`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +35,7 @@ from ..ml.scaling import nested_subset
 from ..ml.train import TrainConfig, cyclical_beta, fit, load_weights
 from ..trusses.octant import FEATURE_INDEX, TRIU
 from ..trusses.symmetry import PERMUTATIONS, gather_tables, permute_stiffness
-from .model import TrussVAE, VAEConfig, feature_mask
+from .model import VAEConfig, build_vae, feature_mask
 
 __all__ = [
     "VAE_VERSION",
@@ -43,6 +47,11 @@ __all__ = [
     "train_vae",
     "load_vae",
     "VAELoss",
+    "VAEOptions",
+    "RECIPES",
+    "authors_loss",
+    "identity_scaler",
+    "AUTHORS_STIFFNESS_WEIGHTS",
 ]
 
 VAE_VERSION = "truss-vae-3"  # 3: the KL schedule per batch
@@ -133,47 +142,155 @@ def vae_loss(
     return loss, parts
 
 
-def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: float = 1.0,
-              seed: int = 0, preset_name: str = "custom", progress: bool = True,
-              device=None, lambda_recon: float = 1.0, lambda_x: float = LAMBDA_X,
-              beta_max: float = 1.0, patience: int | None = None, batch_size: int = 512,
-              lr: float = 5e-4, sigma_x_min: float | None = None,
-              lambda_prop: float = 1.0, kl_warmup: float = KL_WARMUP,
-              train_size: int | None = None, augment: bool = False) -> tuple:  # fmt: skip
-    """Train (or load the finished, or resume the interrupted) VAE in ``run_dir``.
+#: the VAE recipes (:class:`VAEOptions`)
+RECIPES = ("ours", "authors")
 
-    ``data`` is a loaded dataset with its ``folder`` (where the split is kept). ``batch_size``
-    and ``lr`` default to the paper's 512 and 5e-4; :func:`trussdesign.pipelines.preset_vae`
-    passes the preset's and keys ``run_dir`` by every option
-    (:func:`trussdesign.pipelines.vae.vae_run_dir`).
-    The ``model.json`` beside the weights records every option. ``train_size`` trains on a
-    seeded subset of that many training records (:func:`~trussdesign.ml.scaling.nested_subset`,
-    nested across sizes; validation and test sets unchanged), for learning curves.
-    ``augment``: train on the six axis permutations of the trusses (:class:`VAELoss`), with a
-    stiffness scaler fitted on all six images so that permuting commutes with scaling. The KL
-    schedule is evaluated per batch (:class:`VAELoss`).
+#: the authors' per-component weights of the stiffness loss, in the order of
+#: :func:`~trussdesign.core.elasticity.orthotropic_components` (``models/utils.py``: 80 for
+#: C1122, C1133, C2233; 30 for the shears; 15 for C1111, C2222, C3333)
+AUTHORS_STIFFNESS_WEIGHTS = (15.0, 80.0, 80.0, 15.0, 80.0, 15.0, 30.0, 30.0, 30.0)
+#: the authors' loss weights (``fwdTrain/main.py``): node offsets, stiffness
+AUTHORS_X_WEIGHT, AUTHORS_C_WEIGHT = 1e2, 1e4
+
+
+@dataclass(frozen=True)
+class VAEOptions:
+    """Every option of one VAE training; :meth:`key` is its cache key.
+
+    ``recipe="ours"`` (the default): :class:`~trussdesign.vae.model.TrussVAE` trained by
+    :func:`vae_loss` on standardized stiffness with the cyclical KL schedule. ``recipe=
+    "authors"``: the authors' public code (:class:`~trussdesign.vae.model.AuthorsTrussVAE`,
+    :func:`authors_loss` on raw stiffness, KL weight 1, the learning rate halved every tenth
+    of the epochs as their ``StepLR(20, 0.5)`` over 200 epochs); the loss weights of ours
+    (``lambda_*``, ``beta_max``, ``sigma_x_min``, ``kl_warmup``) do not apply to it and must
+    keep their defaults. Both train on the same fixed split (:func:`dataset_split`), so they
+    are scored on the same test set (the authors hold out a random 3%).
+
+    ``train_size`` trains on a seeded subset of that many training records (nested across
+    sizes; learning curves); ``augment`` on the six axis permutations of the trusses.
+    """
+
+    latent: tuple = (8, 32, 8)
+    epochs: int = 40
+    width: float = 1.0
+    seed: int = 0
+    batch_size: int = 512
+    lr: float = 5e-4
+    recipe: str = "ours"
+    lambda_recon: float = 1.0
+    lambda_x: float = LAMBDA_X
+    lambda_prop: float = 1.0
+    beta_max: float = 1.0
+    sigma_x_min: float | None = None
+    kl_warmup: float = KL_WARMUP
+    patience: int | None = None
+    train_size: int | None = None
+    augment: bool = False
+
+    def __post_init__(self):
+        latent = tuple(int(v) for v in self.latent)
+        if len(latent) != 3 or min(latent) < 0 or latent[1] < 1:
+            raise ValueError(f"latent must be (topo, shared, geom) with shared >= 1, got "
+                             f"{self.latent!r}")  # fmt: skip
+        object.__setattr__(self, "latent", latent)
+        if self.recipe not in RECIPES:
+            raise ValueError(f"unknown VAE recipe {self.recipe!r}; expected one of {RECIPES}")
+        for name in ("epochs", "batch_size"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)!r}")
+        if not self.lr > 0 or not self.width > 0:
+            raise ValueError(f"lr and width must be positive, got {self.lr!r}, {self.width!r}")
+        if self.recipe == "authors":
+            ours = [f.name for f in fields(self) if f.name in _OURS_ONLY
+                    and getattr(self, f.name) != f.default]  # fmt: skip
+            if ours:
+                raise ValueError(f"{', '.join(ours)} of recipe 'ours' do(es) not apply to "
+                                 "recipe 'authors' (its loss weights are fixed)")  # fmt: skip
+
+    def replace(self, **changes) -> VAEOptions:
+        return dataclasses.replace(self, **changes)
+
+    def key(self) -> dict:
+        """The options as a JSON dict (``latent`` a list); ``recipe`` only where it is not
+        ``"ours"``, so the keys of the models trained before it stay as they were."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["latent"] = list(self.latent)
+        if d["recipe"] == "ours":
+            del d["recipe"]
+        return d
+
+    def config(self) -> VAEConfig:
+        t, s, g = self.latent
+        if self.recipe == "authors":
+            return VAEConfig.authors(t, s, g, self.width)
+        return VAEConfig(topo=t, shared=s, geom=g, width=self.width)
+
+
+_OURS_ONLY = ("lambda_recon", "lambda_x", "lambda_prop", "beta_max", "sigma_x_min", "kl_warmup")
+
+
+def authors_loss(model, batch, epoch=0) -> tuple[torch.Tensor, dict]:
+    """The authors' training loss (``fwdTrain/main.py``) for one batch, summed over it.
+
+    ``(SE(a) + SE(n_struts)) + KL + 100 SE(x) + 1e4 sum_i w_i SE(S_i)``: squared errors
+    (``MSELoss(reduction="sum")``) of the sigmoid adjacency, of its per-truss sum (the strut
+    count: their ``torch.sum(adj, dim=1)`` of the 378-vector), of the node features and of the
+    nine raw stiffness components with :data:`AUTHORS_STIFFNESS_WEIGHTS`; KL weight 1 (their
+    cyclical schedule is defined, the loop passes 1.0). ``batch["s"]`` is raw stiffness (the
+    identity scaler). The node features of nodes without struts are compared with zero (see
+    :class:`~trussdesign.vae.model.AuthorsTrussVAE`). Parts are per truss.
+    """
+    out = model(batch["a"], batch["x"])
+    a = batch["a"]
+    p = torch.sigmoid(out["logits"])
+    rec_a = ((p - a) ** 2).sum()
+    count = ((p.sum(-1) - a.sum(-1)) ** 2).sum()
+    rec_x = ((out["features"] - batch["x"] * feature_mask(a)) ** 2).sum()
+    w = torch.as_tensor(AUTHORS_STIFFNESS_WEIGHTS, dtype=p.dtype, device=p.device)
+    prop = (w * (out["properties"] - batch["s"]) ** 2).sum()
+    kl = kl_divergence(out["mu"], out["logvar"]).sum()
+    loss = rec_a + count + kl + AUTHORS_X_WEIGHT * rec_x + AUTHORS_C_WEIGHT * prop
+    n = len(a)
+    parts = {k: float(v.detach()) / n for k, v in (("recon_a", rec_a), ("strut_count", count),
+             ("recon_x", rec_x), ("property", prop), ("kl", kl))}  # fmt: skip
+    return loss, parts
+
+
+def identity_scaler(n: int = 9) -> StandardScaler:
+    """A fitted ``StandardScaler`` that changes nothing (the authors' raw stiffness)."""
+    return scaler_from_dict({"mean": [0.0] * n, "std": [1.0] * n})
+
+
+def train_vae(data: dict, run_dir, options: VAEOptions = VAEOptions(), preset_name: str = "custom",
+              progress: bool = True, device=None) -> tuple:  # fmt: skip
+    """Train (or load the finished, or resume the interrupted) VAE of ``options`` in
+    ``run_dir``.
+
+    ``data`` is a loaded dataset with its ``folder`` (where the split is kept);
+    :func:`trussdesign.pipelines.cached_vae` keys ``run_dir`` by the options
+    (:meth:`VAEOptions.key`), the device and the code. The ``model.json`` beside the weights
+    records every option. With ``augment`` the stiffness scaler is fitted on all six images so
+    that permuting commutes with scaling. The KL schedule is evaluated per batch
+    (:class:`VAELoss`).
 
     Returns ``(model, scaler, info)``; ``info`` has the split, metrics and training history.
     """
+    o = options
     folder = Path(data["folder"])
     n = len(data["stiffness"])
-    split = dataset_split(folder, n, seed)
-    if train_size is not None:
-        split = {**split, "train": nested_subset(split["train"], train_size, [seed, 13])}
+    split = dataset_split(folder, n, o.seed)
+    if o.train_size is not None:
+        split = {**split, "train": nested_subset(split["train"], o.train_size, [o.seed, 13])}
     S_train = data["stiffness"][split["train"]]
-    if augment:  # one mean and spread per orbit of components (C11/C22/C33, ...)
+    if o.augment:  # one mean and spread per orbit of components (C11/C22/C33, ...)
         S_train = np.concatenate([permute_stiffness(S_train, p) for p in PERMUTATIONS])
-    scaler = fit_standard_scaler(S_train)
-    cfg = VAEConfig(topo=latent[0], shared=latent[1], geom=latent[2], width=width)
-    torch.manual_seed(seed)
-    model = TrussVAE(cfg)
-    loss_kw = dict(lambda_recon=lambda_recon, lambda_x=lambda_x, lambda_prop=lambda_prop,
-                   beta_max=beta_max, sigma_x_min=sigma_x_min, kl_warmup=kl_warmup)  # fmt: skip
-    weights = {**loss_kw, "patience": patience, "batch_size": batch_size, "lr": lr,
-               "train_size": train_size, "augment": augment}  # fmt: skip
+    scaler = identity_scaler() if o.recipe == "authors" else fit_standard_scaler(S_train)
+    cfg = o.config()
+    torch.manual_seed(o.seed)
+    model = build_vae(cfg)
     run = Path(run_dir)
     describe = {"config": cfg.to_dict(), "scaler": scaler_to_dict(scaler), "preset": preset_name,
-                "seed": seed, "version": VAE_VERSION, "dataset": str(folder), **weights,
+                "version": VAE_VERSION, "dataset": str(folder), **o.key(), "recipe": o.recipe,
                 "dataset_manifest_sha256": _sha(folder / "manifest.json")}  # fmt: skip
     done = run / "model.json"
     if done.is_file() and (run / "best.pt").is_file():
@@ -183,12 +300,15 @@ def train_vae(data: dict, run_dir, latent=(8, 32, 8), epochs: int = 40, width: f
         return model.eval(), scaler, {"split": split, "run": run, "history": hist, **info}
     train_t = tensors(data, split["train"], scaler)
     val_t = tensors(data, split["val"], scaler)
-    tc = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device,
-                     progress=progress, patience=patience)  # fmt: skip
-
-    n_batches = math.ceil(len(split["train"]) / batch_size)
-    loss = VAELoss(n_batches, seed, augment, epochs=epochs, **loss_kw)
-
+    tc = TrainConfig(epochs=o.epochs, batch_size=o.batch_size, lr=o.lr, seed=o.seed,
+                     device=device, progress=progress, patience=o.patience,
+                     lr_step=max(1, o.epochs // 10) if o.recipe == "authors" else None)  # fmt: skip
+    n_batches = math.ceil(len(split["train"]) / o.batch_size)
+    if o.recipe == "authors":
+        loss = VAELoss(n_batches, o.seed, o.augment, loss=authors_loss)
+    else:
+        loss = VAELoss(n_batches, o.seed, o.augment, epochs=o.epochs,
+                       **{k: getattr(o, k) for k in _OURS_ONLY})  # fmt: skip
     res = fit(model, loss, train_t, val_t, tc, run, describe)
     return model.eval(), scaler, {"split": split, "run": run, **res, **describe}
 
@@ -206,8 +326,10 @@ class VAELoss:
     repeats them. Validation batches are left alone (and scored at the full KL weight).
     """
 
-    def __init__(self, n_batches: int, seed: int = 0, augment: bool = False, **loss_kw):
+    def __init__(self, n_batches: int, seed: int = 0, augment: bool = False, loss=None,
+                 **loss_kw):  # fmt: skip
         self.n_batches, self.seed, self.augment, self.loss_kw = n_batches, seed, augment, loss_kw
+        self.loss = vae_loss if loss is None else loss
         self.tables = {k: torch.as_tensor(v) for k, v in gather_tables().items()} if augment else {}
         self._epoch, self._count, self._gen = None, 0, None
 
@@ -223,7 +345,7 @@ class VAELoss:
                 g = torch.randint(0, len(PERMUTATIONS), (len(batch["a"]),), generator=self._gen)
                 batch = {k: torch.gather(v, 1, self.tables[k][g].to(v.device))
                          if k in self.tables else v for k, v in batch.items()}  # fmt: skip
-        return vae_loss(model, batch, progress, **self.loss_kw)
+        return self.loss(model, batch, progress, **self.loss_kw)
 
 
 def _sha(path):
@@ -233,6 +355,6 @@ def _sha(path):
 def load_vae(run_dir) -> tuple[TrussVAE, StandardScaler]:
     """A trained model and its scaler from a run folder (weights loaded safely)."""
     info = json.loads((Path(run_dir) / "model.json").read_text())
-    model = TrussVAE(VAEConfig.from_dict(info["config"]))
+    model = build_vae(VAEConfig.from_dict(info["config"]))
     load_weights(model, Path(run_dir) / "best.pt")
     return model.eval(), scaler_from_dict(info["scaler"])
