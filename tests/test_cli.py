@@ -148,3 +148,26 @@ def test_homogenize_in_worker_processes_equals_one_process(tmp_path, monkeypatch
     for a, b in zip(one, two, strict=True):
         np.testing.assert_allclose(a["C"], b["C"], rtol=1e-12, atol=1e-14)
         assert a["mechanism"] == b["mechanism"]
+
+
+def test_mirror_struts_option(tmp_path, capsys):
+    """--mirror-struts doubled (or the per-structure key) labels octant trusses with the struts
+    in mirror planes counted once per image; an explicit cell refuses it"""
+    octet = elementary("octet")
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps([octet.to_dict(), {**octet.to_dict(), "mirror_struts": "doubled"}]))
+    out = tmp_path / "out.json"
+    assert main(["homogenize", str(src), "-o", str(out)]) == 0
+    merged, doubled = json.loads(out.read_text())
+    np.testing.assert_allclose(merged["C"], homogenize(octet).C, rtol=1e-12)
+    np.testing.assert_allclose(doubled["C"], homogenize(octet, mirror_struts="doubled").C,
+                               rtol=1e-12)  # fmt: skip
+    assert main(["homogenize", str(src), "-o", str(out), "--mirror-struts", "doubled"]) == 0
+    both = json.loads(out.read_text())
+    np.testing.assert_allclose(both[0]["C"], doubled["C"], rtol=1e-12)
+    src.write_text(json.dumps(SC))
+    assert main(["homogenize", str(src), "--mirror-struts", "doubled"]) == 2
+    assert "octant trusses" in capsys.readouterr().err
+    src.write_text(json.dumps({**SC, "mirror_struts": "doubled"}))
+    assert main(["homogenize", str(src)]) == 2
+    assert "octant trusses" in capsys.readouterr().err

@@ -8,6 +8,7 @@ import pytest
 import scipy.sparse
 
 from trussdesign.cli import main
+from trussdesign.io.store import StoreError
 from trussdesign.core.homogenize import homogenize
 from trussdesign.trusses import Truss, elementary
 from trussdesign.trusses.dataset import build_dataset, load_dataset, trusses_of
@@ -94,6 +95,22 @@ def test_dataset_labels_match_fe_and_resume(tmp_path):
     build_dataset(folder, 120, seed=2, chains=10, shard_size=40, workers=1, progress=False)
     again = load_dataset(folder)
     np.testing.assert_array_equal(again["key_hash"], data["key_hash"])
+
+
+def test_doubled_mirror_struts_relabel_the_same_trusses(tmp_path):
+    """build_dataset(mirror_struts="doubled"): the same trusses, labels of the doubled count
+    (the meta says so; a store of the other count is refused)"""
+    kw = dict(size=60, seed=2, chains=8, shard_size=30, workers=1, progress=False)
+    build_dataset(tmp_path / "m", **kw)
+    store = build_dataset(tmp_path / "d", mirror_struts="doubled", **kw)
+    assert store.manifest["meta"]["mirror_struts"] == "doubled"
+    m, d = load_dataset(tmp_path / "m"), load_dataset(tmp_path / "d")
+    np.testing.assert_array_equal(m["key_hash"], d["key_hash"])
+    C = homogenize(trusses_of(d, [0, 7]), mirror_struts="doubled").C
+    np.testing.assert_allclose(d["stiffness"][[0, 7], 0], C[:, 0, 0], rtol=1e-12)
+    assert not np.allclose(m["radius"], d["radius"])  # some strut lies in a mirror plane
+    with pytest.raises(StoreError, match="different dataset"):
+        build_dataset(tmp_path / "m", mirror_struts="doubled", **kw)
 
 
 def test_dask_local_cluster_gives_the_same_dataset(tmp_path):

@@ -240,3 +240,38 @@ def test_unknown_structures_and_beam_names_are_errors():
         homogenize([elementary("sc"), "not a lattice"])
     with pytest.raises(ValueError, match="beam must be one of"):
         homogenize(elementary("sc"), beam="rubber")
+
+
+def test_doubled_mirror_struts_closed_forms():
+    """mirror_struts="doubled": a strut in k mirror/cell planes counts as 2^k coincident beams
+    at full length. Simple cubic (every strut in two planes) keeps E11 = rho/3 exactly at half
+    the radius; BCC (no strut in a plane) is unchanged; the octet (every strut in one plane) is
+    twice the merged lattice at half the density (C is linear in the strut count at a fixed
+    radius); a mixed lattice gets the radius of its full strut length."""
+    rho = 0.15
+    sc = elementary("sc")
+    m, d = (homogenize(sc, rho, mirror_struts=s) for s in ("merged", "doubled"))
+    assert m.C[0, 0] == pytest.approx(rho / 3, rel=1e-12)
+    assert d.C[0, 0] == pytest.approx(rho / 3, rel=1e-12)
+    assert d.radius == pytest.approx(m.radius / 2, rel=1e-12)
+    assert d.C[3, 3] < m.C[3, 3]  # thinner struts bend less stiffly
+    bcc = elementary("bcc")
+    np.testing.assert_allclose(homogenize(bcc, rho, mirror_struts="doubled").C,
+                               homogenize(bcc, rho).C, rtol=1e-12, atol=1e-15)  # fmt: skip
+    octet = elementary("octet")
+    assert set(octet.strut_weights) == {0.5}
+    np.testing.assert_allclose(homogenize(octet, rho, mirror_struts="doubled").C,
+                               2 * homogenize(octet, rho / 2).C, rtol=1e-10, atol=1e-15)  # fmt: skip
+    mixed = elementary("octet_2x2x2")
+    L, w = mixed.strut_lengths, mixed.strut_weights
+    assert set(w) == {0.5, 1.0}
+    for mode, length in (("merged", (w * L).sum()), ("doubled", L.sum())):
+        r = homogenize(mixed, rho, mirror_struts=mode).radius
+        assert r == pytest.approx(np.sqrt(rho / (np.pi * length)), rel=1e-12)
+
+
+def test_doubled_mirror_struts_need_a_mirrored_structure():
+    with pytest.raises(ValueError, match="PeriodicLattice lists its own struts"):
+        homogenize(cubic_lattice("sc"), mirror_struts="doubled")
+    with pytest.raises(ValueError, match="mirror_struts must be one of"):
+        homogenize(elementary("sc"), mirror_struts="twice")

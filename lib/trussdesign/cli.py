@@ -23,7 +23,7 @@
     FE, then FE-guided refinement (``--refine 0``: the paper's gradient search only);
     ``--target match --stiffness C1111 ... C1212`` for a given stiffness vector.
 
-``trussdesign homogenize IN.json [-o OUT.json] [--workers W]``
+``trussdesign homogenize IN.json [-o OUT.json] [--workers W] [--mirror-struts doubled]``
     Effective stiffness of the structures in IN.json (format:
     :mod:`trussdesign.trusses.structures`); inputs of 2,000 or more are split over the
     available cores (``--workers 1``: one process).
@@ -108,7 +108,8 @@ def homogenize_records(structures, workers: int | None = None) -> list[dict]:
     out: list[dict | None] = [None] * len(structures)
     for opts, idx in groups.items():
         o = dict(opts)
-        options = {k: o[k] for k in ("relative_density", "E", "nu", "beam")}
+        options = {k: o[k] for k in ("relative_density", "E", "nu", "beam", "mirror_struts")
+                   if k in o}  # fmt: skip
         C, radius, mech = _homogenize_group([structures[k].geometry for k in idx], options,
                                             workers)  # fmt: skip
         # the constants of mechanisms are reported as null: compute them on a stand-in
@@ -134,11 +135,19 @@ def homogenize_records(structures, workers: int | None = None) -> list[dict]:
 
 def _cmd_homogenize(args) -> int:
     from .core.lattice import LatticeError
-    from .trusses.octant import TrussError
+    from .trusses.octant import Truss, TrussError
     from .trusses.structures import StructureError, load_structures
 
     try:
         structures = load_structures(args.input)
+        if args.mirror_struts is not None:
+            for s in structures:
+                if s.options["mirror_struts"] != args.mirror_struts and not isinstance(
+                    s.geometry, Truss
+                ):
+                    raise StructureError(f"--mirror-struts {args.mirror_struts} is for octant "
+                                         "trusses; the input has an explicit cell")  # fmt: skip
+                s.options["mirror_struts"] = args.mirror_struts
         records = homogenize_records(structures, workers=args.workers)
     except (StructureError, TrussError, LatticeError) as err:
         print(f"error: {err}", file=sys.stderr)
@@ -389,6 +398,9 @@ def main(argv=None) -> int:
     h.add_argument("-o", "--output", help="write JSON here instead of stdout")
     h.add_argument("--workers", type=int, default=None,
                    help="processes for large inputs (default: all cores; 1: one)")  # fmt: skip
+    h.add_argument("--mirror-struts", choices=("merged", "doubled"), default=None,
+                   help="octant trusses: struts in mirror planes as one beam (merged, the "
+                        "default) or one per mirror image (doubled); overrides the file's")  # fmt: skip
     h.set_defaults(func=_cmd_homogenize)
     s = sub.add_parser("specimen", help="2D specimen tests of random-network designs (Deep-DRAM)")
     s.add_argument("input", help='JSON: one or a list of {"design": [42 bits]} or grid+edges')

@@ -51,6 +51,7 @@ from .linalg import fe_threads
 
 __all__ = [
     "DEFAULT_OPTIONS",
+    "MIRROR_STRUTS",
     "homogenize",
     "Homogenized",
     "MechanismError",
@@ -65,6 +66,9 @@ __all__ = [
 #: 0.15, base material E_s = 1 (stiffness in units of E_s), nu_s = 0.3, Timoshenko beams. The
 #: defaults of :func:`homogenize`, of the JSON structure format and of the dataset labels.
 DEFAULT_OPTIONS = {"relative_density": 0.15, "E": 1.0, "nu": 0.3, "beam": "timoshenko"}
+#: how a structure defined on a symmetry-reduced cell (the octant trusses) counts the struts
+#: that lie in a mirror or cell plane, where mirror images coincide (:func:`homogenize`)
+MIRROR_STRUTS = ("merged", "doubled")
 _MECH_TOL = 1e-9
 #: structure type -> batched solver (see :func:`register_solver`)
 _SOLVERS: dict[type, Callable] = {}
@@ -152,6 +156,7 @@ def homogenize(
     on_mechanism: str = "warn",
     chunk_size: int = 64,
     progress: bool = False,
+    mirror_struts: str = "merged",
 ) -> Homogenized:
     """Effective stiffness of one lattice or a batch.
 
@@ -175,6 +180,13 @@ def homogenize(
         2,756 at 128; the arrays of a smaller chunk stay in cache; results agree to 1e-16).
     progress : bool
         Show a tqdm bar over chunks.
+    mirror_struts : {"merged", "doubled"}
+        For structures defined by mirror symmetry (the octant trusses), how a strut that lies
+        in a mirror or cell plane is counted where its mirror images coincide: ``"merged"``
+        (the default) once, as one beam; ``"doubled"`` once per image, as if the mirrored
+        cell were written out strut by strut without merging (a strut in k planes is then
+        2^k coincident beams, at full length in the radius). A :class:`PeriodicLattice` lists
+        its own struts: it takes ``"merged"`` only.
 
     Returns
     -------
@@ -190,6 +202,8 @@ def homogenize(
     """
     if not 0.0 < relative_density < 1.0:
         raise ValueError(f"relative_density must be in (0, 1), got {relative_density}")
+    if mirror_struts not in MIRROR_STRUTS:
+        raise ValueError(f"mirror_struts must be one of {MIRROR_STRUTS}, not {mirror_struts!r}")
     if on_mechanism not in ("warn", "raise", "ignore"):
         raise ValueError(f"on_mechanism must be 'warn', 'raise' or 'ignore', not {on_mechanism!r}")
     shear = beam_shear(beam)
@@ -207,7 +221,7 @@ def homogenize(
             raise TypeError(f"item {k}: expected {names}, got {type(x).__name__}")
     with fe_threads():
         _solve_all(items, C, radius, mech, relative_density, E, nu, shear, shear_coefficient,
-                   chunk_size, progress)  # fmt: skip
+                   chunk_size, progress, mirror_struts)  # fmt: skip
     if mech.any():
         which = np.flatnonzero(mech).tolist()
         msg = (
@@ -270,14 +284,21 @@ def is_singular(C) -> np.ndarray:
     return ev[:, 0] <= _MECH_TOL * np.maximum(ev[:, -1], np.finfo(float).tiny)
 
 
-def _solve_all(items, C, radius, mech, rho, E, nu, shear, k, chunk_size, progress) -> None:
+def _solve_all(items, C, radius, mech, rho, E, nu, shear, k, chunk_size, progress,
+               mirror_struts="merged") -> None:  # fmt: skip
     """Fill ``C``, ``radius``, ``mech`` in place: registered solvers, then the sparse path."""
     general = np.ones(len(items), bool)
     for kind, solver in _SOLVERS.items():
         idx = np.flatnonzero([isinstance(x, kind) for x in items])
         if len(idx):
-            c, r, m = solver([items[k] for k in idx], rho, E, nu, shear, k, chunk_size, progress)
+            c, r, m = solver([items[k] for k in idx], rho, E, nu, shear, k, chunk_size, progress,
+                             mirror_struts=mirror_struts)  # fmt: skip
             C[idx], radius[idx], mech[idx] = c, r, m
             general[idx] = False
+    if mirror_struts != "merged" and general.any():
+        j = int(np.flatnonzero(general)[0])
+        raise ValueError(f"item {j}: mirror_struts={mirror_struts!r} is for structures defined "
+                         "by mirror symmetry (octant trusses); a PeriodicLattice lists its own "
+                         "struts")  # fmt: skip
     for j in np.flatnonzero(general):
         C[j], radius[j], mech[j] = _homogenize_general(items[j], rho, E, nu, shear, k)

@@ -12,14 +12,18 @@ from .artifacts import artifact_folder
 __all__ = ["dataset_folder", "truss_dataset"]
 
 
-def dataset_folder(scale: str, seed: int = 0, generator: str | None = None) -> Path:
+def dataset_folder(scale: str, seed: int = 0, generator: str | None = None,
+                   mirror_struts: str = "merged") -> Path:  # fmt: skip
     """Where the dataset of a scale preset (built by ``generator``, default the preset's
-    :attr:`~trussdesign.presets.Preset.dataset_generator`) lives."""
+    :attr:`~trussdesign.presets.Preset.dataset_generator`, labelled with ``mirror_struts``)
+    lives."""
     generator = generator or preset(scale).dataset_generator
     params = {"size": preset(scale).dataset_size, "seed": seed, "generator": generator}
     streams = _library_streams(scale, generator)
     if streams != "shared":  # absent for "shared": the folders cached before it keep their key
         params["library_streams"] = streams
+    if mirror_struts != "merged":  # likewise
+        params["mirror_struts"] = mirror_struts
     return artifact_folder(scale, "zheng2023-trusses", "d", params, dataset_version(generator))
 
 
@@ -29,12 +33,13 @@ def _library_streams(scale: str, generator: str) -> str:
 
 
 def truss_dataset(scale: str, seed: int = 0, progress: bool = True, generator: str | None = None,
-                  **kw) -> dict:  # fmt: skip
+                  mirror_struts: str = "merged", **kw) -> dict:  # fmt: skip
     """The labelled dataset of a scale preset, built once (resumably) and loaded:
     ``{field: array}`` plus ``"folder"``; ``kw`` go to
     :func:`~trussdesign.trusses.dataset.build_dataset` (scheduler, workers)."""
     generator = generator or preset(scale).dataset_generator
-    folder = dataset_folder(scale, seed, generator)
+    folder = dataset_folder(scale, seed, generator, mirror_struts)
+    kw["mirror_struts"] = mirror_struts
     kw.setdefault("library_streams", _library_streams(scale, generator))
     build_dataset(
         folder, preset(scale).dataset_size, seed=seed, progress=progress, generator=generator, **kw

@@ -12,7 +12,8 @@ from ..presets import preset
 from ..vae.training import VAE_VERSION, VAEOptions, train_vae
 from .trusses import truss_dataset
 
-__all__ = ["vae_run_dir", "cached_vae", "preset_vae", "preset_vae_options"]
+__all__ = ["vae_run_dir", "cached_vae", "preset_vae", "preset_vae_options", "recipe_study",
+           "STUDY_DATA"]
 
 
 #: the modules whose code a trained VAE depends on (part of its key)
@@ -60,3 +61,46 @@ def preset_vae(scale: str, seed: int = 0, progress: bool = False, data: dict | N
     options = preset_vae_options(scale, seed, **changes)
     model, scaler, info = cached_vae(data, options, scale, progress=progress)
     return data, model, scaler, info
+
+
+#: the data of the recipe study (:func:`recipe_study`): name -> (generator, mirror_struts);
+#: None takes the preset's generator
+STUDY_DATA = {"paper-text, merged": (None, "merged"), "authors, doubled": ("authors", "doubled")}
+
+
+def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict | None = None,
+                 n_prior: int | None = None) -> list[dict]:  # fmt: skip
+    """The four combinations of data (:data:`STUDY_DATA`: our paper-text generator with the
+    merged strut count, the authors' scheme with the doubled count) and recipe (ours, the
+    authors'), each trained at the preset's size (cached) and scored on its own test split
+    with the paper's metrics: links correct (all pairs), node-position and stiffness R^2,
+    validity by the paper's measure (one connected component) and ours, and the training
+    extremes of its data (:func:`~trussdesign.trusses.population.extremes`). ``data`` may be
+    the preset's loaded dataset (the first combination's), so it is not read again.
+
+    Returns one dict per combination: ``data``, ``recipe``, ``n_train``, ``metrics`` (the
+    scalar outputs of :func:`~trussdesign.vae.evaluate.evaluate_vae`), ``extremes``,
+    ``train_seconds``.
+    """
+    from ..trusses.population import extremes
+    from ..vae.evaluate import evaluate_vae
+
+    P = preset(scale)
+    n_prior = P.vae_prior_samples if n_prior is None else n_prior
+    rows = []
+    for name, (generator, mirror_struts) in STUDY_DATA.items():
+        d = data if (data is not None and generator is None and mirror_struts == "merged") else \
+            truss_dataset(scale, seed, progress=progress, generator=generator,
+                          mirror_struts=mirror_struts)  # fmt: skip
+        for recipe in ("ours", "authors"):
+            _, model, scaler, info = preset_vae(scale, seed, progress, data=d, recipe=recipe)
+            split = info["split"]
+            ev = evaluate_vae(model, scaler, d, split["test"], n_prior, seed,
+                              train_index=split["train"])  # fmt: skip
+            rows.append({
+                "data": name, "recipe": recipe, "n_train": int(len(split["train"])),
+                "metrics": {k: v for k, v in ev.items() if not hasattr(v, "shape")},
+                "extremes": extremes(d, split["train"]),
+                "train_seconds": float(info["metrics"]["wall_seconds"]),
+            })  # fmt: skip
+    return rows

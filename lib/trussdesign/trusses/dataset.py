@@ -38,7 +38,7 @@ from ..core.elasticity import (
     universal_anisotropy,
     voigt_moduli,
 )
-from ..core.homogenize import DEFAULT_OPTIONS, homogenize
+from ..core.homogenize import DEFAULT_OPTIONS, MIRROR_STRUTS, homogenize
 from ..io.cache import atomic_path
 from ..io.parallel import run_shards
 from ..io.store import ShardedStore
@@ -76,9 +76,11 @@ def _key_hash(t: Truss) -> np.uint64:
     return np.frombuffer(hashlib.blake2b(t.key(), digest_size=8).digest(), dtype="<u8")[0]
 
 
-def label(trusses, stats=None) -> tuple[dict, np.ndarray]:
-    """FE labels of a list of trusses as dataset arrays (mechanisms dropped and counted)."""
-    res = homogenize(trusses, on_mechanism="ignore", **DEFAULT_OPTIONS)
+def label(trusses, stats=None, mirror_struts: str = "merged") -> tuple[dict, np.ndarray]:
+    """FE labels of a list of trusses as dataset arrays (mechanisms dropped and counted);
+    ``mirror_struts``: how struts in mirror planes count (:func:`~trussdesign.core.homogenize`)."""
+    res = homogenize(trusses, on_mechanism="ignore", mirror_struts=mirror_struts,
+                     **DEFAULT_OPTIONS)  # fmt: skip
     keep = ~res.mechanism
     if stats is not None:
         stats["rejected_mechanism_fe"] += int((~keep).sum())
@@ -104,12 +106,13 @@ def label(trusses, stats=None) -> tuple[dict, np.ndarray]:
     }, keep
 
 
-def _shard_task(shard, lib_adj, lib_off, seed, shard_size, size, generator=DEFAULT_GENERATOR):
+def _shard_task(shard, lib_adj, lib_off, seed, shard_size, size, generator=DEFAULT_GENERATOR,
+                mirror_struts="merged"):  # fmt: skip
     n = min(shard_size, size - shard * shard_size)
     rng = np.random.default_rng([seed, 1, shard])
     stats = Counter()
     trusses, parents = generate(generator, rng, lib_adj, lib_off, n, stats)
-    arrays, keep = label(trusses, stats)
+    arrays, keep = label(trusses, stats, mirror_struts)
     arrays["parents"] = parents[keep]
     return arrays, {"stats": dict(stats)}
 
@@ -185,6 +188,7 @@ def build_dataset(
     generator: str = DEFAULT_GENERATOR,
     starting=None,
     library_streams: str = "shared",
+    mirror_struts: str = "merged",
 ) -> ShardedStore:
     """Generate and label ``size`` trusses into folder ``out`` (resumable).
 
@@ -210,6 +214,11 @@ def build_dataset(
         block by block, with the same library for any number of workers. A different library
         from the same seed (a different random layout of the same generator): the choice is in
         the meta and the cache key.
+    mirror_struts : {"merged", "doubled"}
+        How the FE labels count the struts in mirror and cell planes
+        (:func:`~trussdesign.core.homogenize.homogenize`): ``"merged"`` (the default; every
+        cached dataset) or ``"doubled"`` (in the meta and the cache key). The trusses are the
+        same; only their labels differ.
     """
     version = dataset_version(generator)  # names an unknown generator
     if library_streams not in LIBRARY_STREAMS:
@@ -234,6 +243,10 @@ def build_dataset(
     }
     if library_streams != "shared":  # absent for "shared": the stores built before it match
         meta["library_streams"] = library_streams
+    if mirror_struts not in MIRROR_STRUTS:
+        raise ValueError(f"mirror_struts must be one of {MIRROR_STRUTS}, got {mirror_struts!r}")
+    if mirror_struts != "merged":  # absent for "merged", likewise
+        meta["mirror_struts"] = mirror_struts
     store = ShardedStore(out, meta)
     t0 = time.perf_counter()
     adj, off = _library(store, seed, chains, progress, generator, starting, library_streams,
@@ -247,6 +260,7 @@ def build_dataset(
         shard_size=shard_size,
         size=size,
         generator=generator,
+        mirror_struts=mirror_struts,
     )
     n_shards = -(-size // shard_size)
     ran = run_shards(task, range(n_shards), store, scheduler, workers, progress, "trusses")

@@ -54,7 +54,7 @@ def _fixed_dofs(on_plane, parity):
 
 
 def homogenize_octants(
-    trusses: Sequence[Truss], rho, E, nu, shear, k, chunk_size, progress
+    trusses: Sequence[Truss], rho, E, nu, shear, k, chunk_size, progress, mirror_struts="merged"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The registered solver: :func:`octant_stiffness` over chunks of similar size.
 
@@ -73,13 +73,14 @@ def homogenize_octants(
     for idx in chunks:
         A = np.stack([trusses[i].adjacency for i in idx])
         P = np.stack([trusses[i].positions for i in idx])
-        c, r, m = octant_stiffness(A, P, rho, E, nu, shear, k, first_index=int(idx[0]))
+        c, r, m = octant_stiffness(A, P, rho, E, nu, shear, k, first_index=int(idx[0]),
+                                   mirror_struts=mirror_struts)  # fmt: skip
         C[idx], radius[idx], mech[idx] = c, r, m
     return C, radius, mech
 
 
 def octant_stiffness(
-    A, P, rho=0.15, E=1.0, nu=0.3, shear=True, k=None, first_index=0
+    A, P, rho=0.15, E=1.0, nu=0.3, shear=True, k=None, first_index=0, mirror_struts="merged"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The batched octant kernel behind :func:`homogenize` (vectorized over trusses).
 
@@ -89,6 +90,10 @@ def octant_stiffness(
         Adjacency matrices.
     P : (B, 27, 3) float
         Node positions in the octant ``[0, 1]^3``.
+    mirror_struts : {"merged", "doubled"}
+        A strut in k mirror/cell planes is owned by the octant with weight ``2^-k``
+        (``"merged"``: the coinciding mirror images are one beam) or 1 (``"doubled"``: they
+        are ``2^k`` beams, each at full length in the radius).
 
     Returns
     -------
@@ -119,6 +124,8 @@ def octant_stiffness(
     same = np.abs(dx) < 1e-12
     in_plane = same & on_plane[owner, ei]
     w = 0.5 ** in_plane.sum(axis=1)  # share of the strut owned by the octant
+    if mirror_struts == "doubled":  # every mirror image its own beam: 8 copies per 8 octants
+        w = np.ones_like(w)
     radius = strut_radius(rho, np.bincount(owner, weights=w * L, minlength=nb))
     Ke, Be, De = strut_parts(dx, radius[owner], E, nu, shear, k, weight=w)
     D = np.zeros((nb, 6, 6))

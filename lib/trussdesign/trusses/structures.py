@@ -24,14 +24,14 @@ from pathlib import Path
 import numpy as np
 
 from ..core.beams import beam_shear
-from ..core.homogenize import DEFAULT_OPTIONS
+from ..core.homogenize import DEFAULT_OPTIONS, MIRROR_STRUTS
 from ..core.lattice import LatticeError, PeriodicLattice
 from .octant import Truss, TrussError, connectivity_problem, trusses_from_positions
 
 __all__ = ["StructureError", "Structure", "parse_structure", "load_structures"]
 
 _GEOMETRY_KEYS = {"octant", "cell", "nodes", "edges"}
-_ALLOWED = _GEOMETRY_KEYS | set(DEFAULT_OPTIONS) | {"name"}
+_ALLOWED = _GEOMETRY_KEYS | set(DEFAULT_OPTIONS) | {"name", "mirror_struts"}
 
 
 class StructureError(ValueError):
@@ -64,10 +64,16 @@ def _options(obj) -> dict:
     unknown = set(obj) - _ALLOWED
     if unknown:
         raise StructureError(f"unknown key(s) {sorted(unknown)}; allowed: {sorted(_ALLOWED)}")
-    options = dict(DEFAULT_OPTIONS)
-    for key in DEFAULT_OPTIONS:
+    options = {**DEFAULT_OPTIONS, "mirror_struts": "merged"}
+    for key in options:
         if key in obj:
             options[key] = obj[key]
+    if options["mirror_struts"] not in MIRROR_STRUTS:
+        raise StructureError(f"mirror_struts must be one of {MIRROR_STRUTS}, got "
+                             f"{options['mirror_struts']!r}")  # fmt: skip
+    if options["mirror_struts"] != "merged" and "octant" not in obj:
+        raise StructureError("mirror_struts 'doubled' is for octant trusses (an explicit cell "
+                             "lists its own struts)")  # fmt: skip
     for key in ("relative_density", "E", "nu"):
         if not isinstance(options[key], int | float) or isinstance(options[key], bool):
             raise StructureError(f"{key} must be a number, got {options[key]!r}")
