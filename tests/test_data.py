@@ -85,8 +85,8 @@ def test_model_cache_keys_follow_every_option_and_the_code(tmp_path, monkeypatch
     from trussdesign.pipelines import artifacts
     from trussdesign.pipelines.deepdram import _version, deepdram_params
     from trussdesign.pipelines.vae import vae_run_dir
-    from trussdesign.vae.training import VAEOptions
     from trussdesign.presets import preset
+    from trussdesign.vae.training import VAEOptions
 
     P = preset("ci")
 

@@ -8,8 +8,8 @@ import pytest
 import scipy.sparse
 
 from trussdesign.cli import main
-from trussdesign.io.store import StoreError
 from trussdesign.core.homogenize import homogenize
+from trussdesign.io.store import StoreError
 from trussdesign.trusses import Truss, elementary
 from trussdesign.trusses.dataset import build_dataset, load_dataset, trusses_of
 from trussdesign.trusses.design_space import (

@@ -260,8 +260,8 @@ def test_doubled_mirror_struts_closed_forms():
                                homogenize(bcc, rho).C, rtol=1e-12, atol=1e-15)  # fmt: skip
     octet = elementary("octet")
     assert set(octet.strut_weights) == {0.5}
-    np.testing.assert_allclose(homogenize(octet, rho, mirror_struts="doubled").C,
-                               2 * homogenize(octet, rho / 2).C, rtol=1e-10, atol=1e-15)  # fmt: skip
+    doubled = homogenize(octet, rho, mirror_struts="doubled").C
+    np.testing.assert_allclose(doubled, 2 * homogenize(octet, rho / 2).C, rtol=1e-10, atol=1e-15)
     mixed = elementary("octet_2x2x2")
     L, w = mixed.strut_lengths, mixed.strut_weights
     assert set(w) == {0.5, 1.0}

@@ -86,8 +86,8 @@ def tiny_vae(tmp_path_factory):
     """A 120-truss dataset and a 10-epoch VAE whose decoded trusses are valid: enough to
     exercise the loops, not to design."""
     from trussdesign.pipelines import cached_vae
-    from trussdesign.vae.training import VAEOptions
     from trussdesign.trusses.dataset import build_dataset, load_dataset
+    from trussdesign.vae.training import VAEOptions
 
     folder = tmp_path_factory.mktemp("inverse") / "ds"
     build_dataset(folder, 120, seed=1, chains=10, shard_size=60, workers=1, progress=False)

@@ -36,6 +36,7 @@ LAYERS = {
     "notebooks": 6,
     "ledger": 0,  # the papers' numbers and the floors: plain data, below everything
     "report": 7,  # reports on the records and the benchmarks: above them
+    "studies": 8,  # runs the studies and prints their report tables
 }
 
 #: third-party packages the FE core may import (threadpoolctl: the thread policy, a base

@@ -282,8 +282,7 @@ def test_authors_recipe_model_loss_and_training(tiny):
     noise draw per sample with sigma = exp(logvar), their summed loss on raw stiffness with
     the per-component weights, the step-decayed learning rate, an identity scaler"""
     from trussdesign.vae.model import AuthorsTrussVAE, build_vae
-    from trussdesign.vae.training import (AUTHORS_STIFFNESS_WEIGHTS, VAEOptions, authors_loss,
-                                          tensors)  # fmt: skip
+    from trussdesign.vae.training import AUTHORS_STIFFNESS_WEIGHTS, authors_loss, tensors
 
     o = VAEOptions(latent=(2, 4, 2), epochs=4, width=0.05, batch_size=32, recipe="authors")
     m = build_vae(o.config())

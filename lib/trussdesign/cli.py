@@ -15,7 +15,7 @@
 ``trussdesign dataset info DIR``
     Counts, rejections and parameters of a dataset folder.
 
-``trussdesign train vae --scale S [--latent 8 32 8] [--epochs N] [--recipe authors] [--device cuda]``
+``trussdesign train vae --scale S [--latent 8 32 8] [--epochs N] [--recipe R] [--device D]``
     Train (or resume, or load) the truss VAE on the scale's dataset; prints test metrics.
 
 ``trussdesign design --target maximize-E22 [--scale S] [--refine R] [--stl best.stl]``
@@ -399,8 +399,9 @@ def main(argv=None) -> int:
     h.add_argument("--workers", type=int, default=None,
                    help="processes for large inputs (default: all cores; 1: one)")  # fmt: skip
     h.add_argument("--mirror-struts", choices=("merged", "doubled"), default=None,
-                   help="octant trusses: struts in mirror planes as one beam (merged, the "
-                        "default) or one per mirror image (doubled); overrides the file's")  # fmt: skip
+                   help="octant trusses: struts in mirror planes as one beam (merged, "
+                        "the default) or one per mirror image (doubled); overrides the "
+                        "file's")  # fmt: skip
     h.set_defaults(func=_cmd_homogenize)
     s = sub.add_parser("specimen", help="2D specimen tests of random-network designs (Deep-DRAM)")
     s.add_argument("input", help='JSON: one or a list of {"design": [42 bits]} or grid+edges')
@@ -467,8 +468,12 @@ def main(argv=None) -> int:
         help="weight of the node-offset squared error (default: vae.training.LAMBDA_X)",
     )
     v.add_argument("--patience", type=int, default=None, help="early stopping (epochs)")
-    v.add_argument("--recipe", default="ours", choices=("ours", "authors"),
-                   help="ours, or the authors' public code (architecture, loss, schedule)")
+    v.add_argument(
+        "--recipe",
+        default="ours",
+        choices=("ours", "authors"),
+        help="ours, or the authors' public code (architecture, loss, schedule)",
+    )
     v.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
     tr.set_defaults(func=_cmd_train)
     de = sub.add_parser("design", help="latent-space inverse design of trusses, FE-verified")

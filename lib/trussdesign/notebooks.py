@@ -38,6 +38,7 @@ __all__ = [
     "list_notebooks",
     "run_notebook",
     "run_all",
+    "source_commit",
     "results_path_for",
     "setup",
 ]
@@ -221,14 +222,14 @@ def run_notebook(
     seconds = time.perf_counter() - t0
     data = json.loads(results.read_text()) if results.is_file() else {}
     data["_run"] = {"seconds": round(seconds, 1), "scale": scale, "seed": seed,
-                    "commit": _commit()}  # fmt: skip
+                    "commit": source_commit()}  # fmt: skip
     atomic_write_json(results, data)
     if fig_dir is None and scale != "ci":  # published figures: publish the numbers beside them
         atomic_write_json(results_dir(scale) / results.name, data)
     return NotebookRun(name=name, scale=scale, seconds=seconds, output=executed, results=data)
 
 
-def _commit() -> str | None:
+def source_commit() -> str | None:
     """The commit of the sources (12 hex digits, ``+modified`` when ``lib/`` or ``notebooks/``
     differ from it), or None outside a git checkout."""
     import subprocess

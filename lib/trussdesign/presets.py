@@ -44,6 +44,10 @@ class Preset:
     #: ``"per-chain"`` at ``paper``, whose 19,314 chains then run on the workers too (the
     #: 965,736-truss build: 8 min on 2 workers, measured)
     library_streams: str
+    #: how the FE labels count the struts in mirror and cell planes
+    #: (:func:`~trussdesign.core.homogenize.homogenize`): ``"merged"`` (one beam) or
+    #: ``"doubled"`` (one per mirror image); the recipe study of ``make studies`` compares them
+    dataset_mirror_struts: str
     #: structures in the property cloud of Fig. 1d (paper: 3,000)
     property_cloud: int
     #: VAE training epochs (paper: 200)
@@ -58,6 +62,9 @@ class Preset:
     #: that the ci runs of notebooks 04-06 exercise their FE checks
     vae_batch_size: int
     vae_lr: float
+    #: the VAE recipe (:class:`~trussdesign.vae.training.VAEOptions`): ``"ours"`` or
+    #: ``"authors"`` (the authors' public code); the recipe study of ``make studies`` compares
+    vae_recipe: str
     #: prior samples decoded for the validity score (paper: 1,000)
     vae_prior_samples: int
     #: inverse design: initial guesses and Adam steps (paper: 100 initial guesses)
@@ -133,11 +140,13 @@ _PRESETS = {
         dataset_size=300,
         dataset_generator="paper",
         library_streams="shared",
+        dataset_mirror_struts="merged",
         property_cloud=300,
         vae_epochs=30,
         vae_width=0.25,
         vae_batch_size=32,
         vae_lr=2e-3,
+        vae_recipe="ours",
         vae_prior_samples=100,
         design_init=8,
         design_steps=10,
@@ -177,11 +186,13 @@ _PRESETS = {
         dataset_size=100_000,
         dataset_generator="paper",
         library_streams="shared",
+        dataset_mirror_struts="merged",
         property_cloud=3_000,
         vae_epochs=20,
         vae_width=0.5,
         vae_batch_size=128,
         vae_lr=1e-3,
+        vae_recipe="ours",
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=200,
@@ -221,11 +232,13 @@ _PRESETS = {
         dataset_size=965_736,
         dataset_generator="paper",
         library_streams="per-chain",
+        dataset_mirror_struts="merged",
         property_cloud=3_000,
         vae_epochs=200,
         vae_width=1.0,
         vae_batch_size=512,
         vae_lr=5e-4,
+        vae_recipe="ours",
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=500,

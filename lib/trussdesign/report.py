@@ -46,6 +46,9 @@ __all__ = [
     "floors_table",
     "bench_table",
     "generator_table",
+    "recipe_table",
+    "adopted_recipe",
+    "load_studies",
     "main",
 ]
 
@@ -222,6 +225,49 @@ def vae_table(r03: dict, r04: dict | None = None) -> str:
         rows.append(f"| training time, 8/32/8 | {r03['train_seconds'] / 60:.1f} min at "
                     f"{r03['samples_per_s']:,.0f} samples/s | | |")  # fmt: skip
     return "\n".join(rows)
+
+
+def recipe_table(study: dict, adopted: tuple | None = None) -> str:
+    """Markdown: the truss VAE's data x recipe study (``python -m trussdesign.studies recipe``)
+    against the paper's 8/32/8 row of Supp. Table 2, its validity score and training extremes.
+    ``adopted``: the ``(data, recipe)`` the presets use (default: :func:`adopted_recipe`),
+    marked."""
+    adopted = adopted or adopted_recipe()
+    rows = ["| data | recipe | links, all pairs | positions R^2 (mean) | stiffness R^2 (9) | "
+            "validity: one component / every constraint / repaired | training max E22 / "
+            "min nu21 / max K_V/G_V | training |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    p = _v("zheng2023.table2.8/32/8")
+    rows.append(f"| paper (965,736 trusses) | theirs | {p[0]:.3f} | {p[1]:.3f} | {_span(p[2:])} | "
+                f"{_pct(_v('zheng2023.validity'), 1)} / not reported / not reported | "
+                f"{_v('zheng2023.max_E22')} / {_v('zheng2023.min_nu21')} / "
+                f"{_v('zheng2023.max_KV_over_GV'):g} | 200 epochs |")  # fmt: skip
+    run = study.get("_run", {})
+    for r in study["rows"]:
+        m, x = r["metrics"], r["extremes"]
+        mark = " (adopted)" if (r["data"], r["recipe"]) == tuple(adopted) else ""
+        rows.append(f"| {r['data']}{mark} ({r['n_train']:,} training) | {r['recipe']} | "
+                    f"{m['adjacency_accuracy_all_pairs']:.3f} | "
+                    f"{sum(m['r2_positions']) / 3:.3f} | {_span(m['r2_stiffness'])} | "
+                    f"{_pct(m['validity_connected'], 1)} / {_pct(m['validity_raw'], 1)} / "
+                    f"{_pct(m['validity_repaired'], 1)} | {x['max_E22']:.3f} / "
+                    f"{x['min_nu21']:.3f} / {x['max_KV_over_GV']:.1f} | "
+                    f"{r['train_seconds'] / 60:.1f} min |")  # fmt: skip
+    if run:
+        rows.append(f"\nScale `{run['scale']}`, seed {run['seed']}, commit `{run['commit']}`.")
+    return "\n".join(rows)
+
+
+def adopted_recipe(scale: str = "default") -> tuple:
+    """``(data, recipe)`` of the recipe study that the preset of ``scale`` trains its VAE on."""
+    P = preset(scale)
+    data = "authors, doubled" if P.dataset_generator == "authors" else "paper-text, merged"
+    return data, P.vae_recipe
+
+
+def load_studies(folder: str | Path | None = None) -> dict:
+    """``{name: record}`` of the published studies (``results/studies/*.json``)."""
+    folder = Path(folder) if folder else results_dir("studies")
+    return {p.stem: json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))}
 
 
 def latent_splits_table(r03: dict) -> str:
@@ -557,6 +603,9 @@ def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
     return "\n".join(out)
 
 
+#: README block -> the study record it is generated from (``results/studies/<name>.json``)
+STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table)}
+
 #: README block -> (the notebooks whose records it needs, the function of those records)
 TABLES = {
     "readout-table": (("07_random_networks",), lambda r: readout_table(r[0])),
@@ -594,13 +643,17 @@ def load_ci_timings(path: str | Path | None = None) -> dict | None:
 
 
 def render(text: str, records: dict, bench: dict | None = None, ci: dict | None = None,
-           build: dict | None = None) -> str:  # fmt: skip
+           build: dict | None = None, studies: dict | None = None) -> str:  # fmt: skip
     """``text`` (the README) with every block whose records are present regenerated (``ci``:
     :func:`load_ci_timings`, the notebook table's ``ci`` column; ``build``:
-    ``results/bench/dataset_build.json``, a whole dataset build timed)."""
+    ``results/bench/dataset_build.json``, a whole dataset build timed; ``studies``:
+    :func:`load_studies`)."""
     for name, (needs, fn) in TABLES.items():
         if all(n in records for n in needs):
             text = fill_block(text, name, fn([records[n] for n in needs]))
+    for name, (study, fn) in STUDY_TABLES.items():
+        if study in (studies or {}):
+            text = fill_block(text, name, fn(studies[study]))
     if records:
         text = fill_block(text, "floors-table", floors_table(records))
         start, end = "<!-- notebook-table:start -->", "<!-- notebook-table:end -->"
@@ -647,7 +700,7 @@ def main(argv=None) -> int:
     text = readme.read_text()
     build_path = results_dir("bench") / "dataset_build.json"
     build = json.loads(build_path.read_text()) if build_path.is_file() else None
-    new = render(text, records, bench, load_ci_timings(), build)
+    new = render(text, records, bench, load_ci_timings(), build, load_studies())
     status = 0
     if args.check:
         print("README up to date" if new == text else "README differs from the records")

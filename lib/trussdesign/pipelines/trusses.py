@@ -13,11 +13,12 @@ __all__ = ["dataset_folder", "truss_dataset"]
 
 
 def dataset_folder(scale: str, seed: int = 0, generator: str | None = None,
-                   mirror_struts: str = "merged") -> Path:  # fmt: skip
+                   mirror_struts: str | None = None) -> Path:  # fmt: skip
     """Where the dataset of a scale preset (built by ``generator``, default the preset's
-    :attr:`~trussdesign.presets.Preset.dataset_generator`, labelled with ``mirror_struts``)
-    lives."""
+    :attr:`~trussdesign.presets.Preset.dataset_generator`, labelled with ``mirror_struts``,
+    default the preset's :attr:`~trussdesign.presets.Preset.dataset_mirror_struts`) lives."""
     generator = generator or preset(scale).dataset_generator
+    mirror_struts = mirror_struts or preset(scale).dataset_mirror_struts
     params = {"size": preset(scale).dataset_size, "seed": seed, "generator": generator}
     streams = _library_streams(scale, generator)
     if streams != "shared":  # absent for "shared": the folders cached before it keep their key
@@ -33,11 +34,12 @@ def _library_streams(scale: str, generator: str) -> str:
 
 
 def truss_dataset(scale: str, seed: int = 0, progress: bool = True, generator: str | None = None,
-                  mirror_struts: str = "merged", **kw) -> dict:  # fmt: skip
+                  mirror_struts: str | None = None, **kw) -> dict:  # fmt: skip
     """The labelled dataset of a scale preset, built once (resumably) and loaded:
     ``{field: array}`` plus ``"folder"``; ``kw`` go to
     :func:`~trussdesign.trusses.dataset.build_dataset` (scheduler, workers)."""
     generator = generator or preset(scale).dataset_generator
+    mirror_struts = mirror_struts or preset(scale).dataset_mirror_struts
     folder = dataset_folder(scale, seed, generator, mirror_struts)
     kw["mirror_struts"] = mirror_struts
     kw.setdefault("library_streams", _library_streams(scale, generator))

@@ -10,10 +10,16 @@ from ..io.cache import code_version, content_key
 from ..ml.train import pick_device
 from ..presets import preset
 from ..vae.training import VAE_VERSION, VAEOptions, train_vae
-from .trusses import truss_dataset
+from .trusses import dataset_folder, truss_dataset
 
-__all__ = ["vae_run_dir", "cached_vae", "preset_vae", "preset_vae_options", "recipe_study",
-           "STUDY_DATA"]
+__all__ = [
+    "vae_run_dir",
+    "cached_vae",
+    "preset_vae",
+    "preset_vae_options",
+    "recipe_study",
+    "STUDY_DATA",
+]
 
 
 #: the modules whose code a trained VAE depends on (part of its key)
@@ -32,20 +38,22 @@ def vae_run_dir(dataset_folder, options: VAEOptions, preset_name: str = "custom"
     return Path(dataset_folder) / "models" / f"vae-{content_key('vae', params, version)}"
 
 
-def cached_vae(data: dict, options: VAEOptions = VAEOptions(), preset_name: str = "custom",
+def cached_vae(data: dict, options: VAEOptions | None = None, preset_name: str = "custom",
                progress: bool = True, device=None) -> tuple:  # fmt: skip
     """:func:`~trussdesign.vae.training.train_vae` in the run folder its options key: a
-    finished run is loaded, an interrupted one resumed. Returns ``(model, scaler, info)``."""
+    finished run is loaded, an interrupted one resumed (``options`` default
+    :class:`VAEOptions`). Returns ``(model, scaler, info)``."""
+    options = VAEOptions() if options is None else options
     run = vae_run_dir(data["folder"], options, preset_name, device)
     return train_vae(data, run, options, preset_name, progress, device)
 
 
 def preset_vae_options(scale: str, seed: int = 0, **changes) -> VAEOptions:
-    """The training options of a scale preset's VAE (its epochs, width, batch size and learning
-    rate), with ``changes`` (any :class:`VAEOptions` field) applied."""
+    """The training options of a scale preset's VAE (its epochs, width, batch size, learning
+    rate and recipe), with ``changes`` (any :class:`VAEOptions` field) applied."""
     P = preset(scale)
     base = VAEOptions(epochs=P.vae_epochs, width=P.vae_width, seed=seed,
-                      batch_size=P.vae_batch_size, lr=P.vae_lr)  # fmt: skip
+                      batch_size=P.vae_batch_size, lr=P.vae_lr, recipe=P.vae_recipe)  # fmt: skip
     return base.replace(**changes)
 
 
@@ -63,9 +71,8 @@ def preset_vae(scale: str, seed: int = 0, progress: bool = False, data: dict | N
     return data, model, scaler, info
 
 
-#: the data of the recipe study (:func:`recipe_study`): name -> (generator, mirror_struts);
-#: None takes the preset's generator
-STUDY_DATA = {"paper-text, merged": (None, "merged"), "authors, doubled": ("authors", "doubled")}
+#: the data of the recipe study (:func:`recipe_study`): name -> (generator, mirror_struts)
+STUDY_DATA = {"paper-text, merged": ("paper", "merged"), "authors, doubled": ("authors", "doubled")}
 
 
 def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict | None = None,
@@ -76,7 +83,8 @@ def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict |
     with the paper's metrics: links correct (all pairs), node-position and stiffness R^2,
     validity by the paper's measure (one connected component) and ours, and the training
     extremes of its data (:func:`~trussdesign.trusses.population.extremes`). ``data`` may be
-    the preset's loaded dataset (the first combination's), so it is not read again.
+    an already loaded dataset of the scale and seed: it is used for the combination it
+    belongs to (by its folder) instead of being read again.
 
     Returns one dict per combination: ``data``, ``recipe``, ``n_train``, ``metrics`` (the
     scalar outputs of :func:`~trussdesign.vae.evaluate.evaluate_vae`), ``extremes``,
@@ -89,9 +97,11 @@ def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict |
     n_prior = P.vae_prior_samples if n_prior is None else n_prior
     rows = []
     for name, (generator, mirror_struts) in STUDY_DATA.items():
-        d = data if (data is not None and generator is None and mirror_struts == "merged") else \
-            truss_dataset(scale, seed, progress=progress, generator=generator,
-                          mirror_struts=mirror_struts)  # fmt: skip
+        folder = dataset_folder(scale, seed, generator, mirror_struts)
+        if data is not None and Path(data["folder"]) == folder:
+            d = data
+        else:
+            d = truss_dataset(scale, seed, progress, generator, mirror_struts)
         for recipe in ("ours", "authors"):
             _, model, scaler, info = preset_vae(scale, seed, progress, data=d, recipe=recipe)
             split = info["split"]

@@ -36,8 +36,7 @@ from torch import nn
 from ..ml.nn import mlp, normal_like, scaled_widths
 from ..trusses.octant import FEATURE_INDEX, N_NODES, TRIU
 
-__all__ = ["VAEConfig", "TrussVAE", "AuthorsTrussVAE", "build_vae", "node_presence",
-           "feature_mask"]
+__all__ = ["VAEConfig", "TrussVAE", "AuthorsTrussVAE", "build_vae", "node_presence", "feature_mask"]
 
 
 def _row_index() -> np.ndarray:
@@ -102,8 +101,15 @@ class VAEConfig:
         """The architecture of the authors' public code (``models/model.py`` of
         li-zhengz/UnifyingTrussDesignSpace): the node decoder narrows 640, 640, 512, 256 (ours
         widens), the predictor starts with a layer as wide as the latent."""
-        return cls(topo=topo, shared=shared, geom=geom, width=width, recipe="authors",
-                   dec_x=(640, 640, 512, 256), predictor=(400, 800, 1000, 400, 400, 200))
+        return cls(
+            topo=topo,
+            shared=shared,
+            geom=geom,
+            width=width,
+            recipe="authors",
+            dec_x=(640, 640, 512, 256),
+            predictor=(400, 800, 1000, 400, 400, 200),
+        )
 
 
 class TrussVAE(nn.Module):

@@ -35,7 +35,7 @@ from ..ml.scaling import nested_subset
 from ..ml.train import TrainConfig, cyclical_beta, fit, load_weights
 from ..trusses.octant import FEATURE_INDEX, TRIU
 from ..trusses.symmetry import PERMUTATIONS, gather_tables, permute_stiffness
-from .model import VAEConfig, build_vae, feature_mask
+from .model import TrussVAE, VAEConfig, build_vae, feature_mask
 
 __all__ = [
     "VAE_VERSION",

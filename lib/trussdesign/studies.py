@@ -1,0 +1,76 @@
+"""Studies: comparisons too long for ``make figures``, run by ``make studies`` and published
+under ``results/studies/`` (tracked; :mod:`trussdesign.report` generates the docs' tables from
+them, as from the notebooks' records).
+
+``python -m trussdesign.studies recipe [--scale S] [--seed N] [--publish]``
+    The truss VAE's data x recipe study (:func:`trussdesign.pipelines.vae.recipe_study`): our
+    paper-text generator with the merged strut count and the authors' scheme with the doubled
+    count, each trained with our recipe and with the authors' (cached under ``data/<scale>/``,
+    so a rerun only evaluates), scored with the paper's metrics. Writes
+    ``build/studies/recipe-<scale>.json``; with ``--publish`` also
+    ``results/studies/recipe-<scale>.json``.
+
+Each record carries ``_run``: scale, seed, the commit of the sources, the wall time of the
+call and, per row, the wall time of its training (a cached training keeps the time it took
+when it ran).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from .io.cache import atomic_write_text
+from .paths import build_dir, results_dir
+
+__all__ = ["run_recipe_study", "study_path", "main"]
+
+
+def study_path(name: str, scale: str, published: bool = False):
+    """Where a study's record lives: ``results/studies/`` (published) or ``build/studies/``."""
+    folder = results_dir("studies") if published else build_dir() / "studies"
+    return folder / f"{name}-{scale}.json"
+
+
+def run_recipe_study(scale: str = "default", seed: int = 0, progress: bool = True) -> dict:
+    """The record of :func:`~trussdesign.pipelines.vae.recipe_study` with its ``_run``."""
+    from .notebooks import source_commit
+    from .pipelines.vae import recipe_study
+
+    t0 = time.perf_counter()
+    rows = recipe_study(scale, seed, progress=progress)
+    run = {"scale": scale, "seed": seed, "commit": source_commit(),
+           "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return {"rows": rows, "_run": run}
+
+
+def _write(record: dict, name: str, scale: str, publish: bool) -> list:
+    text = json.dumps(record, indent=1, default=float) + "\n"
+    paths = [study_path(name, scale)] + ([study_path(name, scale, True)] if publish else [])
+    for p in paths:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(p, text)
+    return paths
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m trussdesign.studies", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    sub = ap.add_subparsers(dest="study", required=True)
+    r = sub.add_parser("recipe", help="the truss VAE: data x recipe (ours, the authors')")
+    r.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--publish", action="store_true", help="also write results/studies/")
+    args = ap.parse_args(argv)
+    record = run_recipe_study(args.scale, args.seed)
+    for p in _write(record, "recipe", args.scale, args.publish):
+        print(f"wrote {p}")
+    from .report import recipe_table
+
+    print(recipe_table(record))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
