@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv figures report lab test lint format bench clean
+.PHONY: venv figures studies report lab test lint format bench clean
 
 venv: $(STAMP)
 
@@ -19,6 +19,12 @@ $(STAMP): pyproject.toml constraints.txt
 # results/default/; then the README's tables and the floors (make report).
 figures: venv
 	PYVISTA_OFF_SCREEN=true MPLBACKEND=Agg $(PY) -m trussdesign.notebooks run --scale default
+	$(MAKE) report
+
+# Comparisons too long for `make figures` (trainings cached under data/default/, so a rerun only
+# evaluates), published in results/studies/; then the README's tables (make report).
+studies: venv
+	$(PY) -m trussdesign.studies recipe --scale default --publish
 	$(MAKE) report
 
 # The README's results tables from results/default, and the ledger's floors: fails naming

@@ -236,3 +236,32 @@ for w, t3 in rec["supp_table3"].items():
         f"lambda_recon = {w}: positions R^2 {np.round(t3['r2_positions'], 3)}, free offsets "
         f"{np.round(t3['r2_offsets'], 3)}, stiffness R^2 {np.round(t3['r2_stiffness'], 3)}"
     )
+
+# %% [markdown]
+# ## The authors' recipe and data
+# The authors' public code trains the model differently from ours (`recipe="authors"`: their
+# architecture, reparameterization, summed squared errors on raw stiffness with their
+# per-component weights, KL weight 1, step-decayed learning rate; `docs/vae_recipes.md` lists
+# every difference), and their FE most likely counted the struts on the mirror planes once
+# per mirror image (`mirror_struts="doubled"`). Four combinations of data and recipe, scored
+# with the paper's metrics; the validity is the paper's measure (the decoded struts form one
+# connected component) beside our stricter two. At `default` the study is `make studies`'s
+# (its record in `results/studies/`), at the other scales it trains here.
+
+# %%
+from IPython.display import Markdown, display
+
+from trussdesign.pipelines.vae import recipe_study
+from trussdesign.report import adopted_recipe, load_studies, recipe_table
+
+if P.vae_recipe_study:
+    rows = recipe_study(scale, seed, data=data, n_prior=P.vae_prior_samples // 5)
+    study = {"rows": rows}
+    adopted = [r for r in rows if (r["data"], r["recipe"]) == adopted_recipe(scale)]
+    rec["recipe_study"] = {"rows": rows, "adopted": adopted[0]}
+else:
+    study = load_studies().get(f"recipe-{scale}")
+if study is None:
+    print(f"no published recipe study at scale {scale!r}: run `make studies`")
+else:
+    display(Markdown(recipe_table(study, adopted_recipe(scale))))

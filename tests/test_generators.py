@@ -53,6 +53,24 @@ def test_rewire_moves_only_listed_nodes_and_keeps_struts_short():
             assert not A.diagonal().any()
 
 
+def test_authors_scripts_neighbour_pick_may_return_the_node_itself():
+    """The "authors-scripts" generator: the re-wire draws from the candidates within sqrt(3)/2
+    including the node (a node that draws itself gets no strut), so the same draws give fewer
+    distinct topologies; without it ("authors") nothing changes (the module fixture's
+    library)."""
+    for k in range(27):
+        assert set(au.NEIGHBOURS_AND_SELF[k]) == set(au.NEIGHBOURS[k]) | {k}
+    counts = {}
+    for self_pick in (False, True):
+        stats = Counter()
+        adj, _ = au.build_library(np.random.default_rng(0), 3000, stats, self_pick=self_pick)
+        assert connected_batch(adj).all() and not adj.diagonal(axis1=1, axis2=2).any()
+        counts[self_pick] = len(adj)
+    assert counts[True] < counts[False]
+    a, _ = gen.build_library("authors", np.random.default_rng(0), 600)
+    np.testing.assert_array_equal(a, au.build_library(np.random.default_rng(0), 600)[0])
+
+
 def test_authors_perturbation_ranges_and_probability():
     rng = np.random.default_rng(1)
     A = np.zeros((4000, 27, 27), bool)

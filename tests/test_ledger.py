@@ -42,7 +42,7 @@ def test_resolve_and_check_on_closed_values():
 def test_every_floor_names_a_notebook_a_paper_value_and_its_scales():
     stems = {p.stem for p in list_notebooks()}
     for f in ledger.FLOORS:
-        assert f.notebook in stems, f
+        assert f.notebook in stems or f.notebook.startswith("study:"), f
         assert f.op in (">", ">=", "<", "<="), f
         assert set(f.scales) <= {"ci", "default", "paper"} and f.scales, f
         if f.paper is not None:
@@ -72,10 +72,15 @@ def test_the_readme_results_are_generated_from_the_tracked_default_records():
     assert ci, "no results/ci/timings.json: run `python -m trussdesign.notebooks run --scale ci`"
     build = source_root() / "results" / "bench" / "dataset_build.json"
     build = json.loads(build.read_text()) if build.is_file() else None
-    assert report.render(text, records, bench, ci, build) == text, (
+    studies = report.load_studies(source_root() / "results" / "studies")
+    assert report.render(text, records, bench, ci, build, studies) == text, (
         "README differs from the records: run `python -m trussdesign.report`"
     )
-    assert report.check_floors(records) == []
+    for page in (source_root() / "docs").glob("*.md"):
+        assert report.render_docs(page.read_text()) == page.read_text(), (
+            f"{page.name} differs from the code: run `python -m trussdesign.report`"
+        )
+    assert report.check_floors({**records, **report.study_records(studies)}) == []
 
 
 def test_load_records_names_a_malformed_file(tmp_path):

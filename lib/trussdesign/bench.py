@@ -650,7 +650,7 @@ def main(argv=None) -> int:
     d = sub.add_parser("dataset", help="truss generation and labelling (one process)")
     d.add_argument("--count", type=int, default=2000)
     d.add_argument("--seed", type=int, default=0)
-    d.add_argument("--generator", choices=("paper", "authors"), default="paper")
+    d.add_argument("--generator", choices=("paper", "authors", "authors-scripts"), default="paper")
     db = sub.add_parser("dataset-build", help="a whole dataset build (published with --publish)")
     db.add_argument("--size", type=int, default=8000)
     db.add_argument("--workers", type=int, default=2)

@@ -415,10 +415,10 @@ def main(argv=None) -> int:
     b.add_argument("--out", required=True, help="dataset folder (created or resumed)")
     b.add_argument(
         "--generator",
-        choices=("paper", "authors"),
+        choices=("paper", "authors", "authors-scripts"),
         default="paper",
-        help="the paper's text (default) or the authors' public scripts "
-        "(trussdesign.trusses.generators)",
+        help="the paper's text (default), the authors' public scripts, or those with the "
+        "scripts' neighbour pick (trussdesign.trusses.generators)",
     )
     b.add_argument(
         "--starting",

@@ -65,6 +65,11 @@ class Preset:
     #: the VAE recipe (:class:`~trussdesign.vae.training.VAEOptions`): ``"ours"`` or
     #: ``"authors"`` (the authors' public code); the recipe study of ``make studies`` compares
     vae_recipe: str
+    #: notebook 03 trains the data x recipe study at this scale
+    #: (:func:`~trussdesign.pipelines.vae.recipe_study`: three trainings more); where False
+    #: (``default``, to keep ``make figures`` within its hour) it shows the study that
+    #: ``make studies`` published
+    vae_recipe_study: bool
     #: prior samples decoded for the validity score (paper: 1,000)
     vae_prior_samples: int
     #: inverse design: initial guesses and Adam steps (paper: 100 initial guesses)
@@ -147,6 +152,7 @@ _PRESETS = {
         vae_batch_size=32,
         vae_lr=2e-3,
         vae_recipe="ours",
+        vae_recipe_study=True,
         vae_prior_samples=100,
         design_init=8,
         design_steps=10,
@@ -193,6 +199,7 @@ _PRESETS = {
         vae_batch_size=128,
         vae_lr=1e-3,
         vae_recipe="ours",
+        vae_recipe_study=False,
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=200,
@@ -239,6 +246,7 @@ _PRESETS = {
         vae_batch_size=512,
         vae_lr=5e-4,
         vae_recipe="ours",
+        vae_recipe_study=True,
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=500,

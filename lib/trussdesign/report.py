@@ -47,8 +47,11 @@ __all__ = [
     "bench_table",
     "generator_table",
     "recipe_table",
+    "recipe_differences_table",
+    "render_docs",
     "adopted_recipe",
     "load_studies",
+    "study_records",
     "main",
 ]
 
@@ -257,6 +260,61 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
     return "\n".join(rows)
 
 
+def recipe_differences_table() -> str:
+    """Markdown: the two VAE recipes row by row, read from the code (``VAEOptions``,
+    ``VAEConfig``, the loss constants), so the docs cannot drift from what trains."""
+    from .vae.model import VAEConfig
+    from .vae.training import (
+        AUTHORS_C_WEIGHT,
+        AUTHORS_STIFFNESS_WEIGHTS,
+        AUTHORS_X_WEIGHT,
+        KL_WARMUP,
+        LAMBDA_X,
+        VAEOptions,
+    )
+
+    ours, theirs = VAEConfig(), VAEConfig.authors()
+    o = VAEOptions()
+    w = ", ".join(f"{v:g}" for v in AUTHORS_STIFFNESS_WEIGHTS)
+
+    def dims(c, name):
+        return " -> ".join(str(v) for v in getattr(c, name))
+
+    rows = [
+        ("encoders", f"A: 378 -> {dims(ours, 'enc_a')} -> 2 d_A; x: 27 -> {dims(ours, 'enc_x')} -> 2 d_x",
+         f"A: 378 -> {dims(theirs, 'enc_a')} -> d_A, then two linear heads (mean, log-variance); "
+         f"x likewise through {dims(theirs, 'enc_x')}"),
+        ("decoders", f"A: {dims(ours, 'dec_a')} -> 378 logits; x: {dims(ours, 'dec_x')} -> 27, tanh/2",
+         f"A: {dims(theirs, 'dec_a')} -> 378 sigmoid; x: {dims(theirs, 'dec_x')} -> 27, sigmoid - 0.5"),
+        ("predictor (on the latent mean)", f"d -> {dims(ours, 'predictor')} -> 9, with biases",
+         f"d -> d -> {dims(theirs, 'predictor')} -> 9, no biases"),
+        ("reparameterization", "z = mu + eps * exp(logvar / 2), one eps per dimension",
+         "z = mu + eps * exp(logvar), one eps per truss for every dimension"),
+        ("initialization", "torch's default", "Xavier-uniform weights, zero biases"),
+        ("adjacency loss", "binary cross entropy of the logits, summed over 378, batch mean",
+         "squared error of the sigmoid, plus the squared error of the per-truss strut count, "
+         "summed over the batch"),
+        ("node-offset loss", f"squared error over the nodes with struts, x {LAMBDA_X:g}",
+         f"squared error of all 27 features (zero where a node has no strut), x {AUTHORS_X_WEIGHT:g}"),
+        ("stiffness loss", "squared error of the standardized components, batch mean",
+         f"squared error of the raw components x {AUTHORS_C_WEIGHT:g}, per component x ({w})"),
+        ("KL weight", f"cyclical (4 cycles), zero for the first {KL_WARMUP:.0%} of the epochs",
+         "1 throughout (their cyclical schedule is defined but not used)"),
+        ("optimizer", "Adam, constant learning rate", "Adam, learning rate halved every tenth "
+         "of the epochs (their StepLR(20, 0.5) over 200 epochs)"),
+        ("batch, learning rate, epochs", f"the preset's (paper: {o.batch_size}, {o.lr:g}, 200)",
+         "the same as ours at each preset"),
+        ("split", "fixed per dataset: 2,000 test, 2,000 validation (the paper's test size)",
+         "the same split (the authors hold out a random 3%), so both are scored alike"),
+        ("model kept", "best validation loss", "best validation loss (theirs: best stiffness "
+         "test error, checked every 10 epochs)"),
+    ]  # fmt: skip
+    out = ["| | ours (`recipe=\"ours\"`) | the authors' code (`recipe=\"authors\"`) |",
+           "|---|---|---|"]  # fmt: skip
+    out += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    return "\n".join(out)
+
+
 def adopted_recipe(scale: str = "default") -> tuple:
     """``(data, recipe)`` of the recipe study that the preset of ``scale`` trains its VAE on."""
     P = preset(scale)
@@ -268,6 +326,13 @@ def load_studies(folder: str | Path | None = None) -> dict:
     """``{name: record}`` of the published studies (``results/studies/*.json``)."""
     folder = Path(folder) if folder else results_dir("studies")
     return {p.stem: json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))}
+
+
+def study_records(studies: dict, scale: str = "default") -> dict:
+    """The published studies at ``scale`` as floor records: ``{"study:<name>": record}`` (the
+    ledger's floors name a study so, :data:`trussdesign.ledger.FLOORS`)."""
+    tail = f"-{scale}"
+    return {f"study:{k[: -len(tail)]}": v for k, v in studies.items() if k.endswith(tail)}
 
 
 def latent_splits_table(r03: dict) -> str:
@@ -519,7 +584,8 @@ def floors_table(records: dict, scale: str = "default") -> str:
         label = f"{f.ref} = {ref}" if isinstance(f.ref, str) else ref
         ok = "yes" if ledger.check(f, rec) is None else "**no**"
         paper = "" if f.paper is None else _brief(ledger.paper(f.paper).value)
-        rows.append(f"| {f.notebook[:2]} | `{f.key}` | {f.op} {label} | {got} | {ok} | {paper} |")
+        where = f.notebook[:2] if f.notebook[:2].isdigit() else f.notebook
+        rows.append(f"| {where} | `{f.key}` | {f.op} {label} | {got} | {ok} | {paper} |")
     return "\n".join(rows)
 
 
@@ -606,6 +672,9 @@ def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
 #: README block -> the study record it is generated from (``results/studies/<name>.json``)
 STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table)}
 
+#: docs/ block -> the function that generates it from the code alone
+DOC_TABLES = {"recipe-differences": recipe_differences_table}
+
 #: README block -> (the notebooks whose records it needs, the function of those records)
 TABLES = {
     "readout-table": (("07_random_networks",), lambda r: readout_table(r[0])),
@@ -655,7 +724,8 @@ def render(text: str, records: dict, bench: dict | None = None, ci: dict | None 
         if study in (studies or {}):
             text = fill_block(text, name, fn(studies[study]))
     if records:
-        text = fill_block(text, "floors-table", floors_table(records))
+        text = fill_block(text, "floors-table",
+                          floors_table({**records, **study_records(studies or {})}))  # fmt: skip
         start, end = "<!-- notebook-table:start -->", "<!-- notebook-table:end -->"
         block = text.split(start, 1)[1].split(end, 1)[0]
         text = fill_block(text, "notebook-table", notebook_runtimes(block, records, ci))
@@ -665,6 +735,14 @@ def render(text: str, records: dict, bench: dict | None = None, ci: dict | None 
             text = fill_block(
                 text, "paper-run-table", paper_run_table(records["11_scaling"], bench, build)
             )
+    return text
+
+
+def render_docs(text: str) -> str:
+    """A ``docs/*.md`` page with every :data:`DOC_TABLES` block it holds regenerated."""
+    for name, fn in DOC_TABLES.items():
+        if f"<!-- {name}:start -->" in text:
+            text = fill_block(text, name, fn())
     return text
 
 
@@ -701,15 +779,21 @@ def main(argv=None) -> int:
     build_path = results_dir("bench") / "dataset_build.json"
     build = json.loads(build_path.read_text()) if build_path.is_file() else None
     new = render(text, records, bench, load_ci_timings(), build, load_studies())
+    pages = [(readme, text, new)]
+    for page in sorted((source_root() / "docs").glob("*.md")):
+        old = page.read_text()
+        pages.append((page, old, render_docs(old)))
     status = 0
-    if args.check:
-        print("README up to date" if new == text else "README differs from the records")
-        status = int(new != text)
-    else:
-        readme.write_text(new)
-        print(f"README: {'updated' if new != text else 'unchanged'}")
+    for path, old, updated in pages:
+        name = path.relative_to(source_root())
+        if args.check:
+            print(f"{name}: {'up to date' if updated == old else 'differs from the records'}")
+            status = status or int(updated != old)
+        else:
+            path.write_text(updated)
+            print(f"{name}: {'updated' if updated != old else 'unchanged'}")
     if args.floors:
-        failed = check_floors(records)
+        failed = check_floors({**records, **study_records(load_studies())})
         for m in failed:
             print(f"BELOW FLOOR: {m}", file=sys.stderr)
         print(f"floors: {len(ledger.floors_for())} in the ledger, "

@@ -34,15 +34,19 @@ def study_path(name: str, scale: str, published: bool = False):
 
 
 def run_recipe_study(scale: str = "default", seed: int = 0, progress: bool = True) -> dict:
-    """The record of :func:`~trussdesign.pipelines.vae.recipe_study` with its ``_run``."""
+    """The record of :func:`~trussdesign.pipelines.vae.recipe_study`: ``rows``, ``adopted``
+    (the row of the combination the preset trains, :func:`~trussdesign.report.adopted_recipe`;
+    the ledger's floors read it) and ``_run``."""
     from .notebooks import source_commit
     from .pipelines.vae import recipe_study
+    from .report import adopted_recipe
 
     t0 = time.perf_counter()
     rows = recipe_study(scale, seed, progress=progress)
     run = {"scale": scale, "seed": seed, "commit": source_commit(),
            "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
-    return {"rows": rows, "_run": run}
+    (adopted,) = [r for r in rows if (r["data"], r["recipe"]) == adopted_recipe(scale)]
+    return {"rows": rows, "adopted": adopted, "_run": run}
 
 
 def _write(record: dict, name: str, scale: str, publish: bool) -> list:

@@ -26,7 +26,9 @@ scripts follow; it differs from the paper's text (:mod:`.design_space`) in every
    (:func:`trussdesign.trusses.dataset.label`), and exact duplicates by :meth:`Truss.key`.
 
 Choices where the description is silent, each stated here once: a node is never joined to
-itself when re-wired (the scripts may draw the node itself); the dangling-node repair gives up
+itself when re-wired (the scripts may draw the node itself: ``self_pick=True``, the
+``"authors-scripts"`` generator, draws from the candidates within ``sqrt(3)/2`` *including*
+the node, and a node that draws itself gets no strut); the dangling-node repair gives up
 after :data:`MAX_REPAIR_PASSES` passes and the draw is rejected (counted); library pairs are
 drawn independently per shard (a pair may recur in another shard, with other geometries).
 All randomness comes from the generator passed in.
@@ -54,6 +56,7 @@ __all__ = [
     "AUTHORS_STARTING",
     "REWIRE",
     "NEIGHBOURS",
+    "NEIGHBOURS_AND_SELF",
     "PERTURBATIONS_PER_PAIR",
     "MAX_REPAIR_PASSES",
     "rewire",
@@ -77,6 +80,9 @@ _d = np.linalg.norm(NODES[:, None] - NODES[None], axis=-1)
 #: per node, the other candidate nodes within sqrt(3)/2 of its nominal position
 NEIGHBOURS = tuple(np.flatnonzero((_d[k] <= np.sqrt(3) / 2 + 1e-6) & (_d[k] > 0)) for k in
                    range(N_NODES))  # fmt: skip
+#: the same with the node itself, as the scripts' distance filter leaves it (distance 0)
+NEIGHBOURS_AND_SELF = tuple(np.flatnonzero(_d[k] <= np.sqrt(3) / 2 + 1e-6) for k in
+                            range(N_NODES))  # fmt: skip
 PERTURBATIONS_PER_PAIR = 20
 MAX_REPAIR_PASSES = 200
 #: half-width of the natural-coordinate offset of each node's free directions: edge nodes the
@@ -90,8 +96,11 @@ def _starting_adjacency(name: str) -> np.ndarray:
     return elementary(name).adjacency
 
 
-def rewire(rng: np.random.Generator, name: str, stats=None) -> np.ndarray | None:
-    """One topology perturbation of starting lattice ``name`` (step 2 of the module doc).
+def rewire(rng: np.random.Generator, name: str, stats=None,
+           self_pick: bool = False) -> np.ndarray | None:  # fmt: skip
+    """One topology perturbation of starting lattice ``name`` (step 2 of the module doc);
+    ``self_pick``: a node may draw itself as its new neighbour (then it gets no strut), as in
+    the authors' scripts.
 
     Returns
     -------
@@ -99,12 +108,13 @@ def rewire(rng: np.random.Generator, name: str, stats=None) -> np.ndarray | None
     """
     A = _starting_adjacency(name).copy()
     nodes = REWIRE[name]
+    near = NEIGHBOURS_AND_SELF if self_pick else NEIGHBOURS
     cuts, picks = rng.random(len(nodes)) < 0.5, rng.random(len(nodes))
     for k, cut, pick in zip(nodes, cuts, picks, strict=True):
         if cut:
-            s = NEIGHBOURS[k][int(pick * len(NEIGHBOURS[k]))]
+            s = near[k][int(pick * len(near[k]))]
             A[k, :] = A[:, k] = False
-            A[k, s] = A[s, k] = True
+            A[k, s] = A[s, k] = s != k
     for _ in range(MAX_REPAIR_PASSES):
         single = np.flatnonzero(A.sum(axis=0) == 1)
         if not len(single):
@@ -112,8 +122,8 @@ def rewire(rng: np.random.Generator, name: str, stats=None) -> np.ndarray | None
         adds, picks = rng.random(len(single)) < 0.5, rng.random(len(single))
         for j, add, pick in zip(single, adds, picks, strict=True):
             if add:
-                s = NEIGHBOURS[j][int(pick * len(NEIGHBOURS[j]))]
-                A[j, s] = A[s, j] = True
+                s = near[j][int(pick * len(near[j]))]
+                A[j, s] = A[s, j] = s != j
             else:
                 A[j, :] = A[:, j] = False
     if stats is not None:
@@ -122,8 +132,10 @@ def rewire(rng: np.random.Generator, name: str, stats=None) -> np.ndarray | None
 
 
 def build_library(rng: np.random.Generator, draws: int, stats=None, progress: bool = False,
-                  starting=AUTHORS_STARTING) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """The authors' preliminary library from ``draws`` re-wired starting lattices (steps 1-3).
+                  starting=AUTHORS_STARTING,
+                  self_pick: bool = False) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The authors' preliminary library from ``draws`` re-wired starting lattices (steps 1-3;
+    ``self_pick``: :func:`rewire`'s).
 
     Returns
     -------
@@ -142,7 +154,7 @@ def build_library(rng: np.random.Generator, draws: int, stats=None, progress: bo
         it = tqdm(it, desc="library draws", unit="draw")
     out = []
     for _ in it:
-        A = rewire(rng, starting[int(rng.integers(len(starting)))], stats)
+        A = rewire(rng, starting[int(rng.integers(len(starting)))], stats, self_pick)
         if A is not None:
             out.append(A)
     A = np.stack(out) if out else np.zeros((0, N_NODES, N_NODES), bool)

@@ -11,6 +11,11 @@
     topologies only in the library, 20 independent geometries per superposed pair (probability
     1/2 per node; edge nodes anywhere on their edge, face and body nodes within the central
     half), and only the connectivity and six-face filters.
+``"authors-scripts"``
+    The same with the scripts' neighbour pick, which may return the node itself (the node then
+    gets no strut): fewer distinct topologies in the library. The scripts' 16 forked workers
+    also share one random state (so their library repeats draws); that is a flaw of the
+    scripts, not copied: each draw here is independent.
 
 Why ``"paper"`` is the default: the project reproduces the paper's own definitions where its
 Methods give one (here the constraints of Supplementary Note 1, which the scripts do not
@@ -42,11 +47,13 @@ __all__ = [
     "generate",
 ]
 
-GENERATORS = ("paper", "authors")
+GENERATORS = ("paper", "authors", "authors-scripts")
 DEFAULT_GENERATOR = "paper"
 #: the starting set of each generator (either may be overridden by ``starting=``)
-STARTING = {"paper": design_space.PAPER_STARTING, "authors": authors.AUTHORS_STARTING}
-_VERSION = {"paper": design_space.GENERATOR_VERSION, "authors": "authors-public-1"}
+STARTING = {"paper": design_space.PAPER_STARTING, "authors": authors.AUTHORS_STARTING,
+            "authors-scripts": authors.AUTHORS_STARTING}  # fmt: skip
+_VERSION = {"paper": design_space.GENERATOR_VERSION, "authors": "authors-public-1",
+            "authors-scripts": "authors-scripts-1"}  # fmt: skip
 
 
 def _check(generator: str) -> str:
@@ -62,7 +69,7 @@ def generator_version(generator: str) -> str:
 
 def library_size(generator: str, size: int) -> int:
     """The default library parameter for a dataset of ``size`` trusses: perturbation chains
-    for ``"paper"`` (``max(20, size // 50)``), re-wiring draws for ``"authors"``
+    for ``"paper"`` (``max(20, size // 50)``), re-wiring draws for the authors' generators
     (``min(20000, max(400, size // 5))``; the authors' scripts draw 20,000)."""
     if _check(generator) == "paper":
         return max(20, size // 50)
@@ -81,8 +88,9 @@ def build_library(
     offsets. ``n``: chains (``"paper"``) or draws (``"authors"``), see :func:`library_size`."""
     stats = stats if stats is not None else Counter()
     starting = tuple(starting or STARTING[_check(generator)])
-    if generator == "authors":
-        return authors.build_library(rng, n, stats, progress, starting)
+    if generator in ("authors", "authors-scripts"):
+        return authors.build_library(rng, n, stats, progress, starting,
+                                     self_pick=generator == "authors-scripts")  # fmt: skip
     lib = design_space.build_library(rng, n, stats=stats, progress=progress, starting=starting)
     return np.stack([t.adjacency for t in lib]), np.stack([t.offsets for t in lib])
 
@@ -108,6 +116,6 @@ class _Library:
 def generate(generator: str, rng: np.random.Generator, lib_adjacency, lib_offsets, count: int,
              stats=None) -> tuple[list[Truss], np.ndarray]:  # fmt: skip
     """``count`` distinct valid trusses of one shard and their ``(n, 2)`` parent indices."""
-    if _check(generator) == "authors":
+    if _check(generator) in ("authors", "authors-scripts"):
         return authors.generate(rng, np.asarray(lib_adjacency, bool), count, stats)
     return design_space.generate(rng, _Library(lib_adjacency, lib_offsets), count, stats)
