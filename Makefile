@@ -25,6 +25,7 @@ figures: venv
 # evaluates), published in results/studies/; then the README's tables (make report).
 studies: venv
 	$(PY) -m trussdesign.studies recipe --scale default --publish
+	$(PY) -m trussdesign.studies extremes --scale paper --seeds 0 5 --publish
 	$(MAKE) report
 
 # The README's results tables from results/default, and the ledger's floors: fails naming

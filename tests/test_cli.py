@@ -171,3 +171,13 @@ def test_mirror_struts_option(tmp_path, capsys):
     src.write_text(json.dumps({**SC, "mirror_struts": "doubled"}))
     assert main(["homogenize", str(src)]) == 2
     assert "octant trusses" in capsys.readouterr().err
+
+
+def test_a_closed_pipe_ends_the_command_quietly(tmp_path):
+    """`trussdesign homogenize big.json | head -2`: no BrokenPipeError traceback"""
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps([elementary("bcc").to_dict()] * 2000))
+    cmd = f"{sys.executable} -m trussdesign.cli homogenize {src} --workers 1 | head -2"
+    res = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=300)
+    assert res.stdout.count("\n") == 2
+    assert "Traceback" not in res.stderr and "BrokenPipe" not in res.stderr, res.stderr

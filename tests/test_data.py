@@ -115,3 +115,45 @@ def test_model_cache_keys_follow_every_option_and_the_code(tmp_path, monkeypatch
     assert code_version("trussdesign.ml.nn") != code_version("trussdesign.ml.data")
     with pytest.raises(ValueError, match="no source"):
         code_version("trussdesign.no_such_module")
+
+
+def _build_in_process(folder, queue):
+    from trussdesign.trusses.dataset import build_dataset
+
+    try:
+        build_dataset(folder, 120, seed=2, chains=10, shard_size=20, workers=1, progress=False)
+        queue.put("ok")
+    except BaseException as err:  # reported to the test
+        queue.put(repr(err))
+
+
+def test_two_processes_building_one_dataset_wait_for_each_other(tmp_path, capfd):
+    """Two builds of one folder at once (two notebooks opened together on a fresh clone): the
+    second waits for the first's writer lock, says so, and finds the shards done; both succeed
+    and the data equal a build alone."""
+    import multiprocessing as mp
+
+    from trussdesign.trusses.dataset import build_dataset, load_dataset
+
+    ctx = mp.get_context("fork")
+    queue = ctx.Queue()
+    procs = [ctx.Process(target=_build_in_process, args=(tmp_path / "ds", queue))
+             for _ in range(2)]  # fmt: skip
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(timeout=300)
+    assert sorted(queue.get(timeout=5) for _ in procs) == ["ok", "ok"]
+    build_dataset(tmp_path / "alone", 120, seed=2, chains=10, shard_size=20, workers=1,
+                  progress=False)  # fmt: skip
+    np.testing.assert_array_equal(load_dataset(tmp_path / "ds")["key_hash"],
+                                  load_dataset(tmp_path / "alone")["key_hash"])  # fmt: skip
+    # a held lock makes the next writer say why it waits
+    store = ShardedStore(tmp_path / "locked", {"kind": "demo"})
+    ctx.Process(target=lambda: ShardedStore(tmp_path / "locked", {"kind": "demo"}).close()).start()
+    import time
+
+    time.sleep(1.0)
+    store.close()
+    time.sleep(0.5)
+    assert "waiting: another process is building" in capfd.readouterr().err

@@ -132,3 +132,38 @@ def test_report_tables_from_records(tmp_path):
     assert "| total | | | 41 s | 13 min (754 s) |" in out
     again = report.notebook_runtimes(out, {"03_x": {"_run": {"seconds": 754.0}}})
     assert "| `03_x` | a | `f` |  | 13 min |" in again  # the new layout reads back
+
+
+def test_study_tables_and_floors_from_a_study_record():
+    """The recipe and extremes studies' tables take the paper's row from the ledger and ours
+    from the record; a study's floors are checked like a notebook's (and fail when the number
+    is below)."""
+    metrics = {"adjacency_accuracy_all_pairs": 0.98, "r2_positions": [0.99, 0.99, 0.99],
+               "r2_stiffness": [0.9] * 9, "validity_connected": 0.95, "validity_raw": 0.3,
+               "validity_repaired": 0.99}  # fmt: skip
+    extremes = {"max_E22": 0.07, "min_nu21": -1.2, "max_KV_over_GV": 6.0}
+    rows = [{"data": d, "recipe": r, "n_train": 96_000, "metrics": metrics, "extremes": extremes,
+             "train_seconds": 600.0} for d in ("paper-text, merged", "authors, doubled")
+            for r in ("ours", "authors")]  # fmt: skip
+    study = {"rows": rows, "adopted": rows[0], "_run": {"scale": "default", "seed": 0,
+                                                        "commit": "abc"}}  # fmt: skip
+    table = report.recipe_table(study, ("authors, doubled", "ours"))
+    assert table.count("(adopted)") == 1 and "authors, doubled (adopted)" in table
+    assert "| paper (965,736 trusses) | theirs | 0.999 | 0.999 | 0.982 to 0.995 | 82.3%" in table
+    assert "95% / 30% / 99%" in table and "0.070 / -1.200 / 6.0" in table
+    summary = {"n": 965_000, "max_E22": 0.065, "min_nu21": -1.5, "nu21_below_-0.4": 12,
+               "max_KV_over_GV": 11.1, "E_min": 8e-5, "E_max": 0.09, "crossing_fraction": 0.0}
+    ext = {"rows": [{"generator": "paper", "mirror_struts": "doubled", "seed": 5,
+                     "summary": summary, "build_seconds": 480.0}],
+           "_run": {"scale": "paper", "commit": "abc"}}  # fmt: skip
+    t = report.extremes_table(ext)
+    assert "| 965,736 | 0.068 | -1.897 |" in t
+    assert "| paper | doubled | 5 | 965,000 | 0.065 | -1.50 | 12 | 11.1 |" in t
+    recs = report.study_records({"recipe-default": study, "recipe-ci": study})
+    assert set(recs) == {"study:recipe"}
+    for f in ledger.floors_for("study:recipe", "default"):
+        assert ledger.check(f, recs["study:recipe"]) is None, f
+        low = {**study, "adopted": {**rows[0], "metrics": {
+            **metrics, "validity_connected": 0.0, "r2_stiffness": [0.0] * 9}}}  # fmt: skip
+        assert ledger.check(f, low) is not None, f
+    assert ledger.floors_for("study:recipe", "default")

@@ -9,7 +9,7 @@
     nu21_paper_free, nu12_two_edge, nu21_two_edge`` and ``readout`` (null with ``error`` where
     a load case is undefined).
 
-``trussdesign dataset build --size N --seed S --out DIR [--generator paper|authors]
+``trussdesign dataset build --size N --seed S --out DIR [--generator G]
 [--scheduler tcp://host:port]``
     Generate and label the truss dataset (resumable; Dask cluster with ``--scheduler``).
 ``trussdesign dataset info DIR``
@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -526,8 +527,13 @@ def main(argv=None) -> int:
     dd.add_argument("--stl", default=None, help="write the FE-best tiling as a 2.5D STL here")
     dd.set_defaults(func=_cmd_deepdram)
     args = ap.parse_args(argv)
-    with np.errstate(all="raise"):  # a silent NaN in a command is a bug; no global change
-        return args.func(args)
+    try:
+        with np.errstate(all="raise"):  # a silent NaN in a command is a bug; no global change
+            return args.func(args)
+    except BrokenPipeError:  # the reader went away (`trussdesign ... | head`): end quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python's exit flush must not raise again
+        return 0
 
 
 if __name__ == "__main__":

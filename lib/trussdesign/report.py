@@ -48,6 +48,7 @@ __all__ = [
     "generator_table",
     "recipe_table",
     "recipe_differences_table",
+    "extremes_table",
     "render_docs",
     "adopted_recipe",
     "load_studies",
@@ -313,6 +314,30 @@ def recipe_differences_table() -> str:
            "|---|---|---|"]  # fmt: skip
     out += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     return "\n".join(out)
+
+
+def extremes_table(study: dict) -> str:
+    """Markdown: the dataset's extremes per generator, strut count and seed
+    (``python -m trussdesign.studies extremes``) against the paper's stated numbers."""
+    rows = ["| generator | struts in mirror planes | seed | trusses | max E22 | min nu21 | "
+            "nu21 < -0.4 | max K_V/G_V | E_ii range | crossing struts (sample) | build |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    rows.append(f"| paper | | | {_v('zheng2023.dataset_size'):,} | {_v('zheng2023.max_E22')} | "
+                f"{_v('zheng2023.min_nu21')} | | {_v('zheng2023.max_KV_over_GV'):g} | "
+                f"{_v('zheng2023.E_min'):.0e} to {_v('zheng2023.E_max'):.0e} | | |")  # fmt: skip
+    for r in study["rows"]:
+        m = r["summary"]
+        cross = m.get("crossing_fraction")
+        build = r.get("build_seconds")
+        rows.append(f"| {r['generator']} | {r['mirror_struts']} | {r['seed']} | {m['n']:,} | "
+                    f"{m['max_E22']:.3f} | {m['min_nu21']:.2f} | {m['nu21_below_-0.4']:,} | "
+                    f"{m['max_KV_over_GV']:.1f} | {m['E_min']:.1e} to {m['E_max']:.1e} | "
+                    f"{'' if cross is None else _pct(cross, 1)} | "
+                    f"{'' if build is None else f'{build / 60:.1f} min'} |")  # fmt: skip
+    run = study.get("_run", {})
+    if run:
+        rows.append(f"\nScale `{run['scale']}`, commit `{run['commit']}`.")
+    return "\n".join(rows)
 
 
 def adopted_recipe(scale: str = "default") -> tuple:
@@ -670,7 +695,8 @@ def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
 
 
 #: README block -> the study record it is generated from (``results/studies/<name>.json``)
-STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table)}
+STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
+                "extremes-table": ("extremes-paper", extremes_table)}  # fmt: skip
 
 #: docs/ block -> the function that generates it from the code alone
 DOC_TABLES = {"recipe-differences": recipe_differences_table}

@@ -10,6 +10,14 @@ them, as from the notebooks' records).
     ``build/studies/recipe-<scale>.json``; with ``--publish`` also
     ``results/studies/recipe-<scale>.json``.
 
+``python -m trussdesign.studies extremes [--scale paper] [--seeds 0 5] [--generators paper]
+[--workers W] [--publish]``
+    The dataset's population and extremes under both strut counts (``mirror_struts`` merged
+    and doubled): the preset's dataset (at ``paper``: 965,736 trusses, about 8 min per build
+    on 2 workers) for each seed and generator, built under ``data/<scale>/`` (cached) and
+    summarized (:func:`trussdesign.trusses.population.population_summary`). Writes
+    ``build/studies/extremes-<scale>.json``; with ``--publish`` also ``results/studies/``.
+
 Each record carries ``_run``: scale, seed, the commit of the sources, the wall time of the
 call and, per row, the wall time of its training (a cached training keeps the time it took
 when it ran).
@@ -24,7 +32,7 @@ import time
 from .io.cache import atomic_write_text
 from .paths import build_dir, results_dir
 
-__all__ = ["run_recipe_study", "study_path", "main"]
+__all__ = ["run_recipe_study", "run_extremes_study", "study_path", "main"]
 
 
 def study_path(name: str, scale: str, published: bool = False):
@@ -49,6 +57,36 @@ def run_recipe_study(scale: str = "default", seed: int = 0, progress: bool = Tru
     return {"rows": rows, "adopted": adopted, "_run": run}
 
 
+def run_extremes_study(scale: str = "paper", seeds=(0, 5), generators=("paper",), workers=None,
+                       progress: bool = True, geometry_sample: int = 2000) -> dict:  # fmt: skip
+    """Population summaries of the preset's dataset per generator, strut count and seed:
+    ``{"rows": [{generator, mirror_struts, seed, summary, build_seconds}], "_run": ...}``."""
+    import numpy as np
+
+    from .notebooks import source_commit
+    from .pipelines.trusses import dataset_folder, truss_dataset
+    from .trusses.dataset import dataset_info
+    from .trusses.population import population_summary
+
+    t0 = time.perf_counter()
+    rows = []
+    for generator in generators:
+        for seed in seeds:
+            for mirror_struts in ("merged", "doubled"):
+                data = truss_dataset(scale, seed, progress, generator, mirror_struts,
+                                     workers=workers)  # fmt: skip
+                folder = dataset_folder(scale, seed, generator, mirror_struts)
+                info = dataset_info(folder)["info"]
+                rng = np.random.default_rng([seed, 29])
+                rows.append({"generator": generator, "mirror_struts": mirror_struts,
+                             "seed": seed, "summary": population_summary(data, rng, geometry_sample),
+                             "build_seconds": info.get("build_seconds")})  # fmt: skip
+                del data
+    run = {"scale": scale, "seeds": list(seeds), "commit": source_commit(),
+           "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return {"rows": rows, "_run": run}
+
+
 def _write(record: dict, name: str, scale: str, publish: bool) -> list:
     text = json.dumps(record, indent=1, default=float) + "\n"
     paths = [study_path(name, scale)] + ([study_path(name, scale, True)] if publish else [])
@@ -66,13 +104,24 @@ def main(argv=None) -> int:
     r.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--publish", action="store_true", help="also write results/studies/")
+    e = sub.add_parser("extremes", help="the dataset's extremes under both strut counts")
+    e.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
+    e.add_argument("--seeds", type=int, nargs="+", default=[0, 5])
+    e.add_argument("--generators", nargs="+", default=["paper"],
+                   choices=("paper", "authors", "authors-scripts"))  # fmt: skip
+    e.add_argument("--workers", type=int, default=None, help="default: all cores")
+    e.add_argument("--publish", action="store_true", help="also write results/studies/")
     args = ap.parse_args(argv)
-    record = run_recipe_study(args.scale, args.seed)
-    for p in _write(record, "recipe", args.scale, args.publish):
-        print(f"wrote {p}")
-    from .report import recipe_table
+    from . import report
 
-    print(recipe_table(record))
+    if args.study == "recipe":
+        record, table = run_recipe_study(args.scale, args.seed), report.recipe_table
+    else:
+        record = run_extremes_study(args.scale, args.seeds, args.generators, args.workers)
+        table = report.extremes_table
+    for p in _write(record, args.study, args.scale, args.publish):
+        print(f"wrote {p}")
+    print(table(record))
     return 0
 
 

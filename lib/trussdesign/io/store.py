@@ -15,14 +15,22 @@ the manifest (written atomically too) records it with its record count and a SHA
 arrays. An interrupted run leaves only finished shards (and maybe a stray temporary folder,
 removed on the next open); re-running with the same parameters skips them. Opening a folder
 that holds a dataset with different parameters is an error, never a silent mix.
+
+One writer at a time: a store opened for writing (with ``meta``) holds an exclusive lock on
+``DIR/.lock`` until :meth:`ShardedStore.close` (or the end of a ``with`` block, or of the
+process). A second process that opens the same folder for writing (two notebooks started
+together on a fresh clone, say) says that it waits, waits, then reads the manifest the first
+one left and finds the finished shards done.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -35,6 +43,19 @@ __all__ = ["ShardedStore", "StoreError", "array_checksum"]
 
 class StoreError(RuntimeError):
     pass
+
+
+def _writer_lock(root: Path):
+    """An exclusive POSIX record lock (``lockf``) on ``root/.lock``: taken at once, or after
+    saying on stderr that another process is building this folder and waiting for it. A
+    record lock belongs to its process: the workers a build forks do not inherit it."""
+    fh = open(root / ".lock", "a")  # noqa: SIM115 (held open: the lock lives with the file)
+    try:
+        fcntl.lockf(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        print(f"waiting: another process is building {root}", file=sys.stderr, flush=True)
+        fcntl.lockf(fh, fcntl.LOCK_EX)
+    return fh
 
 
 def array_checksum(arrays: dict) -> str:
@@ -62,6 +83,17 @@ class ShardedStore:
     def __init__(self, root, meta: dict | None = None):
         self.root = Path(root)
         self.manifest_path = self.root / "manifest.json"
+        self._lock = None
+        if meta is not None:
+            self.root.mkdir(parents=True, exist_ok=True)
+            self._lock = _writer_lock(self.root)
+        try:
+            self._open(meta)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, meta):
         if self.manifest_path.is_file():
             self.manifest = json.loads(self.manifest_path.read_text())
             if meta is not None and self.manifest["meta"] != canonical(meta):
@@ -77,8 +109,21 @@ class ShardedStore:
             self.manifest = {"meta": canonical(meta), "shards": {}, "info": {}}
             self._save()
         (self.root / "shards").mkdir(exist_ok=True)
-        for stray in (self.root / "shards").glob(".tmp-*"):
-            shutil.rmtree(stray, ignore_errors=True)
+        if self._lock is not None:  # a stray is ours to remove only while no one else writes
+            for stray in (self.root / "shards").glob(".tmp-*"):
+                shutil.rmtree(stray, ignore_errors=True)
+
+    def close(self) -> None:
+        """Release the writer lock (a no-op for a read-only store)."""
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+    def __enter__(self) -> ShardedStore:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     # ------------------------------------------------------------------ manifest
     def _save(self):

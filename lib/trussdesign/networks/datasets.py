@@ -93,17 +93,17 @@ def build_unit_cells(
         "groups": list(groups),
         "readout": readout,
     }
-    store = ShardedStore(out, meta)
-    task = functools.partial(
-        _unit_cell_shard,
-        seed=seed,
-        shard_size=shard_size,
-        shards_per_group=spg,
-        groups=groups,
-        readout=readout,
-    )
-    run_shards(task, range(spg * len(groups)), store, scheduler, workers, progress, "unit cells")
-    return store
+    with ShardedStore(out, meta) as store:  # the writer lock, released on return
+        task = functools.partial(
+            _unit_cell_shard,
+            seed=seed,
+            shard_size=shard_size,
+            shards_per_group=spg,
+            groups=groups,
+            readout=readout,
+        )
+        run_shards(task, range(spg * len(groups)), store, scheduler, workers, progress, "unit cells")
+        return store
 
 
 def balanced_undersample(props, target: int, rng: np.random.Generator, bins: int = 8) -> np.ndarray:
@@ -194,17 +194,17 @@ def build_tilings(
         "chunk": chunk,
         "readout": readout,
     }
-    store = ShardedStore(out, meta)
-    task = functools.partial(
-        _tiling_shard,
-        designs=designs,
-        sizes=sizes,
-        chunk=chunk,
-        n_chunks=n_chunks,
-        readout=readout,
-    )
-    run_shards(task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings")
-    return store
+    with ShardedStore(out, meta) as store:  # the writer lock, released on return
+        task = functools.partial(
+            _tiling_shard,
+            designs=designs,
+            sizes=sizes,
+            chunk=chunk,
+            n_chunks=n_chunks,
+            readout=readout,
+        )
+        run_shards(task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings")
+        return store
 
 
 def sample_tilings(n_designs: int, sizes, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -286,14 +286,14 @@ def build_tiling_samples(
         "chunk": chunk,
         "readout": readout,
     }
-    store = ShardedStore(out, meta)
-    rows = _Triples(triples, len(designs), sizes)
-    task = functools.partial(
-        _sample_shard, designs=designs, triples=rows, chunk=chunk, readout=readout
-    )
-    n_shards = -(-len(triples) // chunk)
-    run_shards(task, range(n_shards), store, scheduler, workers, progress, "tilings")
-    return store
+    with ShardedStore(out, meta) as store:  # the writer lock, released on return
+        rows = _Triples(triples, len(designs), sizes)
+        task = functools.partial(
+            _sample_shard, designs=designs, triples=rows, chunk=chunk, readout=readout
+        )
+        n_shards = -(-len(triples) // chunk)
+        run_shards(task, range(n_shards), store, scheduler, workers, progress, "tilings")
+        return store
 
 
 def large_size_limit(sizes, values, min_size: int = 6) -> float:

@@ -160,6 +160,7 @@ def _library(store: ShardedStore, seed: int, chains: int, progress: bool = False
         n_blocks = -(-chains // LIBRARY_BLOCK)
         run_shards(task, range(n_blocks), blocks, scheduler, workers, progress, "library")
         chained = blocks.read(["adjacency", "offsets"])
+        blocks.close()
         for s in blocks.manifest["shards"].values():
             stats.update(s.get("stats", {}))
         # the starting lattices, then every chain's kept states in chain order; de-duplicated
@@ -247,41 +248,41 @@ def build_dataset(
         raise ValueError(f"mirror_struts must be one of {MIRROR_STRUTS}, got {mirror_struts!r}")
     if mirror_struts != "merged":  # absent for "merged", likewise
         meta["mirror_struts"] = mirror_struts
-    store = ShardedStore(out, meta)
-    t0 = time.perf_counter()
-    adj, off = _library(store, seed, chains, progress, generator, starting, library_streams,
-                        scheduler, workers)  # fmt: skip
-    t_lib = time.perf_counter() - t0
-    task = functools.partial(
-        _shard_task,
-        lib_adj=adj,
-        lib_off=off,
-        seed=seed,
-        shard_size=shard_size,
-        size=size,
-        generator=generator,
-        mirror_struts=mirror_struts,
-    )
-    n_shards = -(-size // shard_size)
-    ran = run_shards(task, range(n_shards), store, scheduler, workers, progress, "trusses")
-    if ran:  # wall time of the runs that did work, summed over resumes (seconds)
-        info = store.manifest["info"]
-        store.set_info(
-            build_seconds=info.get("build_seconds", 0.0) + time.perf_counter() - t0,
-            library_seconds=info.get("library_seconds", 0.0) + t_lib,
+    with ShardedStore(out, meta) as store:  # the writer lock, released on return
+        t0 = time.perf_counter()
+        adj, off = _library(store, seed, chains, progress, generator, starting, library_streams,
+                            scheduler, workers)  # fmt: skip
+        t_lib = time.perf_counter() - t0
+        task = functools.partial(
+            _shard_task,
+            lib_adj=adj,
+            lib_off=off,
+            seed=seed,
+            shard_size=shard_size,
+            size=size,
+            generator=generator,
+            mirror_struts=mirror_struts,
         )
-    if len(store.done()) == n_shards:
-        hashes = store.read(["key_hash"])["key_hash"]
-        _, first = np.unique(hashes, return_index=True)
-        stats = Counter()
-        for s in store.manifest["shards"].values():
-            stats.update(s.get("stats", {}))
-        store.set_info(
-            stats=dict(stats),
-            cross_shard_duplicates=int(len(hashes) - len(first)),
-            unique=int(len(first)),
-        )
-    return store
+        n_shards = -(-size // shard_size)
+        ran = run_shards(task, range(n_shards), store, scheduler, workers, progress, "trusses")
+        if ran:  # wall time of the runs that did work, summed over resumes (seconds)
+            info = store.manifest["info"]
+            store.set_info(
+                build_seconds=info.get("build_seconds", 0.0) + time.perf_counter() - t0,
+                library_seconds=info.get("library_seconds", 0.0) + t_lib,
+            )
+        if len(store.done()) == n_shards:
+            hashes = store.read(["key_hash"])["key_hash"]
+            _, first = np.unique(hashes, return_index=True)
+            stats = Counter()
+            for s in store.manifest["shards"].values():
+                stats.update(s.get("stats", {}))
+            store.set_info(
+                stats=dict(stats),
+                cross_shard_duplicates=int(len(hashes) - len(first)),
+                unique=int(len(first)),
+            )
+        return store
 
 
 def load_dataset(folder, fields=None, drop_duplicates: bool = True) -> dict:
