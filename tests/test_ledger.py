@@ -151,8 +151,16 @@ def test_study_tables_and_floors_from_a_study_record():
     assert table.count("(adopted)") == 1 and "authors, doubled (adopted)" in table
     assert "| paper (965,736 trusses) | theirs | 0.999 | 0.999 | 0.982 to 0.995 | 82.3%" in table
     assert "95% / 30% / 99%" in table and "0.070 / -1.200 / 6.0" in table
-    summary = {"n": 965_000, "max_E22": 0.065, "min_nu21": -1.5, "nu21_below_-0.4": 12,
-               "max_KV_over_GV": 11.1, "E_min": 8e-5, "E_max": 0.09, "crossing_fraction": 0.0}
+    summary = {
+        "n": 965_000,
+        "max_E22": 0.065,
+        "min_nu21": -1.5,
+        "nu21_below_-0.4": 12,
+        "max_KV_over_GV": 11.1,
+        "E_min": 8e-5,
+        "E_max": 0.09,
+        "crossing_fraction": 0.0,
+    }
     ext = {"rows": [{"generator": "paper", "mirror_struts": "doubled", "seed": 5,
                      "summary": summary, "build_seconds": 480.0}],
            "_run": {"scale": "paper", "commit": "abc"}}  # fmt: skip

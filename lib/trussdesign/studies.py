@@ -78,8 +78,9 @@ def run_extremes_study(scale: str = "paper", seeds=(0, 5), generators=("paper",)
                 folder = dataset_folder(scale, seed, generator, mirror_struts)
                 info = dataset_info(folder)["info"]
                 rng = np.random.default_rng([seed, 29])
+                summary = population_summary(data, rng, geometry_sample)
                 rows.append({"generator": generator, "mirror_struts": mirror_struts,
-                             "seed": seed, "summary": population_summary(data, rng, geometry_sample),
+                             "seed": seed, "summary": summary,
                              "build_seconds": info.get("build_seconds")})  # fmt: skip
                 del data
     run = {"scale": scale, "seeds": list(seeds), "commit": source_commit(),

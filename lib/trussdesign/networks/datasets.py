@@ -102,7 +102,9 @@ def build_unit_cells(
             groups=groups,
             readout=readout,
         )
-        run_shards(task, range(spg * len(groups)), store, scheduler, workers, progress, "unit cells")
+        run_shards(
+            task, range(spg * len(groups)), store, scheduler, workers, progress, "unit cells"
+        )
         return store
 
 
@@ -203,7 +205,9 @@ def build_tilings(
             n_chunks=n_chunks,
             readout=readout,
         )
-        run_shards(task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings")
+        run_shards(
+            task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings"
+        )
         return store
 
 
