@@ -25,7 +25,10 @@ figures: venv
 # evaluates), published in results/studies/; then the README's tables (make report).
 studies: venv
 	$(PY) -m trussdesign.studies recipe --scale default --publish
-	$(PY) -m trussdesign.studies extremes --scale paper --seeds 0 5 --publish
+	$(PY) -m trussdesign.studies extremes --scale paper --generators paper authors --seeds 0 5 \
+	  --publish
+	$(PY) -m trussdesign.studies extremes --scale default --generators authors authors-scripts \
+	  --seeds 0 1 --publish
 	$(MAKE) report
 
 # The README's results tables from results/default, and the ledger's floors: fails naming

@@ -65,7 +65,6 @@ def test_the_readme_results_are_generated_from_the_tracked_default_records():
     records = report.load_records(folder)
     assert records, f"no records in {folder}: run `make figures` (it publishes them)"
     assert {r["_run"]["scale"] for r in records.values()} == {"default"}
-    text = (source_root() / "README.md").read_text()
     bench = source_root() / "results" / "bench" / "all.json"
     bench = json.loads(bench.read_text()) if bench.is_file() else None
     ci = report.load_ci_timings(source_root() / "results" / "ci" / "timings.json")
@@ -73,12 +72,10 @@ def test_the_readme_results_are_generated_from_the_tracked_default_records():
     build = source_root() / "results" / "bench" / "dataset_build.json"
     build = json.loads(build.read_text()) if build.is_file() else None
     studies = report.load_studies(source_root() / "results" / "studies")
-    assert report.render(text, records, bench, ci, build, studies) == text, (
-        "README differs from the records: run `python -m trussdesign.report`"
-    )
-    for page in (source_root() / "docs").glob("*.md"):
-        assert report.render_docs(page.read_text()) == page.read_text(), (
-            f"{page.name} differs from the code: run `python -m trussdesign.report`"
+    for page in [source_root() / "README.md", *(source_root() / "docs").glob("*.md")]:
+        text = page.read_text()
+        assert report.render(text, records, bench, ci, build, studies) == text, (
+            f"{page.name} differs from the records: run `python -m trussdesign.report`"
         )
     assert report.check_floors({**records, **report.study_records(studies)}) == []
 

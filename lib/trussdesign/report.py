@@ -49,7 +49,6 @@ __all__ = [
     "recipe_table",
     "recipe_differences_table",
     "extremes_table",
-    "render_docs",
     "adopted_recipe",
     "load_studies",
     "study_records",
@@ -696,7 +695,8 @@ def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
 
 #: README block -> the study record it is generated from (``results/studies/<name>.json``)
 STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
-                "extremes-table": ("extremes-paper", extremes_table)}  # fmt: skip
+                "extremes-table": ("extremes-paper", extremes_table),
+                "generators-table": ("extremes-default", extremes_table)}  # fmt: skip
 
 #: docs/ block -> the function that generates it from the code alone
 DOC_TABLES = {"recipe-differences": recipe_differences_table}
@@ -739,36 +739,36 @@ def load_ci_timings(path: str | Path | None = None) -> dict | None:
 
 def render(text: str, records: dict, bench: dict | None = None, ci: dict | None = None,
            build: dict | None = None, studies: dict | None = None) -> str:  # fmt: skip
-    """``text`` (the README) with every block whose records are present regenerated (``ci``:
-    :func:`load_ci_timings`, the notebook table's ``ci`` column; ``build``:
-    ``results/bench/dataset_build.json``, a whole dataset build timed; ``studies``:
-    :func:`load_studies`)."""
+    """``text`` (the README or a ``docs/`` page) with every block it holds regenerated from
+    what is present: the notebooks' ``records``, ``ci`` (:func:`load_ci_timings`, the notebook
+    table's ``ci`` column), ``bench`` and ``build`` (``results/bench/``), the published
+    ``studies`` (:func:`load_studies`) and the code (:data:`DOC_TABLES`). A block whose inputs
+    are missing is left as it is."""
+
+    def fill(name, make):
+        nonlocal text
+        if f"<!-- {name}:start -->" in text:
+            text = fill_block(text, name, make())
+
+    studies = studies or {}
     for name, (needs, fn) in TABLES.items():
         if all(n in records for n in needs):
-            text = fill_block(text, name, fn([records[n] for n in needs]))
+            fill(name, lambda: fn([records[n] for n in needs]))  # noqa: B023 (called at once)
     for name, (study, fn) in STUDY_TABLES.items():
-        if study in (studies or {}):
-            text = fill_block(text, name, fn(studies[study]))
-    if records:
-        text = fill_block(text, "floors-table",
-                          floors_table({**records, **study_records(studies or {})}))  # fmt: skip
-        start, end = "<!-- notebook-table:start -->", "<!-- notebook-table:end -->"
-        block = text.split(start, 1)[1].split(end, 1)[0]
-        text = fill_block(text, "notebook-table", notebook_runtimes(block, records, ci))
-    if bench is not None:
-        text = fill_block(text, "bench-table", bench_table(bench))
-        if "11_scaling" in records:
-            text = fill_block(
-                text, "paper-run-table", paper_run_table(records["11_scaling"], bench, build)
-            )
-    return text
-
-
-def render_docs(text: str) -> str:
-    """A ``docs/*.md`` page with every :data:`DOC_TABLES` block it holds regenerated."""
+        if study in studies:
+            fill(name, lambda: fn(studies[study]))  # noqa: B023
     for name, fn in DOC_TABLES.items():
-        if f"<!-- {name}:start -->" in text:
-            text = fill_block(text, name, fn())
+        fill(name, fn)
+    if records:
+        fill("floors-table", lambda: floors_table({**records, **study_records(studies)}))
+        start, end = "<!-- notebook-table:start -->", "<!-- notebook-table:end -->"
+        if start in text:
+            block = text.split(start, 1)[1].split(end, 1)[0]
+            fill("notebook-table", lambda: notebook_runtimes(block, records, ci))
+    if bench is not None:
+        fill("bench-table", lambda: bench_table(bench))
+        if "11_scaling" in records:
+            fill("paper-run-table", lambda: paper_run_table(records["11_scaling"], bench, build))
     return text
 
 
@@ -801,14 +801,13 @@ def main(argv=None) -> int:
         bench_path = bench_path if bench_path.is_file() else build_dir() / "bench" / "all.json"
     bench = json.loads(bench_path.read_text()) if bench_path.is_file() else None
     readme = source_root() / "README.md"
-    text = readme.read_text()
     build_path = results_dir("bench") / "dataset_build.json"
     build = json.loads(build_path.read_text()) if build_path.is_file() else None
-    new = render(text, records, bench, load_ci_timings(), build, load_studies())
-    pages = [(readme, text, new)]
-    for page in sorted((source_root() / "docs").glob("*.md")):
+    inputs = (records, bench, load_ci_timings(), build, load_studies())
+    pages = []
+    for page in [readme, *sorted((source_root() / "docs").glob("*.md"))]:
         old = page.read_text()
-        pages.append((page, old, render_docs(old)))
+        pages.append((page, old, render(old, *inputs)))
     status = 0
     for path, old, updated in pages:
         name = path.relative_to(source_root())
