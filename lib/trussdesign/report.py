@@ -238,12 +238,16 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
     adopted = adopted or adopted_recipe()
     rows = ["| data | recipe | links, all pairs | positions R^2 (mean) | stiffness R^2 (9) | "
             "validity: one component / every constraint / repaired | training max E22 / "
-            "min nu21 / max K_V/G_V | training |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+            "min nu21 / max K_V/G_V | designed by FE: max E22 / min nu21 / max K_V/G_V | "
+            "training |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     p = _v("zheng2023.table2.8/32/8")
     rows.append(f"| paper (965,736 trusses) | theirs | {p[0]:.3f} | {p[1]:.3f} | {_span(p[2:])} | "
                 f"{_pct(_v('zheng2023.validity'), 1)} / not reported / not reported | "
                 f"{_v('zheng2023.max_E22')} / {_v('zheng2023.min_nu21')} / "
-                f"{_v('zheng2023.max_KV_over_GV'):g} | 200 epochs |")  # fmt: skip
+                f"{_v('zheng2023.max_KV_over_GV'):g} | "
+                f"{_v('zheng2023.design.maximize-E22'):.3f} / "
+                f"{_v('zheng2023.design.minimize-nu21'):.3f} / "
+                f"{_v('zheng2023.design.maximize-KV/GV'):.1f} | 200 epochs |")  # fmt: skip
     run = study.get("_run", {})
     for r in study["rows"]:
         m, x = r["metrics"], r["extremes"]
@@ -253,11 +257,23 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
                     f"{sum(m['r2_positions']) / 3:.3f} | {_span(m['r2_stiffness'])} | "
                     f"{_pct(m['validity_connected'], 1)} / {_pct(m['validity_raw'], 1)} / "
                     f"{_pct(m['validity_repaired'], 1)} | {x['max_E22']:.3f} / "
-                    f"{x['min_nu21']:.3f} / {x['max_KV_over_GV']:.1f} | "
+                    f"{x['min_nu21']:.3f} / {x['max_KV_over_GV']:.1f} | {_designs(r)} | "
                     f"{r['train_seconds'] / 60:.1f} min |")  # fmt: skip
     if run:
         rows.append(f"\nScale `{run['scale']}`, seed {run['seed']}, commit `{run['commit']}`.")
     return "\n".join(rows)
+
+
+def _designs(row: dict) -> str:
+    """``E22 / nu21 / KV/GV`` of a recipe-study row's best designs by FE ("none" where no
+    valid design; empty without a design run)."""
+    if "design" not in row:
+        return ""
+    fmt = {"maximize-E22": ".3f", "minimize-nu21": ".3f", "maximize-KV/GV": ".1f"}
+    vals = [row["design"][t]["best_fe"] for t in fmt]
+    return " / ".join(
+        "none" if v is None else format(v, f) for v, f in zip(vals, fmt.values(), strict=True)
+    )
 
 
 def recipe_differences_table() -> str:

@@ -6,7 +6,8 @@ them, as from the notebooks' records).
     The truss VAE's data x recipe study (:func:`trussdesign.pipelines.vae.recipe_study`): our
     paper-text generator with the merged strut count and the authors' scheme with the doubled
     count, each trained with our recipe and with the authors' (cached under ``data/<scale>/``,
-    so a rerun only evaluates), scored with the paper's metrics. Writes
+    so a rerun only evaluates), scored with the paper's metrics and by the inverse design of
+    Fig. 4 (the preset's settings; checked by FE). Writes
     ``build/studies/recipe-<scale>.json``; with ``--publish`` also
     ``results/studies/recipe-<scale>.json``.
 
@@ -49,9 +50,9 @@ def run_recipe_study(scale: str = "default", seed: int = 0, progress: bool = Tru
     from .pipelines.vae import recipe_study
     from .report import adopted_recipe
 
-    t0 = time.perf_counter()
-    rows = recipe_study(scale, seed, progress=progress)
-    run = {"scale": scale, "seed": seed, "commit": source_commit(),
+    t0, commit = time.perf_counter(), source_commit()  # the code that runs, not the end's
+    rows = recipe_study(scale, seed, progress=progress, design=True)
+    run = {"scale": scale, "seed": seed, "commit": commit,
            "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
     (adopted,) = [r for r in rows if (r["data"], r["recipe"]) == adopted_recipe(scale)]
     return {"rows": rows, "adopted": adopted, "_run": run}
@@ -68,7 +69,7 @@ def run_extremes_study(scale: str = "paper", seeds=(0, 5), generators=("paper",)
     from .trusses.dataset import dataset_info
     from .trusses.population import population_summary
 
-    t0 = time.perf_counter()
+    t0, commit = time.perf_counter(), source_commit()
     rows = []
     for generator in generators:
         for seed in seeds:
@@ -83,7 +84,7 @@ def run_extremes_study(scale: str = "paper", seeds=(0, 5), generators=("paper",)
                              "seed": seed, "summary": summary,
                              "build_seconds": info.get("build_seconds")})  # fmt: skip
                 del data
-    run = {"scale": scale, "seeds": list(seeds), "commit": source_commit(),
+    run = {"scale": scale, "seeds": list(seeds), "commit": commit,
            "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
     return {"rows": rows, "_run": run}
 

@@ -75,8 +75,12 @@ def preset_vae(scale: str, seed: int = 0, progress: bool = False, data: dict | N
 STUDY_DATA = {"paper-text, merged": ("paper", "merged"), "authors, doubled": ("authors", "doubled")}
 
 
+#: the inverse-design targets of the recipe study (Fig. 4)
+STUDY_TARGETS = ("maximize-E22", "minimize-nu21", "maximize-KV/GV")
+
+
 def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict | None = None,
-                 n_prior: int | None = None) -> list[dict]:  # fmt: skip
+                 n_prior: int | None = None, design: bool = False) -> list[dict]:  # fmt: skip
     """The four combinations of data (:data:`STUDY_DATA`: our paper-text generator with the
     merged strut count, the authors' scheme with the doubled count) and recipe (ours, the
     authors'), each trained at the preset's size (cached) and scored on its own test split
@@ -86,12 +90,18 @@ def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict |
     an already loaded dataset of the scale and seed: it is used for the combination it
     belongs to (by its folder) instead of being read again.
 
+    With ``design``, each model also runs the inverse design of Fig. 4 for
+    :data:`STUDY_TARGETS` at the preset's settings (:func:`~trussdesign.vae.inverse.
+    inverse_design`: gradient search, FE check, FE-guided refinement).
+
     Returns one dict per combination: ``data``, ``recipe``, ``n_train``, ``metrics`` (the
     scalar outputs of :func:`~trussdesign.vae.evaluate.evaluate_vae`), ``extremes``,
-    ``train_seconds``.
+    ``train_seconds`` and, with ``design``, ``design`` (target -> the best design's FE value,
+    its percent beyond the training extreme, the training extreme; None where no valid design).
     """
     from ..trusses.population import extremes
     from ..vae.evaluate import evaluate_vae
+    from ..vae.inverse import inverse_design
 
     P = preset(scale)
     n_prior = P.vae_prior_samples if n_prior is None else n_prior
@@ -107,10 +117,21 @@ def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict |
             split = info["split"]
             ev = evaluate_vae(model, scaler, d, split["test"], n_prior, seed,
                               train_index=split["train"])  # fmt: skip
-            rows.append({
+            row = {
                 "data": name, "recipe": recipe, "n_train": int(len(split["train"])),
                 "metrics": {k: v for k, v in ev.items() if not hasattr(v, "shape")},
                 "extremes": extremes(d, split["train"]),
                 "train_seconds": float(info["metrics"]["wall_seconds"]),
-            })  # fmt: skip
+            }  # fmt: skip
+            if design:
+                row["design"] = {}
+                for target in STUDY_TARGETS:
+                    res = inverse_design(
+                        model, scaler, d, target, split["train"], n_init=P.design_init,
+                        steps=P.design_steps, refine_rounds=P.design_refine_rounds, seed=seed,
+                    )  # fmt: skip
+                    s = res.summary()
+                    row["design"][target] = {k: s[k] for k in (
+                        "best_fe", "best_improvement_percent", "training_extreme")}  # fmt: skip
+            rows.append(row)
     return rows
