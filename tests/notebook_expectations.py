@@ -182,6 +182,19 @@ EXPECTATIONS = {
         ),
         ("latent_splits", lambda t: set(t) == {"8/32/8", "20/8/20", "16/16/16", "4/40/4"}, None),
         (
+            "recipe_study",
+            lambda r: (
+                {(x["data"], x["recipe"]) for x in r["rows"]}
+                == {
+                    (d, k)
+                    for d in ("paper-text, merged", "authors, doubled")
+                    for k in ("ours", "authors")
+                }
+                and all(0 <= x["metrics"]["validity_connected"] <= 1 for x in r["rows"])
+            ),
+            None,
+        ),
+        (
             "supp_table3",
             lambda t: set(t) == {"1", "5"} and all(len(v["r2_stiffness"]) == 9 for v in t.values()),
             None,

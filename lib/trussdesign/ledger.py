@@ -161,15 +161,24 @@ FLOORS: tuple[Floor, ...] = (
     Floor("03_vae_training", "test_metrics.r2_stiffness", ">=", 0.80, BIG,
           "zheng2023.r2_stiffness_min"),
     Floor("03_vae_training", "latent_splits.*.r2_stiffness", ">=", 0.75, BIG),
+    # 03 (ci) and the recipe study (default, make studies): the adopted data x recipe
+    Floor("03_vae_training", "recipe_study.adopted.metrics.r2_stiffness", ">",
+          "recipe_study.adopted.metrics.baseline_r2_stiffness", ("ci",), "zheng2023.r2_stiffness_min",
+          "the adopted combination's predictor beats the training mean"),
+    Floor("03_vae_training", "recipe_study.adopted.metrics.validity_connected", ">=", 0.5, ("ci",),
+          "zheng2023.validity", "the adopted combination's prior samples decode to connected trusses"),
+    Floor("study:recipe", "adopted.metrics.r2_stiffness", ">=", 0.80, BIG,
+          "zheng2023.r2_stiffness_min", "measured 0.855 (smallest of 9) at default: margin 0.05"),
+    Floor("study:recipe", "adopted.metrics.validity_connected", ">=", 0.85, BIG,
+          "zheng2023.validity", "measured 0.951 at default (the paper's measure): margin 0.10"),
     # 04: prior samples
     Floor("04_latent_space", "validity_repaired", ">=", 0.5, ALL, None,
           "most prior samples decode to a valid truss after the light repair"),
     Floor("04_latent_space", "validity_repaired", ">=", 0.90, BIG, None,
           "prior samples that are a valid truss after the light repair"),
-    Floor("04_latent_space", "validity_connected", ">=", 0.5, ALL, "zheng2023.validity",
-          "most prior samples decode to one connected truss (the paper's validity score)"),
-    Floor("04_latent_space", "validity_connected", ">=", 0.85, BIG, "zheng2023.validity",
-          "the paper's validity score of the default model, with a margin"),
+    Floor("04_latent_space", "validity_connected", ">=", 0.5, ("ci",), "zheng2023.validity",
+          "most prior samples decode to one connected truss (the paper's validity score; at "
+          "default the recipe study's floor below)"),
     Floor("04_latent_space", "active_dims", ">=", 4, BIG, None,
           "the model uses its latent space (no posterior collapse)"),
     # 05: paths through the latent space decode mostly to valid trusses
