@@ -29,6 +29,7 @@ studies: venv
 	  --publish
 	$(PY) -m trussdesign.studies extremes --scale default --generators authors authors-scripts \
 	  --seeds 0 1 --publish
+	$(PY) -m trussdesign.studies readout --scale paper --tilings 100000 --publish
 	$(MAKE) report
 
 # The README's results tables from results/default, and the ledger's floors: fails naming

@@ -203,12 +203,13 @@ savefig(fig, "pahlavani2023_fig3b_combinatorial_envelope", figures_dir, scale)
 # gripped edges with zero transverse displacement, so counting them (`paper`, the literal
 # formula and our default) scales the free-node value (`paper-free`) by
 # $n_{free}/(n_{free}+2)$: 1/2 for a cell, $(3D-1)/(3D+1)$ for a tiling edge of $D$ cells. And
-# whether one edge or both (`two-edge`: top minus bottom over the height). Both grips fix the
+# whether one edge or both (`two-edge`: top minus bottom over the height, the free nodes;
+# `two-edge-all`: the same over all nodes of each edge, corners counted). Both grips fix the
 # transverse displacement, so the one-edge value is not a rigid shift away from the two-edge
 # one: for a specimen symmetric about its mid-plane the free-node value is exactly half.
 # The one-edge value is also not invariant under mirroring the specimen (a y-mirror moves the
 # top edge to the bottom), so our models learn from the identity and the transpose only under
-# it (`deepdram.training.cell_symmetries`). The FE computes all three for every specimen; the
+# it (`deepdram.training.cell_symmetries`). The FE computes all four for every specimen; the
 # table sets them against the paper's published ranges, and the growth of the range with the
 # set size shows where our smaller sets are heading (the paper: 6 million cells, 8.2 million
 # tilings).
@@ -234,7 +235,7 @@ n_cells = len(full["E11_rel"])
 sizes = np.unique(np.geomspace(min(100, n_cells), n_cells, 6).astype(int))
 fig, ax = plt.subplots(figsize=(4.6, 3.4))
 rec["envelope_growth"], extrapolated = {}, {}
-for ro, c in zip(READINGS, ("C0", "C2", "C3"), strict=True):
+for ro, c in zip(READINGS, ("C0", "C2", "C3", "C4"), strict=True):
     g = envelope_growth(full, ro, sizes, grow_rng, repeats=10)
     rec["envelope_growth"][ro] = {k: np.asarray(v).tolist() for k, v in g.items()}
     extrapolated[ro] = extrapolated_range(g, PAPER_ENVELOPES["cells"]["n"])

@@ -82,7 +82,8 @@ def test_symmetries(designs):
     for axis, kept in (("x", "nu12"), ("y", "nu21")):
         m = unit_cell_properties(mirror_design(designs, axis))
         one_edge = [f"{kept}_{r}" for r in ("paper", "paper_free")]
-        for k in (*always, "nu12_two_edge", "nu21_two_edge", *one_edge):
+        two_edge = ("nu12_two_edge", "nu21_two_edge", "nu12_two_edge_all", "nu21_two_edge_all")
+        for k in (*always, *two_edge, *one_edge):
             np.testing.assert_allclose(m[k], base[k], rtol=1e-10, atol=1e-14)
         lost = {"x": "nu21", "y": "nu12"}[axis]
         for r in ("paper", "paper_free"):
@@ -110,6 +111,9 @@ def test_the_readouts_and_their_relation(designs):
                                base["nu12_two_edge"], rtol=1e-10, atol=1e-13)  # fmt: skip
     for nu in ("nu12", "nu21"):
         np.testing.assert_allclose(base[f"{nu}_paper"], 0.5 * base[f"{nu}_paper_free"],
+                                   rtol=1e-12, atol=1e-15)  # fmt: skip
+        # both edges over all 4 nodes, 2 of them gripped corners: half the two-edge strain
+        np.testing.assert_allclose(base[f"{nu}_two_edge_all"], 0.5 * base[f"{nu}_two_edge"],
                                    rtol=1e-12, atol=1e-15)  # fmt: skip
     free = unit_cell_properties(designs[:5], readout="paper-free")  # a batch of another size:
     np.testing.assert_allclose(free["nu21"], base["nu21_paper_free"][:5], rtol=1e-12)  # ulps
@@ -339,9 +343,12 @@ def _readouts_by_hand(design, D1, D2):
         u = r.displacement[lc][:, transverse]
         far, near = used & far_of & ~grip, used & near_of & ~grip
         edge = used & far_of  # n_T: every node of the top (right) edge, corners included
+        edge_near = used & near_of
         out[f"{name}_paper"] = -u[edge].sum() / (size * edge.sum()) / 0.05
         out[f"{name}_paper_free"] = -u[far].sum() / (size * far.sum()) / 0.05
         out[f"{name}_two_edge"] = -(u[far].mean() - u[near].mean()) / size / 0.05
+        out[f"{name}_two_edge_all"] = -(u[edge].sum() / edge.sum()
+                                        - u[edge_near].sum() / edge_near.sum()) / size / 0.05  # fmt: skip
     return out
 
 

@@ -123,3 +123,15 @@ def test_invalid_designs_go_through_the_general_solver(designs):
     bad[0, :3] = True  # one row of horizontal struts: no strut reaches the top or bottom
     with pytest.raises(SpecimenError, match="design 0 at 2x2"):
         specimen_properties(bad, 2, 2)
+
+
+@pytest.mark.parametrize("D1,D2", [(2, 2), (4, 2), (2, 6)])
+def test_two_edge_all_keeps_the_free_share_of_a_tiling_edge(designs, D1, D2):
+    """On a tiling edge of D cells, 3D - 1 of the 3D + 1 nodes are free (the two corners are
+    gripped): the two-edge reading over all nodes is (3D - 1) / (3D + 1) of the two-edge one
+    (D along the edge the strain is read on: D1 for nu12's top edge, D2 for nu21's)."""
+    got = specimen_properties(designs[:4], D1, D2)
+    for nu, D in (("nu12", D1), ("nu21", D2)):
+        np.testing.assert_allclose(got[f"{nu}_two_edge_all"],
+                                   (3 * D - 1) / (3 * D + 1) * got[f"{nu}_two_edge"],
+                                   rtol=1e-10, atol=1e-14)  # fmt: skip

@@ -3,11 +3,11 @@
 ``trussdesign specimen IN.json [-o OUT.json]``
     Deep-DRAM specimen tests: ``{"design": [42 bits]}`` or ``{"grid": [nx, ny], "edges": ...}``,
     optional ``"tiling": [D1, D2]``, ``strain``, ``E``, ``nu``, ``t``, ``T``, ``beam``,
-    ``readout`` (``"paper"``, the default, ``"paper-free"`` or ``"two-edge"``). OUT.json:
-    ``E11_rel, E22_rel, nu12, nu21`` (the read-out chosen), ``max_von_mises_1,
-    max_von_mises_2``, every read-out ``nu12_paper, nu21_paper, nu12_paper_free,
-    nu21_paper_free, nu12_two_edge, nu21_two_edge`` and ``readout`` (null with ``error`` where
-    a load case is undefined).
+    ``readout`` (``"paper"``, the default, ``"paper-free"``, ``"two-edge"`` or
+    ``"two-edge-all"``). OUT.json: ``E11_rel, E22_rel, nu12, nu21`` (the read-out chosen),
+    ``max_von_mises_1, max_von_mises_2``, every read-out ``nu12_paper, nu21_paper,
+    nu12_paper_free, nu21_paper_free, nu12_two_edge, nu21_two_edge, nu12_two_edge_all,
+    nu21_two_edge_all`` and ``readout`` (null with ``error`` where a load case is undefined).
 
 ``trussdesign dataset build --size N --seed S --out DIR [--generator G]
 [--scheduler tcp://host:port]``

@@ -49,6 +49,7 @@ __all__ = [
     "recipe_table",
     "recipe_differences_table",
     "extremes_table",
+    "readout_study_table",
     "adopted_recipe",
     "load_studies",
     "study_records",
@@ -82,7 +83,8 @@ def readout_table(rec: dict) -> str:
         ext = {r: extrapolated_range(g, n) for r, g in rec["envelope_growth"].items()}
     readings = [k for k in env["cells"] if k != "published"]
     names = {"paper": "paper's formula, corners counted (default)",
-             "paper-free": "paper's formula, free nodes", "two-edge": "two-edge"}  # fmt: skip
+             "paper-free": "paper's formula, free nodes", "two-edge": "two-edge",
+             "two-edge-all": "two-edge, corners counted"}  # fmt: skip
     pub = {k: env[k]["published"] for k in ("cells", "tilings")}
     n_c, n_t = env["cells"][readings[0]]["n"], env["tilings"][readings[0]]["n"]
     head = "| | paper | " + " | ".join(names.get(r, r) for r in readings) + " |"
@@ -352,6 +354,45 @@ def extremes_table(study: dict) -> str:
     run = study.get("_run", {})
     if run:
         rows.append(f"\nScale `{run['scale']}`, commit `{run['commit']}`.")
+    return "\n".join(rows)
+
+
+def readout_study_table(study: dict) -> str:
+    """Markdown: every Poisson read-out at the paper's sizes (``python -m trussdesign.studies
+    readout``) against the paper's envelopes and Fig. 7's window."""
+    from .networks.envelope import PAPER_ENVELOPES
+
+    names = {"paper": "paper's formula, corners counted", "paper-free": "paper's formula, "
+             "free nodes", "two-edge": "two-edge", "two-edge-all": "two-edge, corners counted"}
+    readings = list(study["cells"])
+    c0, t0 = study["cells"][readings[0]], study["tilings"][readings[0]]
+    lo, hi = study["window"][0] - study["window"][1], study["window"][0] + study["window"][1]
+    pub = PAPER_ENVELOPES
+    rows = ["| | paper | " + " | ".join(names.get(r, r) for r in readings) + " |",
+            "|" + "---|" * (len(readings) + 2)]  # fmt: skip
+
+    def line(label, paper, cells):
+        rows.append(f"| {label} | {paper} | " + " | ".join(cells) + " |")
+
+    line(f"cells: nu range at {c0['n']:,}", _rng(pub["cells"]["nu"], ".1f"),
+         [_rng(study["cells"][r]["nu"]) for r in readings])  # fmt: skip
+    line("cells: double-auxetic", '"rare"',
+         [f"{100 * study['cells'][r]['double_auxetic']:.2f}%" for r in readings])  # fmt: skip
+    line(f"tilings: nu range at {t0['n']:,}", "",
+         [_rng(study["tilings"][r]["nu"]) for r in readings])  # fmt: skip
+    line(f"tilings: nu range extrapolated to {pub['tilings']['n']:,}",
+         _rng(pub["tilings"]["nu"], ".0f"),
+         [_rng(study["tilings"][r]["extrapolated"], ".1f") for r in readings])  # fmt: skip
+    line("tilings: double-auxetic", "",
+         [f"{100 * study['tilings'][r]['double_auxetic']:.2f}%" for r in readings])  # fmt: skip
+    line(f"tilings in the Fig. 7 window (both nu in [{lo:.1f}, {hi:.1f}])",
+         f"{_v('pahlavani2023.feature_designs')} per size",
+         [f"{study['tilings'][r]['window_count']:,}" for r in readings])  # fmt: skip
+    run = study.get("_run", {})
+    if run:
+        rows.append(f"\nCells: the `{run['scale']}` preset's, {study['balanced']:,} of them "
+                    f"balanced; tilings: mirrored, drawn from the balanced cells at the "
+                    f"{study['sizes']} even sizes. Commit `{run['commit']}`.")  # fmt: skip
     return "\n".join(rows)
 
 
@@ -712,7 +753,8 @@ def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
 #: README block -> the study record it is generated from (``results/studies/<name>.json``)
 STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "extremes-table": ("extremes-paper", extremes_table),
-                "generators-table": ("extremes-default", extremes_table)}  # fmt: skip
+                "generators-table": ("extremes-default", extremes_table),
+                "readout-study-table": ("readout-paper", readout_study_table)}  # fmt: skip
 
 #: docs/ block -> the function that generates it from the code alone
 DOC_TABLES = {"recipe-differences": recipe_differences_table}

@@ -19,6 +19,16 @@ them, as from the notebooks' records).
     summarized (:func:`trussdesign.trusses.population.population_summary`). Writes
     ``build/studies/extremes-<scale>.json``; with ``--publish`` also ``results/studies/``.
 
+``python -m trussdesign.studies readout [--scale paper] [--tilings N] [--publish]``
+    Deep-DRAM's Poisson read-outs at the paper's sizes: the ``paper`` preset's unit cells
+    (6 million, drawn as the paper draws them) and ``N`` (default 100,000) tilings of its
+    balanced cells at the 100 even sizes, every read-out
+    (:data:`~trussdesign.networks.specimen.READOUTS`) from the same FE: ranges, double-auxetic
+    fractions, the Fig. 7 window (both ratios in -0.4 +- 0.1) and the tiling range
+    extrapolated to the paper's 8,156,900. Tilings: the mirrored tiling of this package.
+    Writes ``build/studies/readout-<scale>.json``; with ``--publish`` also
+    ``results/studies/``.
+
 Each record carries ``_run``: scale, seed, the commit of the sources, the wall time of the
 call and, per row, the wall time of its training (a cached training keeps the time it took
 when it ran).
@@ -33,7 +43,7 @@ import time
 from .io.cache import atomic_write_text
 from .paths import build_dir, results_dir
 
-__all__ = ["run_recipe_study", "run_extremes_study", "study_path", "main"]
+__all__ = ["run_recipe_study", "run_extremes_study", "run_readout_study", "study_path", "main"]
 
 
 def study_path(name: str, scale: str, published: bool = False):
@@ -89,6 +99,65 @@ def run_extremes_study(scale: str = "paper", seeds=(0, 5), generators=("paper",)
     return {"rows": rows, "_run": run}
 
 
+def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 0,
+                      progress: bool = True, window=(-0.4, 0.1)) -> dict:  # fmt: skip
+    """Every read-out's envelope over the preset's unit cells and ``tilings`` tilings of its
+    balanced cells (``{"cells": {readout: ...}, "tilings": {readout: ...}, "_run": ...}``,
+    each with :func:`~trussdesign.networks.envelope.envelope`'s numbers, the count in the
+    Fig. 7 window and, for the tilings, the range extrapolated to the paper's set)."""
+    import hashlib
+
+    import numpy as np
+
+    from .networks.datasets import (
+        TILING_SAMPLES_VERSION,
+        build_tiling_samples,
+        even_sizes,
+        sample_tilings,
+        stream,
+    )
+    from .networks.envelope import (
+        PAPER_ENVELOPES,
+        envelope,
+        envelope_growth,
+        extrapolated_range,
+        nu_values,
+    )
+    from .networks.specimen import READOUTS
+    from .notebooks import source_commit
+    from .pipelines.artifacts import artifact_folder
+    from .pipelines.deepdram import unit_cell_dataset
+    from .presets import preset
+
+    t0, commit = time.perf_counter(), source_commit()
+    P = preset(scale)
+    cells = unit_cell_dataset(scale, seed, progress=progress)
+    designs = cells["balanced"]["design"]
+    sizes = even_sizes(P.tiling_max)
+    triples = sample_tilings(len(designs), sizes, tilings, stream(seed, "readout_study"))
+    params = {"designs": hashlib.sha256(designs.tobytes()).hexdigest(),
+              "triples": hashlib.sha256(triples.tobytes()).hexdigest(), "readout": "paper"}
+    folder = artifact_folder(scale, "randomnet-tilings", "r", params, TILING_SAMPLES_VERSION)
+    samples = build_tiling_samples(folder, designs, triples, sizes, progress=progress).read()
+    centre, half = window
+    out = {"window": list(window), "balanced": int(len(designs)), "sizes": int(len(sizes))}
+    for kind, recs, n_paper in (("cells", cells["all"], PAPER_ENVELOPES["cells"]["n"]),
+                                ("tilings", samples, PAPER_ENVELOPES["tilings"]["n"])):
+        out[kind] = {}
+        n = len(recs["E11_rel"])
+        grow = np.unique(np.geomspace(min(1000, n), n, 6).astype(int))
+        for ro in READOUTS:
+            e = envelope(recs, ro)
+            n12, n21 = nu_values(recs, ro)
+            inside = (np.abs(n12 - centre) <= half) & (np.abs(n21 - centre) <= half)
+            g = envelope_growth(recs, ro, grow, np.random.default_rng([seed, 31]), repeats=10)
+            out[kind][ro] = {**e, "window_count": int(inside.sum()),
+                             "extrapolated": list(extrapolated_range(g, n_paper))}  # fmt: skip
+    out["_run"] = {"scale": scale, "seed": seed, "commit": commit, "tilings": int(tilings),
+                   "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return out
+
+
 def _write(record: dict, name: str, scale: str, publish: bool) -> list:
     text = json.dumps(record, indent=1, default=float) + "\n"
     paths = [study_path(name, scale)] + ([study_path(name, scale, True)] if publish else [])
@@ -113,14 +182,20 @@ def main(argv=None) -> int:
                    choices=("paper", "authors", "authors-scripts"))  # fmt: skip
     e.add_argument("--workers", type=int, default=None, help="default: all cores")
     e.add_argument("--publish", action="store_true", help="also write results/studies/")
+    o = sub.add_parser("readout", help="Deep-DRAM: every Poisson read-out at the paper's sizes")
+    o.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
+    o.add_argument("--tilings", type=int, default=100_000)
+    o.add_argument("--publish", action="store_true", help="also write results/studies/")
     args = ap.parse_args(argv)
     from . import report
 
     if args.study == "recipe":
         record, table = run_recipe_study(args.scale, args.seed), report.recipe_table
-    else:
+    elif args.study == "extremes":
         record = run_extremes_study(args.scale, args.seeds, args.generators, args.workers)
         table = report.extremes_table
+    else:
+        record, table = run_readout_study(args.scale, args.tilings), report.readout_study_table
     for p in _write(record, args.study, args.scale, args.publish):
         print(f"wrote {p}")
     print(table(record))

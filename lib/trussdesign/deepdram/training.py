@@ -81,13 +81,14 @@ _SWAP_Y = [1, 0, 3, 2]  # E11 <-> E22, nu12 <-> nu21
 def cell_symmetries(readout: str = "paper") -> int:
     """How many elements of D4 (in the order of
     :func:`~trussdesign.networks.network.symmetry_indices`) are exact symmetries of a unit
-    cell's four properties under a read-out: all 8 for ``"two-edge"``; for the one-edge
+    cell's four properties under a read-out: all 8 for the two-edge read-outs (``"two-edge"``,
+    ``"two-edge-all"``: top minus bottom is unchanged by a mirror); for the one-edge
     read-outs (``"paper"``, ``"paper-free"``) only the identity and the transpose (2), since
     mirroring in y swaps the top edge, where nu12 is read, with the bottom one (and mirroring in
     x the right edge of nu21 with the left one). Tilings have 2 under every read-out."""
     if readout not in READOUTS:
         raise ValueError(f"readout must be one of {READOUTS}, got {readout!r}")
-    return 8 if readout == "two-edge" else 2
+    return 8 if readout in ("two-edge", "two-edge-all") else 2
 
 
 class SymmetryAugmentedLoss:

@@ -37,13 +37,13 @@ __all__ = [
     "large_size_limit",
 ]
 
-UNIT_CELLS_VERSION = "randomnet-unitcells-3"
-TILINGS_VERSION = "randomnet-tilings-3"
-TILING_SAMPLES_VERSION = "randomnet-tiling-samples-3"
+UNIT_CELLS_VERSION = "randomnet-unitcells-4"  # 4: the two-edge-all read-out
+TILINGS_VERSION = "randomnet-tilings-4"
+TILING_SAMPLES_VERSION = "randomnet-tiling-samples-4"
 #: every record holds the chosen read-out as nu12/nu21 and both read-outs beside it
 _FIELDS = RESULT_FIELDS
 #: the independent random streams of one seed, by purpose (SeedSequence spawn keys)
-STREAMS = {"unit_cells": 0, "balanced": 1, "tiling_sample": 2}
+STREAMS = {"unit_cells": 0, "balanced": 1, "tiling_sample": 2, "readout_study": 3}
 
 
 def stream(seed: int, purpose: str, *index: int) -> np.random.Generator:

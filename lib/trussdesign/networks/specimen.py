@@ -15,7 +15,7 @@ Read-outs (choices where the paper is loose, documented here and tested):
   ``E11 / E_b``; likewise ``E22``. The paper writes "mean nodal force"; the total force is the
   stress resultant and gives the paper's range ``E/E_b`` in (0, 0.25).
 * Poisson's ratios ``nu12 = -eps22 / eps11`` (load case 1) and ``nu21 = -eps11 / eps22``
-  (load case 2), with the transverse strain read in one of two ways (``readout``):
+  (load case 2), with the transverse strain read in one of four ways (``readout``):
 
   ``"paper"`` (the default): the paper's Methods formula read literally, from ONE edge,
   ``eps22 = (sum over the n_T top nodes of delta_y_i) / (H n_T)`` in load case 1 and
@@ -32,10 +32,16 @@ Read-outs (choices where the paper is loose, documented here and tested):
   ``"two-edge"``: ``eps22 = (mean delta_y of the free top nodes - mean delta_y of the free
   bottom nodes) / H``, likewise with the right and left nodes. Both grips fix the transverse
   displacement, so there is no rigid shift to remove: for a specimen mirror-symmetric about its
-  mid-plane the ``"paper-free"`` reading is exactly half of this one.
+  mid-plane the ``"paper-free"`` reading is exactly half of this one;
 
-  All three are always computed and reported as ``nu12_paper``, ``nu12_paper_free``,
-  ``nu12_two_edge`` (and the same for ``nu21``); ``nu12``, ``nu21`` are the chosen reading.
+  ``"two-edge-all"``: top minus bottom as in ``"two-edge"``, each edge's mean taken over *all*
+  its ``n_T`` nodes, the gripped corners included (the paper's ``n_T`` read on both edges):
+  a 4 x 4 cell's value is half its ``"two-edge"`` one, a tiling edge of D cells keeps
+  ``(3 D - 1) / (3 D + 1)`` of it.
+
+  All four are always computed and reported as ``nu12_paper``, ``nu12_paper_free``,
+  ``nu12_two_edge``, ``nu12_two_edge_all`` (and the same for ``nu21``); ``nu12``, ``nu21`` are
+  the chosen reading.
 * von Mises stress at both ends of every strut from the axial, bending and shear stresses,
   ``sqrt((|N|/A + |M| t / (2 I))^2 + 3 (1.5 |V| / A)^2)`` (outer-fibre normal stress combined with
   the peak shear: conservative), and its peak over the specimen per load case. Units: MPa.
@@ -74,7 +80,7 @@ __all__ = [
 MATERIAL = {"strain": 0.05, "E": 0.6, "nu": 0.3, "t": 1.0, "T": 10.0, "k": 5.0 / 6.0}
 PROPERTY_NAMES = ("E11_rel", "E22_rel", "nu12", "nu21")
 #: the transverse-strain read-outs (module docstring)
-READOUTS = ("paper", "paper-free", "two-edge")
+READOUTS = ("paper", "paper-free", "two-edge", "two-edge-all")
 #: every read-out of both Poisson's ratios, reported beside the chosen ``nu12``, ``nu21``
 READOUT_FIELDS = tuple(f"{nu}_{r.replace('-', '_')}" for r in READOUTS for nu in ("nu12", "nu21"))
 #: every scalar a specimen test reports, in the order of the datasets' fields
@@ -123,6 +129,8 @@ class SpecimenResult:
     nu21_paper_free: float | None = None
     nu12_two_edge: float | None = None
     nu21_two_edge: float | None = None
+    nu12_two_edge_all: float | None = None
+    nu21_two_edge_all: float | None = None
     readout: str = "paper"
 
     def to_record(self) -> dict:
@@ -330,8 +338,9 @@ def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p, sym=None, el
     y = nodes[:, other]
     edge_tol = _TOL * max(1.0, size[other])
     on_top = keep & (np.abs(y - lo[other] - size[other]) < edge_tol)
+    on_bottom = keep & (np.abs(y - lo[other]) < edge_tol)
     free_edge = keep & ~grip_lo & ~grip_hi
-    top, bottom = on_top & free_edge, free_edge & (np.abs(y - lo[other]) < edge_tol)
+    top, bottom = on_top & free_edge, on_bottom & free_edge
     # transverse displacements of the far (top / right) and near (bottom / left) edges
     far = u[3 * np.flatnonzero(top) + other].mean() if top.any() else None
     near = u[3 * np.flatnonzero(bottom) + other].mean() if bottom.any() else None
@@ -343,6 +352,9 @@ def _load_case(K, F, edges, nodes, used, labels, lo, size, axis, p, sym=None, el
         nu["paper"] = float(u[3 * np.flatnonzero(on_top) + other].mean() * scale)
     if far is not None and near is not None:
         nu["two-edge"] = float((far - near) * scale)
+        # both edges over all their nodes, the gripped corners too
+        every = [u[3 * np.flatnonzero(e) + other].mean() for e in (on_top, on_bottom)]
+        nu["two-edge-all"] = float((every[0] - every[1]) * scale)
     d = u[(3 * edges[:, :, None] + np.arange(3)).reshape(len(edges), 6)]
     vm = _von_mises((F @ d[:, :, None])[..., 0], p)
     return u, E_rel, nu, vm
@@ -504,6 +516,7 @@ def _unit_cell_operators(p):
         top = np.flatnonzero(free_edge & (o == GRID - 1))
         bot = np.flatnonzero(free_edge & (o == 0))
         top_all = np.flatnonzero(o == GRID - 1)
+        bot_all = np.flatnonzero(o == 0)
         ops.append(
             dict(
                 Kff=Kff.reshape(N_EDGES, -1),
@@ -515,6 +528,7 @@ def _unit_cell_operators(p):
                 top=top,
                 top_all=top_all,
                 bot=bot,
+                bot_all=bot_all,
                 other=1 - axis,
             )
         )
@@ -588,6 +602,8 @@ def _unit_cell_properties(designs, return_fields: bool = False, **params) -> dic
         res[f"{nu}_paper"] = -u[:, 3 * op["top_all"] + o].mean(1) / size / p["strain"]
         res[f"{nu}_paper_free"] = -far / size / p["strain"]
         res[f"{nu}_two_edge"] = -(far - near) / size / p["strain"]
+        every = [u[:, 3 * op[k] + o].mean(1) for k in ("top_all", "bot_all")]
+        res[f"{nu}_two_edge_all"] = -(every[0] - every[1]) / size / p["strain"]
         res[nu] = res[f"{nu}_{p['readout'].replace('-', '_')}"]
         res[f"max_von_mises_{axis + 1}"] = vm.max(axis=1)
         fields_u.append(u.reshape(B, N_NODES, 3))

@@ -112,8 +112,9 @@ class _LoadCase:
         self.area = size[other] * p["T"]
         # transverse displacement of the far (top / right) and near edges
         free_edge = ~on_lo & ~on_hi
-        sel = {"far": on_far & free_edge, "near": on_near & free_edge, "all": on_far}
-        # (3, r): the mean transverse displacement of each node set
+        sel = {"far": on_far & free_edge, "near": on_near & free_edge, "all": on_far,
+               "all_near": on_near}  # fmt: skip
+        # (4, r): the mean transverse displacement of each node set
         self.edge_op = np.vstack(
             [np.asarray(Tr[3 * np.flatnonzero(s) + other].mean(axis=0)).ravel()
              for s in sel.values()]
@@ -561,9 +562,10 @@ class TilingSolver:
                 reaction_el = lc.reaction_op @ ur + lc.reaction_shift
                 on = D[j, self.source[lc.hi_el]]
                 E_rel = float(reaction_el[on].sum() / lc.area / self._p["strain"] / self._p["E"])
-                far, near, every = lc.edge_op @ ur
+                far, near, every, every_near = lc.edge_op @ ur
                 nu = {"paper": every * lc.scale, "paper-free": far * lc.scale,
-                      "two-edge": (far - near) * lc.scale}  # fmt: skip
+                      "two-edge": (far - near) * lc.scale,
+                      "two-edge-all": (every - every_near) * lc.scale}  # fmt: skip
                 f = (lc.force_op @ ur + lc.force_shift).reshape(lc.R, 6)
                 vm = _von_mises(f[present[:, j] > 0], self._p)
                 name = ("E11_rel", "E22_rel")[axis]
