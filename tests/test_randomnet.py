@@ -347,8 +347,8 @@ def _readouts_by_hand(design, D1, D2):
         out[f"{name}_paper"] = -u[edge].sum() / (size * edge.sum()) / 0.05
         out[f"{name}_paper_free"] = -u[far].sum() / (size * far.sum()) / 0.05
         out[f"{name}_two_edge"] = -(u[far].mean() - u[near].mean()) / size / 0.05
-        out[f"{name}_two_edge_all"] = -(u[edge].sum() / edge.sum()
-                                        - u[edge_near].sum() / edge_near.sum()) / size / 0.05  # fmt: skip
+        every = u[edge].sum() / edge.sum() - u[edge_near].sum() / edge_near.sum()
+        out[f"{name}_two_edge_all"] = -every / size / 0.05
     return out
 
 

@@ -362,8 +362,12 @@ def readout_study_table(study: dict) -> str:
     readout``) against the paper's envelopes and Fig. 7's window."""
     from .networks.envelope import PAPER_ENVELOPES
 
-    names = {"paper": "paper's formula, corners counted", "paper-free": "paper's formula, "
-             "free nodes", "two-edge": "two-edge", "two-edge-all": "two-edge, corners counted"}
+    names = {
+        "paper": "paper's formula, corners counted",
+        "paper-free": "paper's formula, free nodes",
+        "two-edge": "two-edge",
+        "two-edge-all": "two-edge, corners counted",
+    }
     readings = list(study["cells"])
     c0, t0 = study["cells"][readings[0]], study["tilings"][readings[0]]
     lo, hi = study["window"][0] - study["window"][1], study["window"][0] + study["window"][1]

@@ -135,14 +135,19 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
     designs = cells["balanced"]["design"]
     sizes = even_sizes(P.tiling_max)
     triples = sample_tilings(len(designs), sizes, tilings, stream(seed, "readout_study"))
-    params = {"designs": hashlib.sha256(designs.tobytes()).hexdigest(),
-              "triples": hashlib.sha256(triples.tobytes()).hexdigest(), "readout": "paper"}
+    params = {
+        "designs": hashlib.sha256(designs.tobytes()).hexdigest(),
+        "triples": hashlib.sha256(triples.tobytes()).hexdigest(),
+        "readout": "paper",
+    }
     folder = artifact_folder(scale, "randomnet-tilings", "r", params, TILING_SAMPLES_VERSION)
     samples = build_tiling_samples(folder, designs, triples, sizes, progress=progress).read()
     centre, half = window
     out = {"window": list(window), "balanced": int(len(designs)), "sizes": int(len(sizes))}
-    for kind, recs, n_paper in (("cells", cells["all"], PAPER_ENVELOPES["cells"]["n"]),
-                                ("tilings", samples, PAPER_ENVELOPES["tilings"]["n"])):
+    for kind, recs, n_paper in (
+        ("cells", cells["all"], PAPER_ENVELOPES["cells"]["n"]),
+        ("tilings", samples, PAPER_ENVELOPES["tilings"]["n"]),
+    ):
         out[kind] = {}
         n = len(recs["E11_rel"])
         grow = np.unique(np.geomspace(min(1000, n), n, 6).astype(int))
