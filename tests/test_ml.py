@@ -30,6 +30,14 @@ def test_metrics_pin_closed_forms():
     m = regression_metrics(y, yhat)
     assert m["r2_overall"] == pytest.approx(1 - 4.5 / 10)  # variance-weighted
     assert m["mae"] == pytest.approx([1 / 3, 2 / 3]) and m["mse"] == pytest.approx([1 / 6, 4 / 3])
+    assert m["r2_uniform"] == pytest.approx((0.75 + 0.5) / 2)
+    # flattened: one global mean 2, SS_tot = 4 + 1 + 0 + 1 + 1 + 9 = 16, SS_res = 4.5
+    assert m["r2_flattened"] == pytest.approx(1 - 4.5 / 16)
+    # scaled columns (mean 0, std 2 and 4): SS_res = 0.5/4 + 4/16, SS_tot about mean 1/6
+    scaled = regression_metrics(y, yhat, scale=(np.array([0.0, 0.0]), np.array([2.0, 4.0])))
+    z = (y / [2.0, 4.0]).ravel()
+    ss_tot = ((z - z.mean()) ** 2).sum()
+    assert scaled["r2_flattened"] == pytest.approx(1 - (0.5 / 4 + 4 / 16) / ss_tot)
     # F1 = 2 TP / (2 TP + FP + FN): TP 2, FP 1, FN 1
     assert bit_f1([[1, 1, 0, 1]], [[1, 1, 1, 0]]) == pytest.approx(4 / 6)
 

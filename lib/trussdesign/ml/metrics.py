@@ -3,6 +3,19 @@
 ``r2`` per output column is :func:`sklearn.metrics.r2_score` (``multioutput="raw_values"``),
 the overall R^2 its variance-weighted average ``1 - sum SS_res / sum SS_tot``; the F1 score of
 bit vectors is :func:`sklearn.metrics.f1_score` over all bits.
+
+"Overall R^2" has several readings when a paper does not define it (Deep-DRAM's does not);
+:func:`regression_metrics` reports three, so each paper number can be compared with the one
+it most likely is (the ledger says which):
+
+``r2_overall``
+    variance-weighted over the columns, in raw units (a column of large spread dominates);
+``r2_uniform``
+    the plain mean of the per-column values (every property counts alike);
+``r2_flattened``
+    R^2 of all entries flattened into one vector around one global mean, after scaling each
+    column by ``scale`` (mean, std) when given (the "scaled targets" a training loop sees):
+    the spread between the columns' means then counts as explained, so it is the largest.
 """
 
 from __future__ import annotations
@@ -23,13 +36,17 @@ def r2_columns(y, yhat) -> np.ndarray:
     return np.atleast_1d(r2_score(y, yhat, multioutput="raw_values"))
 
 
-def regression_metrics(y, yhat) -> dict:
-    """Per-column ``r2``, ``mae`` and ``mse`` (lists) and the variance-weighted
-    ``r2_overall``."""
+def regression_metrics(y, yhat, scale=None) -> dict:
+    """Per-column ``r2``, ``mae`` and ``mse`` (lists) and the overall readings ``r2_overall``
+    (variance-weighted), ``r2_uniform`` and ``r2_flattened`` (module docstring; ``scale``: the
+    (mean, std) of each column, (k,) each, applied before flattening)."""
     y, yhat = np.asarray(y, float), np.asarray(yhat, float)
+    ys, yhs = (y, yhat) if scale is None else ((a - scale[0]) / scale[1] for a in (y, yhat))
     return {
         "r2": r2_columns(y, yhat).tolist(),
         "r2_overall": float(r2_score(y, yhat, multioutput="variance_weighted")),
+        "r2_uniform": float(r2_score(y, yhat, multioutput="uniform_average")),
+        "r2_flattened": float(r2_score(np.ravel(ys), np.ravel(yhs))),
         "mae": np.atleast_1d(mean_absolute_error(y, yhat, multioutput="raw_values")).tolist(),
         "mse": np.atleast_1d(mean_squared_error(y, yhat, multioutput="raw_values")).tolist(),
     }
