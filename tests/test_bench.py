@@ -84,3 +84,12 @@ def test_a_timed_build_is_read_back_and_reaches_the_paper_table(tmp_path):
     assert row == ("| truss dataset, the whole build measured | 965,736 trusses | `trussdesign "
                    "dataset build` on 2 workers, library streams per-chain: library stage 3 min, "
                    "shards 5 min (2,997 trusses/s) | 8 min | |")  # fmt: skip
+
+
+def test_training_throughput_rows_run_for_both_recipes():
+    from trussdesign.bench import TRAINING_CASES, bench_training
+
+    r = bench_training(steps=1)
+    assert set(r["rows"]) == set(TRAINING_CASES)
+    assert {row["recipe"] for row in r["rows"].values()} == {"ours", "authors"}
+    assert all(row["samples_per_s"] > 0 for row in r["rows"].values())

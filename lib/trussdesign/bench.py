@@ -16,6 +16,11 @@
     guesses (paper: 100 guesses in 5 min on 30 cores), the FE check of every recorded path
     point, and FE-guided refinement per 1,000 FE checks.
 
+``python -m trussdesign.bench training [--steps N]``
+    Truss-VAE training throughput (samples per second of forward, backward and Adam step), for
+    our recipe at the ``default`` preset's width and batch and for both recipes at the paper's
+    (width 1, batch 512), quiet and with one core busy.
+
 ``python -m trussdesign.bench all [--quick] [--json PATH]``
     Every rate below in one table, on a quiet machine and with one core busy (a bounded
     numeric load the benchmark starts and stops itself), next to the papers' figures; the
@@ -469,6 +474,63 @@ def bench_dataset_scaling(shard: int = 1000, sizes=(10_000, 100_000, 1_000_000),
             / min(2, default_workers()) / 60}  # fmt: skip
 
 
+#: the trainings :func:`bench_training` times: label -> (recipe, width, batch)
+TRAINING_CASES = {
+    "VAE, ours, default width x0.5, batch 128": ("ours", 0.5, 128),
+    "VAE, ours, paper width x1, batch 512": ("ours", 1.0, 512),
+    "VAE, authors', paper width x1, batch 512": ("authors", 1.0, 512),
+}
+
+
+def bench_training(steps: int = 30, seed: int = 0, device=None) -> dict:
+    """Training samples per second of the truss VAE per :data:`TRAINING_CASES`: ``steps``
+    optimizer steps (after 3 warm-up steps) on synthetic batches of the model's shapes (the
+    throughput does not depend on the values), with the recipe's own loss."""
+    import torch
+
+    from .ml.train import pick_device
+    from .vae.model import build_vae
+    from .vae.training import VAELoss, VAEOptions, authors_loss
+
+    dev = pick_device(device)
+    g = torch.Generator().manual_seed(seed)
+    out = {"device": str(dev), "steps": steps, "rows": {}}
+    for label, (recipe, width, batch) in TRAINING_CASES.items():
+        opts = VAEOptions(width=width, batch_size=batch, recipe=recipe, epochs=10)
+        torch.manual_seed(seed)
+        model = build_vae(opts.config()).to(dev).train()
+        loss = (
+            VAELoss(10, seed, loss=authors_loss)
+            if recipe == "authors"
+            else VAELoss(10, seed, epochs=10)
+        )
+        opt = torch.optim.Adam(model.parameters(), lr=opts.lr)
+        data = {"a": (torch.rand(batch, 378, generator=g) < 0.07).float(),
+                "x": torch.rand(batch, 27, generator=g) - 0.5,
+                "s": torch.randn(batch, 9, generator=g)}  # fmt: skip
+        data = {k: v.to(dev) for k, v in data.items()}
+
+        def step(model=model, loss=loss, opt=opt, data=data):
+            value, _ = loss(model, data, 5)
+            opt.zero_grad()
+            value.backward()
+            opt.step()
+
+        for _ in range(3):
+            step()
+        if dev.type == "cuda":
+            torch.cuda.synchronize()
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            step()
+        if dev.type == "cuda":
+            torch.cuda.synchronize()
+        dt = time.perf_counter() - t0
+        out["rows"][label] = {"samples_per_s": steps * batch / dt, "recipe": recipe,
+                              "width": width, "batch": batch}  # fmt: skip
+    return out
+
+
 def bench_all(quick: bool = False) -> dict:
     """Every rate of this module, quiet and with one core busy (:class:`busy_core`)."""
     n = 600 if quick else 2000
@@ -666,6 +728,9 @@ def main(argv=None) -> int:
     dd.add_argument("--candidates", type=int, default=100_000)
     dd.add_argument("--size", type=int, nargs=2, default=(4, 4))
     dd.add_argument("--seed", type=int, default=0)
+    tr = sub.add_parser("training", help="truss-VAE training throughput, quiet and busy")
+    tr.add_argument("--steps", type=int, default=30)
+    tr.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
     de = sub.add_parser("design", help="latent-space inverse design of trusses with FE checks")
     de.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     de.add_argument("--target", default="maximize-E22")
@@ -690,6 +755,15 @@ def main(argv=None) -> int:
             atomic_write_text(published, json.dumps(r, indent=1, default=float) + "\n")
         _print_all(r)
         print(f"JSON: {path}")
+    if args.what == "training":
+        quiet = bench_training(args.steps, device=args.device)
+        with busy_core():
+            busy = bench_training(args.steps, device=args.device)
+        print(f"truss-VAE training on {quiet['device']} ({args.steps} steps each)")
+        for label, row in quiet["rows"].items():
+            b = busy["rows"][label]["samples_per_s"]
+            print(f"  {label:44s} {row['samples_per_s']:9,.0f} samples/s quiet, {b:9,.0f} busy "
+                  f"({b / row['samples_per_s']:.2f})")  # fmt: skip
     if args.what == "design":
         r = bench_design(args.scale, args.target, args.n_init, args.steps, args.seed)
         print(
