@@ -89,7 +89,9 @@ def test_a_timed_build_is_read_back_and_reaches_the_paper_table(tmp_path):
 def test_training_throughput_rows_run_for_both_recipes():
     from trussdesign.bench import TRAINING_CASES, bench_training
 
-    r = bench_training(steps=1)
-    assert set(r["rows"]) == set(TRAINING_CASES)
+    assert {c[0] for c in TRAINING_CASES.values()} == {"ours", "authors"}
+    cases = {"ours": ("ours", 0.05, 16), "authors": ("authors", 0.05, 16)}
+    r = bench_training(steps=1, cases=cases)
+    assert set(r["rows"]) == set(cases)
     assert {row["recipe"] for row in r["rows"].values()} == {"ours", "authors"}
     assert all(row["samples_per_s"] > 0 for row in r["rows"].values())

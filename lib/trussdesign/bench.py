@@ -482,8 +482,9 @@ TRAINING_CASES = {
 }
 
 
-def bench_training(steps: int = 30, seed: int = 0, device=None) -> dict:
-    """Training samples per second of the truss VAE per :data:`TRAINING_CASES`: ``steps``
+def bench_training(steps: int = 30, seed: int = 0, device=None, cases=None) -> dict:
+    """Training samples per second of the truss VAE per case (default
+    :data:`TRAINING_CASES`): ``steps``
     optimizer steps (after 3 warm-up steps) on synthetic batches of the model's shapes (the
     throughput does not depend on the values), with the recipe's own loss."""
     import torch
@@ -495,7 +496,7 @@ def bench_training(steps: int = 30, seed: int = 0, device=None) -> dict:
     dev = pick_device(device)
     g = torch.Generator().manual_seed(seed)
     out = {"device": str(dev), "steps": steps, "rows": {}}
-    for label, (recipe, width, batch) in TRAINING_CASES.items():
+    for label, (recipe, width, batch) in (cases or TRAINING_CASES).items():
         opts = VAEOptions(width=width, batch_size=batch, recipe=recipe, epochs=10)
         torch.manual_seed(seed)
         model = build_vae(opts.config()).to(dev).train()
