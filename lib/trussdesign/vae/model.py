@@ -127,17 +127,16 @@ class TrussVAE(nn.Module):
     def encode(self, a, x):
         """``mu, logvar`` of the overlapping embedding, each (B, d); features of absent nodes
         are zeroed first (:func:`feature_mask`)."""
-        c = self.config
         mu_a, lv_a = self.enc_a(a).chunk(2, dim=-1)
         mu_x, lv_x = self.enc_x(x * feature_mask(a)).chunk(2, dim=-1)
+        return self._merge(mu_a, mu_x), self._merge(lv_a, lv_x)
 
-        def merge(pa, px):
-            return torch.cat(
-                [pa[:, : c.topo], 0.5 * (pa[:, c.topo :] + px[:, : c.shared]), px[:, c.shared :]],
-                dim=-1,
-            )
-
-        return merge(mu_a, mu_x), merge(lv_a, lv_x)
+    def _merge(self, pa, px):
+        """The overlapping embedding of the two encoders' outputs: (B, d_A), (B, d_x) -> (B, d)
+        (topology-specific, the mean of the shared parts, geometry-specific)."""
+        c = self.config
+        shared = 0.5 * (pa[:, c.topo :] + px[:, : c.shared])
+        return torch.cat([pa[:, : c.topo], shared, px[:, c.shared :]], dim=-1)
 
     @staticmethod
     def reparameterize(mu, logvar, generator: torch.Generator | None = None):
@@ -204,19 +203,11 @@ class AuthorsTrussVAE(TrussVAE):
         self.apply(_xavier)
 
     def encode(self, a, x):
-        c = self.config
         h_a = self.enc_a(a)
         h_x = self.enc_x(x * feature_mask(a))
         (mu_a, lv_a), (mu_x, lv_x) = ([h(v) for h in heads] for heads, v in
                                       ((self.heads_a, h_a), (self.heads_x, h_x)))  # fmt: skip
-
-        def merge(pa, px):
-            return torch.cat(
-                [pa[:, : c.topo], 0.5 * (pa[:, c.topo :] + px[:, : c.shared]), px[:, c.shared :]],
-                dim=-1,
-            )
-
-        return merge(mu_a, mu_x), merge(lv_a, lv_x)
+        return self._merge(mu_a, mu_x), self._merge(lv_a, lv_x)
 
     @staticmethod
     def reparameterize(mu, logvar, generator: torch.Generator | None = None):
