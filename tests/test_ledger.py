@@ -147,7 +147,7 @@ def test_study_tables_and_floors_from_a_study_record():
     table = report.recipe_table(study, ("authors, doubled", "ours"))
     assert table.count("(adopted)") == 1 and "authors, doubled (adopted)" in table
     assert "| paper (965,736 trusses) | theirs | 0.999 | 0.999 | 0.982 to 0.995 | 82.3%" in table
-    assert "95% / 30% / 99%" in table and "0.070 / -1.200 / 6.0" in table
+    assert "95.0% / 30.0% / 99.0%" in table and "0.070 / -1.200 / 6.0" in table
     summary = {
         "n": 965_000,
         "max_E22": 0.065,
