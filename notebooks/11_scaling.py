@@ -130,7 +130,7 @@ for name, (label, key) in VAE_METRICS.items():
     )
 
 # %%
-fig, axes = plt.subplots(2, 4, figsize=(12, 5.4))
+fig, axes = plt.subplots(2, len(VAE_METRICS), figsize=(2.6 * len(VAE_METRICS) + 1.6, 5.4))
 for col, (name, (label, key)) in enumerate(VAE_METRICS.items()):
     paper_value = PAPER[key].value if key else None
     for row, (rows, x, fits, px, xlabel) in enumerate((
