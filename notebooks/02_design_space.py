@@ -21,11 +21,13 @@
 # library trusses gives the dataset. Every truss must be one connected component, have no
 # strut longer than $\sqrt3/2$ and no dangling node; crossing struts are split by a node.
 #
-# **Two generators** (`trussdesign.trusses.generators`): `"paper"` follows that text (the
-# default at every scale, since the project follows the paper's own definitions); `"authors"`
-# re-implements the authors' public scripts (four starting lattices, one re-wiring step, 20
-# independent geometries per superposed pair, only the connectivity and six-face filters).
-# Both are built here and compared with the paper's stated numbers.
+# **Two generators** (`trussdesign.trusses.generators`): `"paper"` follows that text;
+# `"authors"` re-implements the authors' public scripts (four starting lattices, one re-wiring
+# step, 20 independent geometries per superposed pair, only the connectivity and six-face
+# filters). Both are built here and compared with the paper's stated numbers. The presets
+# train on `"authors"`, labelled with the struts of the mirror planes counted once per mirror
+# image (`mirror_struts="doubled"`): of the four data x recipe combinations that notebook 03
+# compares, it comes closest to the paper (docs/vae_recipes.md).
 #
 # **Choices made in `"paper"`** (`trussdesign.trusses.design_space`): a node used by both
 # parents takes the mean of their offsets; a crossing is split by the free candidate node of
@@ -182,15 +184,17 @@ rec["fig1d_extremes"] = [title for _, title in extremes]
 
 # %% [markdown]
 # ## Two generators side by side
-# The same size, seed and FE labels; `"authors"` is the scheme of the authors' public scripts
+# The same size, seed and FE labels (the preset's strut count,
+# `P.dataset_mirror_struts`); `"authors"` is the scheme of the authors' public scripts
 # (`trussdesign.trusses.authors`). Strut lengths and crossings are counted on a sample of
 # 2,000 trusses each (the paper's text forbids both; the scripts do not check them).
 
 # %%
 t0 = time.perf_counter()
-other = truss_dataset(scale, seed, progress=False, generator="authors")
-rec["authors_build_or_load_seconds"] = time.perf_counter() - t0
-sets = {"paper": data, "authors": other}
+other_generator = "paper" if P.dataset_generator == "authors" else "authors"
+other = truss_dataset(scale, seed, progress=False, generator=other_generator)
+rec["other_build_or_load_seconds"] = time.perf_counter() - t0
+sets = {g: data if g == P.dataset_generator else other for g in ("paper", "authors")}
 pops = {g: population.population_summary(d, np.random.default_rng(seed)) for g, d in sets.items()}
 stated = {k: v for k, (v, _) in population.PAPER_POPULATION.items()}
 rec["generators"] = pops
@@ -298,7 +302,7 @@ for g, f in full.items():
 # ## Property ranges next to the paper's training data
 # The paper reports max $E_{22} = 0.068$, min $\nu_{21} = -1.897$ and max $K_V/G_V = 14$ over
 # its 965,736 trusses (`population.PAPER_POPULATION`). Ours come from the preset's dataset
-# (the default generator); the growth curves above show where they stand at equal N.
+# (its generator and strut count); the growth curves above show where they stand at equal N.
 
 # %%
 ours = population.extremes(data)

@@ -157,17 +157,31 @@ savefig(fig, "zheng2023_supfig6b_reconstructed_trusses", figures_dir, scale)
 
 # %% [markdown]
 # ## Latent splits (Supplementary Table 2)
-# The same model with other topology / shared / geometry splits, trained at this scale.
-# Paper (full data, 200 epochs): 8/32/8 gives R^2 0.999 for A and positions and >= 0.982 for
-# all stiffness components.
+# The same model with other topology / shared / geometry splits, trained for the preset's
+# `vae_ablation_epochs` (at `default` fewer than the main model's, to keep the main job within
+# its hour), each against the 8/32/8 split trained exactly as long (the main model itself where
+# the two lengths agree). The paper's values are in the comparison table below.
 
 # %%
-table = {"8/32/8": metrics}
+AE = P.vae_ablation_epochs
+rec["ablation_epochs"] = AE
+
+
+def scalars(e):
+    return {k: v for k, v in e.items() if not isinstance(v, np.ndarray)}
+
+
+def ablation(**changes):
+    _, m, sc, inf = preset_vae(scale, seed, data=data, epochs=AE, **changes)
+    return evaluate_vae(m, sc, data, test, n_prior=P.vae_prior_samples // 5, seed=seed,
+                        train_index=inf["split"]["train"])  # fmt: skip
+
+
+ev_ref = ev if AE == P.vae_epochs else ablation()
+table = {"8/32/8": scalars(ev_ref)}
 for split in ((20, 8, 20), (16, 16, 16), (4, 40, 4)):
-    _, m, sc, inf = preset_vae(scale, seed, latent=split, data=data)
-    e = evaluate_vae(m, sc, data, test, n_prior=P.vae_prior_samples // 5, seed=seed,
-                     train_index=inf["split"]["train"])  # fmt: skip
-    table["/".join(map(str, split))] = {k: v for k, v in e.items() if not isinstance(v, np.ndarray)}
+    table["/".join(map(str, split))] = scalars(ablation(latent=split))
+print(f"{AE} epochs each")
 print(f"{'split':8s} {'acc(A)':>7s} {'R2 off':>7s} " + " ".join(f"{c[1:]:>6s}" for c in
                                                            ORTHOTROPIC_COMPONENTS))  # fmt: skip
 for name, m in table.items():
@@ -181,9 +195,9 @@ rec["latent_splits"] = table
 # The two test trusses whose reconstructed node positions are farthest from the truth (largest
 # position error over their used nodes), true against reconstructed, with the elastic surfaces
 # of both by FE (Supp. Fig. 8a); then the same model trained with the reconstruction loss
-# weighted by $\lambda_{recon} = 5$ (Supplementary eq. 10): positions against stiffness
-# accuracy (Supp. Table 3; paper: positions 0.999 either way, stiffness 0.982-0.995 at 1 and
-# 0.961-0.981 at 5), and its position parity plot (Supp. Fig. 8b).
+# weighted by $\lambda_{recon} = 5$ (Supplementary eq. 10), as long as the ablations above and
+# against the same reference: positions against stiffness accuracy (Supp. Table 3), and its
+# position parity plot (Supp. Fig. 8b).
 
 # %%
 err = np.linalg.norm(data["offsets"][test] - ev["reconstructed_offsets"], axis=2)
@@ -216,13 +230,11 @@ fig = render.design_strip(
 )  # fmt: skip
 savefig(fig, "zheng2023_supfig8a_outliers", figures_dir, scale)
 
-_, m5, sc5, inf5 = preset_vae(scale, seed, data=data, lambda_recon=5.0)
-e5 = evaluate_vae(m5, sc5, data, test, n_prior=P.vae_prior_samples // 5, seed=seed,
-                  train_index=inf5["split"]["train"])  # fmt: skip
+e5 = ablation(lambda_recon=5.0)
 rec["supp_table3"] = {
     str(w): {"r2_positions": e["r2_positions"], "r2_stiffness": e["r2_stiffness"],
              "r2_offsets": e["r2_offsets"]}
-    for w, e in ((1, ev), (5, e5))
+    for w, e in ((1, ev_ref), (5, e5))
 }  # fmt: skip
 pos_hat5 = (NODES[None] + e5["reconstructed_offsets"])[used]
 fig, axes = plt.subplots(1, 3, figsize=(8, 2.8))

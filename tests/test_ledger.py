@@ -123,12 +123,20 @@ def test_report_tables_from_records(tmp_path):
     block = (
         "| notebook | reproduces | figures | default |\n|---|---|---|---|\n| `03_x` | a | `f` | |"
     )
-    out = report.notebook_runtimes(block, {"03_x": {"_run": {"seconds": 754.0}}},
+    one_run = {"seconds": 754.0, "commit": "abc", "from_scratch": True}
+    out = report.notebook_runtimes(block, {"03_x": {"_run": one_run}},
                                    {"03_x": {"seconds": 41.3}})  # fmt: skip
     assert "| `03_x` | a | `f` | 41 s | 13 min |" in out
     assert "| total | | | 41 s | 13 min (754 s) |" in out
-    again = report.notebook_runtimes(out, {"03_x": {"_run": {"seconds": 754.0}}})
+    again = report.notebook_runtimes(out, {"03_x": {"_run": one_run}})
     assert "| `03_x` | a | `f` |  | 13 min |" in again  # the new layout reads back
+    # the times of mixed commits, of uncommitted code or of a cached rerun are not published
+    for bad, why in (({"commit": "def"}, "2 commits"), ({"commit": "abc+modified"}, "uncommitted"),
+                     ({"from_scratch": False}, "empty data cache")):  # fmt: skip
+        first = {**one_run, "commit": bad.get("commit", "abc").replace("def", "abc")}
+        records = {"03_x": {"_run": first}, "04_y": {"_run": {**one_run, **bad}}}
+        out = report.notebook_runtimes(block, records)
+        assert "13 min" not in out and why in out, out
 
 
 def test_study_tables_and_floors_from_a_study_record():

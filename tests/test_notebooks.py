@@ -1,5 +1,6 @@
 """Execute every notebook at scale="ci" and assert the key numbers it records."""
 
+import json
 import operator
 import shutil
 import subprocess
@@ -65,3 +66,21 @@ def test_notebook_runs_leave_the_checkout_unchanged():
     if STATUS_BEFORE is None:
         pytest.skip("not a git checkout")
     assert _git_status() == STATUS_BEFORE
+
+
+def test_running_stage_reads_where_a_papermill_run_stands(tmp_path):
+    from trussdesign.notebooks import running_stage
+
+    def cell(kind, source, status):
+        return {"cell_type": kind, "source": source, "metadata": {"papermill": {"status": status}}}
+
+    nb = {"cells": [cell("markdown", "# 03 · title", "completed"),
+                    cell("code", "x = 1", "completed"),
+                    cell("markdown", "## Latent splits\ntext", "completed"),
+                    cell("code", "train()", "running"),
+                    cell("markdown", "## Later", "pending"),
+                    cell("code", "plot()", "pending")]}  # fmt: skip
+    path = tmp_path / "nb.ipynb"
+    assert running_stage(path) is None  # not written yet
+    path.write_text(json.dumps(nb))
+    assert running_stage(path) == (1, 3, "Latent splits")

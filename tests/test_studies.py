@@ -33,3 +33,34 @@ def test_readout_study_reads_every_readout_of_the_same_fe(capsys):
     )
     assert all(v["window_count"] >= 0 for v in rec["tilings"].values())
     assert "tilings in the Fig. 7 window" in capsys.readouterr().out
+
+
+def test_presets_adopt_the_published_study_row_closest_to_the_paper():
+    """The presets' data x recipe is the published recipe study's row of least distance to the
+    paper (``report.recipe_distance``), so a new study that moves the answer fails here until
+    the presets follow it."""
+    from trussdesign.paths import source_root
+    from trussdesign.report import adopted_recipe, closest_recipe, load_studies
+
+    study = load_studies(source_root() / "results" / "studies").get("recipe-default")
+    assert study is not None, "results/studies/recipe-default.json is published"
+    assert adopted_recipe("default") == closest_recipe(study)
+    assert adopted_recipe("paper") == adopted_recipe("default")
+
+
+def test_recipe_distance_is_zero_at_the_paper_and_grows_away_from_it():
+    from trussdesign import ledger
+    from trussdesign.report import recipe_distance
+
+    p = ledger.paper("zheng2023.table2.8/32/8").value
+    v = {k: ledger.paper(f"zheng2023.{k}").value for k in ("max_E22", "min_nu21",
+                                                           "max_KV_over_GV")}  # fmt: skip
+    row = {"metrics": {"adjacency_accuracy_all_pairs": p[0], "r2_positions": [p[1]] * 3,
+                       "r2_stiffness": list(p[2:]),
+                       "validity_connected": ledger.paper("zheng2023.validity").value},
+           "extremes": v}  # fmt: skip
+    assert recipe_distance(row) == 0.0
+    row["metrics"]["validity_connected"] *= 0.5  # one of 15 numbers off by half
+    assert abs(recipe_distance(row) - 0.5 / 15) < 1e-12
+    row["design"] = {"maximize-E22": {"best_fe": None}}  # no valid design scores 1
+    assert abs(recipe_distance(row) - 1.5 / 16) < 1e-12

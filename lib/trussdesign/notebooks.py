@@ -23,15 +23,26 @@ import argparse
 import json
 import os
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .io.cache import atomic_write_json
-from .paths import build_dir, figures_dir, notebooks_dir, repo_root, results_dir, source_root
+from .paths import (
+    build_dir,
+    data_dir,
+    figures_dir,
+    notebooks_dir,
+    repo_root,
+    results_dir,
+    source_root,
+)
 from .presets import SCALES
 
 __all__ = [
+    "running_stage",
+    "expected_seconds",
     "NotebookError",
     "NotebookRun",
     "Recorder",
@@ -142,6 +153,7 @@ def run_notebook(
     out_dir: str | os.PathLike | None = None,
     fig_dir: str | os.PathLike | None = None,
     timeout: float | None = None,
+    from_scratch: bool | None = None,
 ) -> NotebookRun:
     """Execute one jupytext notebook with papermill.
 
@@ -159,6 +171,9 @@ def run_notebook(
         ``publish=True``: a batch run at ``default`` or ``paper`` writes ``figures/``).
     timeout : float, optional
         Per-cell timeout in seconds.
+    from_scratch : bool, optional
+        Recorded in ``_run``: whether the batch run this notebook belongs to started from an
+        empty data cache (:func:`run_all` sets it; None: a notebook run on its own).
 
     Raises
     ------
@@ -222,7 +237,7 @@ def run_notebook(
     seconds = time.perf_counter() - t0
     data = json.loads(results.read_text()) if results.is_file() else {}
     data["_run"] = {"seconds": round(seconds, 1), "scale": scale, "seed": seed,
-                    "commit": source_commit()}  # fmt: skip
+                    "commit": source_commit(), "from_scratch": from_scratch}  # fmt: skip
     atomic_write_json(results, data)
     if fig_dir is None and scale != "ci":  # published figures: publish the numbers beside them
         atomic_write_json(results_dir(scale) / results.name, data)
@@ -248,14 +263,95 @@ def source_commit() -> str | None:
     return head.stdout.strip() + ("" if clean else "+modified")
 
 
-def run_all(selection=None, scale="ci", seed=None, stream=sys.stdout) -> list[NotebookRun]:
-    """Run the selected notebooks in order; stop at the first failure; print a timing table."""
-    runs: list[NotebookRun] = []
+def running_stage(executed: str | os.PathLike) -> tuple[int, int, str] | None:
+    """Where a papermill run stands, read from the notebook it saves after every cell:
+    ``(code cells finished, code cells in all, the heading of the section being run)``, or
+    None while the file is not (yet) readable."""
     try:
-        for path in list_notebooks(selection):
-            print(f"[{scale}] {path.stem} ...", file=stream, flush=True)
-            runs.append(run_notebook(path, scale=scale, seed=seed))
-            print(f"[{scale}] {path.stem} done in {runs[-1].seconds:.1f} s", file=stream)
+        nb = json.loads(Path(executed).read_text())
+    except (OSError, ValueError):
+        return None
+    code = [c for c in nb.get("cells", []) if c.get("cell_type") == "code"]
+    done = sum(c.get("metadata", {}).get("papermill", {}).get("status") == "completed"
+               for c in code)  # fmt: skip
+    heading = ""
+    for c in nb.get("cells", []):
+        status = c.get("metadata", {}).get("papermill", {}).get("status")
+        if c.get("cell_type") == "markdown":
+            text = "".join(c.get("source", ""))
+            lines = [ln.lstrip("#").strip() for ln in text.splitlines() if ln.startswith("#")]
+            heading = lines[0] if lines else heading
+        elif status != "completed":
+            break
+    return done, len(code), heading
+
+
+def expected_seconds(name: str, scale: str) -> float | None:
+    """The published runtime of notebook ``name`` at ``scale`` (its record's ``_run.seconds``
+    in ``results/<scale>/``; for ``ci``, ``results/ci/timings.json``), or None."""
+    folder = results_dir(scale)
+    try:
+        if scale == "ci":
+            return json.loads((folder / "timings.json").read_text())[name]["seconds"]
+        return json.loads((folder / f"{name}.json").read_text())["_run"]["seconds"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _clock(seconds: float) -> str:
+    return f"{int(seconds // 60)}:{int(seconds % 60):02d}"
+
+
+class _Progress(threading.Thread):
+    """Prints ``[scale] notebook  stage  elapsed / expected`` every ``every`` seconds while one
+    notebook runs (the stage read by :func:`running_stage`)."""
+
+    def __init__(self, name, scale, executed, expected, stream, every=60.0):
+        super().__init__(daemon=True)
+        self.args = name, scale, Path(executed), expected, stream
+        self.every, self.t0, self.stop = every, time.perf_counter(), threading.Event()
+
+    def run(self):
+        name, scale, executed, expected, stream = self.args
+        while not self.stop.wait(self.every):
+            stage = running_stage(executed)
+            where = "" if stage is None else f"cell {stage[0] + 1}/{stage[1]} {stage[2]!r}  "
+            exp = "" if expected is None else f" / ~{_clock(expected)} expected"
+            print(f"[{scale}] {name}  {where}{_clock(time.perf_counter() - self.t0)}{exp}",
+                  file=stream, flush=True)  # fmt: skip
+
+
+def _cache_empty(scale: str) -> bool:
+    folder = data_dir(scale)
+    return not folder.is_dir() or not any(folder.iterdir())
+
+
+def run_all(selection=None, scale="ci", seed=None, stream=sys.stdout,
+            every: float = 60.0) -> list[NotebookRun]:  # fmt: skip
+    """Run the selected notebooks in order; stop at the first failure; print a progress line
+    every ``every`` seconds (notebook, stage, elapsed, the published time as expected) and a
+    timing table. Each record's ``_run`` says whether this run started from an empty data
+    cache (``from_scratch``): only such a run's times are published as runtimes
+    (:func:`trussdesign.report.notebook_runtimes`)."""
+    runs: list[NotebookRun] = []
+    from_scratch = _cache_empty(scale)
+    paths = list_notebooks(selection)
+    try:
+        for k, path in enumerate(paths, 1):
+            expected = expected_seconds(path.stem, scale)
+            exp = "" if expected is None else f", ~{_clock(expected)} expected"
+            print(f"[{scale}] {path.stem} ({k}/{len(paths)}{exp}) ...", file=stream, flush=True)
+            executed = build_dir() / "notebooks" / scale / f"{path.stem}.ipynb"
+            Path(executed).unlink(missing_ok=True)
+            beat = _Progress(path.stem, scale, executed, expected, stream, every)
+            beat.start()
+            try:
+                runs.append(run_notebook(path, scale=scale, seed=seed,
+                                         from_scratch=from_scratch))  # fmt: skip
+            finally:
+                beat.stop.set()
+            print(f"[{scale}] {path.stem} done in {_clock(runs[-1].seconds)}", file=stream,
+                  flush=True)  # fmt: skip
     finally:
         if runs:
             print(_table(runs), file=stream)

@@ -35,8 +35,13 @@ class Preset:
     surface_resolution: int
     #: trusses in the dataset (paper: 965,736)
     dataset_size: int
-    #: the generator behind the dataset (:mod:`trussdesign.trusses.generators`): ``"paper"``
-    #: (the paper's text) at every scale; notebook 02 builds an ``"authors"`` set beside it
+    #: the generator behind the dataset (:mod:`trussdesign.trusses.generators`): ``"authors"``
+    #: (the scheme of the authors' scripts) at ``default`` and ``paper``, with
+    #: ``dataset_mirror_struts`` ``"doubled"``: of the four data x recipe combinations of the
+    #: recipe study, the one closest to the paper (:func:`~trussdesign.report.recipe_distance`,
+    #: docs/vae_recipes.md); ``"paper"`` (the paper's text, merged) at ``ci``, where the 300
+    #: trusses of the authors' scheme teach the VAE no offsets (free-offset R^2 at the training
+    #: mean's, measured); notebook 02 builds the other generator's set beside it
     dataset_generator: str
     #: random streams of the paper generator's library stage
     #: (:func:`~trussdesign.trusses.dataset.build_dataset`): ``"shared"`` (one stream, chains in
@@ -70,6 +75,11 @@ class Preset:
     #: (``default``, to keep ``make figures`` within its hour) it shows the study that
     #: ``make studies`` published
     vae_recipe_study: bool
+    #: epochs of notebook 03's ablations (the other latent splits, lambda_recon = 5) and of
+    #: the 8/32/8 reference they are compared with; ``vae_epochs`` at ``ci`` and ``paper``, 4
+    #: at ``default`` (five trainings at the main model's 20 epochs took 44 of the main job's
+    #: minutes)
+    vae_ablation_epochs: int
     #: prior samples decoded for the validity score (paper: 1,000)
     vae_prior_samples: int
     #: inverse design: initial guesses and Adam steps (paper: 100 initial guesses)
@@ -153,6 +163,7 @@ _PRESETS = {
         vae_lr=2e-3,
         vae_recipe="ours",
         vae_recipe_study=True,
+        vae_ablation_epochs=30,
         vae_prior_samples=100,
         design_init=8,
         design_steps=10,
@@ -190,9 +201,9 @@ _PRESETS = {
         bench_trusses=2000,
         surface_resolution=48,
         dataset_size=100_000,
-        dataset_generator="paper",
+        dataset_generator="authors",
         library_streams="shared",
-        dataset_mirror_struts="merged",
+        dataset_mirror_struts="doubled",
         property_cloud=3_000,
         vae_epochs=20,
         vae_width=0.5,
@@ -200,6 +211,7 @@ _PRESETS = {
         vae_lr=1e-3,
         vae_recipe="ours",
         vae_recipe_study=False,
+        vae_ablation_epochs=4,
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=200,
@@ -220,13 +232,13 @@ _PRESETS = {
         stress_designs=200,
         feature_designs=250,
         scaling_vae_sizes=(1_000, 4_000, 16_000, 95_683),
-        scaling_vae_steps=4_000,
-        scaling_vae_step_list=(1_000, 4_000, 12_000),
+        scaling_vae_steps=2_000,
+        scaling_vae_step_list=(500, 2_000, 6_000),
         scaling_vae_prior=500,
         scaling_vae_augment_sizes=(4_000, 95_683),
         scaling_cells=(1_000, 4_000, 16_000, 80_000),
         scaling_forward_epochs=30,
-        scaling_epoch_list=(10, 30, 100, 200),
+        scaling_epoch_list=(10, 30, 100),
         scaling_cvae_sizes=(4_000, 16_000, 80_000),
         scaling_cvae_epochs=20,
         scaling_cvae_targets=300,
@@ -237,9 +249,9 @@ _PRESETS = {
         bench_trusses=20_000,
         surface_resolution=96,
         dataset_size=965_736,
-        dataset_generator="paper",
+        dataset_generator="authors",
         library_streams="per-chain",
-        dataset_mirror_struts="merged",
+        dataset_mirror_struts="doubled",
         property_cloud=3_000,
         vae_epochs=200,
         vae_width=1.0,
@@ -247,6 +259,7 @@ _PRESETS = {
         vae_lr=5e-4,
         vae_recipe="ours",
         vae_recipe_study=True,
+        vae_ablation_epochs=200,
         vae_prior_samples=1_000,
         design_init=100,
         design_steps=500,
@@ -273,7 +286,7 @@ _PRESETS = {
         scaling_vae_augment_sizes=(10_000, 961_736),
         scaling_cells=(4_000, 65_255, 1_000_000, 4_800_000),
         scaling_forward_epochs=200,
-        scaling_epoch_list=(10, 30, 100, 200),
+        scaling_epoch_list=(10, 30, 100),
         scaling_cvae_sizes=(4_000, 65_255, 1_000_000),
         scaling_cvae_epochs=200,
         scaling_cvae_targets=1_000,

@@ -31,6 +31,9 @@ __all__ = [
     "render",
     "check_floors",
     "notebook_runtimes",
+    "recipe_distance",
+    "closest_recipe",
+    "not_one_run",
     "load_ci_timings",
     "vae_table",
     "latent_splits_table",
@@ -241,7 +244,7 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
     rows = ["| data | recipe | links, all pairs | positions R^2 (mean) | stiffness R^2 (9) | "
             "validity: one component / every constraint / repaired | training max E22 / "
             "min nu21 / max K_V/G_V | designed by FE: max E22 / min nu21 / max K_V/G_V | "
-            "training |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+            "training | distance to the paper |", "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     p = _v("zheng2023.table2.8/32/8")
     rows.append(f"| paper (965,736 trusses) | theirs | {p[0]:.3f} | {p[1]:.3f} | {_span(p[2:])} | "
                 f"{_pct(_v('zheng2023.validity'), 1)} / not reported / not reported | "
@@ -249,7 +252,7 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
                 f"{_v('zheng2023.max_KV_over_GV'):g} | "
                 f"{_v('zheng2023.design.maximize-E22'):.3f} / "
                 f"{_v('zheng2023.design.minimize-nu21'):.3f} / "
-                f"{_v('zheng2023.design.maximize-KV/GV'):.1f} | 200 epochs |")  # fmt: skip
+                f"{_v('zheng2023.design.maximize-KV/GV'):.1f} | 200 epochs | 0 |")  # fmt: skip
     run = study.get("_run", {})
     for r in study["rows"]:
         m, x = r["metrics"], r["extremes"]
@@ -260,9 +263,13 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
                     f"{_pct(m['validity_connected'], 1)} / {_pct(m['validity_raw'], 1)} / "
                     f"{_pct(m['validity_repaired'], 1)} | {x['max_E22']:.3f} / "
                     f"{x['min_nu21']:.3f} / {x['max_KV_over_GV']:.1f} | {_designs(r)} | "
-                    f"{r['train_seconds'] / 60:.1f} min |")  # fmt: skip
+                    f"{r['train_seconds'] / 60:.1f} min | {_pct(recipe_distance(r), 1)} |")  # fmt: skip
+    best = closest_recipe(study)
+    rows.append(f"\nDistance: the mean relative deviation from the paper's numbers of the row "
+                f"(`trussdesign.report.recipe_distance`); least: {best[0]} with the {best[1]} "
+                "recipe.")  # fmt: skip
     if run:
-        rows.append(f"\nScale `{run['scale']}`, seed {run['seed']}, commit `{run['commit']}`.")
+        rows.append(f"Scale `{run['scale']}`, seed {run['seed']}, commit `{run['commit']}`.")
     return "\n".join(rows)
 
 
@@ -400,6 +407,32 @@ def readout_study_table(study: dict) -> str:
     return "\n".join(rows)
 
 
+def recipe_distance(row: dict) -> float:
+    """How far a recipe-study row is from the paper: the mean relative deviation
+    ``|ours - paper| / |paper|`` over every number the paper gives for its model, data and
+    designs: links (all pairs), positions R^2 (mean of x, y, z), the nine stiffness R^2 (each
+    against its own), validity (the paper's measure), the training extremes (max E22,
+    min nu21, max K_V/G_V) and, where the row has them, the three designs by FE (a row without
+    a valid design scores 1 there). The presets adopt the row of least distance."""
+    p = _v("zheng2023.table2.8/32/8")
+    m, x = row["metrics"], row["extremes"]
+    pairs = [(m["adjacency_accuracy_all_pairs"], p[0]), (sum(m["r2_positions"]) / 3, p[1])]
+    pairs += list(zip(m["r2_stiffness"], p[2:], strict=True))
+    pairs += [(m["validity_connected"], _v("zheng2023.validity"))]
+    pairs += [(x[k], _v(f"zheng2023.{k}")) for k in ("max_E22", "min_nu21", "max_KV_over_GV")]
+    dev = [abs(a - b) / abs(b) for a, b in pairs]
+    for target, best in (row.get("design") or {}).items():
+        paper = _v(f"zheng2023.design.{target}")
+        dev.append(1.0 if best["best_fe"] is None else abs(best["best_fe"] - paper) / abs(paper))
+    return float(sum(dev) / len(dev))
+
+
+def closest_recipe(study: dict) -> tuple:
+    """``(data, recipe)`` of the study row of least :func:`recipe_distance`."""
+    best = min(study["rows"], key=recipe_distance)
+    return best["data"], best["recipe"]
+
+
 def adopted_recipe(scale: str = "default") -> tuple:
     """``(data, recipe)`` of the recipe study that the preset of ``scale`` trains its VAE on."""
     P = preset(scale)
@@ -417,7 +450,12 @@ def study_records(studies: dict, scale: str = "default") -> dict:
     """The published studies at ``scale`` as floor records: ``{"study:<name>": record}`` (the
     ledger's floors name a study so, :data:`trussdesign.ledger.FLOORS`)."""
     tail = f"-{scale}"
-    return {f"study:{k[: -len(tail)]}": v for k, v in studies.items() if k.endswith(tail)}
+    out = {f"study:{k[: -len(tail)]}": v for k, v in studies.items() if k.endswith(tail)}
+    if "study:recipe" in out:  # its adopted row: the one the presets train now
+        rec = out["study:recipe"]
+        rows = [r for r in rec["rows"] if (r["data"], r["recipe"]) == adopted_recipe(scale)]
+        out["study:recipe"] = {**rec, "adopted": rows[0]} if rows else rec
+    return out
 
 
 def latent_splits_table(r03: dict) -> str:
@@ -438,7 +476,18 @@ def latent_splits_table(r03: dict) -> str:
                     f"{pos:.3f} / {p[1]:.3f} | {_span(m['r2_stiffness'])} / {_span(p[2:])} | "
                     f"{_pct(m['adjacency_accuracy_strut_pairs'], 1)} | "
                     f"{_span(m['r2_offsets'])} |")  # fmt: skip
-    return "\n".join(rows)
+    return "\n".join(rows) + _ablation_note(r03)
+
+
+def _ablation_note(r03: dict) -> str:
+    """The training length of notebook 03's ablations, below their tables."""
+    if "ablation_epochs" not in r03:
+        return ""
+    return (
+        f"\n\nOurs: each row trained for {r03['ablation_epochs']} epochs at this scale "
+        "(the 8/32/8 row as long as the others); the paper's: "
+        f"{_v('zheng2023.epochs')} epochs on {_v('zheng2023.dataset_size'):,} trusses."
+    )
 
 
 def supp_table3_table(r03: dict) -> str:
@@ -452,7 +501,7 @@ def supp_table3_table(r03: dict) -> str:
         p = _v(f"zheng2023.table3.{w}")
         rows.append(f"| {w} | {_r2(m['r2_positions'])} / {_r2(p[:3])} | "
                     f"{_span(m['r2_stiffness'])} / {_span(p[3:])} | {_r2(m['r2_offsets'])} |")  # fmt: skip
-    return "\n".join(rows)
+    return "\n".join(rows) + _ablation_note(r03)
 
 
 def design_table(r06: dict) -> str:
@@ -736,6 +785,9 @@ def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
     ``results/ci/timings.json``) and a total row."""
     lines = [ln for ln in block.strip().splitlines() if ln.strip()]
     ci = ci or {}
+    why = not_one_run(records)
+    if why:  # refuse to publish the times of mixed or cached runs as runtimes
+        records = {}
     out = ["| notebook | reproduces | figures | ci | default |", "|---|---|---|---|---|"]
     total = total_ci = 0.0
     for line in lines[2:]:
@@ -750,8 +802,26 @@ def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
         out.append(f"| {cells[0]} | {cells[1]} | {cells[2]} | "
                    f"{'' if fast is None else f'{fast:.0f} s'} | "
                    f"{'' if seconds is None else _runtime(seconds)} |")  # fmt: skip
-    out.append(f"| total | | | {_runtime(total_ci)} | {_runtime(total)} ({total:,.0f} s) |")
+    if why:
+        out.append(f"| total | | | {_runtime(total_ci)} | not published: {why} |")
+    else:
+        out.append(f"| total | | | {_runtime(total_ci)} | {_runtime(total)} ({total:,.0f} s) |")
     return "\n".join(out)
+
+
+def not_one_run(records: dict) -> str | None:
+    """Why the records' ``_run.seconds`` are not the runtimes of one from-scratch run (records
+    of more than one commit, a commit with uncommitted changes, or a run that did not start
+    from an empty data cache), or None when they are."""
+    runs = [r.get("_run", {}) for r in records.values()]
+    commits = sorted({str(r.get("commit")) for r in runs})
+    if len(commits) > 1:
+        return f"the records come from {len(commits)} commits ({', '.join(commits)})"
+    if any(str(r.get("commit")).endswith("+modified") or r.get("commit") is None for r in runs):
+        return "the records come from uncommitted sources"
+    if not all(r.get("from_scratch") for r in runs):
+        return "the records are not all of one run from an empty data cache"
+    return None
 
 
 #: README block -> the study record it is generated from (``results/studies/<name>.json``)
