@@ -94,3 +94,16 @@ from trussdesign.plot import render
 from trussdesign.trusses import elementary
 
 backend = render.show(render.plot_truss(elementary("octet"), window_size=(360, 360)))
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("00_quickstart", rec, scale))

@@ -191,3 +191,16 @@ print(
     f"{b['speedup_per_core_vs_paper']:.0f}x the paper's {PAPER_TRUSSES_PER_CORE_SECOND:.2f}"
 )
 rec["bench"] = b
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("01_homogenization", rec, scale))

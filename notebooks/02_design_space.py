@@ -300,12 +300,26 @@ for g, f in full.items():
 
 # %% [markdown]
 # ## Property ranges next to the paper's training data
-# The paper reports max $E_{22} = 0.068$, min $\nu_{21} = -1.897$ and max $K_V/G_V = 14$ over
-# its 965,736 trusses (`population.PAPER_POPULATION`). Ours come from the preset's dataset
-# (its generator and strut count); the growth curves above show where they stand at equal N.
+# The paper reports the max $E_{22}$, min $\nu_{21}$ and max $K_V/G_V$ of its training data
+# (`population.PAPER_POPULATION`, the comparison table at the end). Ours come from the
+# preset's dataset (its generator and strut count); the growth curves above show where they
+# stand at equal N.
 
 # %%
 ours = population.extremes(data)
 for k in ours:
     print(f"{k:16s} ours {ours[k]:8.4f}   paper {stated[k]:8.3f}")
 rec["ranges"] = ours
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("02_design_space", rec, scale))

@@ -277,3 +277,16 @@ if study is None:
     print(f"no published recipe study at scale {scale!r}: run `make studies`")
 else:
     display(Markdown(recipe_table(study, adopted_recipe(scale))))
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("03_vae_training", rec, scale))

@@ -173,3 +173,16 @@ if ok:
     )  # fmt: skip
     savefig(fig, "zheng2023_supfig9c_neighbourhood_designs", figures_dir, scale)
     rec["neighbourhood_E1"] = near.C[near.valid][:, 0, 0].tolist()
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("04_latent_space", rec, scale))

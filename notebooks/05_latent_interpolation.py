@@ -137,3 +137,16 @@ def interpolate(start, end, method, points):
 widgets.controls(interpolate, start=(0, len(test) - 1, 1), end=(0, len(test) - 1, 1),
                  method=["slerp", "lerp"], points=(3, 11, 2),
                  values={"end": min(1, len(test) - 1), "points": n})  # fmt: skip
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("05_latent_interpolation", rec, scale))

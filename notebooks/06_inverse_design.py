@@ -20,9 +20,8 @@
 # decode -> re-encode -> predict, so that the predictor always sees the code of a decodable
 # truss. Every recorded point of the 100 paths is then decoded, repaired, validated and
 # homogenized by our FE; the result is the best **by FE**, compared with the training set's
-# extreme. Targets: maximize $E_{22}$, minimize $\nu_{21}$, maximize $K_V/G_V$. Paper: +51.5%
-# over the training max of $E_{22}$, $\nu_{21} = -2.711$ (42.9% beyond the training min),
-# $K_V/G_V$ +28.6% over 14.
+# extreme. Targets: maximize $E_{22}$, minimize $\nu_{21}$, maximize $K_V/G_V$; the paper's
+# results are in the comparison table at the end.
 #
 # **Past the paper: FE-guided refinement.** The predictor is least accurate exactly where
 # inverse design goes, at the edges of the training data. `inverse.refine` therefore continues
@@ -175,12 +174,7 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
         )
     axes[0, col].set_title(name)
     summary[name] = entry
-    pct = {k: entry[f"{k}_improvement_percent"] for k in ("gradient_best", "refined_best")}
-    print(
-        f"{name}: training extreme {extreme:.4g} (N = {res.n_training}); gradient "
-        f"{entry['gradient_best_fe']} ({pct['gradient_best']}%), refined "
-        f"{entry['refined_best_fe']} ({pct['refined_best']}%); {entry['seconds']:.1f} s"
-    )
+    print(res.describe())
 fig.tight_layout()
 savefig(fig, "zheng2023_fig4_inverse_design", figures_dir, scale)
 
@@ -277,3 +271,16 @@ widgets.controls(design, target=list(TARGETS), starts=(2, P.design_init, 2),
                  values={"target": "maximize-KV/GV", "starts": min(8, P.design_init),
                          "steps": min(50, P.design_steps),
                          "refine": min(2, P.design_refine_rounds)})  # fmt: skip
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("06_inverse_design", rec, scale))

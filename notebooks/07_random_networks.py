@@ -356,3 +356,16 @@ savefig(fig, "pahlavani2023_deformed_tilings", figures_dir, scale)
 b = bench_specimen(cells=min(20_000, 40 * P.randomnet_per_group), tilings=2, seed=seed)
 print(f"{b['cells_per_s']:.0f} unit cells/s, {b['tilings_20x20_per_s']:.2f} 20x20 tilings/s")
 rec["bench"] = b
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("07_random_networks", rec, scale))

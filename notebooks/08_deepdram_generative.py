@@ -72,8 +72,8 @@ def props(d):
 
 # %% [markdown]
 # ## The unit-cell elastic properties model (Fig. S7)
-# Test set: 10% of all cells, never seen in training. Paper: $R^2 > 0.999$ for the moduli,
-# $> 0.993$ for the Poisson's ratios, 0.997 overall.
+# Test set: 10% of all cells, never seen in training; the paper's $R^2$ for the moduli and
+# the Poisson's ratios are in the comparison table at the end.
 
 # %%
 t = M.forward_info["test"]
@@ -138,10 +138,11 @@ savefig(fig, "pahlavani2023_figs6_training_curves", figures_dir, scale)
 # %% [markdown]
 # ## The CVAE on held-out property vectors
 # For each test property vector: one generated design, and the best of 100 as judged by the
-# forward model (paper: $R^2$ 0.865 and 0.977), against the best of 100 random valid designs
-# chosen the same way (the trivial generator, `deepdram.design.random_candidates`); then the
-# best designs through our FE (paper: forward model vs FE $R^2$ 0.98-0.99). Also the F1 score
-# of reconstructing test designs and the fraction of generated designs that are valid networks.
+# forward model (the paper's $R^2$: the comparison table at the end), against the best of 100
+# random valid designs chosen the same way (the trivial generator,
+# `deepdram.design.random_candidates`); then the best designs through our FE (forward model
+# against FE, as the paper's Fig. S10). Also the F1 score of reconstructing test designs and
+# the fraction of generated designs that are valid networks.
 
 # %%
 ctest = M.cvae_info["eval_index"][: P.cvae_eval_targets]
@@ -300,3 +301,16 @@ ax.set_yticks([])
 ax.set_xlabel("t-SNE 1")
 ax.set_ylabel("t-SNE 2")
 savefig(fig, "pahlavani2023_figs9a_cvae_latent_tsne", figures_dir, scale)
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("08_deepdram_generative", rec, scale))

@@ -72,7 +72,8 @@ LABELS = [PROPERTY_LABELS[k] for k in PROPERTY_NAMES]
 
 # %% [markdown]
 # ## The size-agnostic model (Figs. S11-S12)
-# Test set: 10% of the tilings, never seen in training. Paper: overall $R^2 = 0.995$. Beside
+# Test set: 10% of the tilings, never seen in training (the paper's overall $R^2$: the
+# comparison table at the end). Beside
 # it, the $R^2$ of the training tilings' mean on the same test set (the floor to beat).
 
 # %%
@@ -118,8 +119,9 @@ print(
 
 # %% [markdown]
 # ## One inverse design and the cost of generation
-# The paper's CVAE generates $10^5$ cells in 5.7 s on a workstation; here the same count on
-# this machine's CPU. Then one request at $4 \times 4$, its best candidates checked by FE.
+# The paper times its CVAE generating $10^5$ cells on a workstation (the comparison table at
+# the end); here the same count on this machine's CPU. Then one request at $4 \times 4$, its best
+# candidates checked by FE.
 
 # %%
 t = time.perf_counter()
@@ -283,3 +285,16 @@ widgets.controls(request, E11=(0.0, 0.1, 0.005), E22=(0.0, 0.1, 0.005), nu12=(-1
                  nu21=(-1.0, 1.6, 0.1), D1=(2, sizes_max, 2), D2=(2, sizes_max, 2),
                  values={"E11": 0.03, "E22": 0.03, "nu12": -0.2, "nu21": 0.2, "D1": 4,
                          "D2": 4})  # fmt: skip
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("09_deepdram_heatmaps", rec, scale))

@@ -278,3 +278,16 @@ for D, dom in dominants.items():
             f"zone {z + 1}:",
             {k: (round(v, 3) if isinstance(v, float) else v) for k, v in e.items()},
         )
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("10_deepdram_stress_and_features", rec, scale))

@@ -309,3 +309,16 @@ points = [*vae_runs.values(), *[r for r in fwd_by_size if r["n_train"] != n_max]
 # the largest forward model's chain: its wall time accumulates over the continued training
 rec["train_seconds_total"] = float(sum(r["train_seconds"] for r in points)
                                    + at_epochs[max(chain)][0]["train_seconds"])  # fmt: skip
+
+# %% [markdown]
+# ## Paper vs ours
+# The numbers of the papers that this notebook measures, from the ledger
+# (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
+# verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
+
+# %%
+from IPython.display import Markdown  # noqa: E402
+
+from trussdesign.report import comparison_table  # noqa: E402
+
+Markdown(comparison_table("11_scaling", rec, scale))

@@ -177,10 +177,14 @@ def test_inverse_design_pipeline_is_the_search_plus_refinement(tiny_vae, tmp_pat
     assert res.beyond_percent(res.best) == pytest.approx(100 * (ext - v) / abs(ext))
     s = res.summary()
     assert s["best_fe"] == v and s["refine_evaluated"] == ref.evaluated
+    line = res.describe()  # one readable sentence, no "None"
+    assert "None" not in line and f"{v:.4g}" in line and "refinement" in line, line
     files = res.export(tmp_path / "best", n=1)
     (rec,) = homogenize_records(load_structures(files["json"]))
     assert fe_property("nu21", np.array(rec["C"])[None])[0] == pytest.approx(v, rel=1e-9)
     assert files["stl"].stat().st_size > 0
+    res.search.best = None  # no valid design: said so in words
+    assert "gradient search: no valid design" in res.describe()
 
 
 def test_design_cli_reports_gradient_and_refined_designs(tiny_vae, monkeypatch, capsys, tmp_path):

@@ -2,6 +2,7 @@
 method is broken on purpose."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -180,3 +181,19 @@ def test_study_tables_and_floors_from_a_study_record():
             **metrics, "validity_connected": 0.0, "r2_stiffness": [0.0] * 9}}}  # fmt: skip
         assert ledger.check(f, low) is not None, f
     assert ledger.floors_for("study:recipe", "default")
+
+
+def test_readme_and_docs_link_only_to_files_that_exist():
+    """Every relative markdown link of the README and of docs/*.md names a file of the
+    checkout (figures included), so a moved page or a renamed figure fails here."""
+    pages = [source_root() / "README.md", *sorted((source_root() / "docs").glob("*.md"))]
+    assert len(pages) > 3
+    broken = []
+    for page in pages:
+        for target in re.findall(r"\]\(([^)\s]+)\)", page.read_text()):
+            if target.startswith(("http://", "https://", "#", "mailto:")):
+                continue
+            path = (page.parent / target.split("#", 1)[0]).resolve()
+            if not path.exists():
+                broken.append(f"{page.name}: {target}")
+    assert not broken, broken

@@ -84,3 +84,53 @@ def test_running_stage_reads_where_a_papermill_run_stands(tmp_path):
     assert running_stage(path) is None  # not written yet
     path.write_text(json.dumps(nb))
     assert running_stage(path) == (1, 3, "Latent splits")
+
+
+def _paper_number_forms(value) -> set[str]:
+    """How a paper's result value is typed in prose: 0.068, -1.897, 82.3% (integers, such as
+    sizes and counts, are settings rather than results and are not collected)."""
+    forms = set()
+    for x in value if isinstance(value, tuple) else (value,):
+        x = float(x)
+        if x.is_integer():
+            continue
+        forms |= {f"{x:g}", f"{x:.3f}".rstrip("0")}
+        if 0 < abs(x) < 1:
+            forms.add(f"{100 * x:g}%")
+    return {f for f in forms if len(f.strip("-0.%")) >= 2}  # not 0.3 or 0.5 alone
+
+
+def test_notebooks_type_no_paper_result_in_their_markdown():
+    """The papers' results reach a notebook only through the ledger (its comparison table),
+    never typed in its markdown, where they would drift from the ledger."""
+    import re
+
+    import jupytext
+
+    from trussdesign.report import STATUS
+
+    keys = {c.paper for c in STATUS} | {k for k in ledger.PAPER if ".table" in k}
+    forms = {}
+    for k in keys:
+        for f in _paper_number_forms(ledger.paper(k).value):
+            forms.setdefault(f, k)
+    assert {"0.068", "-1.897", "82.3%", "0.999"} <= set(forms)  # the check is not vacuous
+    typed = []
+    for path in list_notebooks():
+        for cell in jupytext.read(path).cells:
+            if cell.cell_type != "markdown":
+                continue
+            for tok in re.findall(r"(?<![\w.])-?\d[\d,]*(?:\.\d+)?%?", cell.source):
+                if tok in forms:
+                    typed.append(f"{path.stem}: {tok} ({forms[tok]})")
+    assert not typed, typed
+
+
+def test_every_notebook_ends_with_its_comparison_table():
+    import jupytext
+
+    for path in list_notebooks():
+        last = jupytext.read(path).cells[-1]
+        assert last.cell_type == "code" and f'comparison_table("{path.stem}"' in last.source, (
+            f"{path.stem}: the last cell shows its paper-vs-ours table"
+        )

@@ -452,3 +452,40 @@ def test_mirror_symmetric_solve_equals_the_full_solve(designs):
     # even x even: a quarter (about 4x fewer unknowns); 4 x 2 and 2 x 6 too; odd sizes of
     # asymmetric cells: at most one plane
     assert all(p >= 3 for p in planes[:9])
+
+
+def test_tiling_conventions_place_flipped_copies_of_the_cell():
+    """``tile(flip=...)``: each convention puts the cell, its mirror images or its 180-degree
+    turn where it says; at 1 x 1 all are the cell; the generic path equals the candidate path
+    for the mirror convention; a cell symmetric under both mirrors tiles the same under all."""
+    from trussdesign.networks import FLIPS, design_from_edges, mirror_design, tile
+    from trussdesign.networks.network import _place
+
+    rng = np.random.default_rng(4)
+    d = rng.random(42) < 0.5
+    for flip in FLIPS:
+        np.testing.assert_array_equal(tile(d, 1, 1, flip=flip).edges, tile(d, 1, 1).edges)
+    for D1, D2 in ((2, 2), (3, 2), (4, 6)):
+        generic = np.unique(_place(EDGES[d], D1, D2, "mirror"), axis=0)
+        np.testing.assert_array_equal(generic, tile(d, D1, D2).edges)
+
+    def cell(flip, a, b, D1=2, D2=2):  # the design of cell (a, b), from its placed struts
+        placed = _place(EDGES[d], D1, D2, flip).reshape(D1 * D2, -1, 2)[a * D2 + b]
+        j, i = np.divmod(placed, 3 * D1 + 1)
+        return design_from_edges(np.sort((j - 3 * b) * 4 + (i - 3 * a), axis=1))
+
+    mx, my = mirror_design(d, "x"), mirror_design(d, "y")
+    expect = {"mirror": {(1, 0): mx, (0, 1): my, (1, 1): mirror_design(mx, "y")},
+              "swapped": {(1, 0): my, (0, 1): mx, (1, 1): mirror_design(mx, "y")},
+              "rotate": {(1, 0): mirror_design(mx, "y"), (0, 1): mirror_design(mx, "y"),
+                         (1, 1): d},
+              "translate": {(1, 0): d, (0, 1): d, (1, 1): d}}  # fmt: skip
+    for flip, cells in expect.items():
+        for (a, b), want in cells.items():
+            np.testing.assert_array_equal(cell(flip, a, b), want.astype(bool), err_msg=flip)
+    sym = d | mx | my | mirror_design(mx, "y")
+    nets = [tile(sym, 4, 2, flip=f).edges for f in FLIPS]
+    for e in nets[1:]:
+        np.testing.assert_array_equal(e, nets[0])
+    with pytest.raises(ValueError, match="flip must be one of"):
+        tile(d, 2, 2, flip="glide")

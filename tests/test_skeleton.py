@@ -104,13 +104,20 @@ def test_presets_cover_every_scale_and_grow():
     from trussdesign.pipelines.trusses import dataset_folder
     from trussdesign.trusses.dataset import dataset_version
 
-    def shared_key(p):  # the key of a shared-stream dataset (every one cached before)
-        params = {"size": p.dataset_size, "seed": 0, "generator": "paper"}
-        return artifact_folder(p.scale, "zheng2023-trusses", "d", params, dataset_version("paper"))
+    def shared_key(p, generator="paper", **more):  # a shared-stream dataset's key
+        params = {"size": p.dataset_size, "seed": 0, "generator": generator, **more}
+        return artifact_folder(p.scale, "zheng2023-trusses", "d", params,
+                               dataset_version(generator))  # fmt: skip
 
-    assert dataset_folder("default") == shared_key(default)
+    # ci: the paper-text data; default and paper: the authors' scheme with doubled struts
+    # (one library stream kind, so no streams entry); the paper-text set keeps its key
     assert dataset_folder("ci") == shared_key(ci)
-    assert dataset_folder("paper") != shared_key(paper)
+    for p in (default, paper):
+        assert (p.dataset_generator, p.dataset_mirror_struts) == ("authors", "doubled")
+        assert dataset_folder(p.scale) == shared_key(p, "authors", mirror_struts="doubled")
+    assert dataset_folder("default", generator="paper", mirror_struts="merged") == shared_key(
+        default)  # fmt: skip
+    assert dataset_folder("paper", generator="paper", mirror_struts="merged") != shared_key(paper)
     for p in (ci, default, paper):  # the learning curves of notebook 11
         for sizes in (p.scaling_vae_sizes, p.scaling_vae_step_list, p.scaling_cells,
                       p.scaling_epoch_list, p.scaling_cvae_sizes,
@@ -181,6 +188,11 @@ def test_savefig_writes_png_and_pdf_under_root_not_cwd(tmp_path, monkeypatch):
     files = savefig(fig, "test_fig", scale="ci")
     assert [f.suffix for f in files] == [".png", ".pdf"]
     assert all(f.is_file() and str(f).startswith(str(build_dir())) for f in files)
+    # a notebook cell ending in savefig shows its figure, not the list of paths
+    from IPython.core.interactiveshell import InteractiveShell
+
+    shown = InteractiveShell.instance().display_formatter.format(files)
+    assert shown == ({}, {}), shown
     with pytest.raises(ValueError, match="lower-case"):
         savefig(fig, "Bad Name", scale="ci")
     plt.close(fig)

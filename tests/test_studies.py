@@ -22,8 +22,15 @@ def test_extremes_study_relabels_the_same_trusses(capsys):
 
 
 def test_readout_study_reads_every_readout_of_the_same_fe(capsys):
-    assert studies.main(["readout", "--scale", "ci", "--tilings", "60"]) == 0
+    args = ["readout", "--scale", "ci", "--tilings", "60", "--workers", "1"]
+    assert studies.main([*args, "--flips", "mirror", "translate", "--flip-tilings", "20"]) == 0
     rec = json.loads(studies.study_path("readout", "ci").read_text())
+    flips = rec["tilings_by_flip"]
+    assert set(flips) == {"mirror", "translate"} and flips["translate"]["paper"]["n"] == 20
+    # an even mirrored tiling is halved by the free one-edge reading, a translated one is not
+    m, t = flips["mirror"], flips["translate"]
+    np.testing.assert_allclose(m["paper-free"]["nu"], np.multiply(0.5, m["two-edge"]["nu"]))
+    assert not np.allclose(t["paper-free"]["nu"], np.multiply(0.5, t["two-edge"]["nu"]))
     assert set(rec["cells"]) == set(rec["tilings"]) == set(READOUTS)
     assert rec["tilings"]["paper"]["n"] == 60 and rec["_run"]["tilings"] == 60
     cells = rec["cells"]
@@ -32,7 +39,8 @@ def test_readout_study_reads_every_readout_of_the_same_fe(capsys):
         cells["two-edge-all"]["nu"], np.multiply(0.5, cells["two-edge"]["nu"])
     )
     assert all(v["window_count"] >= 0 for v in rec["tilings"].values())
-    assert "tilings in the Fig. 7 window" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "tilings in the Fig. 7 window" in out and "tilings, translate: nu range at 20" in out
 
 
 def test_presets_adopt_the_published_study_row_closest_to_the_paper():

@@ -135,3 +135,25 @@ def test_two_edge_all_keeps_the_free_share_of_a_tiling_edge(designs, D1, D2):
         np.testing.assert_allclose(got[f"{nu}_two_edge_all"],
                                    (3 * D - 1) / (3 * D + 1) * got[f"{nu}_two_edge"],
                                    rtol=1e-10, atol=1e-14)  # fmt: skip
+
+
+def test_other_tiling_conventions_go_through_specimen_test():
+    """``specimen_properties(flip=...)``: a convention other than the mirror equals
+    ``specimen_test`` of ``tile(..., flip=...)``; a tiling that is not mirror-symmetric is not
+    halved by the one-edge reading, so its ``paper`` and ``two-edge`` values differ by more
+    than the mirror's factor."""
+    from trussdesign.networks import FLIPS, random_designs, specimen_test, tile
+    from trussdesign.networks.tiling_solver import specimen_properties
+
+    d = random_designs(np.random.default_rng(2), 24, 3)
+    for flip in FLIPS[1:]:
+        got = specimen_properties(d, 2, 4, flip=flip)
+        for k, one in enumerate(d):
+            want = specimen_test(tile(one, 2, 4, flip=flip)).to_record()
+            for f in ("E11_rel", "nu12", "nu21_two_edge"):
+                assert got[f][k] == pytest.approx(want[f], rel=1e-12, abs=1e-14)
+    mirror = specimen_properties(d, 2, 2)
+    np.testing.assert_allclose(mirror["nu12_paper_free"], 0.5 * mirror["nu12_two_edge"],
+                               rtol=1e-9)  # fmt: skip
+    turned = specimen_properties(d, 2, 2, flip="translate")
+    assert not np.allclose(turned["nu12_paper_free"], 0.5 * turned["nu12_two_edge"], rtol=1e-3)

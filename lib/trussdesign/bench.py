@@ -624,7 +624,7 @@ _ALL_ROWS = (
         None,
     ),
     (
-        "  full solve (issue 20's baseline)",
+        "  full solve (no symmetry, one sparse LU per load case)",
         ("tilings", "full_solve_per_s"),
         "tilings/s",
         "",

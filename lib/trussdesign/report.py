@@ -18,7 +18,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from . import ledger
 from .paths import build_dir, results_dir, source_root
@@ -31,6 +34,11 @@ __all__ = [
     "render",
     "check_floors",
     "notebook_runtimes",
+    "status_table",
+    "comparison_table",
+    "verdict",
+    "STATUS",
+    "Claim",
     "recipe_distance",
     "closest_recipe",
     "not_one_run",
@@ -399,10 +407,22 @@ def readout_study_table(study: dict) -> str:
     line(f"tilings in the Fig. 7 window (both nu in [{lo:.1f}, {hi:.1f}])",
          f"{_v('pahlavani2023.feature_designs')} per size",
          [f"{study['tilings'][r]['window_count']:,}" for r in readings])  # fmt: skip
+    by_flip = study.get("tilings_by_flip", {})
+    for flip, res in by_flip.items():
+        line(f"tilings, {flip}: nu range at {study['flip_tilings']:,}", "",
+             [_rng(res[r]["nu"]) for r in readings])  # fmt: skip
+        line(f"tilings, {flip}: extrapolated to {pub['tilings']['n']:,}",
+             _rng(pub["tilings"]["nu"], ".0f"),
+             [_rng(res[r]["extrapolated"], ".1f") for r in readings])  # fmt: skip
+        line(f"tilings, {flip}: double-auxetic / in the Fig. 7 window", "",
+             [f"{100 * res[r]['double_auxetic']:.2f}% / {res[r]['window_count']:,}"
+              for r in readings])  # fmt: skip
     run = study.get("_run", {})
     if run:
+        conv = ("mirrored" if not by_flip else "mirrored (the first rows; the rows named by a "
+                "convention: the same tilings' first ones under `tile(flip=...)`)")  # fmt: skip
         rows.append(f"\nCells: the `{run['scale']}` preset's, {study['balanced']:,} of them "
-                    f"balanced; tilings: mirrored, drawn from the balanced cells at the "
+                    f"balanced; tilings: {conv}, drawn from the balanced cells at the "
                     f"{study['sizes']} even sizes. Commit `{run['commit']}`.")  # fmt: skip
     return "\n".join(rows)
 
@@ -753,7 +773,7 @@ def bench_table(r: dict) -> str:
     its goal (:data:`trussdesign.bench.GOALS`)."""
     from .bench import all_rows
 
-    rows = ["| what | quiet | one core busy | busy / quiet | unit | paper | goal (issue 20) |",
+    rows = ["| what | quiet | one core busy | busy / quiet | unit | paper | goal |",
             "|---|---|---|---|---|---|---|"]  # fmt: skip
     for label, q, z, ratio, unit, paper, goal in all_rows(r):
         rows.append(f"| {label.strip()} | {q:,.1f} | {z:,.1f} | {ratio:.2f} | {unit} | {paper} "
@@ -824,6 +844,196 @@ def not_one_run(records: dict) -> str | None:
     return None
 
 
+def _get(record: dict, path: str):
+    """The value at dotted ``path`` of ``record`` (None where absent)."""
+    v = record
+    for part in path.split("."):
+        if not isinstance(v, dict) or part not in v:
+            return None
+        v = v[part]
+    return v
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row of the status table: a paper number (``paper``, a ledger key) against ours
+    (``get`` of the records of ``notebook``), judged by ``mode``: ``"rel"`` (relative
+    deviation, the largest over a tuple's components), ``"abs"`` (absolute deviation, for
+    scores such as R^2), ``"max"`` / ``"min"`` (a record to beat: reproduced when ours is at
+    least as far; otherwise judged by the relative deviation). ``tol``: the deviations up to
+    which the verdict is "reproduced" and "partly"."""
+
+    label: str
+    paper: str
+    notebook: str
+    get: object
+    mode: str = "rel"
+    tol: tuple = (0.05, 0.25)
+    more: str = ""
+    #: a row of the README's status table (else only of the notebook's own comparison)
+    status: bool = True
+
+
+def _min_of(path):
+    return lambda r: None if _get(r, path) is None else min(_get(r, path))
+
+
+#: the status table of the README: every headline number of the two papers
+STATUS: tuple[Claim, ...] = (
+    Claim("training data: max E22", "zheng2023.max_E22", "02_design_space",
+          lambda r: _get(r, "ranges.max_E22"), more="docs/datasets.md"),
+    Claim("training data: min nu21", "zheng2023.min_nu21", "02_design_space",
+          lambda r: _get(r, "ranges.min_nu21"), more="docs/datasets.md"),
+    Claim("training data: max K_V/G_V", "zheng2023.max_KV_over_GV", "02_design_space",
+          lambda r: _get(r, "ranges.max_KV_over_GV"), more="docs/datasets.md"),
+    Claim("VAE: links correct (all pairs)", "zheng2023.adjacency_accuracy", "03_vae_training",
+          lambda r: _get(r, "test_metrics.adjacency_accuracy_all_pairs"), "abs", (0.005, 0.02),
+          "docs/vae_recipes.md"),
+    Claim("VAE: node positions R^2 (smallest of x, y, z)", "zheng2023.r2_positions",
+          "03_vae_training", _min_of("test_metrics.r2_positions"), "abs", (0.005, 0.02),
+          "docs/vae_recipes.md"),
+    Claim("VAE: stiffness R^2 (smallest of 9)", "zheng2023.r2_stiffness_min", "03_vae_training",
+          _min_of("test_metrics.r2_stiffness"), "abs", (0.01, 0.05), "docs/vae_recipes.md"),
+    Claim("VAE: valid prior samples (one connected component)", "zheng2023.validity",
+          "04_latent_space", lambda r: _get(r, "validity_connected"), "abs", (0.03, 0.10),
+          "docs/vae_recipes.md"),
+    Claim("inverse design: max E22 by FE", "zheng2023.design.maximize-E22", "06_inverse_design",
+          lambda r: _get(r, "designs.maximize-E22.best_fe"), "max"),
+    Claim("inverse design: min nu21 by FE", "zheng2023.design.minimize-nu21",
+          "06_inverse_design", lambda r: _get(r, "designs.minimize-nu21.best_fe"), "min"),
+    Claim("inverse design: max K_V/G_V by FE", "zheng2023.design.maximize-KV/GV",
+          "06_inverse_design", lambda r: _get(r, "designs.maximize-KV/GV.best_fe"), "max"),
+    Claim("unit cells: nu range", "pahlavani2023.cells_nu", "07_random_networks",
+          lambda r: _get(r, "envelopes.cells.paper.nu"), tol=(0.1, 0.3),
+          more="docs/deepdram.md"),
+    Claim("tilings: nu range (extrapolated to the paper's count)", "pahlavani2023.tilings_nu",
+          "07_random_networks", lambda r: _get(r, "envelope_extrapolated.paper"), tol=(0.1, 0.3),
+          more="docs/deepdram.md"),
+    Claim("forward model: R^2 of the moduli (smaller)", "pahlavani2023.forward_r2_moduli",
+          "08_deepdram_generative", lambda r: None if r.get("forward_r2") is None else
+          min(r["forward_r2"][:2]), "abs", (0.005, 0.02), "docs/deepdram.md"),
+    Claim("forward model: R^2 of the Poisson's ratios (smaller)",
+          "pahlavani2023.forward_r2_poisson", "08_deepdram_generative",
+          lambda r: None if r.get("forward_r2") is None else min(r["forward_r2"][2:]), "abs",
+          (0.01, 0.05), "docs/deepdram.md"),
+    Claim("CVAE: R^2, one design per target", "pahlavani2023.cvae_r2_one_shot",
+          "08_deepdram_generative", lambda r: _get(r, "cvae.r2_one_shot"), "abs", (0.02, 0.10),
+          "docs/deepdram.md"),
+    Claim("CVAE: R^2, best of 100", "pahlavani2023.cvae_r2_best_of_100",
+          "08_deepdram_generative", lambda r: _get(r, "cvae.r2_best_of_100"), "abs",
+          (0.02, 0.10), "docs/deepdram.md"),
+    Claim("size-agnostic model: overall R^2 (variance-weighted)",
+          "pahlavani2023.size_agnostic_r2_overall", "09_deepdram_heatmaps",
+          lambda r: _get(r, "size_agnostic_r2_overall"), "abs", (0.01, 0.05),
+          "docs/deepdram.md"),
+    Claim("peak stress: max / min difference at similar MSE (%)",
+          "pahlavani2023.peak_stress_difference_percent", "10_deepdram_stress_and_features",
+          lambda r: None if not r.get("stress") else
+          tuple(g["difference_percent"] for g in r["stress"]), tol=(0.1, 0.3),
+          more="docs/deepdram.md"),
+    Claim("Fig. 7: FE-confirmed designs in the window (4 x 4)", "pahlavani2023.feature_designs",
+          "10_deepdram_stress_and_features",
+          lambda r: _get(r, "features.4x4.confirmed_in_window"), "max", more="docs/deepdram.md"),
+    # rows of a notebook's own comparison only
+    Claim("FE: seconds per truss and core (octant solver)", "zheng2023.fe_seconds_per_truss_core",
+          "01_homogenization", lambda r: None if _get(r, "bench.per_core") is None else
+          1 / r["bench"]["per_core"], "min", status=False),
+    Claim("10^5 designs generated (seconds)", "pahlavani2023.generate_1e5_seconds",
+          "09_deepdram_heatmaps", lambda r: _get(r, "generate_1e5_seconds"), "min", status=False),
+    Claim("VAE stiffness R^2 (smallest), trend at the paper's optimizer steps",
+          "zheng2023.r2_stiffness_min", "11_scaling",
+          lambda r: _get(r, "vae.r2_stiffness_min.at_paper_steps"), "abs", (0.01, 0.05),
+          "docs/scaling.md", status=False),
+    Claim("VAE stiffness R^2 (smallest), trend at the paper's dataset size",
+          "zheng2023.r2_stiffness_min", "11_scaling",
+          lambda r: _get(r, "vae.r2_stiffness_min.at_paper_size"), "abs", (0.01, 0.05),
+          "docs/scaling.md", status=False),
+    Claim("forward model: Poisson R^2, trend at the paper's cells", "pahlavani2023.forward_r2_poisson",
+          "11_scaling", lambda r: _get(r, "deepdram.r2_poisson.at_paper_cells"), "abs",
+          (0.01, 0.05), "docs/scaling.md", status=False),
+    Claim("forward model: Poisson R^2, trend at the paper's epochs",
+          "pahlavani2023.forward_r2_poisson", "11_scaling",
+          lambda r: _get(r, "deepdram.r2_poisson.at_paper_epochs"), "abs", (0.01, 0.05),
+          "docs/scaling.md", status=False),
+    Claim("CVAE best of 100, trend at the paper's cells", "pahlavani2023.cvae_r2_best_of_100",
+          "11_scaling", lambda r: _get(r, "deepdram.r2_best_of_100.at_paper_cells"), "abs",
+          (0.02, 0.10), "docs/scaling.md", status=False),
+)  # fmt: skip
+
+
+def verdict(claim: Claim, ours) -> tuple[str, float]:
+    """``(verdict, deviation)`` of ``ours`` against the claim's paper value: "reproduced",
+    "partly" or "not" (see :class:`Claim`)."""
+    p = ledger.paper(claim.paper).value
+    a, b = np.atleast_1d(np.asarray(ours, float)), np.atleast_1d(np.asarray(p, float))
+    if a.shape != b.shape:
+        raise ValueError(f"{claim.label}: ours has shape {a.shape}, the paper's {b.shape}")
+    if claim.mode in ("max", "min") and (a >= b if claim.mode == "max" else a <= b).all():
+        return "reproduced (beyond)", 0.0
+    dev = np.abs(a - b) if claim.mode == "abs" else np.abs(a - b) / np.maximum(np.abs(b), 1e-12)
+    d = float(dev.max())
+    return ("reproduced" if d <= claim.tol[0] else "partly" if d <= claim.tol[1] else "not"), d
+
+
+def _fmt(v) -> str:
+    if isinstance(v, (tuple, list)):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    if isinstance(v, (int, np.integer)) or float(v).is_integer() and abs(v) >= 10:
+        return f"{int(v):,}"
+    return f"{v:.4g}"
+
+
+def _claim_cells(c: Claim, record: dict | None) -> tuple[str, str, str]:
+    """``(paper, ours, verdict)`` cells of one claim against one notebook's record."""
+    p = ledger.paper(c.paper).value
+    ours = c.get(record) if record is not None else None
+    if ours is None:
+        return _fmt(p), "not in the record", ""
+    v, d = verdict(c, ours)
+    if v.endswith("(beyond)"):
+        return _fmt(p), _fmt(ours), "reproduced: beyond the paper"
+    if c.mode == "abs":
+        dev, tol = f"{d:.3f}", f"{c.tol[0]:g} / {c.tol[1]:g}"
+    else:
+        dev, tol = f"{100 * d:.0f}%", f"{100 * c.tol[0]:g}% / {100 * c.tol[1]:g}%"
+    return _fmt(p), _fmt(ours), f"{v} ({dev}; {tol})"
+
+
+def status_table(records: dict) -> str:
+    """Markdown: every claim of :data:`STATUS` marked ``status``: the paper's number, ours at
+    this scale (the records), the verdict with its tolerance, the notebook, and where to read
+    more."""
+    rows = ["| claim | paper | ours | verdict (deviation; reproduced / partly up to) | "
+            "notebook | more |", "|---|---|---|---|---|---|"]  # fmt: skip
+    for c in STATUS:
+        if not c.status:
+            continue
+        p, ours, v = _claim_cells(c, records.get(c.notebook))
+        nb = f"[`{c.notebook[:2]}`](notebooks/{c.notebook}.py)"
+        more = f"[{c.more.removeprefix('docs/')}]({c.more})" if c.more else ""
+        rows.append(f"| {c.label} | {p} | {ours} | {v} | {nb} | {more} |")
+    return "\n".join(rows)
+
+
+def comparison_table(notebook: str, record, scale: str | None = None) -> str:
+    """Markdown: the paper against ours for the claims of :data:`STATUS` that ``notebook``
+    measures, from its ``record`` (a dict, or a notebook's
+    :class:`~trussdesign.notebooks.Recorder`), each with the paper's place and a verdict by
+    the claim's tolerance; the last section of every notebook."""
+    record = getattr(record, "data", record)
+    claims = [c for c in STATUS if c.notebook == notebook]
+    at = f" at `{scale}`" if scale else ""
+    if not claims:
+        return (f"The papers state no number that notebook {notebook[:2]} measures; its "
+                "figures are compared by eye with the paper's.")  # fmt: skip
+    rows = [f"| claim | paper | ours{at} | verdict (deviation; reproduced / partly up to) | "
+            "where in the paper |", "|---|---|---|---|---|"]  # fmt: skip
+    for c in claims:
+        p, ours, v = _claim_cells(c, record)
+        rows.append(f"| {c.label} | {p} | {ours} | {v} | {ledger.paper(c.paper).where} |")
+    return "\n".join(rows)
+
+
 #: README block -> the study record it is generated from (``results/studies/<name>.json``)
 STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "extremes-table": ("extremes-paper", extremes_table),
@@ -883,6 +1093,8 @@ def render(text: str, records: dict, bench: dict | None = None, ci: dict | None 
             text = fill_block(text, name, make())
 
     studies = studies or {}
+    if records:
+        fill("status-table", lambda: status_table(records))
     for name, (needs, fn) in TABLES.items():
         if all(n in records for n in needs):
             fill(name, lambda: fn([records[n] for n in needs]))  # noqa: B023 (called at once)

@@ -100,11 +100,17 @@ def run_extremes_study(scale: str = "paper", seeds=(0, 5), generators=("paper",)
 
 
 def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 0,
-                      progress: bool = True, window=(-0.4, 0.1)) -> dict:  # fmt: skip
+                      progress: bool = True, window=(-0.4, 0.1), flips=("mirror",),
+                      flip_tilings: int = 10_000, workers=None) -> dict:  # fmt: skip
     """Every read-out's envelope over the preset's unit cells and ``tilings`` tilings of its
     balanced cells (``{"cells": {readout: ...}, "tilings": {readout: ...}, "_run": ...}``,
     each with :func:`~trussdesign.networks.envelope.envelope`'s numbers, the count in the
-    Fig. 7 window and, for the tilings, the range extrapolated to the paper's set)."""
+    Fig. 7 window and, for the tilings, the range extrapolated to the paper's set).
+
+    Tilings are mirrored (:func:`~trussdesign.networks.network.tile`); with other ``flips``
+    (:data:`~trussdesign.networks.network.FLIPS`), the first ``flip_tilings`` of the same
+    tilings are also built under each convention (the general solver: slower) and measured
+    the same way, the mirror's own subset beside them (``"tilings_by_flip"``)."""
     import hashlib
 
     import numpy as np
@@ -141,23 +147,41 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
         "readout": "paper",
     }
     folder = artifact_folder(scale, "randomnet-tilings", "r", params, TILING_SAMPLES_VERSION)
-    samples = build_tiling_samples(folder, designs, triples, sizes, progress=progress).read()
+    samples = build_tiling_samples(folder, designs, triples, sizes, progress=progress,
+                                   workers=workers).read()  # fmt: skip
     centre, half = window
     out = {"window": list(window), "balanced": int(len(designs)), "sizes": int(len(sizes))}
-    for kind, recs, n_paper in (
-        ("cells", cells["all"], PAPER_ENVELOPES["cells"]["n"]),
-        ("tilings", samples, PAPER_ENVELOPES["tilings"]["n"]),
-    ):
-        out[kind] = {}
+
+    def measure(recs, n_paper):
         n = len(recs["E11_rel"])
         grow = np.unique(np.geomspace(min(1000, n), n, 6).astype(int))
+        res = {}
         for ro in READOUTS:
             e = envelope(recs, ro)
             n12, n21 = nu_values(recs, ro)
             inside = (np.abs(n12 - centre) <= half) & (np.abs(n21 - centre) <= half)
             g = envelope_growth(recs, ro, grow, np.random.default_rng([seed, 31]), repeats=10)
-            out[kind][ro] = {**e, "window_count": int(inside.sum()),
-                             "extrapolated": list(extrapolated_range(g, n_paper))}  # fmt: skip
+            res[ro] = {**e, "window_count": int(inside.sum()),
+                       "extrapolated": list(extrapolated_range(g, n_paper))}  # fmt: skip
+        return res
+
+    out["cells"] = measure(cells["all"], PAPER_ENVELOPES["cells"]["n"])
+    out["tilings"] = measure(samples, PAPER_ENVELOPES["tilings"]["n"])
+    others = [f for f in flips if f != "mirror"]
+    if others:
+        m = min(int(flip_tilings), len(triples))
+        out["flip_tilings"] = m
+        out["tilings_by_flip"] = {
+            "mirror": measure({k: v[:m] for k, v in samples.items()},
+                              PAPER_ENVELOPES["tilings"]["n"])}  # fmt: skip
+        for flip in others:
+            f_folder = artifact_folder(scale, "randomnet-tilings", "r",
+                                       {**params, "flip": flip, "n": m},
+                                       TILING_SAMPLES_VERSION)  # fmt: skip
+            recs = build_tiling_samples(f_folder, designs, triples[:m], sizes,
+                                        progress=progress, flip=flip,
+                                        workers=workers).read()  # fmt: skip
+            out["tilings_by_flip"][flip] = measure(recs, PAPER_ENVELOPES["tilings"]["n"])
     out["_run"] = {"scale": scale, "seed": seed, "commit": commit, "tilings": int(tilings),
                    "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
     return out
@@ -190,6 +214,12 @@ def main(argv=None) -> int:
     o = sub.add_parser("readout", help="Deep-DRAM: every Poisson read-out at the paper's sizes")
     o.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
     o.add_argument("--tilings", type=int, default=100_000)
+    o.add_argument("--flips", nargs="+", default=["mirror"],
+                   choices=("mirror", "swapped", "rotate", "translate"),
+                   help="tiling conventions (networks.FLIPS); others than the mirror on the "
+                        "first --flip-tilings tilings")  # fmt: skip
+    o.add_argument("--flip-tilings", type=int, default=10_000)
+    o.add_argument("--workers", type=int, default=None, help="default: all cores")
     o.add_argument("--publish", action="store_true", help="also write results/studies/")
     args = ap.parse_args(argv)
     from . import report
@@ -200,7 +230,10 @@ def main(argv=None) -> int:
         record = run_extremes_study(args.scale, args.seeds, args.generators, args.workers)
         table = report.extremes_table
     else:
-        record, table = run_readout_study(args.scale, args.tilings), report.readout_study_table
+        record = run_readout_study(args.scale, args.tilings, flips=args.flips,
+                                   flip_tilings=args.flip_tilings,
+                                   workers=args.workers)  # fmt: skip
+        table = report.readout_study_table
     for p in _write(record, args.study, args.scale, args.publish):
         print(f"wrote {p}")
     print(table(record))

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..io.parallel import run_shards
 from ..io.store import ShardedStore
-from .network import N_EDGES, Z_GROUPS, random_designs
+from .network import FLIPS, N_EDGES, Z_GROUPS, random_designs
 from .specimen import RESULT_FIELDS, unit_cell_properties
 from .tiling_solver import specimen_properties
 
@@ -251,13 +251,15 @@ class _Triples:
         return np.column_stack([d, self.sizes[s]])
 
 
-def _sample_shard(shard: int, designs: np.ndarray, triples: _Triples, chunk: int, readout: str):
+def _sample_shard(shard: int, designs: np.ndarray, triples: _Triples, chunk: int, readout: str,
+                  flip: str = "mirror"):  # fmt: skip
     t = triples[slice(shard * chunk, (shard + 1) * chunk)]
     out = {k: np.empty(len(t)) for k in _FIELDS}
     sizes, inv = np.unique(t[:, 1:], axis=0, return_inverse=True)
     for g, (D1, D2) in enumerate(sizes):
         idx = np.flatnonzero(inv.ravel() == g)
-        props = specimen_properties(designs[t[idx, 0]], int(D1), int(D2), readout=readout)
+        props = specimen_properties(designs[t[idx, 0]], int(D1), int(D2), readout=readout,
+                                    flip=flip)  # fmt: skip
         for k in _FIELDS:
             out[k][idx] = props[k]
     arrays = {"cell": t[:, 0], "design": designs[t[:, 0]], "D1": t[:, 1], "D2": t[:, 2], **out}
@@ -274,9 +276,13 @@ def build_tiling_samples(
     workers=None,
     progress=True,
     readout: str = "paper",
+    flip: str = "mirror",
 ) -> ShardedStore:
     """FE of the tilings ``(designs[i], D1, D2)`` for every row ``(i, D1, D2)`` of ``triples``
-    (drawn by :func:`sample_tilings` from ``sizes``); resumable shard by shard."""
+    (drawn by :func:`sample_tilings` from ``sizes``), tiled by the convention ``flip``
+    (:data:`~trussdesign.networks.network.FLIPS`); resumable shard by shard."""
+    if flip not in FLIPS:
+        raise ValueError(f"flip must be one of {FLIPS}, got {flip!r}")
     designs = np.asarray(designs, np.uint8).reshape(-1, N_EDGES)
     triples = np.asarray(triples, int).reshape(-1, 3)
     if len(triples) == 0:
@@ -289,11 +295,12 @@ def build_tiling_samples(
         "n": len(triples),
         "chunk": chunk,
         "readout": readout,
+        **({} if flip == "mirror" else {"flip": flip}),
     }
     with ShardedStore(out, meta) as store:  # the writer lock, released on return
         rows = _Triples(triples, len(designs), sizes)
         task = functools.partial(
-            _sample_shard, designs=designs, triples=rows, chunk=chunk, readout=readout
+            _sample_shard, designs=designs, triples=rows, chunk=chunk, readout=readout, flip=flip
         )
         n_shards = -(-len(triples) // chunk)
         run_shards(task, range(n_shards), store, scheduler, workers, progress, "tilings")

@@ -42,6 +42,7 @@ __all__ = [
     "Network",
     "from_design",
     "tile",
+    "FLIPS",
     "tile_candidates",
     "join_crossings",
     "design_from_edges",
@@ -268,12 +269,40 @@ def design_from_edges(edges) -> np.ndarray:
     return d
 
 
-def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merge") -> Network:
+#: how the cells of a tiling are flipped (:func:`tile`); the paper's "repeat flipping" is
+#: not defined further, so the readings it may mean are all built
+FLIPS = ("mirror", "swapped", "rotate", "translate")
+
+
+def _flips(a, b, flip: str):
+    """Whether cell ``(a, b)`` is mirrored in x and in y under the convention ``flip``."""
+    odd_a, odd_b = a % 2 == 1, b % 2 == 1
+    if flip == "mirror":
+        return odd_a, odd_b
+    if flip == "swapped":
+        return odd_b, odd_a
+    if flip == "rotate":  # 180 degrees: both mirrors at once, in a checkerboard
+        return (a + b) % 2 == 1, (a + b) % 2 == 1
+    return np.zeros_like(odd_a), np.zeros_like(odd_b)
+
+
+def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merge",
+         flip: str = "mirror") -> Network:  # fmt: skip
     """The D1 x D2 "repeat flipping" tiling of a unit cell (Pahlavani et al., Fig. 1).
 
-    Cell ``(a, b)`` (``a`` along x, ``b`` along y) is the unit cell mirrored in x when ``a`` is
-    odd and in y when ``b`` is odd; neighbouring cells share their boundary nodes. The result
-    lives on a ``(3*D1 + 1) x (3*D2 + 1)`` grid.
+    ``flip`` (:data:`FLIPS`) says how the copies are flipped; cell ``(a, b)`` (``a`` along x,
+    ``b`` along y) is the unit cell
+
+    - ``"mirror"`` (default): mirrored in x when ``a`` is odd and in y when ``b`` is odd, so
+      neighbours are mirror images across every shared edge (the tiling is mirror-symmetric
+      about its mid-lines for even sizes);
+    - ``"swapped"``: mirrored in y when ``a`` is odd and in x when ``b`` is odd (the flips
+      exchanged between the two directions);
+    - ``"rotate"``: turned by 180 degrees when ``a + b`` is odd (a checkerboard);
+    - ``"translate"``: never flipped (plain periodic repetition).
+
+    Neighbouring cells share their boundary nodes. The result lives on a
+    ``(3*D1 + 1) x (3*D2 + 1)`` grid.
 
     The paper does not say how the boundary struts of two neighbours combine. ``shared``:
     ``"merge"`` (default; the physically sound reading: two struts of thickness ``t`` on the same
@@ -283,32 +312,37 @@ def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merg
     """
     if shared not in ("merge", "double"):
         raise ValueError(f"shared must be 'merge' or 'double', got {shared!r}")
+    if flip not in FLIPS:
+        raise ValueError(f"flip must be one of {FLIPS}, got {flip!r}")
     d = np.asarray(design).astype(bool).reshape(-1)
     if d.shape != (N_EDGES,):
         raise ValueError(f"a design has {N_EDGES} bits, got {d.size}")
     if D1 < 1 or D2 < 1:
         raise ValueError(f"tiling sizes must be >= 1, got {D1} x {D2}")
     nx, ny = 3 * D1 + 1, 3 * D2 + 1
-    if shared == "merge":  # a subset of the size's candidate struts, in their order
+    if shared == "merge" and flip == "mirror":  # the size's candidate struts, in their order
         cand, source = tile_candidates(D1, D2)
         edges = cand[d[source]]
     else:
-        edges = _place(EDGES[d], D1, D2)
+        edges = _place(EDGES[d], D1, D2, flip)
+        if shared == "merge":  # coinciding struts of two neighbours once, in sorted order
+            edges = np.unique(edges, axis=0)
     return Network(node_positions(nx, ny, spacing), edges, grid=(nx, ny))
 
 
-def _place(e, D1, D2) -> np.ndarray:
+def _place(e, D1, D2, flip: str = "mirror") -> np.ndarray:
     """(D1 D2 len(e), 2) tiling node indices of the cell struts ``e`` in every cell, sorted per
-    row (cell ``(a, b)`` mirrored in x for odd ``a``, in y for odd ``b``)."""
+    row (cell ``(a, b)`` flipped as ``flip`` says, :func:`tile`)."""
     nx = 3 * D1 + 1
     ja, ia = np.divmod(e[:, 0], GRID)
     jb, ib = np.divmod(e[:, 1], GRID)
     a, b = np.meshgrid(np.arange(D1), np.arange(D2), indexing="ij")
     a, b = a.ravel()[:, None], b.ravel()[:, None]
+    mx, my = _flips(a, b, flip)
 
     def place(i, j):
-        i2 = np.where(a % 2 == 1, GRID - 1 - i, i) + 3 * a
-        j2 = np.where(b % 2 == 1, GRID - 1 - j, j) + 3 * b
+        i2 = np.where(mx, GRID - 1 - i, i) + 3 * a
+        j2 = np.where(my, GRID - 1 - j, j) + 3 * b
         return j2 * nx + i2
 
     ka, kb = place(ia[None], ja[None]), place(ib[None], jb[None])

@@ -603,7 +603,7 @@ def tiling_solver(D1: int, D2: int, method: str = "strips", **params) -> TilingS
 
 
 def specimen_properties(
-    designs, D1: int = 1, D2: int = 1, progress: bool = False, **params
+    designs, D1: int = 1, D2: int = 1, progress: bool = False, flip: str = "mirror", **params
 ) -> dict:
     """Properties of the D1 x D2 tilings of a batch of designs: dict of (B,) arrays with the
     keys :data:`~trussdesign.networks.specimen.RESULT_FIELDS`.
@@ -615,6 +615,9 @@ def specimen_properties(
     design to :func:`~trussdesign.networks.specimen.specimen_test`. Both equal
     ``specimen_test`` to 1e-10 (tested).
 
+    ``flip``: the tiling convention (:data:`~trussdesign.networks.network.FLIPS`); other
+    than ``"mirror"``, each tiling goes through ``specimen_test`` (no shared structure).
+
     Raises
     ------
     SpecimenError
@@ -624,4 +627,12 @@ def specimen_properties(
     if (D1, D2) == (1, 1):
         params.pop("method", None)
         return unit_cell_properties(D, **params)
+    if flip != "mirror":  # another tiling convention (network.FLIPS): the general solver
+        params.pop("method", None)
+        recs = [specimen_test(tile(d, D1, D2, flip=flip), **params).to_record() for d in D]
+        for d, r in zip(D, recs, strict=True):
+            if "error" in r:
+                raise SpecimenError(f"{D1} x {D2} tiling ({flip}) of {d.astype(int)}: "
+                                    f"{r['error']}")  # fmt: skip
+        return {k: np.array([r[k] for r in recs], float) for k in RESULT_FIELDS}
     return tiling_solver(D1, D2, **params).properties(D, progress=progress)

@@ -20,7 +20,14 @@ import numpy as np
 from ..io.cache import atomic_path
 from ..paths import figures_dir as _figures_dir
 
-__all__ = ["savefig", "figure_problems", "resolve_figures_dir", "use_style", "is_batch"]
+__all__ = [
+    "savefig",
+    "SavedFiles",
+    "figure_problems",
+    "resolve_figures_dir",
+    "use_style",
+    "is_batch",
+]
 
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
 
@@ -85,9 +92,17 @@ def figure_problems(fig) -> list[str]:
     return problems
 
 
+class SavedFiles(list):
+    """The files :func:`savefig` wrote: a list of paths that a notebook does not echo as the
+    value of a cell's last line (its figure is the cell's output)."""
+
+    def _ipython_display_(self) -> None:
+        pass
+
+
 def savefig(
     fig, name: str, figures_dir=None, scale: str = "default", formats=("png", "pdf")
-) -> list[Path]:
+) -> SavedFiles:
     """Write ``fig`` (matplotlib figure) as ``<figures_dir>/<name>.{png,pdf}``.
 
     Parameters
@@ -102,8 +117,8 @@ def savefig(
 
     Returns
     -------
-    list of Path
-        The files written.
+    SavedFiles
+        The files written (a list of Path, not echoed in a notebook).
     """
     if not _NAME.match(name):
         raise ValueError(f"figure name {name!r} must be lower-case letters, digits and '_'")
@@ -115,7 +130,7 @@ def savefig(
             log.write(json.dumps({"figure": name, "problems": problems}) + "\n")
     out = resolve_figures_dir(figures_dir, scale)
     out.mkdir(parents=True, exist_ok=True)
-    written = []
+    written = SavedFiles()
     for fmt in formats:
         target = out / f"{name}.{fmt}"
         with atomic_path(target) as tmp:

@@ -503,6 +503,27 @@ class InverseDesign:
             out["refine_evaluated"] = ref.evaluated
         return out
 
+    def describe(self) -> str:
+        """One readable sentence: the training extreme, the best design by FE of the gradient
+        search and of the refinement with their distance beyond the extreme, or that none of
+        the decoded designs is valid."""
+
+        def found(label, d):
+            if d is None:
+                return f"{label}: no valid design"
+            pct = self.beyond_percent(d)
+            where = "" if pct is None else f" ({pct:+.1f}% beyond the extreme)"
+            return f"{label} {self.value(d):.4g}{where}"
+
+        parts = [found("gradient search", self.search.best)]
+        if self.refinement is not None:
+            parts.append(found("FE-guided refinement", self.refinement.best))
+        ext = self.training_extreme
+        head = ("" if ext is None else
+                f"training extreme {ext + 0.0:.4g} (N = {self.n_training:,}); ")  # fmt: skip
+        total = self.seconds.get("total", sum(self.seconds.values()))
+        return f"{self.objective}: {head}" + "; ".join(parts) + f"; {total:.1f} s"
+
     def export(
         self, stem, n: int = 1, relative_density: float = DEFAULT_OPTIONS["relative_density"]
     ) -> dict:
