@@ -95,11 +95,15 @@ savefig(fig, "pahlavani2023_figs7_forward_model", figures_dir, scale)
 print("forward model R^2:", np.round(t["r2"], 4), "overall", round(t["r2_overall"], 4))
 
 # %% [markdown]
-# **The paper's training set.** The paper trains this model on the balanced undersample
-# (81,569 cells); ours trains on all cells, since our undersample is 10x smaller (a preset
-# size). Both trainings, each on its own test split, and both on the cells that neither has
-# seen in training (the all-cells test split minus the balanced model's training cells).
-# Training curves (Fig. S6): the mean squared error of the scaled properties per epoch.
+# **The paper's protocol.** The paper trains this model on the balanced undersample for 200
+# epochs at learning rate 1e-4 with a ReLU output on MinMax-scaled targets
+# (`pipelines.deepdram.PAPER_FORWARD`, the preset's `forward_paper_epochs`); ours trains on
+# all cells, since our undersample is a preset size, at 1e-3 for the preset's
+# `deepdram_epochs` on the symmetry images, with a linear output. Both trainings, each on its
+# own test split (the paper's measure: a random 10% of its training set), and both on the
+# cells that neither has seen in training (the all-cells test split minus the balanced
+# model's training cells). Training curves (Fig. S6): the mean squared error of the scaled
+# properties per epoch.
 
 # %%
 binfo = M.forward_balanced_info
@@ -113,18 +117,21 @@ forwards = (
 )
 for name, model, model_scaler, info in forwards:
     pred_common = predict(model, model_scaler, full["design"][common])
+    common_metrics = regression_metrics(truth, pred_common)
     rec["forward_trainings"][name] = {
         "n_train": int(len(info["split"]["train"])),
-        "r2": info["test"]["r2"],
-        "r2_common": regression_metrics(truth, pred_common)["r2"],
+        "epochs": int(info["metrics"]["epochs_run"]),
+        **{k: info["test"][k] for k in ("r2", "r2_overall", "r2_uniform")},
+        "r2_common": common_metrics["r2"],
+        "r2_common_uniform": common_metrics["r2_uniform"],
     }
 for k in ("all_cells", "balanced"):
     v = rec["forward_trainings"][k]
-    print(f"{k:10s} n_train {v['n_train']:6d}  R^2 own test {np.round(v['r2'], 3)}  common "
-          f"{np.round(v['r2_common'], 3)}")  # fmt: skip
+    print(f"{k:10s} n_train {v['n_train']:6d}, {v['epochs']} epochs: R^2 own test "
+          f"{np.round(v['r2'], 3)}, common {np.round(v['r2_common'], 3)}")  # fmt: skip
 fig, axes = plt.subplots(1, 2, figsize=(7.5, 2.8), sharey=True)
 for ax, (name, info) in zip(
-    axes, (("all cells", M.forward_info), ("balanced", binfo)), strict=True
+    axes, (("ours, all cells", M.forward_info), ("the paper's protocol", binfo)), strict=True
 ):
     h = info["history"]
     ax.semilogy([r["epoch"] for r in h], [r["train_mse"] for r in h], label="training")

@@ -4,6 +4,8 @@ import os
 
 import numpy as np
 
+from trussdesign.presets import preset
+
 
 def _slopes_ok(s):
     """stretch-dominated slopes ~1, bending-dominated ~2"""
@@ -226,6 +228,8 @@ EXPECTATIONS = {
                 f["balanced"]["n_train"] < f["all_cells"]["n_train"]
                 and f["common_cells"] > 0
                 and all(len(f[k]["r2_common"]) == 4 for k in ("balanced", "all_cells"))
+                # the paper's protocol: its own epochs (the preset's forward_paper_epochs)
+                and f["balanced"]["epochs"] == preset("ci").forward_paper_epochs
             ),
             None,
         ),

@@ -90,8 +90,19 @@ def test_training_throughput_rows_run_for_both_recipes():
     from trussdesign.bench import TRAINING_CASES, bench_training
 
     assert {c[0] for c in TRAINING_CASES.values()} == {"ours", "authors"}
+    from trussdesign.bench import _ALL_ROWS, DEEPDRAM_TRAINING_CASES, all_rows
+
     cases = {"ours": ("ours", 0.05, 16), "authors": ("authors", 0.05, 16)}
-    r = bench_training(steps=1, cases=cases)
-    assert set(r["rows"]) == set(cases)
-    assert {row["recipe"] for row in r["rows"].values()} == {"ours", "authors"}
+    dd = {k: (kind, 8) for k, (kind, _) in DEEPDRAM_TRAINING_CASES.items()}
+    r = bench_training(steps=1, cases=cases, deepdram=dd)
+    assert set(r["rows"]) == set(cases) | set(dd)
+    assert {row.get("recipe") for row in r["rows"].values()} == {"ours", "authors", None}
+    assert {row.get("model") for row in r["rows"].values()} == {"forward", "cvae", "size", None}
     assert all(row["samples_per_s"] > 0 for row in r["rows"].values())
+    # bench all's table has one row per training case (quiet and busy)
+    labels = [row[0] for row in _ALL_ROWS if row[1][0] == "training"]
+    assert len(labels) == len(TRAINING_CASES) + len(DEEPDRAM_TRAINING_CASES)
+    full = {"rows": {k: {"samples_per_s": 10.0} for k in (*TRAINING_CASES,
+                                                         *DEEPDRAM_TRAINING_CASES)}}  # fmt: skip
+    fake = {"quiet": {"training": full}, "busy": {"training": full}}
+    assert [row[0] for row in all_rows(fake)] == labels

@@ -98,6 +98,7 @@ def test_model_cache_keys_follow_every_option_and_the_code(tmp_path, monkeypatch
     assert folder(P) == base  # stable
     assert folder(dataclasses.replace(P, cvae_lr=P.cvae_lr * 2)) != base
     assert folder(dataclasses.replace(P, cvae_epochs=P.cvae_epochs + 1)) != base
+    assert folder(dataclasses.replace(P, forward_paper_epochs=P.forward_paper_epochs + 1)) != base
     assert folder(P, readout="two-edge") != base and folder(P, cells="u2") != base
     monkeypatch.setenv("TRUSSDESIGN_DEVICE", "meta")
     assert folder(P) != base  # the device the models train on

@@ -22,6 +22,13 @@ def test_architectures_match_the_paper():
         return [layer.out_features for layer in m if isinstance(layer, torch.nn.Linear)]
 
     assert widths(forward_model()) == [500, 376, 252, 128, 4]
+    # the paper's output layer: a ReLU after the last linear layer, so predictions of the
+    # MinMax-scaled targets are never negative
+    relu = forward_model(output="relu")
+    assert widths(relu) == [500, 376, 252, 128, 4] and isinstance(relu[-1], torch.nn.ReLU)
+    assert (relu(torch.randn(64, 42)) >= 0).all()
+    with pytest.raises(ValueError, match="output must be one of"):
+        forward_model(output="tanh")
     assert widths(size_agnostic_model()) == [512, 428, 343, 258, 174, 89, 4]
     c = CVAE()
     assert widths(c.recognition) == [512, 260, 16] and widths(c.reconstruction) == [260, 512, 42]

@@ -197,3 +197,15 @@ def test_readme_and_docs_link_only_to_files_that_exist():
             if not path.exists():
                 broken.append(f"{page.name}: {target}")
     assert not broken, broken
+
+
+def test_paper_preset_training_estimates_come_from_the_benchmark_rates():
+    from trussdesign.bench import DEEPDRAM_TRAINING_CASES, TRAINING_CASES
+
+    trained = {k: {"samples_per_s": 1000.0} for k in (*TRAINING_CASES, *DEEPDRAM_TRAINING_CASES)}
+    rows = report._training_estimates(trained, {"paper_n_train": 3_600_000},
+                                      {"paper_epochs": 200, "paper_cells": 72_000})  # fmt: skip
+    assert len(rows) == 4
+    # 3.6e6 trusses x 200 epochs at 1,000 samples/s: 200 h
+    assert rows[0].startswith("| truss VAE (ours), 200 epochs") and "| 200.0 h |" in rows[0]
+    assert "| 4.0 h |" in rows[1]  # 72,000 cells x 200 epochs / 1,000 per s

@@ -61,6 +61,9 @@ __all__ = [
     "bench_dataset",
     "bench_deepdram",
     "bench_design",
+    "bench_training",
+    "TRAINING_CASES",
+    "DEEPDRAM_TRAINING_CASES",
     "main",
     "PAPER_TRUSSES_PER_CORE_SECOND",
 ]
@@ -482,11 +485,62 @@ TRAINING_CASES = {
 }
 
 
-def bench_training(steps: int = 30, seed: int = 0, device=None, cases=None) -> dict:
-    """Training samples per second of the truss VAE per case (default
-    :data:`TRAINING_CASES`): ``steps``
-    optimizer steps (after 3 warm-up steps) on synthetic batches of the model's shapes (the
-    throughput does not depend on the values), with the recipe's own loss."""
+#: the Deep-DRAM trainings timed by :func:`bench_training`: label -> (model, batch size)
+DEEPDRAM_TRAINING_CASES = {
+    "Deep-DRAM forward model, batch 256": ("forward", 256),
+    "Deep-DRAM CVAE (frozen forward model in the loss), batch 256": ("cvae", 256),
+    "Deep-DRAM size-agnostic model, batch 256": ("size", 256),
+}
+
+
+def _deepdram_step(kind: str, batch: int, g, dev):
+    """One optimizer step's closure for a Deep-DRAM model on a synthetic batch."""
+    import torch
+
+    from .deepdram.models import CVAE, forward_model, size_agnostic_model
+    from .ml.nn import kl_divergence
+
+    x = (torch.rand(batch, 42, generator=g) < 0.5).float().to(dev)
+    y = torch.rand(batch, 4, generator=g).to(dev)
+    if kind == "forward":
+        model = forward_model().to(dev)
+
+        def loss():
+            return ((model(x) - y) ** 2).mean()
+    elif kind == "size":
+        model = size_agnostic_model().to(dev)
+        xs = torch.cat([x, torch.rand(batch, 2, generator=g).to(dev)], dim=1)
+
+        def loss():
+            return ((model(xs) - y) ** 2).mean()
+    else:
+        fwd = forward_model().to(dev).requires_grad_(False)
+        model = CVAE().to(dev)
+
+        def loss():
+            out = model(x, y)
+            rec = torch.nn.functional.binary_cross_entropy_with_logits(out["logits"], x)
+            kl = kl_divergence(out["mu"], out["logvar"]).mean()
+            return rec * 42 + kl + ((fwd(torch.sigmoid(out["logits"])) - y) ** 2).sum(-1).mean()
+
+    opt = torch.optim.Adam(model.parameters(), lr=1e-4)
+
+    def step():
+        value = loss()
+        opt.zero_grad()
+        value.backward()
+        opt.step()
+
+    return step
+
+
+def bench_training(steps: int = 30, seed: int = 0, device=None, cases=None,
+                   deepdram=None) -> dict:  # fmt: skip
+    """Training samples per second per case: the truss VAE (``cases``, default
+    :data:`TRAINING_CASES`) and the Deep-DRAM models (``deepdram``, default
+    :data:`DEEPDRAM_TRAINING_CASES`): ``steps`` optimizer steps (after 3 warm-up steps) on
+    synthetic batches of the model's shapes (the throughput does not depend on the values),
+    with the recipe's own loss (the VAE) or the training's (Deep-DRAM)."""
     import torch
 
     from .ml.train import pick_device
@@ -496,6 +550,24 @@ def bench_training(steps: int = 30, seed: int = 0, device=None, cases=None) -> d
     dev = pick_device(device)
     g = torch.Generator().manual_seed(seed)
     out = {"device": str(dev), "steps": steps, "rows": {}}
+
+    def timed(step, n_steps):
+        for _ in range(3):
+            step()
+        if dev.type == "cuda":
+            torch.cuda.synchronize()
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            step()
+        if dev.type == "cuda":
+            torch.cuda.synchronize()
+        return time.perf_counter() - t0
+
+    dd = DEEPDRAM_TRAINING_CASES if deepdram is None else deepdram
+    for label, (kind, batch) in dd.items():
+        torch.manual_seed(seed)
+        dt = timed(_deepdram_step(kind, batch, g, dev), steps)
+        out["rows"][label] = {"samples_per_s": steps * batch / dt, "model": kind, "batch": batch}
     for label, (recipe, width, batch) in (cases or TRAINING_CASES).items():
         opts = VAEOptions(width=width, batch_size=batch, recipe=recipe, epochs=10)
         torch.manual_seed(seed)
@@ -517,16 +589,7 @@ def bench_training(steps: int = 30, seed: int = 0, device=None, cases=None) -> d
             value.backward()
             opt.step()
 
-        for _ in range(3):
-            step()
-        if dev.type == "cuda":
-            torch.cuda.synchronize()
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            step()
-        if dev.type == "cuda":
-            torch.cuda.synchronize()
-        dt = time.perf_counter() - t0
+        dt = timed(step, steps)
         out["rows"][label] = {"samples_per_s": steps * batch / dt, "recipe": recipe,
                               "width": width, "batch": batch}  # fmt: skip
     return out
@@ -545,6 +608,7 @@ def bench_all(quick: bool = False) -> dict:
         "dataset_authors": lambda: bench_dataset(
             count=500 if quick else 2000, generator="authors"
         ),  # fmt: skip
+        "training": lambda: bench_training(steps=5 if quick else 30, device="cpu"),
     }
     out = {"cores": default_workers(), "quiet": {}, "busy": {}}
     for name, fn in runs.items():
@@ -561,7 +625,7 @@ def bench_all(quick: bool = False) -> dict:
     return out
 
 
-#: Issue 20's goals, per row of :data:`_ALL_ROWS` (by its result key): ``(text, met(r))``,
+#: The goals per row of :data:`_ALL_ROWS` (by its result key): ``(text, met(r))``,
 #: ``met`` taking the quiet results of a :func:`bench_all` run. Every row also has the
 #: busy-machine goal :data:`BUSY_GOAL`.
 GOALS = {
@@ -580,7 +644,7 @@ GOALS = {
         lambda q: q["dataset_authors"]["generate_and_label_per_s"] >= 2000,
     ),
 }
-#: throughput beside a busy core, as a fraction of the quiet throughput (issue 20)
+#: throughput beside a busy core, as a fraction of the quiet throughput
 BUSY_GOAL = 0.4
 
 #: (label, result path, unit, the papers' figure, goal key) of the table printed by
@@ -651,7 +715,21 @@ _ALL_ROWS = (
         "",
         "dataset_authors",
     ),  # fmt: skip
+    *(
+        (f"training: {label} (CPU)", ("training", "rows", label, "samples_per_s"), "samples/s",
+         "", None)
+        for label in (*TRAINING_CASES, *DEEPDRAM_TRAINING_CASES)
+    ),  # fmt: skip
 )
+
+
+def _at(d: dict, path: tuple):
+    """``d[path[0]][path[1]]...``, or None where a key is absent."""
+    for k in path:
+        if not isinstance(d, dict) or k not in d:
+            return None
+        d = d[k]
+    return d
 
 
 def all_rows(r: dict):
@@ -659,10 +737,10 @@ def all_rows(r: dict):
     :data:`_ALL_ROWS` of a :func:`bench_all` result (for seconds, the ratio of the rates,
     quiet / busy). ``goal`` is ``""`` or the goal's text followed by "met" / "not met"; a row
     whose busy ratio is under :data:`BUSY_GOAL` says so there too."""
-    for label, (a, b), unit, paper, key in _ALL_ROWS:
-        if a not in r["quiet"]:  # a result file written before the row was added
+    for label, path, unit, paper, key in _ALL_ROWS:
+        q, z = _at(r["quiet"], path), _at(r["busy"], path)
+        if q is None or z is None:  # a result file written before the row was added
             continue
-        q, z = r["quiet"][a][b], r["busy"][a][b]
         ratio = z / q if unit != "s" else q / z
         goal = ""
         if key is not None:

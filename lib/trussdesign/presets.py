@@ -100,6 +100,9 @@ class Preset:
     tiling_max: int
     #: training epochs of the Deep-DRAM forward model and of the CVAE (paper: 200 each)
     deepdram_epochs: int
+    #: epochs of the forward model trained by the paper's protocol (the balanced undersample,
+    #: learning rate 1e-4, ReLU output, no symmetry images; paper: 200)
+    forward_paper_epochs: int
     cvae_epochs: int
     #: CVAE learning rate (paper: 1e-4). At ``ci`` (2,500 cells, a few hundred steps) 1e-4
     #: leaves the decoder at the bits' marginal frequencies, which threshold to the complete
@@ -174,6 +177,7 @@ _PRESETS = {
         tiling_cells=3,
         tiling_max=6,
         deepdram_epochs=30,
+        forward_paper_epochs=10,
         cvae_epochs=60,
         cvae_lr=1e-3,
         cvae_eval_targets=20,
@@ -222,6 +226,7 @@ _PRESETS = {
         tiling_cells=16,
         tiling_max=20,
         deepdram_epochs=30,
+        forward_paper_epochs=200,
         cvae_epochs=20,
         cvae_lr=1e-4,
         cvae_eval_targets=500,
@@ -270,6 +275,7 @@ _PRESETS = {
         tiling_cells=81_569,
         tiling_max=20,
         deepdram_epochs=200,
+        forward_paper_epochs=200,
         cvae_epochs=200,
         cvae_lr=1e-4,
         cvae_eval_targets=8_157,

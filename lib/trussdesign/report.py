@@ -701,6 +701,10 @@ def paper_run_table(r11: dict, bench: dict, build: dict | None = None) -> str:
                     f"{1e3 * t['seconds_per_tiling']:.1f} ms per tiling and process, sampled "
                     f"over the 100 sizes (`bench all`) | {t['hours_this_machine']:.1f} h | "
                     f"{t['hours_per_100_cores']:.1f} h |")  # fmt: skip
+    trained = q.get("training", {}).get("rows")
+    if trained:  # bench all's training rows: samples per second on this machine's CPU
+        rows += _training_estimates(trained, v, d)
+        return "\n".join(rows)
     full = max(v["by_steps"], key=lambda r: r["steps"])
     per_step = full["train_seconds"] / full["steps"]
     # per step, the paper's batch has 512 / batch the samples, and its full width about
@@ -720,6 +724,32 @@ def paper_run_table(r11: dict, bench: dict, build: dict | None = None) -> str:
                 f"{chain['n_train']:,} cells (notebook 11) | "
                 f"{_hours(per_epoch_cell * n_cells * d['paper_epochs'])} | |")  # fmt: skip
     return "\n".join(rows)
+
+
+def _training_estimates(trained: dict, v: dict, d: dict) -> list[str]:
+    """Rows of :func:`paper_run_table`: each training of the ``paper`` preset at the rate
+    ``bench all`` measured for it (quiet, CPU), for the paper's epochs and training set."""
+    from .bench import DEEPDRAM_TRAINING_CASES, TRAINING_CASES
+
+    vae_label = next(k for k, c in TRAINING_CASES.items() if c == ("ours", 1.0, 512))
+    fwd, cvae, size = DEEPDRAM_TRAINING_CASES
+    n_tilings = int(round(0.8 * _v("pahlavani2023.tilings")))  # the paper's 80% training share
+    stages = (
+        (f"truss VAE (ours), {_v('zheng2023.epochs')} epochs, batch 512, full width",
+         v["paper_n_train"], "trusses", _v("zheng2023.epochs"), vae_label),
+        (f"Deep-DRAM forward model, {d['paper_epochs']} epochs", d["paper_cells"], "cells",
+         d["paper_epochs"], fwd),
+        (f"Deep-DRAM CVAE, {d['paper_epochs']} epochs", d["paper_cells"], "cells",
+         d["paper_epochs"], cvae),
+        (f"Deep-DRAM size-agnostic model, {_v('pahlavani2023.epochs')} epochs", n_tilings,
+         "tilings", _v("pahlavani2023.epochs"), size),
+    )  # fmt: skip
+    out = []
+    for label, n, unit, epochs, case in stages:
+        rate = trained[case]["samples_per_s"]
+        out.append(f"| {label} | {n:,} training {unit} | {rate:,.0f} samples/s (`bench all`: "
+                   f"{case}) | {_hours(n * epochs / rate)} | a GPU: not measured |")  # fmt: skip
+    return out
 
 
 def floors_table(records: dict, scale: str = "default") -> str:
@@ -916,6 +946,20 @@ STATUS: tuple[Claim, ...] = (
           "pahlavani2023.forward_r2_poisson", "08_deepdram_generative",
           lambda r: None if r.get("forward_r2") is None else min(r["forward_r2"][2:]), "abs",
           (0.01, 0.05), "docs/deepdram.md"),
+    Claim("forward model by the paper's protocol: R^2 of the moduli (smaller; its own test)",
+          "pahlavani2023.forward_r2_moduli", "08_deepdram_generative",
+          lambda r: None if _get(r, "forward_trainings.balanced.r2") is None else
+          min(r["forward_trainings"]["balanced"]["r2"][:2]), "abs", (0.005, 0.02),
+          "docs/deepdram.md"),
+    Claim("forward model by the paper's protocol: R^2 of the Poisson's ratios (smaller)",
+          "pahlavani2023.forward_r2_poisson", "08_deepdram_generative",
+          lambda r: None if _get(r, "forward_trainings.balanced.r2") is None else
+          min(r["forward_trainings"]["balanced"]["r2"][2:]), "abs", (0.01, 0.05),
+          "docs/deepdram.md"),
+    Claim("forward model by the paper's protocol: overall R^2 (variance-weighted)",
+          "pahlavani2023.forward_r2_overall", "08_deepdram_generative",
+          lambda r: _get(r, "forward_trainings.balanced.r2_overall"), "abs", (0.005, 0.02),
+          "docs/deepdram.md"),
     Claim("CVAE: R^2, one design per target", "pahlavani2023.cvae_r2_one_shot",
           "08_deepdram_generative", lambda r: _get(r, "cvae.r2_one_shot"), "abs", (0.02, 0.10),
           "docs/deepdram.md"),

@@ -8,8 +8,10 @@
   (latent, properties) -> 42 bit probabilities (sigmoid), hidden 260-512.
 
 The paper lists ReLU for the output layers of the regressors and of the recognition network;
-here those outputs are linear (a ReLU would clip the latent mean and log-variance at zero and
-block gradients of targets at the lower end of the [0, 1] scale). Choice documented here.
+here those outputs are linear by default (a ReLU would clip the latent mean and log-variance
+at zero and block gradients of targets at the lower end of the [0, 1] scale); the forward
+model takes the paper's ReLU output as an option (``output="relu"``, the paper's protocol of
+:func:`trussdesign.pipelines.deepdram.deepdram_models`).
 """
 
 from __future__ import annotations
@@ -19,14 +21,30 @@ from torch import nn
 
 from ..ml.nn import mlp, normal_like, scaled_widths
 
-__all__ = ["forward_model", "size_agnostic_model", "CVAE", "FORWARD_HIDDEN", "SIZE_HIDDEN"]
+__all__ = [
+    "forward_model",
+    "size_agnostic_model",
+    "CVAE",
+    "FORWARD_HIDDEN",
+    "SIZE_HIDDEN",
+    "OUTPUTS",
+]
 
 FORWARD_HIDDEN = (500, 376, 252, 128)
 SIZE_HIDDEN = (512, 428, 343, 258, 174, 89)
 
 
-def forward_model(width: float = 1.0) -> nn.Sequential:
-    return mlp(42, scaled_widths(FORWARD_HIDDEN, width), 4)
+#: the output layers of the regressors (:func:`forward_model`): ``"linear"`` (ours) or
+#: ``"relu"`` (the paper's, on MinMax-scaled targets)
+OUTPUTS = ("linear", "relu")
+
+
+def forward_model(width: float = 1.0, output: str = "linear") -> nn.Sequential:
+    """The unit-cell elastic properties model; ``output`` (:data:`OUTPUTS`): its last layer."""
+    if output not in OUTPUTS:
+        raise ValueError(f"output must be one of {OUTPUTS}, got {output!r}")
+    net = mlp(42, scaled_widths(FORWARD_HIDDEN, width), 4)
+    return nn.Sequential(*net, nn.ReLU()) if output == "relu" else net
 
 
 def size_agnostic_model(width: float = 1.0) -> nn.Sequential:

@@ -156,8 +156,12 @@ def train_forward(
     readout: str = "paper",
     device=None,
     train_size: int | None = None,
+    output: str = "linear",
 ) -> tuple:
     """Forward model on unit-cell records (``design`` + the four properties).
+
+    ``output``: the last layer (:data:`~trussdesign.deepdram.models.OUTPUTS`; ``"relu"`` the
+    paper's).
 
     ``augment``: train on the symmetry images of the designs that the labels' ``readout``
     keeps exact (:func:`cell_symmetries`, :class:`SymmetryAugmentedLoss`); the target scaler is
@@ -175,7 +179,7 @@ def train_forward(
         scaler = MinMaxScaler().fit(Y[sp["train"]])
     Ys = scaler.transform(Y)
     torch.manual_seed(seed)
-    model = forward_model(width)
+    model = forward_model(width, output)
     tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
     va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
     cfg = TrainConfig(
@@ -183,7 +187,8 @@ def train_forward(
     )
     group = cell_symmetries(readout) if augment else 1
     loss = SymmetryAugmentedLoss(seed, group) if augment else _mse_loss
-    describe = {"model": "forward", "seed": seed, "augment": bool(augment), "readout": readout}
+    describe = {"model": "forward", "seed": seed, "augment": bool(augment), "readout": readout,
+                **({} if output == "linear" else {"output": output})}  # fmt: skip
     res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
     model.eval()
     model.symmetric = bool(augment)

@@ -30,6 +30,7 @@ from .artifacts import artifact_folder
 
 __all__ = [
     "deepdram_params",
+    "PAPER_FORWARD",
     "unit_cell_dataset",
     "tiling_sample_dataset",
     "tiling_dataset",
@@ -130,8 +131,15 @@ def deepdram_params(P, seed: int, readout: str, cells_folder: str) -> tuple[dict
     cvae_options = {"seed": seed, "lr": P.cvae_lr, "width": 1.0, "latent": 8,
                     "lambda_prop": 1.0, "device": options["device"]}  # fmt: skip
     params = {"forward": options, "cvae": cvae_options, "e": P.deepdram_epochs,
-              "c": P.cvae_epochs, "batch_size": 256, "folder": cells_folder}  # fmt: skip
+              "c": P.cvae_epochs, "batch_size": 256, "folder": cells_folder,
+              "paper_protocol": {**PAPER_FORWARD, "e": P.forward_paper_epochs}}  # fmt: skip
     return params, options, cvae_options
+
+
+#: the paper's training of the forward model (Results, Table S5; the learning rate of its
+#: Experimental Section): on the balanced undersample, Adam at 1e-4, ReLU output on
+#: MinMax-scaled targets, no symmetry images (epochs: the preset's ``forward_paper_epochs``)
+PAPER_FORWARD = {"lr": 1e-4, "output": "relu", "augment": False}
 
 
 def deepdram_models(
@@ -147,9 +155,10 @@ def deepdram_models(
     prediction). The CVAE also trains on all cells (the paper: on its 81,569 balanced cells;
     ours are 10,000, too few; the README gives both measurements). It is evaluated
     on the balanced cells in its test split (``cvae_info["eval_index"]``), so the targets keep
-    the flattened distribution of the paper's test set. The paper's own training, the forward
-    model on the balanced undersample, is trained too (``forward_balanced``, same options) and
-    reported beside it. The size-agnostic fields stay None (:func:`pipeline_models` fills
+    the flattened distribution of the paper's test set. The paper's own training
+    (:data:`PAPER_FORWARD`: the balanced undersample, 1e-4, ReLU output, no symmetry images,
+    ``forward_paper_epochs``) is trained too (``forward_balanced``) and reported beside it.
+    The size-agnostic fields stay None (:func:`pipeline_models` fills
     them).
     """
     P = preset(scale)
@@ -158,8 +167,9 @@ def deepdram_models(
     root = artifact_folder(scale, "deepdram", "deepdram", params, _version("deepdram-5"))
     options = {**options, "progress": progress}
     fwd, scaler, finfo = train_forward(ds["all"], root / "forward", P.deepdram_epochs, **options)
+    paper = {**options, **PAPER_FORWARD}
     fwd_bal, scaler_bal, binfo = train_forward(
-        ds["balanced"], root / "forward-balanced", P.deepdram_epochs, **options
+        ds["balanced"], root / "forward-paper", P.forward_paper_epochs, **paper
     )
     binfo["balanced_index"], binfo["scaler"] = ds["balanced_index"], scaler_bal
     cvae, cinfo = train_cvae(
