@@ -140,3 +140,28 @@ def test_learning_curve_helpers():
         fit_power_law(x, [0.1, 0.0, 0.01, 0.001])  # a metric of exactly 1
     with pytest.raises(ValueError, match="two distinct"):
         fit_power_law([5, 5], [0.1, 0.2])
+
+
+def test_training_thread_policy_is_opt_in_and_restores_torch(tmp_path, monkeypatch):
+    """Unset, a training keeps torch's threads (reproducible whatever runs beside it); an
+    integer fixes them; ``auto`` follows the free cores; the setting is restored after."""
+    import torch
+
+    from trussdesign.threads import CoreMonitor, training_threads
+
+    monkeypatch.delenv("TRUSSDESIGN_TRAIN_THREADS", raising=False)
+    assert training_threads() is None
+    before = torch.get_num_threads()
+    _, res = _noisy_fit(tmp_path / "a", 2)
+    assert {h["threads"] for h in res["history"]} == {before}
+    monkeypatch.setenv("TRUSSDESIGN_TRAIN_THREADS", "1")
+    _, res = _noisy_fit(tmp_path / "b", 2)
+    assert {h["threads"] for h in res["history"]} == {1} and torch.get_num_threads() == before
+    monkeypatch.setenv("TRUSSDESIGN_TRAIN_THREADS", "auto")
+    m = CoreMonitor()
+    assert 1 <= training_threads(m, wait=0.05) <= m.cores
+    free = m.free(wait=0.05)
+    assert 0.0 <= free <= m.cores
+    monkeypatch.setenv("TRUSSDESIGN_TRAIN_THREADS", "many")
+    with pytest.raises(ValueError, match="an integer or 'auto'"):
+        training_threads()

@@ -716,8 +716,13 @@ _ALL_ROWS = (
         "dataset_authors",
     ),  # fmt: skip
     *(
-        (f"training: {label} (CPU)", ("training", "rows", label, "samples_per_s"), "samples/s",
-         "", None)
+        (
+            f"training: {label} (CPU)",
+            ("training", "rows", label, "samples_per_s"),
+            "samples/s",
+            "",
+            None,
+        )
         for label in (*TRAINING_CASES, *DEEPDRAM_TRAINING_CASES)
     ),  # fmt: skip
 )

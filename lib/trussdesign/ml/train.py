@@ -25,6 +25,7 @@ import numpy as np
 import torch
 
 from ..io.cache import atomic_path, atomic_write_json
+from ..threads import CoreMonitor, training_threads
 
 __all__ = ["TrainConfig", "fit", "pick_device", "save_weights", "load_weights", "cyclical_beta"]
 
@@ -165,8 +166,13 @@ def fit(
         from tqdm.auto import tqdm
 
         bar = tqdm(total=cfg.epochs, initial=start, desc="train", unit="epoch")
+    monitor = CoreMonitor() if device.type == "cpu" else None
+    threads_before = torch.get_num_threads()
     try:
         for epoch in range(start, cfg.epochs if not stopped else start):
+            threads = training_threads(monitor, wait=0.1 if epoch == start else 0.0)
+            if monitor is not None and threads is not None:
+                torch.set_num_threads(threads)
             t0 = time.perf_counter()
             for group in opt.param_groups:
                 group["lr"] = cfg.lr_at(epoch)
@@ -187,7 +193,8 @@ def fit(
             wall += dt
             rec = {"epoch": epoch + 1, **{f"train_{k}": v / n for k, v in sums.items()},
                    **{f"val_{k}": v for k, v in vparts.items()}, "val_loss": float(vloss),
-                   "samples_per_s": n / dt, "lr": cfg.lr_at(epoch)}  # fmt: skip
+                   "samples_per_s": n / dt, "lr": cfg.lr_at(epoch),
+                   "threads": torch.get_num_threads() if monitor is not None else None}  # fmt: skip
             history.append(rec)
             if float(vloss) < best:
                 best, best_epoch = float(vloss), epoch + 1
@@ -207,6 +214,7 @@ def fit(
             if stopped:
                 break
     finally:
+        torch.set_num_threads(threads_before)
         if bar is not None:
             bar.close()
     load_weights(model, run_dir / "best.pt")
