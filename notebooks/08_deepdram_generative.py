@@ -43,7 +43,7 @@ import torch
 from sklearn.manifold import TSNE
 from sklearn.metrics import confusion_matrix
 
-from trussdesign.deepdram.design import random_candidates
+from trussdesign.deepdram.design import evaluate_cvae
 from trussdesign.deepdram.training import best_of, generate, predict
 from trussdesign.ml.metrics import mean_baseline_r2, regression_metrics
 from trussdesign.networks import (
@@ -52,7 +52,6 @@ from trussdesign.networks import (
     from_design,
     specimen_test,
     unit_cell_properties,
-    validity,
 )
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import deepdram_models
@@ -148,40 +147,31 @@ savefig(fig, "pahlavani2023_figs6_training_curves", figures_dir, scale)
 # forward model (the paper's $R^2$: the comparison table at the end), against the best of 100
 # random valid designs chosen the same way (the trivial generator,
 # `deepdram.design.random_candidates`); then the best designs through our FE (forward model
-# against FE, as the paper's Fig. S10). Also the F1 score of reconstructing test designs and
-# the fraction of generated designs that are valid networks.
+# against FE, as the paper's Fig. S10). Also the F1 score of reconstructing test designs, the
+# fraction of generated designs that are valid networks and how many of the 100 are distinct
+# (`deepdram.design.evaluate_cvae`). Ours (all cells, the preset's `cvae_epochs`) beside the
+# paper's protocol (the balanced cells, `forward_paper_epochs` at 1e-4, paired with the
+# forward model of that protocol).
 
 # %%
 ctest = M.cvae_info["eval_index"][: P.cvae_eval_targets]
 targets = props(bal)[ctest]
-designs, valid = generate(cvae, scaler, targets, 100, seed=seed)
-best, pred_best, mse = best_of(fwd, scaler, targets, designs, valid)
-one, pred_one, mse_one = best_of(fwd, scaler, targets, designs[:, :1], valid[:, :1])
-ok, ok1 = np.isfinite(mse), np.isfinite(mse_one)
-rand = random_candidates(len(targets), 100, np.random.default_rng([seed, 8]))  # own stream
-_, pred_random, _ = best_of(fwd, scaler, targets, *rand)
-fe = unit_cell_properties(best[ok])
-fe = np.column_stack([fe[k] for k in PROPERTY_NAMES])
-n_bits = designs.reshape(-1, 42).sum(1)
-rec["cvae"] = {
-    "valid_fraction": float(valid.mean()),
-    "outside_design_space_fraction": float(
-        (validity(designs.reshape(-1, 42)) & ~valid.ravel()).mean()
-    ),
-    "strut_count_range": [int(n_bits.min()), int(n_bits.max())],
-    "reconstruction_f1": M.cvae_info["reconstruction_f1"],
-    "r2_one_shot": regression_metrics(targets[ok1], pred_one[ok1])["r2_overall"]
-    if ok1.any()
-    else None,
-    "r2_best_of_100": regression_metrics(targets[ok], pred_best[ok])["r2_overall"],
-    # the same selection from 100 random valid designs per target (the trivial generator)
-    "r2_best_of_100_random": regression_metrics(targets, pred_random)["r2_overall"],
-    "r2_forward_vs_fe": regression_metrics(fe, pred_best[ok])["r2"],
-    "r2_target_vs_fe": regression_metrics(targets[ok], fe)["r2_overall"],
-    "targets": int(len(targets)),
-}
+ev = evaluate_cvae(cvae, fwd, scaler, targets, seed, f1=M.cvae_info["reconstruction_f1"])
+best, fe, ok = ev.pop("best"), ev.pop("fe"), ev.pop("ok")
+rec["cvae"] = ev
+# the paper's protocol: the CVAE trained on the balanced cells for the paper's epochs at 1e-4
+# with eq. 5's unit weights, paired with the forward model of the same protocol, scored on
+# the balanced cells of its own test split
+pinfo = M.cvae_paper_info
+ptargets = props(bal)[pinfo["split"]["test"][: P.cvae_eval_targets]]
+pev = evaluate_cvae(M.cvae_paper, M.forward_balanced, M.forward_balanced_info["scaler"],
+                    ptargets, seed, f1=pinfo["reconstruction_f1"])  # fmt: skip
+rec["cvae_paper_protocol"] = {k: v for k, v in pev.items() if k not in ("best", "fe", "ok")}
+rec["cvae_paper_protocol"]["epochs"] = int(pinfo["metrics"]["epochs_run"])
+print(f"{'':30s} {'ours':>24s} {'paper protocol':>24s}")
 for k, v in rec["cvae"].items():
-    print(f"{k:18s} {np.round(v, 3)}")
+    cells = ["none" if x is None else str(np.round(x, 3)) for x in (v, pev[k])]
+    print(f"{k:30s} {cells[0]:>24s} {cells[1]:>24s}")
 
 # %% [markdown]
 # **Classes (Fig. S9).** Each test target and the FE of its best generated cell are classed as

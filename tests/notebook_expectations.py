@@ -220,6 +220,17 @@ EXPECTATIONS = {
             ),
             None,
         ),
+        # the CVAE of the paper's protocol: its epochs, scored the same way
+        (
+            "cvae_paper_protocol",
+            lambda c: (
+                c["epochs"] == preset("ci").forward_paper_epochs
+                and 0 < c["targets"] <= 20
+                and 0 <= c["valid_fraction"] <= 1
+                and 0 <= c["distinct_per_target"] <= 100  # at ci it may generate none valid
+            ),
+            None,
+        ),
         ("double_auxetic_fraction_fe", lambda v: 0 <= v <= 1, None),
         # the paper's training (balanced cells) and ours (all cells) both ran and were scored
         (

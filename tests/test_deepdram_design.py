@@ -382,3 +382,26 @@ def test_a_broken_fe_check_fails_the_fig6_floor(models, monkeypatch):
 
     monkeypatch.setattr(analysis, "specimen_properties", broken)
     assert ledger.check(floor, record()) is not None
+
+
+def test_evaluate_cvae_scores_like_the_notebook_and_names_every_number():
+    """``evaluate_cvae``: the forward model's best of 100 against the targets, its one-shot,
+    the random generator's best of 100, the FE of the best designs, and the counts."""
+    import torch
+    from sklearn.preprocessing import MinMaxScaler
+
+    from trussdesign.deepdram.design import evaluate_cvae
+    from trussdesign.deepdram.models import CVAE, forward_model
+
+    torch.manual_seed(0)
+    cvae, fwd = CVAE(width=0.1).eval(), forward_model(0.1).eval()
+    rng = np.random.default_rng(0)
+    targets = np.column_stack([rng.uniform(0.01, 0.2, (6, 2)), rng.uniform(-0.5, 0.5, (6, 2))])
+    scaler = MinMaxScaler().fit(targets)
+    ev = evaluate_cvae(cvae, fwd, scaler, targets, seed=1, per_target=10, f1=0.5)
+    assert ev["targets"] == 6 and ev["reconstruction_f1"] == 0.5
+    assert 0 <= ev["valid_fraction"] <= 1 and 0 <= ev["distinct_per_target"] <= 10
+    assert ev["best"].shape == (6, 42) and ev["fe"].shape == (int(ev["ok"].sum()), 4)
+    assert ev["r2_best_of_100_random"] is not None  # random designs are always valid
+    again = evaluate_cvae(cvae, fwd, scaler, targets, seed=1, per_target=10, f1=0.5)
+    np.testing.assert_array_equal(again["best"], ev["best"])  # repeatable by seed

@@ -45,6 +45,7 @@ __all__ = [
     "heatmap_targets",
     "candidates",
     "random_candidates",
+    "evaluate_cvae",
     "tiling_mse",
     "design_tiling",
     "sweep",
@@ -70,6 +71,8 @@ class DeepDRAMModels:
     forward_balanced, forward_balanced_info : the forward model trained as in the paper, on
         the balanced undersample (its own split; its target scaler is
         ``forward_balanced_info["scaler"]``), for comparison
+    cvae_paper, cvae_paper_info : the CVAE trained by the paper's protocol on the balanced
+        cells with ``forward_balanced`` (its split indexes the balanced cells)
     """
 
     forward: object
@@ -84,6 +87,8 @@ class DeepDRAMModels:
     tilings: dict | None = None
     forward_balanced: object = None
     forward_balanced_info: dict | None = None
+    cvae_paper: object = None
+    cvae_paper_info: dict | None = None
 
 
 @dataclass
@@ -248,6 +253,63 @@ def random_candidates(
         rows = np.flatnonzero(struts == e)
         out[rows] = random_designs(rng, int(e), len(rows))
     return out.reshape(count, per_target, N_EDGES), np.ones((count, per_target), bool)
+
+
+def evaluate_cvae(cvae, forward, scaler, targets, seed: int = 0, per_target: int = 100,
+                  f1: float | None = None) -> dict:  # fmt: skip
+    """The CVAE scored as the paper scores it (Results, Figs. S9c/d, S10), beside the trivial
+    generator and the FE: for each target property vector, ``per_target`` generated designs
+    (:func:`~trussdesign.deepdram.training.generate`), one of them (one-shot) and the best of
+    all by the forward model (``best_of``); the same selection from as many random valid
+    designs (:func:`random_candidates`); the best designs through the unit-cell FE.
+
+    Returns plain values: ``valid_fraction``, ``distinct_per_target`` (median distinct valid
+    designs among the ``per_target``), ``outside_design_space_fraction``,
+    ``strut_count_range``, ``r2_one_shot`` and ``r2_best_of_100`` (forward-model prediction
+    against the target, variance-weighted overall; None without a valid design), their
+    ``_uniform`` means, ``r2_best_of_100_random``, ``r2_forward_vs_fe`` (per property),
+    ``r2_target_vs_fe`` (overall), ``targets``, ``reconstruction_f1`` (``f1``, as given), and
+    the arrays ``best``, ``fe`` and ``ok`` (targets with a valid design) for figures."""
+    from ..ml.metrics import regression_metrics
+    from ..networks.specimen import unit_cell_properties
+    from .training import best_of
+
+    targets = np.atleast_2d(np.asarray(targets, float))
+    designs, valid = generate(cvae, scaler, targets, per_target, seed=seed)
+    best, pred_best, mse = best_of(forward, scaler, targets, designs, valid)
+    _, pred_one, mse_one = best_of(forward, scaler, targets, designs[:, :1], valid[:, :1])
+    ok, ok1 = np.isfinite(mse), np.isfinite(mse_one)
+    rand = random_candidates(len(targets), per_target, np.random.default_rng([seed, 8]))
+    _, pred_random, _ = best_of(forward, scaler, targets, *rand)
+    fe = unit_cell_properties(best[ok]) if ok.any() else {k: np.empty(0) for k in PROPERTY_NAMES}
+    fe = np.column_stack([fe[k] for k in PROPERTY_NAMES])
+    n_bits = designs.reshape(-1, N_EDGES).sum(1)
+    distinct = [len({d.tobytes() for d, v in zip(ds, vs, strict=True) if v})
+                for ds, vs in zip(designs, valid, strict=True)]  # fmt: skip
+
+    def r2(truth, pred, key="r2_overall"):
+        return regression_metrics(truth, pred)[key] if len(truth) > 1 else None
+
+    return {
+        "valid_fraction": float(valid.mean()),
+        "distinct_per_target": float(np.median(distinct)),
+        "outside_design_space_fraction": float(
+            (validity(designs.reshape(-1, N_EDGES)) & ~valid.ravel()).mean()
+        ),
+        "strut_count_range": [int(n_bits.min()), int(n_bits.max())],
+        "reconstruction_f1": f1,
+        "r2_one_shot": r2(targets[ok1], pred_one[ok1]),
+        "r2_one_shot_uniform": r2(targets[ok1], pred_one[ok1], "r2_uniform"),
+        "r2_best_of_100": r2(targets[ok], pred_best[ok]),
+        "r2_best_of_100_uniform": r2(targets[ok], pred_best[ok], "r2_uniform"),
+        "r2_best_of_100_random": r2(targets, pred_random),
+        "r2_forward_vs_fe": r2(fe, pred_best[ok], "r2"),
+        "r2_target_vs_fe": r2(targets[ok], fe),
+        "targets": int(len(targets)),
+        "best": best,
+        "fe": fe,
+        "ok": ok,
+    }
 
 
 def tiling_mse(pred, target) -> np.ndarray:

@@ -157,7 +157,8 @@ def deepdram_models(
     on the balanced cells in its test split (``cvae_info["eval_index"]``), so the targets keep
     the flattened distribution of the paper's test set. The paper's own training
     (:data:`PAPER_FORWARD`: the balanced undersample, 1e-4, ReLU output, no symmetry images,
-    ``forward_paper_epochs``) is trained too (``forward_balanced``) and reported beside it.
+    ``forward_paper_epochs``) is trained too (``forward_balanced``), with a CVAE of the same
+    protocol on the balanced cells (``cvae_paper``), and reported beside them.
     The size-agnostic fields stay None (:func:`pipeline_models` fills
     them).
     """
@@ -175,11 +176,18 @@ def deepdram_models(
     cvae, cinfo = train_cvae(
         ds["all"], fwd, scaler, root / "cvae", P.cvae_epochs, progress=progress, **cvae_options
     )
+    # the paper's protocol: the CVAE on the balanced cells with the forward model of the same
+    # protocol, at its learning rate, for its epochs, eq. 5's unit weights
+    cvae_p, pcinfo = train_cvae(
+        ds["balanced"], fwd_bal, scaler_bal, root / "cvae-paper", P.forward_paper_epochs,
+        progress=progress, **{**cvae_options, "lr": PAPER_FORWARD["lr"], "lambda_prop": 1.0},
+    )  # fmt: skip
     # evaluation targets: balanced cells (the paper's flattened property distribution) whose
     # records are in the CVAE's test split; indices into ds["balanced"]
     cinfo["eval_index"] = np.flatnonzero(np.isin(ds["balanced_index"], cinfo["split"]["test"]))
     return DeepDRAMModels(fwd, scaler, cvae, finfo, cinfo, cells=ds, forward_balanced=fwd_bal,
-                          forward_balanced_info=binfo)  # fmt: skip
+                          forward_balanced_info=binfo, cvae_paper=cvae_p,
+                          cvae_paper_info=pcinfo)  # fmt: skip
 
 
 def size_agnostic_models(
