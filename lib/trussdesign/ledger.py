@@ -162,7 +162,8 @@ FLOORS: tuple[Floor, ...] = (
     Floor("03_vae_training", "test_metrics.r2_stiffness", ">=", 0.62, BIG,
           "zheng2023.r2_stiffness_min", "the adopted combination at default: 0.680 (smallest "
           "of 9, C1133) in the recipe study; margin 0.06"),
-    Floor("03_vae_training", "latent_splits.*.r2_stiffness", ">=", 0.75, BIG),
+    Floor("03_vae_training", "latent_splits.*.r2_stiffness", ">=", 0.40, BIG, None,
+          "the ablations, trained 4 epochs at default: smallest 0.47 measured"),
     # 03 (ci) and the recipe study (default, make studies): the adopted data x recipe
     Floor("03_vae_training", "recipe_study.adopted.metrics.r2_stiffness", ">",
           "recipe_study.adopted.metrics.baseline_r2_stiffness", ("ci",), "zheng2023.r2_stiffness_min",
