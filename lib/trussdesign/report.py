@@ -176,9 +176,10 @@ def deepdram_table(r08: dict, r09: dict) -> str:
     rows.append(f"| unit-cell forward model, all cells ({a['n_train']:,} train) | {_r2(a['r2'])} "
                 f"| {mean} | > {_v('pahlavani2023.forward_r2_moduli')} moduli, > "
                 f"{_v('pahlavani2023.forward_r2_poisson')} Poisson's ratios |")  # fmt: skip
-    rows.append(f"| the same trained as in the paper, on the balanced undersample "
-                f"({b['n_train']:,} train) | {_r2(b['r2'])} | | (the paper's "
-                f"{_v('pahlavani2023.balanced_cells'):,} balanced cells) |")  # fmt: skip
+    epochs = f", {b['epochs']} epochs" if "epochs" in b else ""
+    rows.append(f"| the paper's protocol: the balanced undersample ({b['n_train']:,} train"
+                f"{epochs}, 1e-4, ReLU output), on its own test split | {_r2(b['r2'])} | | (the "
+                f"paper's {_v('pahlavani2023.balanced_cells'):,} balanced cells) |")  # fmt: skip
     rows.append(f"| both on the {ft['common_cells']:,} test cells neither saw: all cells / "
                 f"balanced | {_r2(a['r2_common'])} / {_r2(b['r2_common'])} | | |")  # fmt: skip
     rand = cv.get("r2_best_of_100_random")
@@ -187,6 +188,16 @@ def deepdram_table(r08: dict, r09: dict) -> str:
                 f"{cv['r2_one_shot']:.2f} / {cv['r2_best_of_100']:.2f} | {rand} | "
                 f"{_v('pahlavani2023.cvae_r2_one_shot')} / "
                 f"{_v('pahlavani2023.cvae_r2_best_of_100')} |")  # fmt: skip
+    pp = r08.get("cvae_paper_protocol")
+    if pp:
+
+        def r(x):
+            return "none valid" if x is None else f"{x:.2f}"
+
+        rows.append(f"| CVAE by the paper's protocol ({pp['epochs']} epochs on the balanced cells), "
+                    f"one design / best of 100; valid, distinct per 100 | {r(pp['r2_one_shot'])} / "
+                    f"{r(pp['r2_best_of_100'])}; {_pct(pp['valid_fraction'])}, "
+                    f"{pp['distinct_per_target']:.0f} | | |")  # fmt: skip
     fe_paper = ", ".join(str(x) for x in _v("pahlavani2023.forward_vs_fe_r2"))
     rows.append(f"| forward model vs FE on the CVAE's best designs | "
                 f"{_r2(cv['r2_forward_vs_fe'])} | | {fe_paper} |")  # fmt: skip
