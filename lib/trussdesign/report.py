@@ -1003,24 +1003,22 @@ STATUS: tuple[Claim, ...] = (
           1 / r["bench"]["per_core"], "min", status=False),
     Claim("10^5 designs generated (seconds)", "pahlavani2023.generate_1e5_seconds",
           "09_deepdram_heatmaps", lambda r: _get(r, "generate_1e5_seconds"), "min", status=False),
-    Claim("VAE stiffness R^2 (smallest), trend at the paper's optimizer steps",
-          "zheng2023.r2_stiffness_min", "11_scaling",
-          lambda r: _get(r, "vae.r2_stiffness_min.at_paper_steps"), "abs", (0.01, 0.05),
-          "docs/scaling.md", status=False),
-    Claim("VAE stiffness R^2 (smallest), trend at the paper's dataset size",
-          "zheng2023.r2_stiffness_min", "11_scaling",
-          lambda r: _get(r, "vae.r2_stiffness_min.at_paper_size"), "abs", (0.01, 0.05),
-          "docs/scaling.md", status=False),
-    Claim("forward model: Poisson R^2, trend at the paper's cells", "pahlavani2023.forward_r2_poisson",
-          "11_scaling", lambda r: _get(r, "deepdram.r2_poisson.at_paper_cells"), "abs",
-          (0.01, 0.05), "docs/scaling.md", status=False),
-    Claim("forward model: Poisson R^2, trend at the paper's epochs",
-          "pahlavani2023.forward_r2_poisson", "11_scaling",
-          lambda r: _get(r, "deepdram.r2_poisson.at_paper_epochs"), "abs", (0.01, 0.05),
-          "docs/scaling.md", status=False),
-    Claim("CVAE best of 100, trend at the paper's cells", "pahlavani2023.cvae_r2_best_of_100",
-          "11_scaling", lambda r: _get(r, "deepdram.r2_best_of_100.at_paper_cells"), "abs",
-          (0.02, 0.10), "docs/scaling.md", status=False),
+    *(
+        Claim(f"{what}, trend at the paper's {axis}", paper, "11_scaling",
+              lambda r, path=path: _get(r, path), "abs", tol, "docs/scaling.md", status=False)
+        for what, axis, paper, path, tol in (
+            ("VAE stiffness R^2 (smallest)", "optimizer steps", "zheng2023.r2_stiffness_min",
+             "vae.r2_stiffness_min.at_paper_steps", (0.01, 0.05)),
+            ("VAE stiffness R^2 (smallest)", "dataset size", "zheng2023.r2_stiffness_min",
+             "vae.r2_stiffness_min.at_paper_size", (0.01, 0.05)),
+            ("forward model: Poisson R^2", "cells", "pahlavani2023.forward_r2_poisson",
+             "deepdram.r2_poisson.at_paper_cells", (0.01, 0.05)),
+            ("forward model: Poisson R^2", "epochs", "pahlavani2023.forward_r2_poisson",
+             "deepdram.r2_poisson.at_paper_epochs", (0.01, 0.05)),
+            ("CVAE best of 100", "cells", "pahlavani2023.cvae_r2_best_of_100",
+             "deepdram.r2_best_of_100.at_paper_cells", (0.02, 0.10)),
+        )
+    ),
 )  # fmt: skip
 
 
