@@ -812,8 +812,11 @@ def main(argv=None) -> int:
     dd.add_argument("--candidates", type=int, default=100_000)
     dd.add_argument("--size", type=int, nargs=2, default=(4, 4))
     dd.add_argument("--seed", type=int, default=0)
-    tr = sub.add_parser("training", help="truss-VAE training throughput, quiet and busy")
+    tr = sub.add_parser("training", help="training throughput (truss VAE, Deep-DRAM), quiet "
+                        "and busy")  # fmt: skip
     tr.add_argument("--steps", type=int, default=30)
+    tr.add_argument("--threads", type=int, nargs="+", default=None,
+                    help="torch threads to time each case at (default: torch's own)")  # fmt: skip
     tr.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
     de = sub.add_parser("design", help="latent-space inverse design of trusses with FE checks")
     de.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
@@ -840,14 +843,23 @@ def main(argv=None) -> int:
         _print_all(r)
         print(f"JSON: {path}")
     if args.what == "training":
-        quiet = bench_training(args.steps, device=args.device)
-        with busy_core():
-            busy = bench_training(args.steps, device=args.device)
-        print(f"truss-VAE training on {quiet['device']} ({args.steps} steps each)")
-        for label, row in quiet["rows"].items():
-            b = busy["rows"][label]["samples_per_s"]
-            print(f"  {label:44s} {row['samples_per_s']:9,.0f} samples/s quiet, {b:9,.0f} busy "
-                  f"({b / row['samples_per_s']:.2f})")  # fmt: skip
+        import torch
+
+        before = torch.get_num_threads()
+        for threads in args.threads or [before]:
+            torch.set_num_threads(threads)
+            try:
+                quiet = bench_training(args.steps, device=args.device)
+                with busy_core():
+                    busy = bench_training(args.steps, device=args.device)
+            finally:
+                torch.set_num_threads(before)
+            print(f"training on {quiet['device']}, {threads} torch threads ({args.steps} steps "
+                  "each)")  # fmt: skip
+            for label, row in quiet["rows"].items():
+                b = busy["rows"][label]["samples_per_s"]
+                print(f"  {label:60s} {row['samples_per_s']:9,.0f} samples/s quiet, {b:9,.0f} "
+                      f"busy ({b / row['samples_per_s']:.2f})")  # fmt: skip
     if args.what == "design":
         r = bench_design(args.scale, args.target, args.n_init, args.steps, args.seed)
         print(
