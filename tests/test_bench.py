@@ -106,3 +106,15 @@ def test_training_throughput_rows_run_for_both_recipes():
                                                          *DEEPDRAM_TRAINING_CASES)}}  # fmt: skip
     fake = {"quiet": {"training": full}, "busy": {"training": full}}
     assert [row[0] for row in all_rows(fake)] == labels
+
+
+def test_bench_training_cli_times_each_thread_count(capsys):
+    import torch
+
+    from trussdesign.bench import main
+
+    before = torch.get_num_threads()
+    assert main(["training", "--steps", "1", "--threads", "1", "--device", "cpu"]) == 0
+    out = capsys.readouterr().out
+    assert "1 torch threads" in out and "Deep-DRAM forward model" in out and "busy" in out
+    assert torch.get_num_threads() == before  # restored
