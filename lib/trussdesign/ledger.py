@@ -209,6 +209,13 @@ FLOORS: tuple[Floor, ...] = (
     Floor("08_deepdram_generative", "cvae.r2_forward_vs_fe", ">=", 0.90, BIG,
           "pahlavani2023.forward_vs_fe_r2"),
     Floor("08_deepdram_generative", "double_auxetic_fraction_fe", ">=", 0.5, BIG),
+    # 08: the paper's protocol (balanced cells, 1e-4, ReLU output, 200 epochs at default)
+    Floor("08_deepdram_generative", "forward_trainings.balanced.r2", ">=",
+          (0.94, 0.94, 0.57, 0.58), BIG, "pahlavani2023.forward_r2_poisson",
+          "the paper's protocol on its own test split: 0.962 / 0.961 / 0.613 / 0.626 measured "
+          "at default (7,999 training cells)"),
+    Floor("08_deepdram_generative", "cvae_paper_protocol.r2_best_of_100", ">=", 0.82, BIG,
+          "pahlavani2023.cvae_r2_best_of_100", "the paper's protocol: 0.866 measured at default"),
     # 09: size-agnostic model against the mean; the heat maps' designs confirmed by FE
     Floor("09_deepdram_heatmaps", "size_agnostic_r2", ">", "size_agnostic_r2_baseline", ALL,
           "pahlavani2023.size_agnostic_r2_overall", "better than the training mean"),
