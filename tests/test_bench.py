@@ -49,6 +49,8 @@ def test_cli_benchmark_and_the_readme_table(tmp_path):
     row = dict.fromkeys(fields, 1.0)
     fake = {k: dict(row) for k in ("homogenize", "cli", "specimen", "tilings", "dataset",
                                    "dataset_build", "dataset_authors")}  # fmt: skip
+    fake["training"] = {"rows": {k: {"samples_per_s": 1.0} for k in (
+        *bench.TRAINING_CASES, *bench.DEEPDRAM_TRAINING_CASES)}}  # fmt: skip
     r = {"quiet": fake, "busy": json.loads(json.dumps(fake)),
          "flops": {"flops_per_truss": 1e5, "gemm_flops_per_s": 1e10,
                    "bound_trusses_per_s": 1e5, "fraction": 0.01},
