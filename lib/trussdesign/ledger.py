@@ -161,7 +161,7 @@ FLOORS: tuple[Floor, ...] = (
     Floor("03_vae_training", "test_metrics.r2_offsets", ">=", 0.70, BIG),
     Floor("03_vae_training", "test_metrics.r2_stiffness", ">=", 0.62, BIG,
           "zheng2023.r2_stiffness_min", "the adopted combination at default: 0.680 (smallest "
-          "of 9, C1133) in the recipe study; margin 0.06"),
+          "of 9, C2233) in the recipe study; margin 0.06"),
     Floor("03_vae_training", "latent_splits.*.r2_stiffness", ">=", 0.40, BIG, None,
           "the ablations, trained 4 epochs at default: smallest 0.47 measured"),
     # 03 (ci) and the recipe study (default, make studies): the adopted data x recipe
