@@ -19,8 +19,12 @@
 # geometry-specific), and we interpolate between trusses with extreme properties, spherically
 # (slerp, main-text eq. 6) and linearly (lerp). Every decoded structure is repaired (largest
 # component, no dangling struts) and homogenized by **our FE**; the elastic surfaces shown are
-# FE results. A roughness measure (total variation / net change of the property along the
-# path; 1 = monotone) compares lerp and slerp.
+# FE results. A point that is still no valid design (not spanning the cell, or a mechanism)
+# gets the paper's "light post-processing step": it is decoded again at a lower adjacency
+# threshold, adding the decoder's next most likely struts, until it is valid
+# (`POST_PROCESS_THRESHOLDS`); such points are marked in orange with their threshold, and the
+# records keep the validity before it. A roughness measure (total variation / net change of
+# the property along the path; 1 = monotone) compares lerp and slerp.
 #
 # The model is the one of notebook 03 (cached or trained here); at small scales its latent
 # space uses few dimensions (notebook 04), which limits what the paths show.
@@ -39,7 +43,7 @@ from trussdesign.core import elasticity as el
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import preset_vae
 from trussdesign.plot import render, savefig, widgets
-from trussdesign.vae.decode import decode_and_homogenize
+from trussdesign.vae.decode import POST_PROCESS_THRESHOLDS, decode_and_homogenize
 from trussdesign.vae.latent import axis_groups, lerp, path_roughness, slerp, traverse
 from trussdesign.vae.training import tensors
 
@@ -52,12 +56,30 @@ with torch.no_grad():
 n = P.path_points
 
 
+def checked(z):
+    """The decoded path, post-processed where a point is no valid design."""
+    return decode_and_homogenize(model, z, thresholds=POST_PROCESS_THRESHOLDS)
+
+
+def validity(res):
+    """A path's validity before and after the post-processing, for the record."""
+    return {
+        "valid": int((res.valid & ~res.post_processed).sum()),
+        "valid_fraction": float((res.valid & ~res.post_processed).mean()),
+        "post_processed": int(res.post_processed.sum()),
+        "valid_fraction_post_processed": float(res.valid.mean()),
+        "thresholds": [None if np.isnan(t) else float(t) for t in res.threshold],
+    }
+
+
 def strip(res, title, values, label):
     """Structures (top) and FE elastic surfaces (bottom) along a path, on one scale, with the
-    property under each surface."""
+    property under each surface; post-processed points marked with their threshold."""
     titles = [f"{title} {k}" for k in range(len(res))]
+    marks = [f"t = {t:.2g}" if pp else "" for t, pp in zip(res.threshold, res.post_processed)]
+    note = "orange: post-processed at adjacency threshold t" if any(marks) else None
     return render.design_strip(res.trusses, res.C, titles, P.surface_resolution, values=values,
-                               value_label=label)  # fmt: skip
+                               value_label=label, marks=marks, title=note)  # fmt: skip
 
 
 # %% [markdown]
@@ -72,11 +94,10 @@ trav = {}
 for g, idx in groups.items():
     ax = int(idx[np.argmax(mu[:, idx].std(0))])
     step = float(mu[:, ax].std()) or 0.5
-    res = decode_and_homogenize(model, traverse(z0, ax, step, (n - 1) // 2))
+    res = checked(traverse(z0, ax, step, (n - 1) // 2))
     trav[g] = {
         "axis": ax,
-        "valid": int(res.valid.sum()),
-        "valid_fraction": float(res.valid.mean()),
+        **validity(res),
         "E11": [None if np.isnan(v) else float(v) for v in res.C[:, 0, 0]],
     }
     fig = strip(res, f"{g} axis {ax}:", res.C[:, 0, 0], "$C_{1111}$")
@@ -98,15 +119,14 @@ for key, vals, prop in (
 ):
     i, j = int(np.argmax(vals)), int(np.argmin(vals))
     for method, fn in (("slerp", slerp), ("lerp", lerp)):
-        res = decode_and_homogenize(model, fn(mu[i], mu[j], n))
+        res = checked(fn(mu[i], mu[j], n))
         ok = res.valid
         p = np.full(n, np.nan)
         if ok.any():
             p[ok] = prop(res.C[ok])
         rough[f"{key}_{method}"] = {
             "roughness": path_roughness(p),
-            "valid": int(ok.sum()),
-            "valid_fraction": float(ok.mean()),
+            **validity(res),
             "values": [None if np.isnan(v) else float(v) for v in p],
         }
         name = "zheng2023_fig3b_slerp" if method == "slerp" else "zheng2023_supfig11_lerp"
@@ -115,7 +135,8 @@ for key, vals, prop in (
         savefig(fig, f"{name}_{key.lower()}", figures_dir, scale)
 rec["interpolation"] = rough
 for k, v in rough.items():
-    print(f"{k:12s} roughness {v['roughness']:.3g} ({v['valid']}/{n} valid)")
+    print(f"{k:12s} roughness {v['roughness']:.3g} ({v['valid']}/{n} valid, "
+          f"{v['post_processed']} more post-processed)")
 
 # %% [markdown]
 # **Choose the ends.** In JupyterLab (`make lab`) this form interpolates between any two test
@@ -126,7 +147,7 @@ for k, v in rough.items():
 # %%
 def interpolate(start, end, method, points):
     fn = slerp if method == "slerp" else lerp
-    res = decode_and_homogenize(model, fn(mu[start], mu[end], points))
+    res = checked(fn(mu[start], mu[end], points))
     p = np.full(points, np.nan)
     if res.valid.any():
         p[res.valid] = el.engineering_constants(res.C[res.valid])["E"][:, 0]

@@ -310,7 +310,14 @@ def test_authors_recipe_model_loss_and_training(tiny):
     assert float(loss) == pytest.approx(float(expect), rel=1e-5)
     assert parts["strut_count"] == pytest.approx(float(((p.sum(1) - a.sum(1)) ** 2).mean()),
                                                  rel=1e-5)  # fmt: skip
-    # the loss weights of ours do not apply
+    # Supp. eq. 10's lambda_recon weights the reconstruction terms of their loss too
+    with torch.no_grad():
+        loss5, _ = authors_loss(m, {"a": a, "x": x, "s": s}, lambda_recon=5.0)
+    recon = (((p - a) ** 2).sum() + ((p.sum(1) - a.sum(1)) ** 2).sum()
+             + 100 * ((out["features"] - x * feature_mask(a)) ** 2).sum())  # fmt: skip
+    assert float(loss5) == pytest.approx(float(expect + 4 * recon), rel=1e-5)
+    assert o.replace(lambda_recon=5.0).key()["lambda_recon"] == 5.0
+    # the other loss weights of ours do not apply
     with pytest.raises(ValueError, match="lambda_x"):
         o.replace(lambda_x=1.0)
     with pytest.raises(ValueError, match="unknown VAE recipe"):
@@ -339,3 +346,31 @@ def test_validity_connected_is_the_one_component_count():
     A[1, 0, 1] = A[1, 1, 0] = A[1, 5, 6] = A[1, 6, 5] = True  # two pieces
     assert connected_batch(A).tolist() == [True, False, False]  # no strut: not valid
     assert Truss(A[0].astype(np.int8), np.zeros((27, 3))).problems()
+
+
+def test_post_processing_lowers_the_threshold_until_valid():
+    """A point that decodes to nothing at 0.5 is decoded again at the next threshold; the
+    design it gives and the threshold it took are recorded (the paper's light post-processing)."""
+    from trussdesign.core.homogenize import homogenize
+    from trussdesign.trusses.octant import TRIU
+    from trussdesign.vae.decode import POST_PROCESS_THRESHOLDS, decode_and_homogenize
+
+    sc = elementary("sc")
+    logit = np.full(len(TRIU[0]), -8.0)
+    logit[sc.adjacency[TRIU].astype(bool)] = np.log(0.38 / 0.62)  # p = 0.38 on the sc struts
+    m = TrussVAE(VAEConfig(topo=2, shared=2, geom=2, width=0.05))
+    with torch.no_grad():
+        for p in list(m.dec_a.parameters()) + list(m.dec_x.parameters()):
+            p.zero_()
+        m.dec_a[-1].bias.copy_(torch.as_tensor(logit))
+    z = torch.zeros(2, 6)
+    plain = decode_and_homogenize(m, z)
+    assert not plain.valid.any() and np.isnan(plain.threshold).all()
+    fixed = decode_and_homogenize(m, z, thresholds=POST_PROCESS_THRESHOLDS)
+    assert fixed.valid.all() and fixed.post_processed.all()
+    np.testing.assert_array_equal(fixed.threshold, [0.35, 0.35])
+    (t,) = decode_trusses(m, z[:1], 0.35)
+    np.testing.assert_allclose(fixed.C[0], homogenize([repair(t)]).C[0])
+    assert fixed.take([1]).threshold[0] == 0.35
+    with pytest.raises(ValueError, match="thresholds"):
+        decode_and_homogenize(m, z, thresholds=(0.5, 1.2))

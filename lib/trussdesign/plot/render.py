@@ -206,7 +206,7 @@ def show(plotter) -> str:
 
 def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: float = 1.8,
                  values=None, value_label: str | None = None, cmap="viridis",
-                 title: str | None = None):  # fmt: skip
+                 title: str | None = None, marks=None):  # fmt: skip
     """Designs side by side: structures (top row) and their elastic surfaces (bottom row), on
     one scale.
 
@@ -222,6 +222,8 @@ def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: floa
     values : n property values written under the surfaces (None or NaN: not shown)
     value_label : the property's name for those values (e.g. ``"$E_{11}$"``)
     title : the figure's title (the count of valid designs is added when one is invalid)
+    marks : n short notes (None or "": no note), drawn in orange under a column's title and
+        counted in the figure's title, e.g. the adjacency threshold of a post-processed design
 
     Returns
     -------
@@ -245,6 +247,9 @@ def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: floa
         for ax in (top, bot):
             ax.set_axis_off()
         top.set_title(titles[k], fontsize=8)
+        if marks is not None and marks[k]:
+            top.text(0.5, 0.98, marks[k], ha="center", va="top", fontsize=7, color="C1",
+                     transform=top.transAxes)  # fmt: skip
         if not ok[k]:
             for ax in (top, bot):
                 ax.text(0.5, 0.5, "invalid", ha="center", va="center", color="0.5",
@@ -260,7 +265,9 @@ def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: floa
                      transform=bot.transAxes)  # fmt: skip
     valid = sum(ok)
     note = f"{valid} of {n} decoded designs valid" if valid < n else ""
-    fig.suptitle(", ".join(t for t in (title, note) if t), fontsize=9)
+    marked = sum(bool(m) for m in marks) if marks is not None else 0
+    mark_note = f"{marked} marked (orange)" if marked else ""
+    fig.suptitle(", ".join(t for t in (title, note, mark_note) if t), fontsize=9)
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     cax = fig.add_axes((0.3, 0.05, 0.4, 0.025))
     sm = plt.cm.ScalarMappable(norm=Normalize(lo, hi), cmap=cmap)

@@ -14,11 +14,17 @@ from scipy.sparse.csgraph import connected_components
 from ..core.homogenize import DEFAULT_OPTIONS, homogenize
 from ..trusses.octant import MAX_STRUT_LENGTH, Truss
 
-__all__ = ["decode", "decode_trusses", "repair", "Decoded", "decode_and_homogenize"]
+__all__ = ["decode", "decode_trusses", "repair", "Decoded", "decode_and_homogenize",
+           "POST_PROCESS_THRESHOLDS"]
+
+#: adjacency thresholds tried in turn for a decoded point that is not a valid design at 0.5:
+#: the paper's "light post-processing step" for a lack of connectivity or a mechanism
+#: (main text, latent interpolation), read as adding the decoder's next most likely struts
+POST_PROCESS_THRESHOLDS = (0.5, 0.45, 0.4, 0.35, 0.3, 0.25, 0.2, 0.15, 0.1)
 
 
 @torch.no_grad()
-def decode(model, z, threshold: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+def decode(model, z) -> tuple[np.ndarray, np.ndarray]:
     """Latent points (B, d) -> adjacency probabilities (B, 378) and node features (B, 27)."""
     z = torch.as_tensor(z, dtype=torch.float32)
     logits, feats = model.decode(z)
@@ -67,12 +73,24 @@ class Decoded:
     valid : (n,) bool, valid after repair, spanning the cell and not a mechanism by FE
     C : (n, 6, 6) FE stiffness (units of E_s), NaN where invalid
     radius : (n,) strut radius (octant units), NaN where invalid
+    threshold : (n,) the adjacency threshold each valid design was decoded at (0.5 unless
+        post-processed, :data:`POST_PROCESS_THRESHOLDS`), NaN where invalid
     """
 
     trusses: list
     valid: np.ndarray
     C: np.ndarray
     radius: np.ndarray
+    threshold: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.threshold is None:
+            self.threshold = np.where(self.valid, 0.5, np.nan)
+
+    @property
+    def post_processed(self) -> np.ndarray:
+        """(n,) bool: valid only at a threshold below 0.5 (the paper's light post-processing)."""
+        return self.valid & (self.threshold < 0.5)
 
     def __len__(self) -> int:
         return len(self.valid)
@@ -81,16 +99,42 @@ class Decoded:
         """The points at ``index`` (a slice or integer array)."""
         idx = np.arange(len(self))[index]
         return Decoded([self.trusses[i] for i in idx], self.valid[idx], self.C[idx],
-                       self.radius[idx])  # fmt: skip
+                       self.radius[idx], self.threshold[idx])  # fmt: skip
 
 
 def decode_and_homogenize(
-    model, z, relative_density: float = DEFAULT_OPTIONS["relative_density"]
+    model, z, relative_density: float = DEFAULT_OPTIONS["relative_density"],
+    thresholds=(0.5,),
 ) -> Decoded:
     """Decode latent points ``z`` (n, d), repair them (:func:`repair`), keep the valid ones
-    that span the cell, and homogenize those by FE; mechanisms count as invalid."""
+    that span the cell, and homogenize those by FE; mechanisms count as invalid.
+
+    ``thresholds`` are the adjacency thresholds tried in turn: a point that is not a valid
+    design at the first is decoded again at the next (``POST_PROCESS_THRESHOLDS``: the paper's
+    light post-processing), and :attr:`Decoded.threshold` says which one each design used.
+    """
     z = np.atleast_2d(z)
-    raw = decode_trusses(model, z)
+    thresholds = [float(t) for t in np.atleast_1d(thresholds)]
+    if not thresholds or not all(0.0 < t < 1.0 for t in thresholds):
+        raise ValueError(f"adjacency thresholds must lie in (0, 1), got {thresholds}")
+    out = _decode_checked(model, z, relative_density, thresholds[0])
+    for t in thresholds[1:]:
+        left = np.flatnonzero(~out.valid)
+        if len(left) == 0:
+            break
+        again = _decode_checked(model, z[left], relative_density, t)
+        for k, i in enumerate(left):
+            if again.valid[k]:
+                out.trusses[i] = again.trusses[k]
+        out.valid[left] = again.valid
+        out.C[left], out.radius[left] = again.C, again.radius
+        out.threshold[left] = again.threshold
+    return out
+
+
+def _decode_checked(model, z, relative_density: float, threshold: float) -> Decoded:
+    """One pass of :func:`decode_and_homogenize` at one adjacency threshold."""
+    raw = decode_trusses(model, z, threshold)
     fixed = [repair(t) for t in raw]
     ok = np.array([t is not None and not t.problems() and t.spans_cell() for t in fixed])
     C = np.full((len(z), 6, 6), np.nan)
@@ -103,4 +147,5 @@ def decode_and_homogenize(
         # excludes most, this catches the rest
         C[idx[res.mechanism]] = radius[idx[res.mechanism]] = np.nan
         ok[idx[res.mechanism]] = False
-    return Decoded([t if v else None for t, v in zip(fixed, ok, strict=True)], ok, C, radius)
+    return Decoded([t if v else None for t, v in zip(fixed, ok, strict=True)], ok, C, radius,
+                   np.where(ok, threshold, np.nan))  # fmt: skip

@@ -226,13 +226,15 @@ class VAEOptions:
         return VAEConfig(topo=t, shared=s, geom=g, width=self.width)
 
 
-_OURS_ONLY = ("lambda_recon", "lambda_x", "lambda_prop", "beta_max", "sigma_x_min", "kl_warmup")
+_OURS_ONLY = ("lambda_x", "lambda_prop", "beta_max", "sigma_x_min", "kl_warmup")
 
 
-def authors_loss(model, batch, epoch=0) -> tuple[torch.Tensor, dict]:
+def authors_loss(model, batch, epoch=0, lambda_recon: float = 1.0) -> tuple[torch.Tensor, dict]:
     """The authors' training loss (``fwdTrain/main.py``) for one batch, summed over it.
 
-    ``(SE(a) + SE(n_struts)) + KL + 100 SE(x) + 1e4 sum_i w_i SE(S_i)``: squared errors
+    ``lambda_recon (SE(a) + SE(n_struts) + 100 SE(x)) + KL + 1e4 sum_i w_i SE(S_i)``
+    (``lambda_recon`` = 1 in their code; Supplementary eq. 10's weight of the reconstruction
+    for the ablation of Supp. Table 2): squared errors
     (``MSELoss(reduction="sum")``) of the sigmoid adjacency, of its per-truss sum (the strut
     count: their ``torch.sum(adj, dim=1)`` of the 378-vector), of the node features and of the
     nine raw stiffness components with :data:`AUTHORS_STIFFNESS_WEIGHTS`; KL weight 1 (their
@@ -249,7 +251,7 @@ def authors_loss(model, batch, epoch=0) -> tuple[torch.Tensor, dict]:
     w = torch.as_tensor(AUTHORS_STIFFNESS_WEIGHTS, dtype=p.dtype, device=p.device)
     prop = (w * (out["properties"] - batch["s"]) ** 2).sum()
     kl = kl_divergence(out["mu"], out["logvar"]).sum()
-    loss = rec_a + count + kl + AUTHORS_X_WEIGHT * rec_x + AUTHORS_C_WEIGHT * prop
+    loss = lambda_recon * (rec_a + count + AUTHORS_X_WEIGHT * rec_x) + kl + AUTHORS_C_WEIGHT * prop
     n = len(a)
     parts = {k: float(v.detach()) / n for k, v in (("recon_a", rec_a), ("strut_count", count),
              ("recon_x", rec_x), ("property", prop), ("kl", kl))}  # fmt: skip
@@ -305,9 +307,10 @@ def train_vae(data: dict, run_dir, options: VAEOptions = VAEOptions(), preset_na
                      lr_step=max(1, o.epochs // 10) if o.recipe == "authors" else None)  # fmt: skip
     n_batches = math.ceil(len(split["train"]) / o.batch_size)
     if o.recipe == "authors":
-        loss = VAELoss(n_batches, o.seed, o.augment, loss=authors_loss)
+        loss = VAELoss(n_batches, o.seed, o.augment, loss=authors_loss,
+                       lambda_recon=o.lambda_recon)  # fmt: skip
     else:
-        loss = VAELoss(n_batches, o.seed, o.augment, epochs=o.epochs,
+        loss = VAELoss(n_batches, o.seed, o.augment, epochs=o.epochs, lambda_recon=o.lambda_recon,
                        **{k: getattr(o, k) for k in _OURS_ONLY})  # fmt: skip
     res = fit(model, loss, train_t, val_t, tc, run, describe)
     return model.eval(), scaler, {"split": split, "run": run, **res, **describe}
