@@ -76,7 +76,10 @@ def strip(res, title, values, label):
     """Structures (top) and FE elastic surfaces (bottom) along a path, on one scale, with the
     property under each surface; post-processed points marked with their threshold."""
     titles = [f"{title} {k}" for k in range(len(res))]
-    marks = [f"t = {t:.2g}" if pp else "" for t, pp in zip(res.threshold, res.post_processed)]
+    marks = [
+        f"t = {t:.2g}" if pp else ""
+        for t, pp in zip(res.threshold, res.post_processed, strict=True)
+    ]
     note = "orange: post-processed at adjacency threshold t" if any(marks) else None
     return render.design_strip(res.trusses, res.C, titles, P.surface_resolution, values=values,
                                value_label=label, marks=marks, title=note)  # fmt: skip
@@ -135,8 +138,10 @@ for key, vals, prop in (
         savefig(fig, f"{name}_{key.lower()}", figures_dir, scale)
 rec["interpolation"] = rough
 for k, v in rough.items():
-    print(f"{k:12s} roughness {v['roughness']:.3g} ({v['valid']}/{n} valid, "
-          f"{v['post_processed']} more post-processed)")
+    print(
+        f"{k:12s} roughness {v['roughness']:.3g} ({v['valid']}/{n} valid, "
+        f"{v['post_processed']} more post-processed)"
+    )
 
 # %% [markdown]
 # **Choose the ends.** In JupyterLab (`make lab`) this form interpolates between any two test

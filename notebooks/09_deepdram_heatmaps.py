@@ -55,12 +55,13 @@ from trussdesign.deepdram.design import (
     tiling_mse,
     within_tolerance,
 )
-from trussdesign.deepdram.training import generate, predict_sizes
-from trussdesign.ml.metrics import mean_baseline_r2
+from trussdesign.deepdram.training import generate, predict_sizes, seen_cells
+from trussdesign.ml.metrics import mean_baseline_r2, regression_metrics
 from trussdesign.networks import PROPERTY_LABELS, PROPERTY_NAMES
 from trussdesign.networks.network import tile
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import pipeline_models
+from trussdesign.pipelines.deepdram import PAPER_SIZE_AGNOSTIC, size_agnostic_paper_split
 from trussdesign.plot import charts, savefig, widgets
 
 rec, P = setup(scale, results_path, render3d=False)
@@ -116,6 +117,54 @@ print(
     round(info["test"]["r2_overall"], 4),
     f"({len(tl['D1'])} tilings)",
 )
+
+# %% [markdown]
+# ### Which cells the test set holds, and the paper's split
+# The test tilings above are a random tenth of the preset's (cell, size) samples, about one
+# size per cell, so most test cells were never seen at any size: a strict test. The paper
+# tiles every cell at all 100 sizes and holds out a random tenth of the tilings, so its test
+# cells were seen at about 90 other sizes. Below, our model's test R^2 on seen and unseen
+# cells, then the model trained as the paper trains it (`PAPER_SIZE_AGNOSTIC`: tilings only,
+# learning rate 1e-4) on `size_split_cells` cells at every size, scored on its held-out
+# sizes, beside the no-learning look-up of the same cell at its nearest training size (the
+# bar this split sets).
+
+# %%
+seen = seen_cells(tl["design"], info["split"]["train"], test)
+rec["size_agnostic_seen_cells_fraction"] = float(seen.mean())
+rec["size_agnostic_r2_by_cell"] = {
+    name: regression_metrics(true[m], pred[m])["r2"] if m.sum() > 1 else None
+    for name, m in (("seen", seen), ("unseen", ~seen))
+}
+ps = size_agnostic_paper_split(scale, seed)
+pinfo, ptl = ps["info"], ps["tilings"]
+rec["size_agnostic_paper_split"] = {
+    "cells": pinfo["cells"],
+    "sizes": pinfo["sizes"],
+    "tilings": int(len(ptl["D1"])),
+    "epochs": pinfo["metrics"]["epochs_run"],
+    "lr": PAPER_SIZE_AGNOSTIC["lr"],
+    **{k: pinfo["test"][k] for k in ("r2", "r2_overall", "r2_uniform")},
+    "lookup": {k: pinfo["lookup"][k] for k in ("r2", "r2_overall", "r2_uniform")},
+    "train_seconds": pinfo["metrics"]["wall_seconds"],
+}
+ptest = pinfo["split"]["test"]
+ppred = predict_sizes(ps["model"], ps["scalers"], ptl["design"][ptest], ptl["D1"][ptest],
+                      ptl["D2"][ptest])  # fmt: skip
+ptrue = np.column_stack([ptl[k][ptest] for k in PROPERTY_NAMES])
+fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))
+for k, ax in enumerate(axes):
+    charts.parity(ptrue[:, k], ppred[:, k], ax=ax, label=LABELS[k], r2=pinfo["test"]["r2"][k], s=2)
+fig.suptitle(f"the paper's split: {pinfo['cells']} cells x {pinfo['sizes']} sizes, "
+             f"a tenth of the tilings held out", fontsize=9)  # fmt: skip
+fig.tight_layout()
+savefig(fig, "pahlavani2023_figs12_size_agnostic_model_paper_split", figures_dir, scale)
+print(f"ours: {seen.mean():.0%} of the test tilings' cells seen in training;",
+      "R^2 seen", np.round(rec["size_agnostic_r2_by_cell"]["seen"], 3),
+      "unseen", np.round(rec["size_agnostic_r2_by_cell"]["unseen"] or [], 3))  # fmt: skip
+print("the paper's split: R^2", np.round(pinfo["test"]["r2"], 4), "overall",
+      round(pinfo["test"]["r2_overall"], 4), "| look-up", np.round(pinfo["lookup"]["r2"], 4),
+      "overall", round(pinfo["lookup"]["r2_overall"], 4))  # fmt: skip
 
 # %% [markdown]
 # ## One inverse design and the cost of generation

@@ -252,6 +252,18 @@ EXPECTATIONS = {
     "09_deepdram_heatmaps": [
         ("size_agnostic_r2", lambda r: len(r) == 4 and all(v <= 1 for v in r), None),
         ("n_tilings", "==", 1000),
+        # the paper's split: 12 cells at every one of the 9 even sizes up to 6 x 6
+        (
+            "size_agnostic_paper_split",
+            lambda s: (
+                s["cells"] == 12
+                and s["sizes"] == 9
+                and s["tilings"] == 108
+                and len(s["r2"]) == len(s["lookup"]["r2"]) == 4
+            ),
+            None,
+        ),
+        ("size_agnostic_seen_cells_fraction", lambda f: 0 <= f <= 1, None),
         (
             "sweep",
             lambda s: (

@@ -95,3 +95,22 @@ def test_forward_learning_curve_points_continue_one_training(tmp_path):
         assert torch.equal(m2(x), m2b(x))
     with pytest.raises(RuntimeError, match="ascending order"):
         forward_point(cells, 200, 3, tmp_path / "a")
+
+
+def test_nearest_size_lookup_and_seen_cells():
+    """the no-learning bar of the paper's split: the same cell at its nearest training size"""
+    from trussdesign.deepdram.training import nearest_size_lookup, seen_cells
+
+    a, b = np.zeros(42, np.uint8), np.ones(42, np.uint8)
+    tl = {"design": np.array([a, a, a, b, b, a, b]), "D1": np.array([2, 8, 20, 2, 4, 6, 6]),
+          "D2": np.array([2, 8, 20, 2, 4, 6, 2])}  # fmt: skip
+    for j, k in enumerate(PROPERTY_NAMES):
+        tl[k] = np.arange(7.0) + 10 * j
+    train, test = [0, 1, 2, 3], [5, 6, 4]
+    got = nearest_size_lookup(tl, train, test)
+    # record 5 (a at 6 x 6) is nearest to a's 8 x 8 (record 1); 6 and 4 (b) only have record 3
+    np.testing.assert_array_equal(got[:, 0], [1.0, 3.0, 3.0])
+    np.testing.assert_array_equal(got[:, 3], [31.0, 33.0, 33.0])
+    # a cell without a training tiling has nothing to look up
+    assert np.isnan(nearest_size_lookup(tl, [0, 1], [6])).all()
+    np.testing.assert_array_equal(seen_cells(tl["design"], [0, 1], [5, 6, 4]), [True, False, False])

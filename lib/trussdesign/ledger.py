@@ -224,6 +224,14 @@ FLOORS: tuple[Floor, ...] = (
           "pahlavani2023.size_agnostic_r2_overall", "better than the training mean"),
     Floor("09_deepdram_heatmaps", "size_agnostic_r2", ">=", (0.97, 0.97, 0.60, 0.60), BIG,
           "pahlavani2023.size_agnostic_r2_overall"),
+    Floor("09_deepdram_heatmaps", "size_agnostic_paper_split.r2", ">=",
+          (0.998, 0.998, 0.985, 0.99), BIG, "pahlavani2023.size_agnostic_r2_overall",
+          "the paper's split (seen cells, unseen sizes), measured 0.9995 / 0.9997 / 0.992 / "
+          "0.996 at default; margin about 0.002 on the moduli and 0.006 on the Poisson ratios"),
+    Floor("09_deepdram_heatmaps", "size_agnostic_paper_split.r2_overall", ">",
+          "size_agnostic_paper_split.lookup.r2_overall", BIG, None,
+          "under the paper's split the model beats looking the cell up at its nearest "
+          "training size"),
     Floor("09_deepdram_heatmaps", "fe_check.fe_accepted_fraction", ">=", 0.6, BIG, None,
           "accepted best designs that FE puts below MSE 0.1"),
     # 10: the Fig. 6 groups and the Fig. 7 designs confirmed by FE

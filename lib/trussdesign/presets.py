@@ -113,6 +113,10 @@ class Preset:
     #: (design, D1, D2) tiling specimens for the size-agnostic model, drawn without replacement
     #: from the balanced cells x the even sizes (paper: all 8,156,900 combinations)
     tiling_samples: int
+    #: balanced cells tiled at every even size for the size-agnostic model under the paper's
+    #: split (seen cells, unseen sizes: a random tenth of the tilings held out; paper: all
+    #: 81,569 cells, whose tilings are then the same as ``tiling_samples``)
+    size_split_cells: int
     #: cells and tiling samples re-tested under the other readings of the paper's loose places
     #: (shared boundary struts counted twice, crossing diagonals joined; notebook 07)
     loose_place_specimens: int
@@ -182,6 +186,7 @@ _PRESETS = {
         cvae_lr=1e-3,
         cvae_eval_targets=20,
         tiling_samples=1_000,
+        size_split_cells=12,
         loose_place_specimens=40,
         deepdram_candidates=500,
         heatmap_fe_checks=2,
@@ -231,6 +236,7 @@ _PRESETS = {
         cvae_lr=1e-4,
         cvae_eval_targets=500,
         tiling_samples=12_000,
+        size_split_cells=120,
         loose_place_specimens=400,
         deepdram_candidates=10_000,
         heatmap_fe_checks=10,
@@ -280,6 +286,7 @@ _PRESETS = {
         cvae_lr=1e-4,
         cvae_eval_targets=8_157,
         tiling_samples=8_156_900,
+        size_split_cells=81_569,
         loose_place_specimens=20_000,
         deepdram_candidates=100_000,
         heatmap_fe_checks=30,

@@ -206,6 +206,21 @@ def deepdram_table(r08: dict, r09: dict) -> str:
     rows.append(f"| size-agnostic model ({r09['n_tilings']:,} tilings + the cells as 1 x 1) | "
                 f"{_r2(r09['size_agnostic_r2'])} | {base} | "
                 f"{_v('pahlavani2023.size_agnostic_r2_overall')} overall |")  # fmt: skip
+    seen = r09.get("size_agnostic_seen_cells_fraction")
+    if seen is not None:
+        by = r09["size_agnostic_r2_by_cell"]
+        rows.append(f"| the same on test tilings whose cell was seen in training ({_pct(seen)}) / "
+                    f"never seen | {_r2(by['seen']) if by['seen'] else 'none'} / "
+                    f"{_r2(by['unseen']) if by['unseen'] else 'none'} | | |")  # fmt: skip
+    ps = r09.get("size_agnostic_paper_split")
+    if ps:
+        rows.append(f"| size-agnostic model, the paper's split ({ps['cells']:,} cells x "
+                    f"{ps['sizes']} sizes, a tenth of the tilings held out; tilings only, "
+                    f"{ps['epochs']} epochs at {ps['lr']:g}): per property; overall "
+                    f"(variance-weighted / uniform) | {_r2(ps['r2'])}; {ps['r2_overall']:.3f} / "
+                    f"{ps['r2_uniform']:.3f} | the same cell at its nearest training size: "
+                    f"{_r2(ps['lookup']['r2'])}; {ps['lookup']['r2_overall']:.3f} | "
+                    f"{_v('pahlavani2023.size_agnostic_r2_overall')} overall |")  # fmt: skip
     fe = r09["fe_check"]
     rows.append(f"| heat maps' accepted best designs, by FE: MSE < 0.1 / within the tolerances "
                 f"({fe['n']} checked) | {_pct(fe['fe_accepted_fraction'])} / "
@@ -987,10 +1002,14 @@ STATUS: tuple[Claim, ...] = (
           "pahlavani2023.cvae_r2_best_of_100", "08_deepdram_generative",
           lambda r: _get(r, "cvae_paper_protocol.r2_best_of_100"), "abs", (0.02, 0.10),
           "docs/deepdram.md"),
-    Claim("size-agnostic model: overall R^2 (variance-weighted)",
+    Claim("size-agnostic model, our split (mostly unseen cells): overall R^2 (variance-weighted)",
           "pahlavani2023.size_agnostic_r2_overall", "09_deepdram_heatmaps",
           lambda r: _get(r, "size_agnostic_r2_overall"), "abs", (0.01, 0.05),
           "docs/deepdram.md"),
+    Claim("size-agnostic model, the paper's split (seen cells, unseen sizes): overall R^2 "
+          "(variance-weighted)", "pahlavani2023.size_agnostic_r2_overall",
+          "09_deepdram_heatmaps", lambda r: _get(r, "size_agnostic_paper_split.r2_overall"),
+          "abs", (0.01, 0.05), "docs/deepdram.md"),
     Claim("peak stress: max / min difference at similar MSE (%)",
           "pahlavani2023.peak_stress_difference_percent", "10_deepdram_stress_and_features",
           lambda r: None if not r.get("stress") else

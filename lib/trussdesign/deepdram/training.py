@@ -41,6 +41,8 @@ __all__ = [
     "symmetric_scaler",
     "size_inputs",
     "predict_sizes",
+    "nearest_size_lookup",
+    "seen_cells",
     "predict",
     "generate",
     "best_of",
@@ -397,6 +399,37 @@ def train_size_agnostic(
         model, (xs, ys), tilings["design"][te], tilings["D1"][te], tilings["D2"][te]
     )
     return model, (xs, ys), {"split": sp, **res, "test": regression_metrics(Y[sp["test"]], pred)}
+
+
+def nearest_size_lookup(tilings: dict, train, test) -> np.ndarray:
+    """The no-learning predictor of a tiling: the same cell's training tiling at the nearest
+    size (least ``(D1 - D1')^2 + (D2 - D2')^2``; the first on a tie), (len(test), 4) in the
+    properties' units, NaN rows where the cell has no training tiling.
+
+    Under the paper's split (every cell seen at most sizes) this look-up sets the bar a
+    size-agnostic model must clear to show it learned more than a table.
+    """
+    train, test = np.asarray(train, int), np.asarray(test, int)
+    Y = _props(tilings)
+    D = np.column_stack([tilings["D1"], tilings["D2"]]).astype(float)
+    keys = np.packbits(np.asarray(tilings["design"], np.uint8), axis=1)
+    by_cell: dict[bytes, list[int]] = {}
+    for i in train:
+        by_cell.setdefault(keys[i].tobytes(), []).append(int(i))
+    out = np.full((len(test), Y.shape[1]), np.nan)
+    for k, i in enumerate(test):
+        rows = by_cell.get(keys[i].tobytes())
+        if rows:
+            rows = np.asarray(rows)
+            out[k] = Y[rows[np.argmin(((D[rows] - D[i]) ** 2).sum(1))]]
+    return out
+
+
+def seen_cells(designs, train, test) -> np.ndarray:
+    """(len(test),) bool: the test record's cell (42 bits) is also a training record's."""
+    keys = np.packbits(np.asarray(designs, np.uint8), axis=1)
+    known = {keys[i].tobytes() for i in np.asarray(train, int)}
+    return np.array([keys[i].tobytes() in known for i in np.asarray(test, int)], bool)
 
 
 @torch.no_grad()

@@ -9,8 +9,14 @@ import numpy as np
 
 from .. import __version__
 from ..deepdram.design import DeepDRAMModels
-from ..deepdram.training import train_cvae, train_forward, train_size_agnostic
+from ..deepdram.training import (
+    nearest_size_lookup,
+    train_cvae,
+    train_forward,
+    train_size_agnostic,
+)
 from ..io.cache import code_version
+from ..ml.metrics import regression_metrics
 from ..ml.train import pick_device
 from ..networks.datasets import (
     TILING_SAMPLES_VERSION,
@@ -36,6 +42,8 @@ __all__ = [
     "tiling_dataset",
     "deepdram_models",
     "size_agnostic_models",
+    "PAPER_SIZE_AGNOSTIC",
+    "size_agnostic_paper_split",
     "pipeline_models",
 ]
 
@@ -207,6 +215,47 @@ def size_agnostic_models(
     model, scalers, info = train_size_agnostic(
         tl, root, P.deepdram_epochs, progress=progress, cells=cells, **options
     )
+    return {"model": model, "scalers": scalers, "info": info, "tilings": tl}
+
+
+#: the paper's training of the size-agnostic model (Results, Fig. S11; Experimental Section):
+#: tilings only, Adam at 1e-4, no symmetry images (epochs: the preset's
+#: ``forward_paper_epochs``), tested on a random tenth of the tilings
+PAPER_SIZE_AGNOSTIC = {"lr": 1e-4, "augment": False}
+
+
+def size_agnostic_paper_split(
+    scale: str, seed: int = 0, progress: bool = False, readout: str = "paper"
+) -> dict:
+    """The size-agnostic model under the paper's split: ``size_split_cells`` balanced cells
+    (a seeded draw) tiled at every even size up to ``tiling_max``, a random tenth of those
+    tilings held out, so the test set holds cells seen in training at other sizes (the paper's
+    81,569 cells x 100 sizes, of which each test cell was seen at about 90), trained by
+    :data:`PAPER_SIZE_AGNOSTIC` on the tilings alone, cached under ``data/<scale>/deepdram/``.
+
+    Returns ``{"model", "scalers", "info", "tilings"}``; ``info["lookup"]`` holds the metrics of
+    :func:`~trussdesign.deepdram.training.nearest_size_lookup` on the same test tilings (the
+    same cell at its nearest training size, no learning), the bar this split sets.
+    """
+    P = preset(scale)
+    bal = unit_cell_dataset(scale, seed, progress=progress, readout=readout)["balanced"]
+    k = min(P.size_split_cells, len(bal["design"]))
+    pick = np.sort(stream(seed, "size_split").choice(len(bal["design"]), k, replace=False))
+    tl = tiling_dataset(scale, bal["design"][pick], progress=progress, readout=readout)
+    options = {**_regression_options(seed, readout), **PAPER_SIZE_AGNOSTIC}
+    params = {**options, "e": P.forward_paper_epochs, "folder": tl["folder"].name,
+              "batch_size": 256}  # fmt: skip
+    root = artifact_folder(scale, "deepdram", "size-agnostic-paper", params,
+                           _version("size-agnostic-paper-1"))  # fmt: skip
+    model, scalers, info = train_size_agnostic(
+        tl, root, P.forward_paper_epochs, progress=progress, **options
+    )
+    sp = info["split"]
+    true = np.column_stack([tl[name][sp["test"]] for name in PROPERTY_NAMES])
+    look = nearest_size_lookup(tl, sp["train"], sp["test"])
+    ok = np.isfinite(look).all(1)  # a cell with every tiling held out has nothing to look up
+    info["lookup"] = {**regression_metrics(true[ok], look[ok]), "n": int(ok.sum())}
+    info["cells"], info["sizes"] = k, len(even_sizes(P.tiling_max))
     return {"model": model, "scalers": scalers, "info": info, "tilings": tl}
 
 

@@ -14,8 +14,14 @@ from scipy.sparse.csgraph import connected_components
 from ..core.homogenize import DEFAULT_OPTIONS, homogenize
 from ..trusses.octant import MAX_STRUT_LENGTH, Truss
 
-__all__ = ["decode", "decode_trusses", "repair", "Decoded", "decode_and_homogenize",
-           "POST_PROCESS_THRESHOLDS"]
+__all__ = [
+    "decode",
+    "decode_trusses",
+    "repair",
+    "Decoded",
+    "decode_and_homogenize",
+    "POST_PROCESS_THRESHOLDS",
+]
 
 #: adjacency thresholds tried in turn for a decoded point that is not a valid design at 0.5:
 #: the paper's "light post-processing step" for a lack of connectivity or a mechanism
@@ -103,7 +109,9 @@ class Decoded:
 
 
 def decode_and_homogenize(
-    model, z, relative_density: float = DEFAULT_OPTIONS["relative_density"],
+    model,
+    z,
+    relative_density: float = DEFAULT_OPTIONS["relative_density"],
     thresholds=(0.5,),
 ) -> Decoded:
     """Decode latent points ``z`` (n, d), repair them (:func:`repair`), keep the valid ones
