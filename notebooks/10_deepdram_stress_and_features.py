@@ -46,7 +46,14 @@ import numpy as np
 
 from trussdesign.deepdram.analysis import double_auxetic_designs, stress_study
 from trussdesign.deepdram.design import window_designs
-from trussdesign.networks import EDGES, MATERIAL, node_positions, specimen_test, tile
+from trussdesign.networks import (
+    EDGES,
+    MATERIAL,
+    PROPERTY_NAMES,
+    node_positions,
+    specimen_test,
+    tile,
+)
 from trussdesign.networks.export import network_stl
 from trussdesign.networks.features import dominant_structures, peak_stress_extremes
 from trussdesign.notebooks import setup
@@ -190,12 +197,15 @@ print(rec["fig4b"])
 # -0.4 \pm 0.1$, $E_{11}, E_{22} \in (0, 1/30)$ and FE-checked until `feature_designs` are
 # confirmed (at most 8x that many checks; `deepdram.analysis.double_auxetic_designs`).
 #
-# **Where the window is (nearly) empty.** Double-auxetic *tilings* are rare in our design space:
-# of 12,000 random tilings only 2 have both ratios below -0.3, and cells that are double-auxetic
-# alone mostly lose it when mirrored into a 4 x 4 tiling. When fewer than 30 designs are
-# confirmed, the maps are made from the `feature_designs` FE-checked designs with the most
-# negative $\max(\nu_{12}, \nu_{21})$ and moduli in the window ("the most double-auxetic
-# designs Deep-DRAM finds"); the Poisson's-ratio range they span is recorded with them.
+# **Filling a window the CVAE misses.** Double-auxetic *tilings* are rare in our design space
+# (notebook 07 and `docs/deepdram.md` count them among random tilings), and cells that are
+# double-auxetic alone mostly lose it when mirrored into a tiling, so the CVAE's candidates,
+# trained on cells, seldom land in the window. Where they fall short, an FE-guided search
+# (`deepdram.design.refine_window`, at most `window_refine_evals` FE runs) starts from the
+# candidates nearest the window by FE and moves one strut at a time, keeping every design
+# it confirms; the record says how many came from the CVAE directly. Only if both fall short
+# the maps are made from the FE-checked designs with the most negative
+# $\max(\nu_{12}, \nu_{21})$ and moduli in the window, and the selection says so.
 
 # %%
 E_max = 0.02 / 0.6  # (0.01 +- 0.01) / 0.6
@@ -207,12 +217,13 @@ req = np.array(
         for b in (-0.8, -0.4, -0.1)
     ]
 )
+win_lo, win_hi = [0.0, 0.0, -0.5, -0.5], [E_max, E_max, -0.3, -0.3]
 features, summary = {}, {}
 for D in (4, 10):
     D = cap(D)
-    f = double_auxetic_designs(models, req, D, D, [0.0, 0.0, -0.5, -0.5],
-                               [E_max, E_max, -0.3, -0.3], want=P.feature_designs,
-                               n=P.deepdram_candidates, seed=seed)  # fmt: skip
+    f = double_auxetic_designs(models, req, D, D, win_lo, win_hi, want=P.feature_designs,
+                               n=P.deepdram_candidates, seed=seed,
+                               refine_evals=P.window_refine_evals)  # fmt: skip
     nu_hi = f.fe[:, 2:].max(1) if len(f.fe) else np.zeros(0)
     features[D] = f
     summary[f"{D}x{D}"] = {
@@ -220,6 +231,8 @@ for D in (4, 10):
         "predicted_inside": f.predicted_inside,
         "checked": f.checked,
         "confirmed_in_window": f.confirmed,
+        "confirmed_by_cvae": f.confirmed_by_cvae,
+        "refine_checks": f.refine_checks,
         "selection": f.selection,
         "used": int(len(f.designs)),
         "max_nu_range": [float(nu_hi.min()), float(nu_hi.max())] if len(nu_hi) else None,
@@ -230,40 +243,44 @@ rec["features"] = summary
 
 # %% [markdown]
 # Zones by modulus (Fig. 7c: the terciles of $(E_{11} + E_{22})/2$), the probability maps per
-# zone (Fig. 7b,d) and the dominant structures with their FE properties (Fig. 7f;
-# `networks.features.dominant_structures`).
+# zone (Fig. 7b,d), each zone's representative design (Fig. 7e: the member most probable under
+# the zone's map, so a confirmed design) and its dominant structure (Fig. 7f: the most
+# probable struts up to the zone's mean count, the paper's thresholding), with their FE
+# properties (`networks.features.dominant_structures`).
 
 # %%
 nodes = node_positions()
 fig_h, ax_h = plt.subplots(figsize=(3.6, 3.0))
-fig, axes = plt.subplots(2 * len(features), 3, figsize=(7.2, 4.8 * len(features)), squeeze=False)
+fig, axes = plt.subplots(3 * len(features), 3, figsize=(7.2, 7.2 * len(features)), squeeze=False)
 dominants = {}
 for i, (D, f) in enumerate(features.items()):
     if len(f.designs) < 3:
         continue
     ax_h.hist(f.fe[:, :2].mean(1), bins=20, alpha=0.6, label=f"{D}x{D}")
-    zones = dominant_structures(f.designs, f.fe, D, D)
+    zones = dominant_structures(f.designs, f.fe, D, D, lower=win_lo, upper=win_hi)
     for z, entry in enumerate(zones):
-        charts.strut_probability(
-            nodes,
-            EDGES,
-            entry["probability"],
-            ax=axes[2 * i, z],
-            title=f"{D}x{D} zone {z + 1} ({entry['designs']} designs)",
-        )
-        ax = axes[2 * i + 1, z]
+        title = f"{D}x{D} zone {z + 1} ({entry['designs']} designs)"
+        charts.strut_probability(nodes, EDGES, entry["probability"], ax=axes[3 * i, z], title=title)
+        ax = axes[3 * i + 1, z]
+        rep = specimen_test(tile(entry["representative"], D, D))
+        charts.plot_specimen(rep, 0, ax=ax, lw=0.8)
+        e11, _, n12, n21 = entry["representative_fe"]
+        ax.set_title(f"representative: nu12={n12:.2f} nu21={n21:.2f}\nE11={e11:.4f}", fontsize=7)
+        ax = axes[3 * i + 2, z]
         if entry["valid"]:
             charts.plot_specimen(entry["result"], 0, ax=ax, lw=0.8)
-            ax.set_title(
-                f"dominant: nu12={entry['nu12']:.2f} nu21={entry['nu21']:.2f}\n"
-                f"E11={entry['E11_rel']:.3f}",
-                fontsize=7,
-            )
+            where = "in the window" if entry["in_window"] else "outside the window"
+            ax.set_title(f"dominant: nu12={entry['nu12']:.2f} nu21={entry['nu21']:.2f}\n"
+                         f"E11={entry['E11_rel']:.4f} ({where})", fontsize=7)  # fmt: skip
         else:
             charts.plot_network(nodes, EDGES[entry["dominant"].astype(bool)], ax=ax)
             ax.set_title("dominant: not a connected network", fontsize=7)
-    keys = ("struts", "valid", "E11_rel", "E22_rel", "nu12", "nu21")
-    dominants[f"{D}x{D}"] = [{k: e[k] for k in keys if k in e} for e in zones]
+    keys = ("struts", "valid", "in_window", "E11_rel", "E22_rel", "nu12", "nu21")
+    dominants[f"{D}x{D}"] = [
+        {**{k: e[k] for k in keys if k in e},
+         "representative": dict(zip(PROPERTY_NAMES, e["representative_fe"].tolist(), strict=True))}
+        for e in zones
+    ]  # fmt: skip
 ax_h.axvline(E_max, color="0.5", lw=0.8)
 ax_h.set_xlabel(r"$(E_{11} + E_{22}) / (2 E_b)$ (FE)")
 ax_h.set_ylabel("designs")
@@ -273,11 +290,8 @@ savefig(fig, "pahlavani2023_fig7_probability_maps", figures_dir, scale)
 rec["dominant"] = dominants
 for D, dom in dominants.items():
     for z, e in enumerate(dom):
-        print(
-            D,
-            f"zone {z + 1}:",
-            {k: (round(v, 3) if isinstance(v, float) else v) for k, v in e.items()},
-        )
+        print(D, f"zone {z + 1}:", {k: (round(v, 3) if isinstance(v, float) else v)
+                                    for k, v in e.items() if k != "representative"})  # fmt: skip
 
 # %% [markdown]
 # ## Paper vs ours

@@ -405,3 +405,43 @@ def test_evaluate_cvae_scores_like_the_notebook_and_names_every_number():
     assert ev["r2_best_of_100_random"] is not None  # random designs are always valid
     again = evaluate_cvae(cvae, fwd, scaler, targets, seed=1, per_target=10, f1=0.5)
     np.testing.assert_array_equal(again["best"], ev["best"])  # repeatable by seed
+
+
+def test_refine_window_walks_into_a_window_the_starts_miss():
+    """the FE-guided search confirms by FE, never repeats a design, keeps to the design space
+    and to its budget; distance 0 inside the window, half-widths as units outside"""
+    from trussdesign.deepdram.design import refine_window, window_distance
+    from trussdesign.networks.network import in_design_space, random_designs
+
+    lo, hi = np.array([0.0, 0.0, 0.2, 0.2]), np.array([1.0, 1.0, 0.4, 0.4])
+    assert window_distance(np.array([[0.5, 0.5, 0.3, 0.3]]), lo, hi)[0] == 0.0
+    assert window_distance(np.array([[0.5, 0.5, 0.5, 0.3]]), lo, hi)[0] == pytest.approx(1.0)
+    starts = random_designs(np.random.default_rng(3), 28, 40)
+    outside = window_distance(fe_check(starts, 2, 2), lo, hi) > 0
+    starts = starts[outside]
+    w = refine_window(starts, 2, 2, lo, hi, want=5, max_evals=3000, walkers=8, moves=12, seed=1)
+    assert 0 < len(w.designs) <= 5 and w.checked <= 3000
+    np.testing.assert_allclose(w.fe, fe_check(w.designs, 2, 2))
+    assert (window_distance(w.fe, lo, hi) == 0).all() and in_design_space(w.designs).all()
+    assert len(np.unique(w.designs, axis=0)) == len(w.designs)
+    assert len(np.unique(w.checked_designs, axis=0)) == len(w.checked_designs)
+    assert w.checked == len(w.checked_designs) - len(starts)
+    again = refine_window(starts, 2, 2, lo, hi, want=5, max_evals=3000, walkers=8, moves=12,
+                          seed=1)  # fmt: skip
+    np.testing.assert_array_equal(again.designs, w.designs)  # repeatable by seed
+    with pytest.raises(ValueError, match="design space"):
+        refine_window(np.zeros((1, 42), np.uint8), 2, 2, lo, hi)
+
+
+def test_double_auxetic_designs_fill_the_window_by_the_guided_search(models):
+    from trussdesign.deepdram.analysis import double_auxetic_designs
+
+    req = np.array([[0.05, 0.05, 0.3, 0.3]])
+    lo, hi = [0.0, 0.0, 0.2, 0.2], [1.0, 1.0, 0.4, 0.4]
+    plain = double_auxetic_designs(models, req, 2, 2, lo, hi, want=6, n=100, max_checks=20,
+                                   min_confirmed=6)  # fmt: skip
+    f = double_auxetic_designs(models, req, 2, 2, lo, hi, want=6, n=100, max_checks=20,
+                               min_confirmed=6, refine_evals=3000)  # fmt: skip
+    assert f.selection == "window (CVAE + FE-guided search)" and len(f.designs) == 6
+    assert f.confirmed == 6 and f.confirmed_by_cvae == plain.confirmed < 6 and f.refine_checks > 0
+    np.testing.assert_allclose(f.fe, fe_check(f.designs, 2, 2))

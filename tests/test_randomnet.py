@@ -241,6 +241,7 @@ def test_zones_probabilities_and_dominant_structures(designs):
     from trussdesign.networks.features import (
         dominant_structure,
         dominant_structures,
+        representative_design,
         stiffness_zones,
         strut_probability,
     )
@@ -258,12 +259,23 @@ def test_zones_probabilities_and_dominant_structures(designs):
     sel = designs[:12]
     props = unit_cell_properties(sel)
     fe = np.column_stack([props[k] for k in ("E11_rel", "E22_rel", "nu12", "nu21")])
-    zones = dominant_structures(sel, fe, 2, 2)
+    zones = dominant_structures(sel, fe, 2, 2, lower=[0, 0, -9, -9], upper=[1, 1, 9, 9])
     assert sum(z["designs"] for z in zones) == 12
-    for z in zones:
+    zone = stiffness_zones(fe)
+    for k, z in enumerate(zones):
         if z["valid"]:
             ref = specimen_test(tile(z["dominant"], 2, 2))
-            assert z["nu12"] == ref.nu12 and z["E11_rel"] == ref.E11_rel
+            assert z["nu12"] == ref.nu12 and z["E11_rel"] == ref.E11_rel and z["in_window"]
+        # the representative is a member of its zone, with that member's properties
+        member = np.flatnonzero((sel == z["representative"]).all(1))
+        assert len(member) and zone[member[0]] == k
+        np.testing.assert_array_equal(z["representative_fe"], fe[member[0]])
+    # the representative is the most probable member: 3 of 4 designs share struts 0-2 and 5
+    d4 = np.zeros((4, 42), np.uint8)
+    d4[:, :3] = 1
+    d4[:3, 5] = 1
+    d4[3, 9] = 1
+    assert representative_design(d4) == 0
 
 
 def test_plot_specimen_draws_a_load_case(designs):

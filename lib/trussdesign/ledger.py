@@ -239,6 +239,11 @@ FLOORS: tuple[Floor, ...] = (
           "each Fig. 6 group has analysed designs that FE accepts (MSE < 0.1)"),
     Floor("10_deepdram_stress_and_features", "features.*.double_auxetic_used", ">=", 1, BIG,
           "pahlavani2023.feature_designs", "Fig. 7 maps drawn from FE-confirmed double-auxetic designs"),
+    Floor("10_deepdram_stress_and_features", "features.*.confirmed_in_window", ">=", 1, ALL,
+          "pahlavani2023.feature_designs", "Fig. 7's window holds FE-confirmed designs at both "
+          "sizes (the CVAE's candidates and the FE-guided search from them)"),
+    Floor("10_deepdram_stress_and_features", "features.*.confirmed_in_window", ">=", 250, BIG,
+          "pahlavani2023.feature_designs", "the paper's 250 FE-confirmed designs per size"),
     # 11: the learning curves fall: more data or more steps give a smaller test error
     Floor("11_scaling", "vae.r2_stiffness_min.exponent_size", ">", 0, BIG, None,
           "more training trusses give a better stiffness predictor"),

@@ -128,6 +128,9 @@ class Preset:
     stress_designs: int
     #: double-auxetic designs per size behind the probability maps of Fig. 7 (paper: 250)
     feature_designs: int
+    #: FE runs of the guided search that fills Fig. 7's window from the CVAE's checked
+    #: candidates where they fall short (``deepdram.design.refine_window``; 0: no search)
+    window_refine_evals: int
     #: learning curves (notebook 11, beyond both papers). Truss VAE: training-set sizes (nested
     #: subsets of the preset's training split) at ``scaling_vae_steps`` optimizer steps, and
     #: the steps of ``scaling_vae_step_list`` on the whole training split; prior samples
@@ -192,6 +195,7 @@ _PRESETS = {
         heatmap_fe_checks=2,
         stress_designs=12,
         feature_designs=30,
+        window_refine_evals=3_000,
         scaling_vae_sizes=(60, 120, 240),
         scaling_vae_steps=60,
         scaling_vae_step_list=(20, 60),
@@ -242,6 +246,7 @@ _PRESETS = {
         heatmap_fe_checks=10,
         stress_designs=200,
         feature_designs=250,
+        window_refine_evals=40_000,
         scaling_vae_sizes=(1_000, 4_000, 16_000, 95_683),
         scaling_vae_steps=2_000,
         scaling_vae_step_list=(500, 2_000, 4_000),
@@ -292,6 +297,7 @@ _PRESETS = {
         heatmap_fe_checks=30,
         stress_designs=1_000,
         feature_designs=250,
+        window_refine_evals=40_000,
         scaling_vae_sizes=(10_000, 100_000, 961_736),
         scaling_vae_steps=40_000,
         scaling_vae_step_list=(4_000, 40_000, 375_800),

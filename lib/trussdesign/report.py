@@ -596,11 +596,14 @@ def stress_table(r10: dict) -> str:
     want = _v("pahlavani2023.feature_designs")
     for size, f in r10["features"].items():
         lo, hi = f["max_nu_range"] or (float("nan"), float("nan"))
+        by_cvae = f.get("confirmed_by_cvae")
+        how = ("" if by_cvae is None else f"; {by_cvae} of them CVAE candidates, the rest from "
+               f"{f.get('refine_checks', 0):,} FE runs of the guided search")  # fmt: skip
         rows.append(f"| Fig. 7, {size}: designs in the window nu = -0.4 +- 0.1 by FE "
-                    f"({f['checked']:,} checked of {f['candidates']:,}) / maps drawn from / "
-                    f"double-auxetic among them (max(nu12, nu21) from {lo:.2f} to {hi:.2f}) | "
-                    f"{f['confirmed_in_window']} / {f['used']} / {f['double_auxetic_used']} | "
-                    f"{want} designs |")  # fmt: skip
+                    f"({f['checked']:,} CVAE candidates checked of {f['candidates']:,}{how}) / "
+                    f"maps drawn from / double-auxetic among them (max(nu12, nu21) from "
+                    f"{lo:.2f} to {hi:.2f}) | {f['confirmed_in_window']} / {f['used']} / "
+                    f"{f['double_auxetic_used']} | {want} designs |")  # fmt: skip
     return "\n".join(rows)
 
 
@@ -1015,9 +1018,16 @@ STATUS: tuple[Claim, ...] = (
           lambda r: None if not r.get("stress") else
           tuple(g["difference_percent"] for g in r["stress"]), tol=(0.1, 0.3),
           more="docs/deepdram.md"),
-    Claim("Fig. 7: FE-confirmed designs in the window (4 x 4)", "pahlavani2023.feature_designs",
-          "10_deepdram_stress_and_features",
+    Claim("Fig. 7: FE-confirmed designs in the window (4 x 4; CVAE + FE-guided search)",
+          "pahlavani2023.feature_designs", "10_deepdram_stress_and_features",
           lambda r: _get(r, "features.4x4.confirmed_in_window"), "max", more="docs/deepdram.md"),
+    Claim("Fig. 7: FE-confirmed designs in the window (10 x 10; CVAE + FE-guided search)",
+          "pahlavani2023.feature_designs", "10_deepdram_stress_and_features",
+          lambda r: _get(r, "features.10x10.confirmed_in_window"), "max",
+          more="docs/deepdram.md"),
+    Claim("Fig. 7: FE-confirmed designs in the window, CVAE candidates alone (4 x 4)",
+          "pahlavani2023.feature_designs", "10_deepdram_stress_and_features",
+          lambda r: _get(r, "features.4x4.confirmed_by_cvae"), "max", more="docs/deepdram.md"),
     # rows of a notebook's own comparison only
     Claim("FE: seconds per truss and core (octant solver)", "zheng2023.fe_seconds_per_truss_core",
           "01_homogenization", lambda r: None if _get(r, "bench.per_core") is None else

@@ -5,8 +5,10 @@ FE-confirmed double-auxetic designs behind the probability maps.
 Choices (documented, tested): where fewer designs are accepted (MSE < threshold) than asked
 for, the study takes the best ones by MSE; the accepted designs analysed are a seeded random
 sample of the accepted ones; where the double-auxetic window holds too few FE-confirmed
-designs, the maps are made from the FE-checked designs with the most negative
-``max(nu12, nu21)`` and moduli in the window, and the selection is recorded as such.
+designs, an FE-guided search from the CVAE's checked candidates fills it
+(:func:`~trussdesign.deepdram.design.refine_window`, when given a budget), and only if that
+falls short too the maps are made from the FE-checked designs with the most negative
+``max(nu12, nu21)`` and moduli in the window; the selection is recorded as such.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from .design import (
     Sweep,
     design_tiling,
     fe_check,
+    refine_window,
     tiling_mse,
     window_designs,
     within_tolerance,
@@ -103,8 +106,12 @@ class FeatureDesigns:
     Attributes
     ----------
     designs : (m, 42), fe : (m, 4) their FE properties
-    selection : ``"window"`` (confirmed inside the window) or ``"most double-auxetic found"``
-    candidates, predicted_inside, checked, confirmed : the counts of the search
+    selection : ``"window"`` (confirmed inside the window by the CVAE's candidates alone),
+        ``"window (CVAE + FE-guided search)"`` or ``"most double-auxetic found"``
+    candidates, predicted_inside, checked, confirmed : the counts of the search (``checked``
+        the FE checks of the CVAE's candidates, ``confirmed`` all designs inside the window)
+    confirmed_by_cvae : of the confirmed designs, those that were CVAE candidates
+    refine_checks : FE runs of the guided search (0 when it did not run)
     """
 
     designs: np.ndarray
@@ -114,23 +121,43 @@ class FeatureDesigns:
     predicted_inside: int
     checked: int
     confirmed: int
+    confirmed_by_cvae: int = 0
+    refine_checks: int = 0
 
 
 def double_auxetic_designs(models: DeepDRAMModels, requests, D1: int, D2: int, lower, upper,
                            want: int, n: int = 100_000, max_checks: int | None = None,
-                           seed: int = 0, min_confirmed: int = 30) -> FeatureDesigns:  # fmt: skip
+                           seed: int = 0, min_confirmed: int = 30,
+                           refine_evals: int = 0) -> FeatureDesigns:  # fmt: skip
     """Designs whose ``D1 x D2`` tilings lie in the window ``[lower, upper]`` by FE
     (:func:`~trussdesign.deepdram.design.window_designs`, at most ``max_checks`` FE checks,
-    default ``8 * want``). When fewer than ``min(min_confirmed, want)`` are confirmed, the
-    ``want`` FE-checked designs with moduli inside the window and the most negative
-    ``max(nu12, nu21)`` instead."""
+    default ``8 * want``). When fewer than ``want`` are confirmed and ``refine_evals`` > 0,
+    an FE-guided search (:func:`~trussdesign.deepdram.design.refine_window`, at most
+    ``refine_evals`` FE runs) starts from the CVAE's FE-checked candidates nearest the window
+    and adds the designs it confirms. When fewer than ``min(min_confirmed, want)`` are
+    confirmed after that, the ``want`` FE-checked designs with moduli inside the window and
+    the most negative ``max(nu12, nu21)`` instead."""
     max_checks = 8 * want if max_checks is None else max_checks
     w = window_designs(models, requests, D1, D2, lower, upper, n=n, want=want,
                        max_checks=max_checks, seed=seed)  # fmt: skip
     counts = dict(candidates=w.candidates, predicted_inside=w.predicted_inside,
-                  checked=w.checked, confirmed=int(len(w.designs)))  # fmt: skip
-    if len(w.designs) >= min(min_confirmed, want):
+                  checked=w.checked, confirmed=int(len(w.designs)),
+                  confirmed_by_cvae=int(len(w.designs)))  # fmt: skip
+    if len(w.designs) >= want or (refine_evals <= 0 and len(w.designs) >= min(min_confirmed, want)):
         return FeatureDesigns(w.designs, w.fe, "window", **counts)
+    if refine_evals > 0 and len(w.checked_designs):
+        r = refine_window(w.checked_designs, D1, D2, lower, upper, want=want,
+                          max_evals=refine_evals, seed=seed)  # fmt: skip
+        designs = np.concatenate([w.designs, r.designs])
+        fe_all = np.concatenate([w.fe, r.fe])
+        _, first = np.unique(designs, axis=0, return_index=True)
+        first = np.sort(first)[:want]
+        counts.update(confirmed=int(len(first)), refine_checks=r.checked)
+        if len(first) >= min(min_confirmed, want):
+            return FeatureDesigns(designs[first], fe_all[first],
+                                  "window (CVAE + FE-guided search)", **counts)  # fmt: skip
+        w.checked_designs = np.concatenate([w.checked_designs, r.checked_designs])
+        w.checked_fe = np.concatenate([w.checked_fe, r.checked_fe])
     fe = w.checked_fe
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     soft = np.flatnonzero((fe[:, :2] > lo[:2]).all(1) & (fe[:, :2] < hi[:2]).all(1))

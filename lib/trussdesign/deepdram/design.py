@@ -27,7 +27,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..networks.network import N_EDGES, Z_GROUPS, random_designs, strut_count_in_space, validity
+from ..networks.network import (
+    N_EDGES,
+    Z_GROUPS,
+    in_design_space,
+    random_designs,
+    strut_count_in_space,
+    validity,
+)
 from ..networks.specimen import PROPERTY_NAMES
 from ..networks.tiling_solver import specimen_properties
 from .training import generate, predict_sizes
@@ -51,6 +58,8 @@ __all__ = [
     "sweep",
     "fe_check",
     "window_designs",
+    "window_distance",
+    "refine_window",
     "heatmap_sizes",
 ]
 
@@ -495,3 +504,108 @@ def window_designs(
     out.fe = np.concatenate(keep_fe)[:want]
     out.checked_designs, out.checked_fe = np.concatenate(all_d), np.concatenate(all_fe)
     return out
+
+
+def window_distance(fe, lower, upper) -> np.ndarray:
+    """(B,) how far FE properties ``fe`` (B, 4) lie outside the window ``[lower, upper]``: the
+    squared excess over each bound in units of the window's half-width, summed (0 inside)."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    half = (upper - lower) / 2
+    out = np.clip(lower - fe, 0, None) + np.clip(fe - upper, 0, None)
+    return ((out / half) ** 2).sum(1)
+
+
+def refine_window(starts, D1: int, D2: int, lower, upper, want: int = 250,
+                  max_evals: int = 40_000, walkers: int = 32, moves: int = 24,
+                  seed: int = 0) -> WindowSearch:  # fmt: skip
+    """FE-guided search for designs whose ``D1 x D2`` tilings lie in a window, from ``starts``.
+
+    Where the CVAE's candidates miss a narrow window (Fig. 7's double-auxetic one), walkers
+    start from the ``walkers`` starting designs nearest the window by FE and move through the
+    design space one strut at a time: each step tries ``moves`` neighbours (half add or remove
+    a strut, half move one; only networks in the design space, :func:`in_design_space`, and
+    never one already evaluated), all by FE. A walker outside the window takes its best
+    neighbour when it is nearer (:func:`window_distance`); inside, a random neighbour that is
+    inside too, so the confirmed designs spread; a walker stuck for three steps restarts from
+    a random confirmed design (or starting design). Every neighbour found inside the window is
+    kept, until ``want`` are or ``max_evals`` FE runs were spent.
+
+    Returns
+    -------
+    WindowSearch
+        ``designs``/``fe`` the confirmed designs in the order found; ``checked_designs`` /
+        ``checked_fe`` every FE-evaluated design (starts included); ``candidates`` the
+        starting designs, ``checked`` the FE runs of the search (starts not counted).
+    """
+    rng = np.random.default_rng(seed)
+    starts = np.unique(np.atleast_2d(np.asarray(starts, np.uint8)), axis=0)
+    starts = starts[in_design_space(starts)]
+    if len(starts) == 0:
+        raise ValueError("no starting design lies in the design space")
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    start_fe = fe_check(starts, D1, D2)
+    seen = {d.tobytes(): f for d, f in zip(starts, start_fe, strict=True)}
+    inside = {k: f for k, f in seen.items() if window_distance(f[None], lower, upper)[0] == 0}
+    order = np.argsort(window_distance(start_fe, lower, upper), kind="stable")[:walkers]
+    cur, cur_fe = starts[order].copy(), start_fe[order].copy()
+    stuck = np.zeros(len(cur), int)
+    evals = 0
+    while len(inside) < want and evals < max_evals:
+        kids, parent = _neighbours(cur, moves, rng)
+        fresh = np.array([k.tobytes() not in seen for k in kids], bool)
+        kids, parent = kids[fresh], parent[fresh]
+        kids, first = np.unique(kids, axis=0, return_index=True)
+        parent = parent[first]
+        if len(kids) == 0:
+            break
+        kids, parent = kids[: max_evals - evals], parent[: max_evals - evals]
+        fe = fe_check(kids, D1, D2)
+        evals += len(kids)
+        dist = window_distance(fe, lower, upper)
+        for k, f in zip(kids, fe, strict=True):
+            seen[k.tobytes()] = f
+        for k, f in zip(kids[dist == 0], fe[dist == 0], strict=True):
+            inside.setdefault(k.tobytes(), f)
+        here = window_distance(cur_fe, lower, upper)
+        for w in range(len(cur)):
+            mine = np.flatnonzero(parent == w)
+            if here[w] > 0 and len(mine) and dist[mine].min() < here[w]:
+                j = mine[np.argmin(dist[mine])]
+            elif here[w] == 0 and (mine_in := mine[dist[mine] == 0]).size:
+                j = rng.choice(mine_in)
+            else:
+                stuck[w] += 1
+                if stuck[w] >= 3:
+                    pool = list(inside) if inside else [d.tobytes() for d in starts]
+                    key = pool[rng.integers(len(pool))]
+                    cur[w] = np.frombuffer(key, np.uint8)
+                    cur_fe[w], stuck[w] = seen[key], 0
+                continue
+            cur[w], cur_fe[w], stuck[w] = kids[j], fe[j], 0
+    keys = list(inside)[:want]
+    designs = np.array([np.frombuffer(k, np.uint8) for k in keys]).reshape(-1, N_EDGES)
+    fe_in = np.array([inside[k] for k in keys]).reshape(-1, 4)
+    all_keys = list(seen)
+    checked = np.array([np.frombuffer(k, np.uint8) for k in all_keys]).reshape(-1, N_EDGES)
+    checked_fe = np.array([seen[k] for k in all_keys]).reshape(-1, 4)
+    return WindowSearch(designs, fe_in, checked, checked_fe, int(len(starts)), 0, int(evals))
+
+
+def _neighbours(designs, moves: int, rng: np.random.Generator):
+    """Up to ``moves`` neighbours per design (half one strut added or removed, half one strut
+    moved), in the design space; (K, 42) and the index of each one's design."""
+    kids, parent = [], []
+    flips = moves // 2
+    for w, d in enumerate(designs):
+        k = np.repeat(d[None], flips + (moves - flips), axis=0)
+        k[np.arange(flips), rng.choice(N_EDGES, flips, replace=False)] ^= 1
+        on, off = np.flatnonzero(d), np.flatnonzero(d == 0)
+        if len(on) and len(off):
+            rows = np.arange(flips, moves)
+            k[rows, rng.choice(on, moves - flips)] = 0
+            k[rows, rng.choice(off, moves - flips)] = 1
+        kids.append(k)
+        parent.append(np.full(len(k), w))
+    kids, parent = np.concatenate(kids), np.concatenate(parent)
+    ok = in_design_space(kids)
+    return kids[ok].astype(np.uint8), parent[ok]

@@ -1,10 +1,13 @@
 """The analyses of Pahlavani et al. (2023) Figs. 6 and 7 on FE-checked designs: two designs of
 similar error with low and high peak stresses, stiffness zones, per-strut probability maps and
-the dominant structure of each zone.
+the dominant structure of each zone, beside its most representative design.
 
 Choices where the paper is loose (documented, tested): "similar MSE" is the middle third of a
 group's MSE range; the zones are the terciles of the mean modulus ``(E11 + E22) / 2``; the
-dominant structure of a zone takes its most probable struts up to the zone's mean strut count.
+dominant structure of a zone takes its most probable struts up to the zone's mean strut count
+(the paper's thresholding), which need not be a connected network nor lie in the window; the
+representative design of a zone (Fig. 7e's "representative examples") is the zone's member
+most probable under the zone's strut probabilities, so it is one of the confirmed designs.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ __all__ = [
     "stiffness_zones",
     "strut_probability",
     "dominant_structure",
+    "representative_design",
     "dominant_structures",
 ]
 
@@ -73,16 +77,29 @@ def dominant_structure(designs) -> np.ndarray:
     return dom
 
 
-def dominant_structures(designs, fe, D1: int, D2: int, zones: int = 3) -> list[dict]:
+def representative_design(designs) -> int:
+    """Index of the design (n, 42) most probable under the designs' own strut probabilities
+    (independent struts: the largest ``sum log p`` over present and ``log(1 - p)`` over absent
+    struts; the first on a tie)."""
+    d = np.atleast_2d(np.asarray(designs, float))
+    p = np.clip(strut_probability(d), 1e-12, 1 - 1e-12)
+    return int(np.argmax(d @ np.log(p) + (1 - d) @ np.log(1 - p)))
+
+
+def dominant_structures(designs, fe, D1: int, D2: int, zones: int = 3, lower=None,
+                        upper=None) -> list[dict]:  # fmt: skip
     """Per stiffness zone (:func:`stiffness_zones`): the designs' count, the strut
     probabilities, the dominant structure and, when it is a connected network, its
-    ``D1 x D2`` tiling's FE properties.
+    ``D1 x D2`` tiling's FE properties, and the zone's representative design
+    (:func:`representative_design`) with its FE properties from ``fe``.
 
     Returns
     -------
     list of ``zones`` dicts with ``designs`` (count), ``probability`` (42,), ``dominant``
     (42,) bits, ``struts``, ``valid`` and, if valid, ``E11_rel``, ``E22_rel``, ``nu12``,
-    ``nu21`` and ``result`` (the :class:`~trussdesign.networks.specimen.SpecimenResult`)
+    ``nu21``, ``result`` (the :class:`~trussdesign.networks.specimen.SpecimenResult`) and,
+    with a window ``[lower, upper]`` (4,), ``in_window``; ``representative`` (42,) bits and
+    ``representative_fe`` (4,)
     """
     designs = np.atleast_2d(np.asarray(designs))
     zone = stiffness_zones(fe, zones)
@@ -93,15 +110,23 @@ def dominant_structures(designs, fe, D1: int, D2: int, zones: int = 3) -> list[d
             out.append({"designs": 0, "valid": False, "struts": 0})
             continue
         dom = dominant_structure(sel)
+        rep = representative_design(sel)
         entry = {
+            "representative": sel[rep],
+            "representative_fe": np.asarray(fe, float)[zone == z][rep],
             "designs": int(len(sel)),
             "probability": strut_probability(sel),
             "dominant": dom,
             "struts": int(dom.sum()),
             "valid": bool(validity(dom)[0]),
         }
+        if lower is not None and upper is not None:
+            entry["in_window"] = False
         if entry["valid"]:
             r = specimen_test(tile(dom, D1, D2))
             entry.update(E11_rel=r.E11_rel, E22_rel=r.E22_rel, nu12=r.nu12, nu21=r.nu21, result=r)
+            if lower is not None and upper is not None:
+                v = np.array([r.E11_rel, r.E22_rel, r.nu12, r.nu21])
+                entry["in_window"] = bool(np.all((v >= lower) & (v <= upper)))
         out.append(entry)
     return out
