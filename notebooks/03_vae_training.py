@@ -56,14 +56,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.core.elasticity import ORTHOTROPIC_COMPONENTS
-from trussdesign.core.homogenize import homogenize
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import preset_vae
 from trussdesign.plot import charts, render, savefig
 from trussdesign.trusses import Truss
 from trussdesign.trusses.dataset import trusses_of
 from trussdesign.trusses.octant import NODES
-from trussdesign.vae.decode import repair
+from trussdesign.vae.decode import check_trusses, repair
 from trussdesign.vae.evaluate import evaluate_vae
 
 rec, P = setup(scale, results_path)
@@ -85,14 +84,8 @@ TERMS = {"recon_a": ("adjacency reconstruction", "binary cross-entropy"),
          "recon_x": ("node-offset reconstruction", "weighted squared error"),
          "property": ("stiffness prediction", "squared error (scaled)"),
          "kl": ("KL divergence", "nats per truss")}  # fmt: skip
-for ax, (key, (title, unit)) in zip(axes, TERMS.items(), strict=True):
-    ax.plot(ep, [h[f"train_{key}"] for h in hist], label="train")
-    ax.plot(ep, [h[f"val_{key}"] for h in hist], label="validation")
-    ax.set_yscale("log")
-    ax.set_title(title)
-    ax.set_xlabel("epoch")
-    ax.set_ylabel(unit)
-axes[0].legend(frameon=False)
+for k, (ax, (key, (title, unit))) in enumerate(zip(axes, TERMS.items(), strict=True)):
+    charts.training_curves(hist, key, ax=ax, title=title, ylabel=unit, legend=k == 0)
 ax2 = axes[3].twinx()
 ax2.plot(ep, [h["train_beta"] for h in hist], "k:", lw=0.8)
 ax2.set_ylabel(r"KL weight $\beta$")
@@ -146,10 +139,7 @@ pick = np.arange(4)
 true = trusses_of(data, test[pick])
 images = [render.snapshot(render.plot_truss(t)) for t in true]
 for i in pick:
-    A = np.zeros((27, 27), np.int8)
-    A[np.triu_indices(27)] = ev["reconstructed_adjacency"][i]
-    np.fill_diagonal(A, 0)
-    t = Truss(A | A.T, ev["reconstructed_offsets"][i])
+    t = Truss.from_triangle(ev["reconstructed_adjacency"][i], ev["reconstructed_offsets"][i])
     images.append(render.snapshot(render.plot_truss(t, color="#dd8452")) if t.n_struts else
                   np.full_like(images[0], 255))  # fmt: skip
 fig = charts.image_grid(images, [f"test {i}" for i in pick] + ["reconstructed"] * 4, ncols=4)
@@ -203,28 +193,19 @@ rec["latent_splits"] = table
 err = np.linalg.norm(data["offsets"][test] - ev["reconstructed_offsets"], axis=2)
 err = np.where(data["adjacency"][test].any(axis=2), err, 0.0).max(axis=1)
 worst = np.argsort(err)[-2:][::-1]
-shown, stiff, titles, values = [], [], [], []
+shown, titles, values = [], [], []
 for i in worst:
-    A = np.zeros((27, 27), np.int8)
-    A[np.triu_indices(27)] = ev["reconstructed_adjacency"][i]
-    np.fill_diagonal(A, 0)
-    pair = (trusses_of(data, test[[i]])[0], Truss(A | A.T, ev["reconstructed_offsets"][i]))
-    for label, t in zip(("true", "reconstructed"), pair, strict=True):
+    recon = Truss.from_triangle(ev["reconstructed_adjacency"][i], ev["reconstructed_offsets"][i])
+    for label, t in zip(("true", "reconstructed"), (trusses_of(data, test[[i]])[0], recon),
+                        strict=True):  # fmt: skip
         if t.n_struts and t.problems():  # FE of the repaired reconstruction, as for decodes
             t, label = repair(t), f"{label}, repaired"
-        # as in decode_and_homogenize: a design is valid, spans the cell and is no mechanism
-        ok = t is not None and t.n_struts > 0 and not t.problems() and t.spans_cell()
-        C = np.full((6, 6), np.nan)
-        if ok:
-            res = homogenize([t], on_mechanism="ignore")
-            ok = not res.mechanism[0]
-            C = res.C[0] if ok else C
-        shown.append(t if ok else None)
-        stiff.append(C)
+        shown.append(t)
         titles.append(f"test {test[i]}: {label}")
         values.append(err[i] if label == "true" else np.nan)
+checked = check_trusses(shown)  # valid as decoded designs are: spans the cell, no mechanism
 fig = render.design_strip(
-    shown, np.array(stiff), titles, resolution=P.surface_resolution, values=values,
+    checked.trusses, checked.C, titles, resolution=P.surface_resolution, values=values,
     value_label="max position error",
     title="Supp. Fig. 8a: the two largest node-position errors, true and reconstructed (FE)",
 )  # fmt: skip

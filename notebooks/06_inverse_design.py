@@ -57,7 +57,7 @@ from trussdesign.paths import build_dir
 from trussdesign.pipelines import preset_vae
 from trussdesign.plot import charts, render, savefig, widgets
 from trussdesign.vae.decode import decode_and_homogenize
-from trussdesign.vae.inverse import fe_property, inverse_design, path_objective, to_property
+from trussdesign.vae.inverse import fe_property, inverse_design, to_property
 from trussdesign.vae.latent import neighbourhood
 
 rec, P = setup(scale, results_path)
@@ -89,83 +89,27 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
         model, scaler, data, name, train, n_init=P.design_init, steps=P.design_steps,
         refine_rounds=P.design_refine_rounds, seed=seed,
     )  # fmt: skip
-    r, prop, extreme = res.search, res.property, res.training_extreme
     entry = res.summary()
     entry["seconds"] = entry.pop("total_seconds")
-    b = r.best
-    if b is not None:
-        rb = res.refinement.best
-        pred_path = path_objective(model, scaler, name, r.path)
-        ok = np.isfinite(r.path_fe)
-        entry.update(
-            predictor_fe_correlation=float(np.corrcoef(pred_path[ok], r.path_fe[ok])[0, 1]),
-            predicted_vs_fe=[
-                [float(to_property(name, p)), None if np.isnan(f) else float(to_property(name, f))]
-                for p, f in zip(r.predicted, r.fe, strict=True)
-            ],
-        )
+    fd = res.figure_data(model, scaler, C_train, xprop)
+    if fd is not None:
+        entry.update(res.path_checks(model, scaler))
         entry["improvement_percent"] = entry["best_improvement_percent"]
-        runs[name] = {"res": res, "predicted": pred_path}
-
+        runs[name] = {"res": res, "predicted": fd["predicted_path"]}
         # Fig. 4a-c: the path that ends best (the paper's reading); the best point on any
         # path (diamond) and the refined optimum (star) marked
-        k = (r.final_best or b).candidate
-        path_C = r.path_C[:, k]
-        ax = axes[0, col]
-        ax.plot(r.steps, to_property(name, pred_path[:, k]), label="predictor")
-        ax.plot(r.steps, fe_property(prop, path_C), "o", ms=3, label="FE")
-        if b.candidate != k:  # the best point lies on another path: draw that path's FE too
-            ax.plot(r.steps, fe_property(prop, r.path_C[:, b.candidate]), "o", ms=2, c="C1",
-                    alpha=0.5, label="FE, path of the best point")  # fmt: skip
-        ax.plot(r.steps[b.step], entry["gradient_best_fe"], "D", ms=6, c="C1", mec="k",
-                label="best on any path")  # fmt: skip
-        # the refinement is not a gradient step: drawn to the right of the paths
-        x_ref = r.steps[-1] * 1.12 + 1
-        ax.axvline(r.steps[-1] * 1.06 + 0.5, c="0.6", lw=0.6, ls=":")
-        ax.plot(x_ref, entry["refined_best_fe"], "*", ms=12, c="C3", label="FE-guided refinement")
-        ticks = np.linspace(0, r.steps[-1], 5)
-        ax.set_xticks([*ticks, x_ref], [*(f"{t:.0f}" for t in ticks), "refined"])
-        ax.axhline(extreme, ls="--", c="k", lw=0.8, label="training extreme")
-        if prop == "E22":
-            ax.axhline(rho, ls="-.", c="0.4", lw=0.8, label=r"Voigt bound $E_s \rho$")
-        ax.set_xlabel("iteration")
-        ax.set_ylabel(LABELS[prop])
-        ax.legend(frameon=False, fontsize=7)
-        ax = axes[1, col]
-        ax.scatter(fe_property(xprop, C_train), fe_property(prop, C_train), s=1, c="0.85",
-                   rasterized=True)  # fmt: skip
-        ok_k = np.isfinite(path_C).all(axis=(1, 2))
-        ax.plot(fe_property(xprop, path_C[ok_k]), fe_property(prop, path_C[ok_k]), "o-", ms=3)
-        for d_, mk, c in ((b, "D", "C1"), (rb, "*", "C3")):
-            ax.plot(fe_property(xprop, d_.C[None]), fe_property(prop, d_.C[None]), mk,
-                    ms=10, c=c, mec="k" if mk == "D" else None)  # fmt: skip
-        if prop == "E22":
-            ax.axhline(rho, ls="-.", c="0.4", lw=0.8)
-        ax.set_xlabel(LABELS[xprop])
-        ax.set_ylabel(LABELS[prop])
-        start = r.path_trusses(0)[k]
-        shots = [render.plot_truss(start)] if start is not None else []
-        shots += [
-            render.plot_truss(b.truss, color="#dd8452"),
-            render.plot_truss(rb.truss, color="#c44e52"),
-            render.plot_elastic_surface(res.best.C, resolution=P.surface_resolution),
-        ]
-        imgs = [render.snapshot(s) for s in shots]
-        imgs = [np.full_like(imgs[0], 255)] * (4 - len(imgs)) + imgs  # no valid start: blank
-        axes[2, col].imshow(np.concatenate([np.concatenate(imgs[:2], axis=1),
-                                            np.concatenate(imgs[2:], axis=1)], axis=0))  # fmt: skip
-        axes[2, col].set_axis_off()
-        axes[2, col].set_title(
-            f"start | best on a path ({entry['gradient_best_fe']:.3g})\n"
+        voigt = rho if res.property == "E22" else None
+        charts.inverse_design_column(axes[:2, col], fd, LABELS[res.property], LABELS[xprop],
+                                     voigt, r"Voigt bound $E_s \rho$")  # fmt: skip
+        refined = res.refinement.best if res.refinement is not None else None
+        render.design_quad(
+            axes[2, col], (fd["start"], res.search.best.truss, refined and refined.truss),
+            res.best.C, P.surface_resolution,
+            title=f"start | best on a path ({entry['gradient_best_fe']:.3g})\n"
             f"refined ({entry['refined_best_fe']:.3g}) | elastic surface of the better",
-            fontsize=8,
-        )
+        )  # fmt: skip
         files = res.export(build_dir() / "designs" / scale / name.replace("/", "_"), n=2)
         entry.update(stl=str(files["stl"]), json=str(files["json"]))
-        # conditioning of the optimum's stiffness: far from a mechanism (0) it is not a
-        # numerical artefact of a nearly singular C
-        ev = np.linalg.eigvalsh(res.best.C)
-        entry["best_eigenvalue_ratio"] = float(ev[0] / ev[-1])
     else:
         for ax in axes[:, col]:
             ax.set_axis_off()

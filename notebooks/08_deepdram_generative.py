@@ -132,13 +132,9 @@ fig, axes = plt.subplots(1, 2, figsize=(7.5, 2.8), sharey=True)
 for ax, (name, info) in zip(
     axes, (("ours, all cells", M.forward_info), ("the paper's protocol", binfo)), strict=True
 ):
-    h = info["history"]
-    ax.semilogy([r["epoch"] for r in h], [r["train_mse"] for r in h], label="training")
-    ax.semilogy([r["epoch"] for r in h], [r["val_mse"] for r in h], label="validation")
-    ax.set_xlabel("epoch")
-    ax.set_title(f"forward model, {name}")
+    charts.training_curves(info["history"], ax=ax, title=f"forward model, {name}",
+                           legend=ax is axes[0])  # fmt: skip
 axes[0].set_ylabel("MSE (scaled properties)")
-axes[0].legend(frameon=False)
 savefig(fig, "pahlavani2023_figs6_training_curves", figures_dir, scale)
 
 # %% [markdown]

@@ -101,14 +101,8 @@ for k, ax in enumerate(axes):
     charts.parity(true[:, k], pred[:, k], ax=ax, label=LABELS[k], r2=info["test"]["r2"][k], s=2)
 fig.tight_layout()
 savefig(fig, "pahlavani2023_figs12_size_agnostic_model", figures_dir, scale)
-fig, ax = plt.subplots(figsize=(3.8, 2.8))
-h = info["history"]
-ax.semilogy([r["epoch"] for r in h], [r["train_mse"] for r in h], label="training")
-ax.semilogy([r["epoch"] for r in h], [r["val_mse"] for r in h], label="validation")
-ax.set_xlabel("epoch")
-ax.set_ylabel("MSE (scaled properties)")
-ax.set_title("size-agnostic model (Fig. S11)")
-ax.legend(frameon=False)
+fig = charts.training_curves(info["history"], title="size-agnostic model (Fig. S11)",
+                             ylabel="MSE (scaled properties)")  # fmt: skip
 savefig(fig, "pahlavani2023_figs11_training_curves", figures_dir, scale)
 print(
     "size-agnostic R^2:",

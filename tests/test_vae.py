@@ -374,3 +374,21 @@ def test_post_processing_lowers_the_threshold_until_valid():
     assert fixed.take([1]).threshold[0] == 0.35
     with pytest.raises(ValueError, match="thresholds"):
         decode_and_homogenize(m, z, thresholds=(0.5, 1.2))
+
+
+def test_check_trusses_judges_given_trusses_as_decoded_ones():
+    from trussdesign.core.homogenize import homogenize
+    from trussdesign.trusses.octant import TRIU
+    from trussdesign.vae.decode import check_trusses
+
+    sc = elementary("sc")
+    # the triangle round trip: the 378-vector with diagonal back to the same truss
+    again = Truss.from_triangle(sc.adjacency[TRIU], sc.offsets)
+    np.testing.assert_array_equal(again.adjacency, sc.adjacency)
+    with pytest.raises(ValueError, match="378"):
+        Truss.from_triangle(np.zeros(10), sc.offsets)
+    lone = Truss.from_edges([(0, 1)])  # does not span the cell
+    out = check_trusses([sc, None, lone])
+    assert out.valid.tolist() == [True, False, False] and out.trusses[1:] == [None, None]
+    np.testing.assert_allclose(out.C[0], homogenize([sc]).C[0])
+    assert np.isnan(out.C[1:]).all() and out.threshold[0] == 0.5

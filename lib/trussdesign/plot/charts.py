@@ -10,6 +10,8 @@ __all__ = [
     "node_type_legend",
     "graph_representation",
     "learning_curve",
+    "training_curves",
+    "inverse_design_column",
     "image_grid",
     "loglog_scaling",
     "plot_network",
@@ -252,6 +254,86 @@ def learning_curve(x, metric, fit=None, paper=None, ax=None, label=None, xlabel=
         axis.set_minor_formatter(mpl.ticker.NullFormatter())
     ax.legend(frameon=False, fontsize=7)
     return fig
+
+
+def training_curves(history, key: str = "mse", ax=None, title=None, ylabel=None,
+                    legend: bool = True):  # fmt: skip
+    """Training and validation curves of one loss term against the epoch, log scale.
+
+    Parameters
+    ----------
+    history : list of per-epoch dicts (``metrics.jsonl`` of a training run) with ``epoch``,
+        ``train_<key>`` and ``val_<key>``
+    key : the term (``"mse"`` for the regression models, ``"kl"``, ``"recon_a"``, ... for a VAE)
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, ax = _figure_axes(ax, (3.8, 2.8))
+    epochs = [h["epoch"] for h in history]
+    ax.plot(epochs, [h[f"train_{key}"] for h in history], label="training")
+    ax.plot(epochs, [h[f"val_{key}"] for h in history], label="validation")
+    ax.set_yscale("log")
+    ax.set_xlabel("epoch")
+    if ylabel:
+        ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    if legend:
+        ax.legend(frameon=False)
+    return fig
+
+
+def inverse_design_column(axes, data: dict, label: str, x_label: str, bound=None,
+                          bound_label: str | None = None):  # fmt: skip
+    """Two panels of one inverse-design target (Fig. 4a-c): the property along the path that
+    ends best, predictor (line) and FE (dots), the best point on any path (diamond), the
+    FE-guided refinement (star, right of the paths) and the training extreme (dashed); below,
+    that path in a property plane over the reference cloud, with the two optima.
+
+    Parameters
+    ----------
+    axes : two matplotlib axes (top, bottom)
+    data : the arrays of :meth:`trussdesign.vae.inverse.InverseDesign.figure_data`
+    label, x_label : the property's and the plane's x property's labels
+    bound : a horizontal bound drawn on both panels (e.g. the Voigt bound of E22), optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    top, bottom = axes
+    steps = data["steps"]
+    top.plot(steps, data["predicted"], label="predictor")
+    top.plot(steps, data["fe"], "o", ms=3, label="FE")
+    if data["fe_best_path"] is not None:  # the best point lies on another path: its FE too
+        top.plot(steps, data["fe_best_path"], "o", ms=2, c="C1", alpha=0.5,
+                 label="FE, path of the best point")  # fmt: skip
+    top.plot(data["best_step"], data["best"], "D", ms=6, c="C1", mec="k", label="best on any path")
+    # the refinement is not a gradient step: drawn to the right of the paths
+    x_ref = steps[-1] * 1.12 + 1
+    top.axvline(steps[-1] * 1.06 + 0.5, c="0.6", lw=0.6, ls=":")
+    if data["refined"] is not None:
+        top.plot(x_ref, data["refined"], "*", ms=12, c="C3", label="FE-guided refinement")
+    ticks = np.linspace(0, steps[-1], 5)
+    top.set_xticks([*ticks, x_ref], [*(f"{t:.0f}" for t in ticks), "refined"])
+    if data["extreme"] is not None:
+        top.axhline(data["extreme"], ls="--", c="k", lw=0.8, label="training extreme")
+    if bound is not None:
+        top.axhline(bound, ls="-.", c="0.4", lw=0.8, label=bound_label)
+    top.set_xlabel("iteration")
+    top.set_ylabel(label)
+    top.legend(frameon=False, fontsize=7)
+    bottom.scatter(*data["cloud"], s=1, c="0.85", rasterized=True)
+    bottom.plot(*data["path"], "o-", ms=3)
+    for (x, y), mk, c in zip(data["optima"], ("D", "*"), ("C1", "C3"), strict=False):
+        bottom.plot(x, y, mk, ms=10, c=c, mec="k" if mk == "D" else None)
+    if bound is not None:
+        bottom.axhline(bound, ls="-.", c="0.4", lw=0.8)
+    bottom.set_xlabel(x_label)
+    bottom.set_ylabel(label)
+    return top.figure
 
 
 def parity(y, yhat, ax=None, label=None, r2=None, s=2, color="C0"):

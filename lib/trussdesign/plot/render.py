@@ -27,6 +27,7 @@ __all__ = [
     "snapshot",
     "show",
     "design_strip",
+    "design_quad",
     "NODE_TYPE_COLORS",
 ]
 
@@ -273,3 +274,32 @@ def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: floa
     sm = plt.cm.ScalarMappable(norm=Normalize(lo, hi), cmap=cmap)
     fig.colorbar(sm, cax=cax, orientation="horizontal", label=r"$E(\mathbf{d}) / E_s$")
     return fig
+
+
+def design_quad(ax, trusses, C, resolution: int = 48, title: str | None = None,
+                colors=(None, "#dd8452", "#c44e52")):  # fmt: skip
+    """Three structures and one elastic surface as a 2 x 2 image on one matplotlib axes (the
+    bottom row of Fig. 4: a path's start, the best point on a path, the refined optimum and
+    the better one's surface); a None structure leaves its place blank.
+
+    Parameters
+    ----------
+    ax : matplotlib axes
+    trusses : three trusses (or None), drawn in ``colors``
+    C : (6, 6) the stiffness (units of E_s) whose elastic surface fills the fourth place
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    shots = [plot_truss(t, color=c) if c else plot_truss(t)
+             for t, c in zip(trusses, colors, strict=True) if t is not None]  # fmt: skip
+    shots.append(plot_elastic_surface(np.asarray(C, float), resolution=resolution))
+    imgs = [snapshot(s) for s in shots]
+    imgs = [np.full_like(imgs[0], 255)] * (4 - len(imgs)) + imgs  # missing structures: blank
+    ax.imshow(np.concatenate([np.concatenate(imgs[:2], axis=1),
+                              np.concatenate(imgs[2:], axis=1)], axis=0))  # fmt: skip
+    ax.set_axis_off()
+    if title:
+        ax.set_title(title, fontsize=8)
+    return ax.figure

@@ -295,6 +295,18 @@ class Truss:
         return cls(adjacency, features_to_offsets(features))
 
     @classmethod
+    def from_triangle(cls, triangle, offsets) -> Truss:
+        """From the 378-vector adjacency upper triangle (with diagonal, 0/1; the diagonal is
+        ignored) and the (27, 3) node offsets (octant units)."""
+        a = np.asarray(triangle).reshape(-1)
+        if a.shape != (len(TRIU[0]),):
+            raise TrussError(f"adjacency triangle must have {len(TRIU[0])} entries, got {a.size}")
+        A = np.zeros((N_NODES, N_NODES), dtype=np.int8)
+        A[TRIU] = a != 0
+        np.fill_diagonal(A, 0)
+        return cls(A | A.T, offsets)
+
+    @classmethod
     def from_vectors(cls, adjacency_vector, features, threshold: float = 0.5) -> Truss:
         """From the 378-vector adjacency upper triangle (with diagonal; probabilities allowed,
         thresholded at ``threshold``; the diagonal is ignored) and the node features."""

@@ -20,6 +20,7 @@ __all__ = [
     "repair",
     "Decoded",
     "decode_and_homogenize",
+    "check_trusses",
     "POST_PROCESS_THRESHOLDS",
 ]
 
@@ -142,11 +143,23 @@ def decode_and_homogenize(
 
 def _decode_checked(model, z, relative_density: float, threshold: float) -> Decoded:
     """One pass of :func:`decode_and_homogenize` at one adjacency threshold."""
-    raw = decode_trusses(model, z, threshold)
-    fixed = [repair(t) for t in raw]
-    ok = np.array([t is not None and not t.problems() and t.spans_cell() for t in fixed])
-    C = np.full((len(z), 6, 6), np.nan)
-    radius = np.full(len(z), np.nan)
+    out = check_trusses([repair(t) for t in decode_trusses(model, z, threshold)], relative_density)
+    out.threshold = np.where(out.valid, threshold, np.nan)
+    return out
+
+
+def check_trusses(
+    trusses, relative_density: float = DEFAULT_OPTIONS["relative_density"]
+) -> Decoded:
+    """The validity and FE stiffness of given trusses (None entries allowed), as
+    :func:`decode_and_homogenize` judges decoded ones: valid when the truss has struts, no
+    problems (:meth:`~trussdesign.trusses.octant.Truss.problems`), spans the cell and is no
+    mechanism by FE. Repair them first (:func:`repair`) where that is meant."""
+    fixed = list(trusses)
+    ok = np.array([t is not None and t.n_struts > 0 and not t.problems() and t.spans_cell()
+                   for t in fixed], bool)  # fmt: skip
+    C = np.full((len(fixed), 6, 6), np.nan)
+    radius = np.full(len(fixed), np.nan)
     if ok.any():
         idx = np.flatnonzero(ok)
         res = homogenize([fixed[i] for i in idx], relative_density, on_mechanism="ignore")
@@ -155,5 +168,4 @@ def _decode_checked(model, z, relative_density: float, threshold: float) -> Deco
         # excludes most, this catches the rest
         C[idx[res.mechanism]] = radius[idx[res.mechanism]] = np.nan
         ok[idx[res.mechanism]] = False
-    return Decoded([t if v else None for t, v in zip(fixed, ok, strict=True)], ok, C, radius,
-                   np.where(ok, threshold, np.nan))  # fmt: skip
+    return Decoded([t if v else None for t, v in zip(fixed, ok, strict=True)], ok, C, radius)

@@ -503,6 +503,72 @@ class InverseDesign:
             out["refine_evaluated"] = ref.evaluated
         return out
 
+    def path_checks(self, model, scaler) -> dict:
+        """How the predictor's objective along the paths agrees with their FE: the correlation
+        over every valid path point (``predictor_fe_correlation``), each candidate's final
+        ``[predicted, FE]`` property (``predicted_vs_fe``; FE None where invalid), and the
+        conditioning of the best design's stiffness (``best_eigenvalue_ratio``, smallest over
+        largest eigenvalue: far from 0, the optimum is no nearly singular artefact). Empty
+        when no design is valid."""
+        s = self.search
+        if s.best is None or self.best is None:
+            return {}
+        pred = path_objective(model, scaler, self.objective, s.path, self.target)
+        ok = np.isfinite(s.path_fe)
+        ev = np.linalg.eigvalsh(self.best.C)
+        return {
+            "predictor_fe_correlation": float(np.corrcoef(pred[ok], s.path_fe[ok])[0, 1]),
+            "predicted_vs_fe": [
+                [
+                    float(to_property(self.objective, p)),
+                    None if np.isnan(f) else float(to_property(self.objective, f)),
+                ]
+                for p, f in zip(s.predicted, s.fe, strict=True)
+            ],  # fmt: skip
+            "best_eigenvalue_ratio": float(ev[0] / ev[-1]),
+        }
+
+    def figure_data(self, model, scaler, C_reference, x_property: str) -> dict | None:
+        """The arrays behind one column of Fig. 4a-c (:func:`trussdesign.plot.charts.
+        inverse_design_column`), None when no design is valid.
+
+        The path shown is the one that ends best (the paper's reading); ``steps`` (T,), its
+        ``predicted`` and ``fe`` property (T,) (FE NaN where invalid), ``fe_best_path`` the FE
+        of the path holding the best point when that is another one (else None),
+        ``best_step`` / ``best`` / ``refined`` the best point on any path and the refined
+        optimum (property units), ``extreme`` the training extreme, ``cloud`` (x, y) of the
+        reference stiffnesses ``C_reference`` (n, 6, 6) in the plane (``x_property``, the
+        property), ``path`` (x, y) of the shown path's valid points, ``optima`` [(x, y)] of the
+        best point and the refined optimum, ``start`` the shown path's decoded first truss
+        (None if invalid) and ``predicted_path`` (T, n) the objective on every path.
+        """
+        s, prop = self.search, self.property
+        if s.best is None or prop is None:
+            return None
+        pred = path_objective(model, scaler, self.objective, s.path, self.target)
+        k = (s.final_best or s.best).candidate
+        path_C = s.path_C[:, k]
+        ok = np.isfinite(path_C).all(axis=(1, 2))
+        refined = None if self.refinement is None else self.refinement.best
+        optima = [d for d in (s.best, refined) if d is not None]
+        return {
+            "steps": np.asarray(s.steps),
+            "predicted": to_property(self.objective, pred[:, k]),
+            "fe": fe_property(prop, path_C),
+            "fe_best_path": (None if s.best.candidate == k
+                             else fe_property(prop, s.path_C[:, s.best.candidate])),
+            "best_step": s.steps[s.best.step],
+            "best": self.value(s.best),
+            "refined": self.value(refined),
+            "extreme": self.training_extreme,
+            "cloud": (fe_property(x_property, C_reference), fe_property(prop, C_reference)),
+            "path": (fe_property(x_property, path_C[ok]), fe_property(prop, path_C[ok])),
+            "optima": [(fe_property(x_property, d.C[None]), fe_property(prop, d.C[None]))
+                       for d in optima],
+            "start": s.path_trusses(0)[k],
+            "predicted_path": pred,
+        }  # fmt: skip
+
     def describe(self) -> str:
         """One readable sentence: the training extreme, the best design by FE of the gradient
         search and of the refinement with their distance beyond the extreme, or that none of
