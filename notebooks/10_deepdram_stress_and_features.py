@@ -256,7 +256,10 @@ dominants = {}
 for i, (D, f) in enumerate(features.items()):
     if len(f.designs) < 3:
         continue
-    ax_h.hist(f.fe[:, :2].mean(1), bins=20, alpha=0.6, label=f"{D}x{D}")
+    E_mean = f.fe[:, :2].mean(1)
+    _, _, bars = ax_h.hist(E_mean, bins=20, alpha=0.6, label=f"{D}x{D}")
+    for edge in np.quantile(E_mean, [1 / 3, 2 / 3]):  # the zone boundaries (terciles)
+        ax_h.axvline(edge, color=bars[0].get_facecolor(), lw=1.0, ls="--")
     zones = dominant_structures(f.designs, f.fe, D, D, lower=win_lo, upper=win_hi)
     for z, entry in enumerate(zones):
         title = f"{D}x{D} zone {z + 1} ({entry['designs']} designs)"
@@ -284,6 +287,8 @@ for i, (D, f) in enumerate(features.items()):
 ax_h.axvline(E_max, color="0.5", lw=0.8)
 ax_h.set_xlabel(r"$(E_{11} + E_{22}) / (2 E_b)$ (FE)")
 ax_h.set_ylabel("designs")
+ax_h.yaxis.get_major_locator().set_params(integer=True)
+ax_h.set_title("zones 1-3 between the dashed lines", fontsize=8)
 ax_h.legend(frameon=False)
 savefig(fig_h, "pahlavani2023_fig7c_moduli", figures_dir, scale)
 savefig(fig, "pahlavani2023_fig7_probability_maps", figures_dir, scale)

@@ -72,3 +72,19 @@ def test_recipe_distance_is_zero_at_the_paper_and_grows_away_from_it():
     assert abs(recipe_distance(row) - 0.5 / 15) < 1e-12
     row["design"] = {"maximize-E22": {"best_fe": None}}  # no valid design scores 1
     assert abs(recipe_distance(row) - 1.5 / 16) < 1e-12
+
+
+def test_designs_study_reads_every_optimum_back(capsys):
+    """Fig. 4's inverse design per search seed: each valid optimum exported and homogenized
+    again by the CLI's path gives the same property; the table names every target"""
+    assert studies.main(["designs", "--scale", "ci", "--seeds", "0"]) == 0
+    rec = json.loads(studies.study_path("designs", "ci").read_text())
+    assert [r["objective"] for r in rec["rows"]] == ["maximize-E22", "minimize-nu21",
+                                                    "maximize-KV/GV"]  # fmt: skip
+    valid = [r for r in rec["rows"] if r["best"] is not None]
+    assert valid, "the ci model finds no valid design for any target"
+    for r in valid:
+        assert abs(r["read_back"] - r["best"]) <= 1e-9 * abs(r["best"])
+        assert r["best_eigenvalue_ratio"] > 0
+    out = capsys.readouterr().out
+    assert "| maximize-KV/GV |" in out and "read back" in out

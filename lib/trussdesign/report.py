@@ -60,6 +60,7 @@ __all__ = [
     "recipe_table",
     "recipe_differences_table",
     "extremes_table",
+    "designs_study_table",
     "readout_study_table",
     "adopted_recipe",
     "load_studies",
@@ -372,6 +373,36 @@ def recipe_differences_table() -> str:
            "|---|---|---|"]  # fmt: skip
     out += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     return "\n".join(out)
+
+
+def designs_study_table(study: dict) -> str:
+    """Markdown: Fig. 4's inverse design per search seed (``python -m trussdesign.studies
+    designs``): each target's best by FE, its spread over the seeds, the training extreme,
+    the read-back through ``trussdesign homogenize`` and the paper's value."""
+    paper = {n: _v(f"zheng2023.design.{n}") for n in
+             ("maximize-E22", "minimize-nu21", "maximize-KV/GV")}  # fmt: skip
+    rows = ["| target | best by FE per seed | mean (min to max) | beyond the training extreme "
+            "| smallest / largest eigenvalue of C | read back by `trussdesign homogenize`: largest difference | "
+            "paper |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name, want in paper.items():
+        rs = [r for r in study["rows"] if r["objective"] == name]
+        got = [r["best"] for r in rs if r["best"] is not None]
+        if not got:
+            rows.append(f"| {name} | no valid design | | | | | {want:.4g} |")
+            continue
+        per = ", ".join(f"{r['seed']}: {r['best']:.4g}" for r in rs if r["best"] is not None)
+        beyond = ", ".join(f"{r['beyond_percent']:+.0f}%" for r in rs
+                           if r.get("beyond_percent") is not None)  # fmt: skip
+        ev = min(r.get("best_eigenvalue_ratio", float("nan")) for r in rs)
+        back = max(abs(r["read_back"] - r["best"]) for r in rs if "read_back" in r)
+        rows.append(f"| {name} | {per} | {np.mean(got):.4g} ({min(got):.4g} to {max(got):.4g}) "
+                    f"| {beyond} (extreme {rs[0]['training_extreme']:.4g}) | at least "
+                    f"{ev:.1e} | {back:.0e} | {want:.4g} |")  # fmt: skip
+    run = study.get("_run", {})
+    if run:
+        rows.append(f"\nScale `{run['scale']}`, seeds {run['seeds']}, commit `{run['commit']}`, "
+                    f"{run['seconds'] / 60:.0f} min.")  # fmt: skip
+    return "\n".join(rows)
 
 
 def extremes_table(study: dict) -> str:
@@ -1130,7 +1161,8 @@ def comparison_table(notebook: str, record, scale: str | None = None) -> str:
 STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "extremes-table": ("extremes-paper", extremes_table),
                 "generators-table": ("extremes-default", extremes_table),
-                "readout-study-table": ("readout-paper", readout_study_table)}  # fmt: skip
+                "readout-study-table": ("readout-paper", readout_study_table),
+                "designs-study-table": ("designs-default", designs_study_table)}  # fmt: skip
 
 #: docs/ block -> the function that generates it from the code alone
 DOC_TABLES = {"recipe-differences": recipe_differences_table}

@@ -29,6 +29,14 @@ them, as from the notebooks' records).
     Writes ``build/studies/readout-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
 
+``python -m trussdesign.studies designs [--scale default] [--seeds 0 1 2] [--publish]``
+    The inverse design of Fig. 4 (notebook 06's settings) on the preset's model for several
+    search seeds: each target's best design by FE, how far beyond the training extreme, the
+    conditioning of its stiffness (smallest over largest eigenvalue: no mechanism), and the
+    same property read back from its exported JSON through ``trussdesign homogenize``.
+    Writes ``build/studies/designs-<scale>.json``; with ``--publish`` also
+    ``results/studies/``.
+
 Each record carries ``_run``: scale, seed, the commit of the sources, the wall time of the
 call and, per row, the wall time of its training (a cached training keeps the time it took
 when it ran).
@@ -43,7 +51,14 @@ import time
 from .io.cache import atomic_write_text
 from .paths import build_dir, results_dir
 
-__all__ = ["run_recipe_study", "run_extremes_study", "run_readout_study", "study_path", "main"]
+__all__ = [
+    "run_recipe_study",
+    "run_extremes_study",
+    "run_readout_study",
+    "run_designs_study",
+    "study_path",
+    "main",
+]
 
 
 def study_path(name: str, scale: str, published: bool = False):
@@ -187,6 +202,49 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
     return out
 
 
+def run_designs_study(scale: str = "default", seeds=(0, 1, 2), progress: bool = True) -> dict:
+    """Fig. 4's inverse design for each search seed on the preset's (seed 0) model:
+    ``{"rows": [{objective, seed, best, training_extreme, beyond_percent,
+    best_eigenvalue_ratio, read_back, seconds}], "_run": ...}`` (property units; ``read_back``
+    the property of the exported JSON homogenized again by the CLI's path)."""
+    import numpy as np
+
+    from .cli import homogenize_records
+    from .notebooks import source_commit
+    from .pipelines import preset_vae
+    from .presets import preset
+    from .trusses.structures import load_structures
+    from .vae.inverse import fe_property, inverse_design
+
+    t0, commit = time.perf_counter(), source_commit()
+    P = preset(scale)
+    data, model, scaler, info = preset_vae(scale, 0, progress=progress)
+    train = info["split"]["train"]
+    out_dir = build_dir() / "studies" / f"designs-{scale}"
+    rows = []
+    for seed in seeds:
+        for name in ("maximize-E22", "minimize-nu21", "maximize-KV/GV"):
+            res = inverse_design(model, scaler, data, name, train, n_init=P.design_init,
+                                 steps=P.design_steps, refine_rounds=P.design_refine_rounds,
+                                 seed=seed)  # fmt: skip
+            row = {"objective": name, "seed": seed, "best": res.value(res.best),
+                   "training_extreme": res.training_extreme,
+                   "beyond_percent": res.beyond_percent(res.best),
+                   "seconds": round(res.seconds.get("total", 0.0), 1)}  # fmt: skip
+            if res.best is not None:
+                row.update(best_eigenvalue_ratio=res.path_checks(model, scaler)
+                           ["best_eigenvalue_ratio"])  # fmt: skip
+                files = res.export(out_dir / f"seed{seed}_{name.replace('/', '_')}")
+                (back,) = homogenize_records(load_structures(files["json"]))
+                row["read_back"] = float(fe_property(res.property, np.array(back["C"])[None])[0])
+            rows.append(row)
+            if progress:
+                print(res.describe(), flush=True)
+    run = {"scale": scale, "seeds": list(seeds), "commit": commit,
+           "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return {"rows": rows, "_run": run}
+
+
 def _write(record: dict, name: str, scale: str, publish: bool) -> list:
     text = json.dumps(record, indent=1, default=float) + "\n"
     paths = [study_path(name, scale)] + ([study_path(name, scale, True)] if publish else [])
@@ -221,11 +279,17 @@ def main(argv=None) -> int:
     o.add_argument("--flip-tilings", type=int, default=10_000)
     o.add_argument("--workers", type=int, default=None, help="default: all cores")
     o.add_argument("--publish", action="store_true", help="also write results/studies/")
+    d = sub.add_parser("designs", help="the truss VAE: Fig. 4's inverse design over seeds")
+    d.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    d.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    d.add_argument("--publish", action="store_true", help="also write results/studies/")
     args = ap.parse_args(argv)
     from . import report
 
     if args.study == "recipe":
         record, table = run_recipe_study(args.scale, args.seed), report.recipe_table
+    elif args.study == "designs":
+        record, table = run_designs_study(args.scale, args.seeds), report.designs_study_table
     elif args.study == "extremes":
         record = run_extremes_study(args.scale, args.seeds, args.generators, args.workers)
         table = report.extremes_table
