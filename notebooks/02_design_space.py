@@ -312,14 +312,30 @@ for k in ours:
 rec["ranges"] = ours
 
 # %% [markdown]
+# ## The extremes at the paper's N under both strut counts
+# The same trusses labelled with the struts on the mirror planes merged (one beam) and
+# doubled (one beam per mirror image), at the paper's 965,736 trusses and two seeds: the
+# study of `make studies` (`python -m trussdesign.studies extremes --scale paper`, too long
+# for this notebook; its record in `results/studies/`), shown here as published.
+
+# %%
+from IPython.display import Markdown, display  # noqa: E402
+
+from trussdesign.report import extremes_table, load_studies  # noqa: E402
+
+study = load_studies().get("extremes-paper")
+if study is None:
+    print("no published extremes study: run `make studies`")
+else:
+    display(Markdown(extremes_table(study)))
+
+# %% [markdown]
 # ## Paper vs ours
 # The numbers of the papers that this notebook measures, from the ledger
 # (`trussdesign.ledger`: value and place in the paper), against this run's record, with a
 # verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
 
 # %%
-from IPython.display import Markdown  # noqa: E402
-
 from trussdesign.report import comparison_table  # noqa: E402
 
 Markdown(comparison_table("02_design_space", rec, scale))
