@@ -88,3 +88,26 @@ def test_designs_study_reads_every_optimum_back(capsys):
         assert r["best_eigenvalue_ratio"] > 0
     out = capsys.readouterr().out
     assert "| maximize-KV/GV |" in out and "read back" in out
+
+
+def test_protocol_study_trains_both_recipes_on_the_same_balanced_cells(capsys):
+    """Deep-DRAM's paper protocol beside our recipe: one balanced set, one split, both scored
+    on it, on their training split and on natural cells; the CVAE of the protocol scored as
+    notebook 08 scores it; the table names the paper's row"""
+    from trussdesign.presets import preset
+
+    assert studies.main(["protocol", "--scale", "ci"]) == 0
+    rec = json.loads(studies.study_path("protocol", "ci").read_text())
+    P = preset("ci")
+    assert rec["balanced"] <= P.randomnet_balanced < rec["pool"]
+    assert rec["natural_cells"] == min(20_000, rec["pool"] - rec["balanced"])
+    paper, ours = rec["forward"]["paper"], rec["forward"]["ours"]
+    assert paper["n_train"] == ours["n_train"] < rec["balanced"]
+    assert paper["epochs"] == ours["epochs"] == P.forward_paper_epochs
+    assert paper["options"]["lr"] == 1e-4 and paper["options"]["output"] == "relu"
+    assert ours["options"]["augment"] and not paper["options"]["augment"]
+    assert min(ours["r2"][:2]) > 0.2  # even 10 epochs learn the moduli with our recipe
+    cv = rec["cvae"]
+    assert cv["targets"] == P.cvae_eval_targets and 0 <= cv["valid_fraction"] <= 1
+    out = capsys.readouterr().out
+    assert "| paper | 81,569 balanced cells, 200 epochs |" in out and "CVAE by the paper" in out

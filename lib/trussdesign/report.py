@@ -484,6 +484,50 @@ def readout_study_table(study: dict) -> str:
     return "\n".join(rows)
 
 
+def protocol_study_table(study: dict) -> str:
+    """Markdown: Deep-DRAM's unit-cell models by the paper's protocol and by our recipe at the
+    preset's size (``python -m trussdesign.studies protocol``) against the paper's numbers."""
+    names = {"paper": "the paper's protocol (1e-4, ReLU output, no symmetry images)",
+             "ours": "our recipe (1e-3, linear output, symmetry images)"}  # fmt: skip
+    rows = ["| forward model, trained on the balanced cells | train / epochs (best) | test R^2 "
+            "(E11, E22, nu12, nu21) | overall: variance-weighted / uniform / flattened on "
+            "scaled targets | R^2 on its training split | R^2 on cells of the natural "
+            "distribution | training |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    rows.append(f"| paper | {_v('pahlavani2023.balanced_cells'):,} balanced cells, 200 epochs | "
+                f"> {_v('pahlavani2023.forward_r2_moduli')} moduli, > "
+                f"{_v('pahlavani2023.forward_r2_poisson')} Poisson's ratios | "
+                f"{_v('pahlavani2023.forward_r2_overall')} (undefined) | | | |")  # fmt: skip
+    for name, r in study["forward"].items():
+        rows.append(f"| {names.get(name, name)} | {r['n_train']:,} / {r['epochs']} "
+                    f"({r['best_epoch']}) | {_r2(r['r2'])} | {r['r2_overall']:.3f} / "
+                    f"{r['r2_uniform']:.3f} / {r['r2_flattened']:.3f} | {_r2(r['train_r2'])} | "
+                    f"{_r2(r['natural_r2'])} | {r['train_seconds'] / 60:.0f} min |")  # fmt: skip
+    cv = study.get("cvae")
+    if cv:
+        rows += ["", "| CVAE by the paper's protocol | train / epochs | one design per target "
+                 "/ best of 100 (overall R^2 by the forward model) | uniform | best of 100 "
+                 "by FE | valid; distinct per 100 | training |",
+                 "|---|---|---|---|---|---|---|"]  # fmt: skip
+        rows.append(f"| paper | | {_v('pahlavani2023.cvae_r2_one_shot')} / "
+                    f"{_v('pahlavani2023.cvae_r2_best_of_100')} | | | | |")  # fmt: skip
+        f = {k: "none" if cv[k] is None else f"{cv[k]:.3f}" for k in
+             ("r2_one_shot", "r2_best_of_100", "r2_one_shot_uniform", "r2_best_of_100_uniform",
+              "r2_target_vs_fe")}  # fmt: skip
+        rows.append(f"| ours ({cv['targets']} balanced test targets) | {cv['n_train']:,} / "
+                    f"{cv['epochs']} | {f['r2_one_shot']} / {f['r2_best_of_100']} | "
+                    f"{f['r2_one_shot_uniform']} / {f['r2_best_of_100_uniform']} | "
+                    f"{f['r2_target_vs_fe']} | {_pct(cv['valid_fraction'])}; "
+                    f"{cv['distinct_per_target']:.0f} | {cv['train_seconds'] / 60:.0f} min |")  # fmt: skip
+    run = study.get("_run", {})
+    if run:
+        rows.append(f"\nCells: the `{run['scale']}` preset's {study['pool']:,}, of them "
+                    f"{study['balanced']:,} balanced (a tenth held out for test, as the paper); "
+                    f"natural distribution: {study['natural_cells']:,} cells of the pool outside "
+                    f"the balanced set. Commit `{run['commit']}`, {run['seconds'] / 60:.0f} min "
+                    "on 2 cores.")  # fmt: skip
+    return "\n".join(rows)
+
+
 def recipe_distance(row: dict) -> float:
     """How far a recipe-study row is from the paper: the mean relative deviation
     ``|ours - paper| / |paper|`` over every number the paper gives for its model, data and
@@ -1162,7 +1206,8 @@ STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "extremes-table": ("extremes-paper", extremes_table),
                 "generators-table": ("extremes-default", extremes_table),
                 "readout-study-table": ("readout-paper", readout_study_table),
-                "designs-study-table": ("designs-default", designs_study_table)}  # fmt: skip
+                "designs-study-table": ("designs-default", designs_study_table),
+                "protocol-study-table": ("protocol-paper", protocol_study_table)}  # fmt: skip
 
 #: docs/ block -> the function that generates it from the code alone
 DOC_TABLES = {"recipe-differences": recipe_differences_table}

@@ -37,6 +37,14 @@ them, as from the notebooks' records).
     Writes ``build/studies/designs-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
 
+``python -m trussdesign.studies protocol [--scale paper] [--no-cvae] [--publish]``
+    Deep-DRAM's unit-cell forward model and CVAE trained by the paper's protocol at the
+    preset's size (at ``paper``: 81,569 balanced cells of 6 million, 200 epochs at 1e-4), the
+    forward model also by our recipe on the same cells
+    (:func:`trussdesign.pipelines.deepdram.protocol_study`; cached under ``data/<scale>/``).
+    Writes ``build/studies/protocol-<scale>.json``; with ``--publish`` also
+    ``results/studies/``.
+
 Each record carries ``_run``: scale, seed, the commit of the sources, the wall time of the
 call and, per row, the wall time of its training (a cached training keeps the time it took
 when it ran).
@@ -56,6 +64,7 @@ __all__ = [
     "run_extremes_study",
     "run_readout_study",
     "run_designs_study",
+    "run_protocol_study",
     "study_path",
     "main",
 ]
@@ -245,6 +254,20 @@ def run_designs_study(scale: str = "default", seeds=(0, 1, 2), progress: bool = 
     return {"rows": rows, "_run": run}
 
 
+def run_protocol_study(
+    scale: str = "paper", seed: int = 0, cvae: bool = True, progress: bool = True
+) -> dict:
+    """The record of :func:`~trussdesign.pipelines.deepdram.protocol_study` with ``_run``."""
+    from .notebooks import source_commit
+    from .pipelines.deepdram import protocol_study
+
+    t0, commit = time.perf_counter(), source_commit()
+    out = protocol_study(scale, seed, progress=progress, cvae=cvae)
+    out["_run"] = {"scale": scale, "seed": seed, "commit": commit,
+                   "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return out
+
+
 def _write(record: dict, name: str, scale: str, publish: bool) -> list:
     text = json.dumps(record, indent=1, default=float) + "\n"
     paths = [study_path(name, scale)] + ([study_path(name, scale, True)] if publish else [])
@@ -283,6 +306,11 @@ def main(argv=None) -> int:
     d.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     d.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     d.add_argument("--publish", action="store_true", help="also write results/studies/")
+    q = sub.add_parser("protocol", help="Deep-DRAM: the paper's protocol at the paper's size")
+    q.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--no-cvae", action="store_true", help="the forward models only")
+    q.add_argument("--publish", action="store_true", help="also write results/studies/")
     args = ap.parse_args(argv)
     from . import report
 
@@ -290,6 +318,9 @@ def main(argv=None) -> int:
         record, table = run_recipe_study(args.scale, args.seed), report.recipe_table
     elif args.study == "designs":
         record, table = run_designs_study(args.scale, args.seeds), report.designs_study_table
+    elif args.study == "protocol":
+        record = run_protocol_study(args.scale, args.seed, cvae=not args.no_cvae)
+        table = report.protocol_study_table
     elif args.study == "extremes":
         record = run_extremes_study(args.scale, args.seeds, args.generators, args.workers)
         table = report.extremes_table

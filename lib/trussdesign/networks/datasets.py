@@ -43,7 +43,14 @@ TILING_SAMPLES_VERSION = "randomnet-tiling-samples-4"
 #: every record holds the chosen read-out as nu12/nu21 and both read-outs beside it
 _FIELDS = RESULT_FIELDS
 #: the independent random streams of one seed, by purpose (SeedSequence spawn keys)
-STREAMS = {"unit_cells": 0, "balanced": 1, "tiling_sample": 2, "readout_study": 3, "size_split": 4}
+STREAMS = {
+    "unit_cells": 0,
+    "balanced": 1,
+    "tiling_sample": 2,
+    "readout_study": 3,
+    "size_split": 4,
+    "protocol_natural": 5,
+}
 
 
 def stream(seed: int, purpose: str, *index: int) -> np.random.Generator:

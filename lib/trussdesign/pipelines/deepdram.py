@@ -45,6 +45,7 @@ __all__ = [
     "PAPER_SIZE_AGNOSTIC",
     "size_agnostic_paper_split",
     "pipeline_models",
+    "protocol_study",
 ]
 
 
@@ -271,3 +272,98 @@ def pipeline_models(
     M.size_model, M.size_scalers = S["model"], S["scalers"]
     M.size_info, M.tilings = S["info"], S["tilings"]
     return M
+
+
+def _scored(model, scaler, X, Y, predict_fn) -> dict:
+    """Regression metrics of ``model`` on designs ``X`` against ``Y`` (raw units), with the
+    flattened R^2 on MinMax-scaled targets (``scaler``'s, the paper's scaled units) beside the
+    variance-weighted and uniform ones."""
+    pred = predict_fn(model, scaler, X)
+    return regression_metrics(Y, pred, scale=(scaler.data_min_, scaler.data_range_))
+
+
+def protocol_study(
+    scale: str = "paper",
+    seed: int = 0,
+    progress: bool = False,
+    readout: str = "paper",
+    cvae: bool = True,
+    natural: int = 20_000,
+) -> dict:
+    """Deep-DRAM's unit-cell models trained by the paper's protocol at the preset's size, beside
+    our recipe on the same cells (``python -m trussdesign.studies protocol``).
+
+    On the preset's balanced undersample (``paper``: 81,569 of 6 million cells, as the paper):
+    the forward model by :data:`PAPER_FORWARD` for ``forward_paper_epochs`` and by our recipe
+    (:func:`_regression_options`: 1e-3, symmetry images, linear output) for as many epochs,
+    each scored on its own test split (the paper's measure), on its training split (does it
+    fit?) and on ``natural`` cells of the pool outside the balanced set (the natural
+    distribution); with ``cvae`` the CVAE of the paper's protocol (the balanced cells, 1e-4,
+    eq. 5's unit weights, paired with the paper-protocol forward model) scored by
+    :func:`~trussdesign.deepdram.design.evaluate_cvae` on ``cvae_eval_targets`` balanced test
+    cells. Trainings are cached under ``data/<scale>/deepdram-protocol/`` (resumable).
+
+    Returns ``{"pool", "balanced", "forward": {name: row}, "cvae": row | None}``, rows of plain
+    values (``r2`` per property (E11, E22, nu12, nu21), ``r2_overall`` variance-weighted,
+    ``r2_uniform``, ``r2_flattened`` on MinMax-scaled targets, ``train_r2``, ``natural_r2``,
+    ``n_train``, ``epochs``, ``best_epoch``, ``seconds``).
+    """
+    import time
+
+    from ..deepdram.design import evaluate_cvae
+    from ..deepdram.training import predict
+
+    P = preset(scale)
+    ds = unit_cell_dataset(scale, seed, progress=progress, readout=readout)
+    bal = ds["balanced"]
+    Y = np.column_stack([bal[k] for k in PROPERTY_NAMES])
+    n_pool = len(ds["all"]["design"])
+    outside = np.setdiff1d(np.arange(n_pool), ds["balanced_index"])
+    nat = np.sort(stream(seed, "protocol_natural").choice(outside, min(natural, len(outside)),
+                                                          replace=False))  # fmt: skip
+    Xn = ds["all"]["design"][nat]
+    Yn = np.column_stack([ds["all"][k][nat] for k in PROPERTY_NAMES])
+    ours = {**_regression_options(seed, readout), "progress": progress}
+    recipes = {"paper": {**ours, **PAPER_FORWARD}, "ours": ours}
+    params = {"folder": ds["folder"].name, "e": P.forward_paper_epochs, "batch_size": 256,
+              "recipes": {k: {o: v for o, v in r.items() if o != "progress"}
+                          for k, r in recipes.items()}}  # fmt: skip
+    root = artifact_folder(scale, "deepdram-protocol", "protocol", params, _version("protocol-1"))
+    out = {"pool": int(n_pool), "balanced": int(len(Y)), "natural_cells": int(len(nat)),
+           "forward": {}, "cvae": None}  # fmt: skip
+    models = {}
+    for name, options in recipes.items():
+        t0 = time.perf_counter()
+        model, scaler, info = train_forward(bal, root / f"forward-{name}", P.forward_paper_epochs,
+                                            **options)  # fmt: skip
+        models[name] = (model, scaler, info)
+        sp, X = info["split"], bal["design"]
+        test = _scored(model, scaler, X[sp["test"]], Y[sp["test"]], predict)
+        train = _scored(model, scaler, X[sp["train"]], Y[sp["train"]], predict)
+        natural_m = _scored(model, scaler, Xn, Yn, predict)
+        m = info["metrics"]
+        out["forward"][name] = {
+            **{k: test[k] for k in ("r2", "r2_overall", "r2_uniform", "r2_flattened", "mse")},
+            "train_r2": train["r2"], "natural_r2": natural_m["r2"],
+            "natural_r2_overall": natural_m["r2_overall"],
+            "n_train": int(len(sp["train"])), "epochs": int(m["epochs_run"]),
+            "best_epoch": int(m["best_epoch"]), "train_seconds": round(m["wall_seconds"], 1),
+            "options": {k: v for k, v in options.items() if k not in ("progress", "device")},
+            "seconds": round(time.perf_counter() - t0, 1),
+        }  # fmt: skip
+    if cvae:
+        t0 = time.perf_counter()
+        fwd, scaler, _ = models["paper"]
+        cvae_options = {"seed": seed, "lr": PAPER_FORWARD["lr"], "width": 1.0, "latent": 8,
+                        "lambda_prop": 1.0, "device": ours["device"]}  # fmt: skip
+        model, cinfo = train_cvae(bal, fwd, scaler, root / "cvae-paper", P.forward_paper_epochs,
+                                  progress=progress, **cvae_options)  # fmt: skip
+        targets = Y[cinfo["split"]["test"][: P.cvae_eval_targets]]
+        ev = evaluate_cvae(model, fwd, scaler, targets, seed, f1=cinfo["reconstruction_f1"])
+        row = {k: v for k, v in ev.items() if k not in ("best", "fe", "ok")}
+        row.update(epochs=int(cinfo["metrics"]["epochs_run"]),
+                   train_seconds=round(cinfo["metrics"]["wall_seconds"], 1),
+                   n_train=int(len(cinfo["split"]["train"])),
+                   seconds=round(time.perf_counter() - t0, 1))  # fmt: skip
+        out["cvae"] = row
+    return out
