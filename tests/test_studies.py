@@ -107,7 +107,14 @@ def test_protocol_study_trains_both_recipes_on_the_same_balanced_cells(capsys):
     assert paper["options"]["lr"] == 1e-4 and paper["options"]["output"] == "relu"
     assert ours["options"]["augment"] and not paper["options"]["augment"]
     assert min(ours["r2"][:2]) > 0.2  # even 10 epochs learn the moduli with our recipe
-    cv = rec["cvae"]
-    assert cv["targets"] == P.cvae_eval_targets and 0 <= cv["valid_fraction"] <= 1
+    # the longer run continues the shorter one: same split, twice the epochs, fitting better
+    long = rec["forward"]["ours-long"]
+    assert long["recipe"] == "ours" and long["epochs"] == 2 * ours["epochs"]
+    assert long["n_train"] == ours["n_train"] and sum(long["train_r2"]) > sum(ours["train_r2"])
+    for key, fwd in (("cvae", "paper"), ("cvae_ours_forward", "ours")):
+        cv = rec[key]
+        assert cv["forward"] == fwd and cv["targets"] == P.cvae_eval_targets
+        assert 0 <= cv["valid_fraction"] <= 1
     out = capsys.readouterr().out
     assert "| paper | 81,569 balanced cells, 200 epochs |" in out and "CVAE by the paper" in out
+    assert "| our recipe (1e-3, linear output, symmetry images), continued |" in out

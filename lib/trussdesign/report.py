@@ -498,22 +498,27 @@ def protocol_study_table(study: dict) -> str:
                 f"{_v('pahlavani2023.forward_r2_poisson')} Poisson's ratios | "
                 f"{_v('pahlavani2023.forward_r2_overall')} (undefined) | | | |")  # fmt: skip
     for name, r in study["forward"].items():
-        rows.append(f"| {names.get(name, name)} | {r['n_train']:,} / {r['epochs']} "
+        label = names.get(r.get("recipe", name), name)
+        label += ", continued" if name.endswith("-long") else ""
+        rows.append(f"| {label} | {r['n_train']:,} / {r['epochs']} "
                     f"({r['best_epoch']}) | {_r2(r['r2'])} | {r['r2_overall']:.3f} / "
                     f"{r['r2_uniform']:.3f} / {r['r2_flattened']:.3f} | {_r2(r['train_r2'])} | "
                     f"{_r2(r['natural_r2'])} | {r['train_seconds'] / 60:.0f} min |")  # fmt: skip
-    cv = study.get("cvae")
-    if cv:
-        rows += ["", "| CVAE by the paper's protocol | train / epochs | one design per target "
-                 "/ best of 100 (overall R^2 by the forward model) | uniform | best of 100 "
-                 "by FE | valid; distinct per 100 | training |",
-                 "|---|---|---|---|---|---|---|"]  # fmt: skip
+    cvs = [(k, study[k]) for k in ("cvae", "cvae_ours_forward") if study.get(k)]
+    if cvs:
+        rows += ["", "| CVAE by the paper's protocol (the balanced cells, 1e-4, eq. 5's unit "
+                 "weights), paired with | train / epochs | one design per target / best of 100 "
+                 "(overall R^2 by its forward model) | uniform | best of 100 by FE | valid; "
+                 "distinct per 100 | training |", "|---|---|---|---|---|---|---|"]  # fmt: skip
         rows.append(f"| paper | | {_v('pahlavani2023.cvae_r2_one_shot')} / "
                     f"{_v('pahlavani2023.cvae_r2_best_of_100')} | | | | |")  # fmt: skip
+    for _, cv in cvs:
+        which = "the paper's protocol" if cv.get("forward", "paper") == "paper" else "our recipe"
         f = {k: "none" if cv[k] is None else f"{cv[k]:.3f}" for k in
              ("r2_one_shot", "r2_best_of_100", "r2_one_shot_uniform", "r2_best_of_100_uniform",
               "r2_target_vs_fe")}  # fmt: skip
-        rows.append(f"| ours ({cv['targets']} balanced test targets) | {cv['n_train']:,} / "
+        rows.append(f"| the forward model of {which} ({cv['targets']:,} balanced test "
+                    f"targets) | {cv['n_train']:,} / "
                     f"{cv['epochs']} | {f['r2_one_shot']} / {f['r2_best_of_100']} | "
                     f"{f['r2_one_shot_uniform']} / {f['r2_best_of_100_uniform']} | "
                     f"{f['r2_target_vs_fe']} | {_pct(cv['valid_fraction'])}; "

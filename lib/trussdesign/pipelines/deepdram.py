@@ -289,6 +289,7 @@ def protocol_study(
     readout: str = "paper",
     cvae: bool = True,
     natural: int = 20_000,
+    longer: int = 2,
 ) -> dict:
     """Deep-DRAM's unit-cell models trained by the paper's protocol at the preset's size, beside
     our recipe on the same cells (``python -m trussdesign.studies protocol``).
@@ -301,9 +302,14 @@ def protocol_study(
     distribution); with ``cvae`` the CVAE of the paper's protocol (the balanced cells, 1e-4,
     eq. 5's unit weights, paired with the paper-protocol forward model) scored by
     :func:`~trussdesign.deepdram.design.evaluate_cvae` on ``cvae_eval_targets`` balanced test
-    cells. Trainings are cached under ``data/<scale>/deepdram-protocol/`` (resumable).
+    cells, and the same CVAE paired with our recipe's forward model (``cvae_ours_forward``).
+    Our recipe is also trained ``longer`` times as many epochs (``forward["ours-long"]``;
+    the learning rate is constant, so it continues the shorter run exactly,
+    :func:`_continue_run`). Trainings are cached under ``data/<scale>/deepdram-protocol/``
+    (resumable).
 
-    Returns ``{"pool", "balanced", "forward": {name: row}, "cvae": row | None}``, rows of plain
+    Returns ``{"pool", "balanced", "forward": {name: row}, "cvae": row | None,
+    "cvae_ours_forward": row | None}``, rows of plain
     values (``r2`` per property (E11, E22, nu12, nu21), ``r2_overall`` variance-weighted,
     ``r2_uniform``, ``r2_flattened`` on MinMax-scaled targets, ``train_r2``, ``natural_r2``,
     ``n_train``, ``epochs``, ``best_epoch``, ``seconds``).
@@ -330,12 +336,15 @@ def protocol_study(
                           for k, r in recipes.items()}}  # fmt: skip
     root = artifact_folder(scale, "deepdram-protocol", "protocol", params, _version("protocol-1"))
     out = {"pool": int(n_pool), "balanced": int(len(Y)), "natural_cells": int(len(nat)),
-           "forward": {}, "cvae": None}  # fmt: skip
+           "forward": {}, "cvae": None, "cvae_ours_forward": None}  # fmt: skip
     models = {}
-    for name, options in recipes.items():
+    runs = {name: (name, options, P.forward_paper_epochs) for name, options in recipes.items()}
+    if longer > 1:
+        runs["ours-long"] = ("ours", ours, longer * P.forward_paper_epochs)
+        _continue_run(root / "forward-ours-long", root / "forward-ours")
+    for name, (recipe, options, epochs) in runs.items():
         t0 = time.perf_counter()
-        model, scaler, info = train_forward(bal, root / f"forward-{name}", P.forward_paper_epochs,
-                                            **options)  # fmt: skip
+        model, scaler, info = train_forward(bal, root / f"forward-{name}", epochs, **options)
         models[name] = (model, scaler, info)
         sp, X = info["split"], bal["design"]
         test = _scored(model, scaler, X[sp["test"]], Y[sp["test"]], predict)
@@ -348,22 +357,44 @@ def protocol_study(
             "natural_r2_overall": natural_m["r2_overall"],
             "n_train": int(len(sp["train"])), "epochs": int(m["epochs_run"]),
             "best_epoch": int(m["best_epoch"]), "train_seconds": round(m["wall_seconds"], 1),
+            "recipe": recipe,
             "options": {k: v for k, v in options.items() if k not in ("progress", "device")},
             "seconds": round(time.perf_counter() - t0, 1),
         }  # fmt: skip
-    if cvae:
+    cvae_options = {"seed": seed, "lr": PAPER_FORWARD["lr"], "width": 1.0, "latent": 8,
+                    "lambda_prop": 1.0, "device": ours["device"]}  # fmt: skip
+    for key, (fwd_name, folder) in {
+        "cvae": ("paper", "cvae-paper"),
+        "cvae_ours_forward": ("ours", "cvae-ours-forward"),
+    }.items():
+        if not cvae:
+            break
         t0 = time.perf_counter()
-        fwd, scaler, _ = models["paper"]
-        cvae_options = {"seed": seed, "lr": PAPER_FORWARD["lr"], "width": 1.0, "latent": 8,
-                        "lambda_prop": 1.0, "device": ours["device"]}  # fmt: skip
-        model, cinfo = train_cvae(bal, fwd, scaler, root / "cvae-paper", P.forward_paper_epochs,
+        fwd, scaler, _ = models[fwd_name]
+        model, cinfo = train_cvae(bal, fwd, scaler, root / folder, P.forward_paper_epochs,
                                   progress=progress, **cvae_options)  # fmt: skip
         targets = Y[cinfo["split"]["test"][: P.cvae_eval_targets]]
         ev = evaluate_cvae(model, fwd, scaler, targets, seed, f1=cinfo["reconstruction_f1"])
         row = {k: v for k, v in ev.items() if k not in ("best", "fe", "ok")}
-        row.update(epochs=int(cinfo["metrics"]["epochs_run"]),
+        row.update(forward=fwd_name, epochs=int(cinfo["metrics"]["epochs_run"]),
                    train_seconds=round(cinfo["metrics"]["wall_seconds"], 1),
                    n_train=int(len(cinfo["split"]["train"])),
                    seconds=round(time.perf_counter() - t0, 1))  # fmt: skip
-        out["cvae"] = row
+        out[key] = row
     return out
+
+
+def _continue_run(longer, shorter) -> None:
+    """Start the run folder ``longer`` from the finished run ``shorter`` of the same options
+    but fewer epochs (its last state, best weights and metrics log), so that ``fit`` continues
+    it: with a constant learning rate that equals training the longer run from scratch. A
+    ``longer`` run already started, or a ``shorter`` one not finished, is left alone."""
+    import shutil
+    from pathlib import Path
+
+    longer, shorter = Path(longer), Path(shorter)
+    if (longer / "last.pt").is_file() or not (shorter / "model.json").is_file():
+        return
+    longer.mkdir(parents=True, exist_ok=True)
+    for name in ("best.pt", "metrics.jsonl", "last.pt"):  # last.pt last: it marks the start
+        shutil.copyfile(shorter / name, longer / name)
