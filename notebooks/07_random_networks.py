@@ -114,9 +114,9 @@ rec["property_ranges"] = ranges
 for k, (lo, hi) in ranges.items():
     print(f"{k:8s} [{lo:7.3f}, {hi:7.3f}]")
 
-fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.4))
+fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), layout="constrained")
 for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=True):
-    ax.scatter(full[a], full[b], s=1, c="0.85", label=f"all ({len(full[a])})", rasterized=True)
+    ax.scatter(full[a], full[b], s=1, c="0.85", label=f"all ({len(full[a]):,})", rasterized=True)
     sc = ax.scatter(
         bal[a],
         bal[b],
@@ -124,11 +124,12 @@ for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=T
         c=bal["z_group"],
         cmap="viridis",
         rasterized=True,
-        label=f"balanced ({len(bal[a])})",
+        label=f"balanced ({len(bal[a]):,})",
     )
     ax.set_xlabel(LABELS[a])
     ax.set_ylabel(LABELS[b])
-    ax.legend(markerscale=5, frameon=False, fontsize=7)
+    ax.legend(markerscale=5, frameon=False, fontsize=7, ncols=2, loc="lower left",
+              bbox_to_anchor=(0.0, 1.0))  # fmt: skip
 fig.colorbar(sc, ax=axes, label="$Z_g$")
 savefig(fig, "pahlavani2023_fig1b_property_cloud", figures_dir, scale)
 

@@ -232,8 +232,9 @@ print(
 # ## Generated cells, deformed (Fig. 2c, Table S10)
 # Left: three distinct generated cells (inside the design space) whose FE properties lie
 # farthest from every training cell (in the scaled property space). Right: three different
-# designs generated for one request, with similar properties. 5% strain along x (top) and y
-# (bottom), coloured by von Mises stress. Table S10's error: the relative FE error averaged
+# designs generated for one request, with similar properties; each titled with its numeral,
+# the requested and the FE Poisson's ratios. 5% strain along 1 (top) and 2 (bottom), coloured
+# by von Mises stress on one shared scale. Table S10's error: the relative FE error averaged
 # over the four properties, $\frac{1}{4}\sum_k |p_k - p^*_k| / |p^*_k|$.
 
 # %%
@@ -250,21 +251,30 @@ seen = {tuple(d.tolist()) for d in novel}  # the right-hand three differ from th
 cands = [d for d in cands if tuple(d.tolist()) not in seen][:3]
 picked = novel + list(cands)
 requests = [req[ok2][i] for i in far] + [req[k0]] * len(cands)
-fig, axes = plt.subplots(
-    2, max(1, len(picked)), figsize=(2.2 * max(1, len(picked)), 4.6), squeeze=False
-)
+fig, axes = plt.subplots(2, max(1, len(picked)), figsize=(2.1 * max(1, len(picked)), 4.8),
+                         squeeze=False, layout="constrained")  # fmt: skip
+tested = [specimen_test(from_design(design)) for design in picked]
+vmax = max([float(np.max(v)) for r in tested for v in r.von_mises if v is not None] + [1e-12])
 table_s10 = []
-for col, (design, want) in enumerate(zip(picked, requests, strict=True)):
-    r = specimen_test(from_design(design))
+numerals = ("I", "II", "III", "IV", "V", "VI")
+for col, (design, want, r) in enumerate(zip(picked, requests, tested, strict=True)):
     got = np.array([getattr(r, k) for k in PROPERTY_NAMES])
     err = float(100 * np.mean(np.abs(got - want) / np.abs(want)))
     table_s10.append({"requested": want.tolist(), "fe": got.tolist(), "error_percent": err,
                       "struts": int(design.sum())})  # fmt: skip
     for row in range(2):
-        charts.plot_specimen(r, row, ax=axes[row, col], lw=2)
+        charts.plot_specimen(r, row, ax=axes[row, col], lw=2, vmin=0, vmax=vmax, colorbar=False)
     axes[0, col].set_title(
-        f"nu12={r.nu12:.2f} nu21={r.nu21:.2f}\nE11={r.E11_rel:.3f}, error {err:.0f}%", fontsize=7
+        f"{numerals[col]}: asked nu = ({want[2]:.2f}, {want[3]:.2f})\n"
+        f"FE: ({r.nu12:.2f}, {r.nu21:.2f}), E11 {r.E11_rel:.3f}\nerror {err:.0f}%",
+        fontsize=7,
     )
+axes[0, 0].text(-0.12, 0.5, "5% along 1", rotation=90, va="center", ha="right", fontsize=7,
+                transform=axes[0, 0].transAxes)  # fmt: skip
+axes[1, 0].text(-0.12, 0.5, "5% along 2", rotation=90, va="center", ha="right", fontsize=7,
+                transform=axes[1, 0].transAxes)  # fmt: skip
+bar = plt.cm.ScalarMappable(plt.Normalize(0, vmax), "magma")
+fig.colorbar(bar, ax=axes, shrink=0.6, label=r"$\sigma_{vM}$ (MPa)")
 savefig(fig, "pahlavani2023_fig2c_generated_cells", figures_dir, scale)
 rec["table_s10"] = table_s10
 rec["fig2c_distinct"] = len({tuple(d.tolist()) for d in picked}) == len(picked)
@@ -288,12 +298,42 @@ emb = TSNE(
 fig, ax = plt.subplots(figsize=(4, 3.6))
 for c, name in enumerate(("conventional", "auxetic", "double-auxetic")):
     ax.scatter(emb[cls == c, 0], emb[cls == c, 1], s=4, label=name)
-ax.legend(frameon=False, fontsize=7)
+ax.legend(
+    frameon=False,
+    fontsize=7,
+    ncols=3,
+    loc="lower center",
+    bbox_to_anchor=(0.5, 1.0),
+    markerscale=2,
+    handletextpad=0.2,
+    columnspacing=0.8,
+)
 ax.set_xticks([])
 ax.set_yticks([])
 ax.set_xlabel("t-SNE 1")
 ax.set_ylabel("t-SNE 2")
 savefig(fig, "pahlavani2023_figs9a_cvae_latent_tsne", figures_dir, scale)
+
+# %% [markdown]
+# ## The paper's protocol at the paper's size
+# The forward model and the CVAE above train at this scale's size. At the paper's own size
+# (the `paper` preset's pool, balanced cells and epochs) they are the study of `make studies`
+# (`python -m trussdesign.studies protocol --scale paper`, too long for this notebook; its
+# record in `results/studies/`), shown here as published: the paper's protocol and our recipe
+# on the same balanced cells, each on its own test split, its training split and cells of the
+# natural distribution, and the CVAE of the paper's protocol paired with either forward model.
+
+# %%
+from IPython.display import Markdown, display  # noqa: E402
+
+from trussdesign.report import comparison_table, load_studies, protocol_study_table  # noqa: E402
+
+study = load_studies().get("protocol-paper")
+if study is None:
+    print("no published protocol study: run `make studies`")
+else:
+    display(Markdown(protocol_study_table(study)))
+    display(Markdown(comparison_table("study:protocol", study, "paper")))
 
 # %% [markdown]
 # ## Paper vs ours
@@ -302,8 +342,4 @@ savefig(fig, "pahlavani2023_figs9a_cvae_latent_tsne", figures_dir, scale)
 # verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
 
 # %%
-from IPython.display import Markdown  # noqa: E402
-
-from trussdesign.report import comparison_table  # noqa: E402
-
 Markdown(comparison_table("08_deepdram_generative", rec, scale))

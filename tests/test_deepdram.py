@@ -1,5 +1,7 @@
 """Deep-DRAM models on a small FE dataset: shapes, training, generation, ranking, metrics."""
 
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -114,3 +116,31 @@ def test_nearest_size_lookup_and_seen_cells():
     # a cell without a training tiling has nothing to look up
     assert np.isnan(nearest_size_lookup(tl, [0, 1], [6])).all()
     np.testing.assert_array_equal(seen_cells(tl["design"], [0, 1], [5, 6, 4]), [True, False, False])
+
+
+def test_each_training_has_one_options_object_that_is_its_key(cells, tmp_path):
+    """The three Deep-DRAM trainings take one frozen options object each (or its fields as
+    keywords); bad options are named, and the key changes with every option."""
+    import dataclasses
+
+    from trussdesign.deepdram.training import CVAEOptions, ForwardOptions, SizeAgnosticOptions
+
+    o = ForwardOptions(epochs=3, lr=1e-3)
+    assert o.key() == dataclasses.asdict(o) and o.replace(lr=2e-3).key() != o.key()
+    assert o.replace(output="relu").key()["output"] == "relu"
+    for bad, match in (({"epochs": 0}, "epochs"), ({"lr": -1.0}, "lr"),
+                       ({"output": "tanh"}, "output layer"), ({"readout": "nope"}, "read-out"),
+                       ({"train_size": 0}, "train_size")):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            ForwardOptions(**bad)
+    with pytest.raises(ValueError, match="latent"):
+        CVAEOptions(latent=0)
+    with pytest.raises(ValueError, match="read-out"):
+        SizeAgnosticOptions(readout="nope")
+    with pytest.raises(TypeError, match="ForwardOptions"):
+        train_forward(cells, tmp_path / "x", CVAEOptions())
+    _, _, a = train_forward(cells, tmp_path / "a", o.replace(width=0.2))
+    _, _, b = train_forward(cells, tmp_path / "b", epochs=3, lr=1e-3, width=0.2)
+    assert a["test"]["r2"] == b["test"]["r2"]  # the object and its fields as keywords agree
+    saved = json.loads((tmp_path / "a" / "model.json").read_text())
+    assert saved["options"] == o.replace(width=0.2).key()

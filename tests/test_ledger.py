@@ -209,3 +209,24 @@ def test_paper_preset_training_estimates_come_from_the_benchmark_rates():
     # 3.6e6 trusses x 200 epochs at 1,000 samples/s: 200 h
     assert rows[0].startswith("| truss VAE (ours), 200 epochs") and "| 200.0 h |" in rows[0]
     assert "| 4.0 h |" in rows[1]  # 72,000 cells x 200 epochs / 1,000 per s
+
+
+def test_a_study_run_only_at_the_paper_size_has_its_floors_and_claims():
+    """The protocol study is published at ``paper`` size only: it stands in for the default
+    study's name, a default study of the same name wins, its floors fail when a number drops
+    and its claims reach the status table."""
+    rows = {"paper": {"r2": [0.99, 0.99, 0.89, 0.885]}, "ours": {"r2": [0.998] * 2 + [0.97] * 2},
+            "ours-long": {"r2": [0.998] * 2 + [0.97] * 2}}  # fmt: skip
+    cv = {"r2_best_of_100": 0.93, "r2_target_vs_fe": 0.9, "r2_one_shot": 0.74}
+    rec = {"forward": rows, "cvae": cv, "cvae_ours_forward": cv, "_run": {"scale": "paper"}}
+    recs = report.study_records({"protocol-paper": rec})
+    assert recs == {"study:protocol": rec}
+    assert report.study_records({"protocol-paper": rec, "protocol-default": {}}) == {
+        "study:protocol": {}}  # fmt: skip
+    assert ledger.floors_for("study:protocol", "paper")
+    assert report.check_floors(recs) == []
+    low = {**rec, "forward": {**rows, "ours": {"r2": [0.99, 0.99, 0.8, 0.8]}}}
+    failed = report.check_floors({"study:protocol": low})
+    assert any("forward.ours.r2" in m for m in failed)
+    table = report.status_table(recs)
+    assert "study `protocol`" in table and "at the paper's size" in table

@@ -219,6 +219,25 @@ FLOORS: tuple[Floor, ...] = (
           "at default (7,999 training cells)"),
     Floor("08_deepdram_generative", "cvae_paper_protocol.r2_best_of_100", ">=", 0.82, BIG,
           "pahlavani2023.cvae_r2_best_of_100", "the paper's protocol: 0.866 measured at default"),
+    # the protocol study (make studies, at the paper's size: 81,286 balanced of 6 million cells)
+    Floor("study:protocol", "forward.paper.r2", ">=", (0.985, 0.985, 0.87, 0.87), BIG,
+          "pahlavani2023.forward_r2_poisson", "the paper's protocol at the paper's size: "
+          "0.990 / 0.990 / 0.892 / 0.885 measured"),
+    Floor("study:protocol", "forward.ours.r2", ">=", (0.995, 0.995, 0.955, 0.96), BIG,
+          "pahlavani2023.forward_r2_poisson", "our recipe on the same balanced cells: 0.998 / "
+          "0.998 / 0.967 / 0.971 measured"),
+    Floor("study:protocol", "forward.ours.r2", ">", "forward.paper.r2", BIG, None,
+          "our recipe beats the paper's protocol on the same cells, every property"),
+    Floor("study:protocol", "forward.ours-long.r2", ">=", (0.995, 0.995, 0.955, 0.96), BIG,
+          "pahlavani2023.forward_r2_poisson", "twice the epochs: 0.998 / 0.998 / 0.967 / 0.971"),
+    Floor("study:protocol", "cvae.r2_best_of_100", ">=", 0.91, BIG,
+          "pahlavani2023.cvae_r2_best_of_100", "the paper's protocol at its size: 0.929"),
+    Floor("study:protocol", "cvae.r2_target_vs_fe", ">=", 0.84, BIG, None,
+          "its best of 100 by FE: 0.868 measured"),
+    Floor("study:protocol", "cvae_ours_forward.r2_best_of_100", ">=", 0.91, BIG,
+          "pahlavani2023.cvae_r2_best_of_100", "paired with our forward model: 0.930"),
+    Floor("study:protocol", "cvae_ours_forward.r2_target_vs_fe", ">=", 0.88, BIG, None,
+          "paired with our forward model, by FE: 0.904 measured"),
     # 09: size-agnostic model against the mean; the heat maps' designs confirmed by FE
     Floor("09_deepdram_heatmaps", "size_agnostic_r2", ">", "size_agnostic_r2_baseline", ALL,
           "pahlavani2023.size_agnostic_r2_overall", "better than the training mean"),

@@ -574,9 +574,14 @@ def load_studies(folder: str | Path | None = None) -> dict:
 
 def study_records(studies: dict, scale: str = "default") -> dict:
     """The published studies at ``scale`` as floor records: ``{"study:<name>": record}`` (the
-    ledger's floors name a study so, :data:`trussdesign.ledger.FLOORS`)."""
+    ledger's floors and the status table's claims name a study so,
+    :data:`trussdesign.ledger.FLOORS`); a study published only at ``paper`` size stands in
+    where there is none at ``scale`` (its record's own scale selects its floors)."""
     tail = f"-{scale}"
     out = {f"study:{k[: -len(tail)]}": v for k, v in studies.items() if k.endswith(tail)}
+    for k, v in studies.items():  # a study run only at the paper's size stands for itself
+        if k.endswith("-paper") and f"study:{k[: -len('-paper')]}" not in out:
+            out[f"study:{k[: -len('-paper')]}"] = v
     if "study:recipe" in out:  # its adopted row: the one the presets train now
         rec = out["study:recipe"]
         rows = [r for r in rec["rows"] if (r["data"], r["recipe"]) == adopted_recipe(scale)]
@@ -1013,8 +1018,9 @@ class Claim:
     status: bool = True
 
 
-def _min_of(path):
-    return lambda r: None if _get(r, path) is None else min(_get(r, path))
+def _min_of(path, start=None, stop=None):
+    """The smallest of the list at ``path`` (its ``start:stop`` slice; None where absent)."""
+    return lambda r: None if _get(r, path) is None else min(_get(r, path)[start:stop])
 
 
 #: the status table of the README: every headline number of the two papers
@@ -1071,6 +1077,28 @@ STATUS: tuple[Claim, ...] = (
           "pahlavani2023.forward_r2_overall", "08_deepdram_generative",
           lambda r: _get(r, "forward_trainings.balanced.r2_overall"), "abs", (0.005, 0.02),
           "docs/deepdram.md"),
+    Claim("forward model by the paper's protocol at the paper's size (balanced cells of 6 "
+          "million): R^2 of the moduli (smaller)", "pahlavani2023.forward_r2_moduli",
+          "study:protocol", _min_of("forward.paper.r2", 0, 2), "abs",
+          (0.005, 0.02), "docs/deepdram.md"),
+    Claim("forward model by the paper's protocol at the paper's size: R^2 of the Poisson's "
+          "ratios (smaller)", "pahlavani2023.forward_r2_poisson", "study:protocol",
+          _min_of("forward.paper.r2", 2), "abs", (0.01, 0.05),
+          "docs/deepdram.md"),
+    Claim("forward model, our recipe on the paper's balanced cells (400 epochs): R^2 of the "
+          "moduli (smaller)", "pahlavani2023.forward_r2_moduli", "study:protocol",
+          _min_of("forward.ours-long.r2", 0, 2), "abs", (0.005, 0.02),
+          "docs/deepdram.md"),
+    Claim("forward model, our recipe on the paper's balanced cells (400 epochs): R^2 of the "
+          "Poisson's ratios (smaller)", "pahlavani2023.forward_r2_poisson", "study:protocol",
+          _min_of("forward.ours-long.r2", 2), "abs", (0.01, 0.05),
+          "docs/deepdram.md"),
+    Claim("CVAE by the paper's protocol at the paper's size: R^2, one design per target",
+          "pahlavani2023.cvae_r2_one_shot", "study:protocol",
+          lambda r: _get(r, "cvae.r2_one_shot"), "abs", (0.02, 0.1), "docs/deepdram.md"),
+    Claim("CVAE by the paper's protocol at the paper's size: R^2, best of 100",
+          "pahlavani2023.cvae_r2_best_of_100", "study:protocol",
+          lambda r: _get(r, "cvae.r2_best_of_100"), "abs", (0.02, 0.1), "docs/deepdram.md"),
     Claim("CVAE: R^2, one design per target", "pahlavani2023.cvae_r2_one_shot",
           "08_deepdram_generative", lambda r: _get(r, "cvae.r2_one_shot"), "abs", (0.02, 0.10),
           "docs/deepdram.md"),
@@ -1181,7 +1209,10 @@ def status_table(records: dict) -> str:
         if not c.status:
             continue
         p, ours, v = _claim_cells(c, records.get(c.notebook))
-        nb = f"[`{c.notebook[:2]}`](notebooks/{c.notebook}.py)"
+        if c.notebook.startswith("study:"):  # make studies; its table is in the `more` page
+            nb = f"study `{c.notebook.removeprefix('study:')}`"
+        else:
+            nb = f"[`{c.notebook[:2]}`](notebooks/{c.notebook}.py)"
         more = f"[{c.more.removeprefix('docs/')}]({c.more})" if c.more else ""
         rows.append(f"| {c.label} | {p} | {ours} | {v} | {nb} | {more} |")
     return "\n".join(rows)
@@ -1268,7 +1299,7 @@ def render(text: str, records: dict, bench: dict | None = None, ci: dict | None 
 
     studies = studies or {}
     if records:
-        fill("status-table", lambda: status_table(records))
+        fill("status-table", lambda: status_table({**records, **study_records(studies)}))
     for name, (needs, fn) in TABLES.items():
         if all(n in records for n in needs):
             fill(name, lambda: fn([records[n] for n in needs]))  # noqa: B023 (called at once)

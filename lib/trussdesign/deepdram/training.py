@@ -1,5 +1,7 @@
 """Training and evaluating the Deep-DRAM models on our FE data (Pahlavani et al. 2023).
 
+* :class:`ForwardOptions`, :class:`CVAEOptions`, :class:`SizeAgnosticOptions` - every option
+  of one training, one frozen object each; ``key()`` is the training's cache key.
 * :func:`train_forward` - the unit-cell elastic properties model (MinMaxScaler on the targets).
 * :func:`train_cvae` - the CVAE with the frozen forward model in its loss (paper eqs. 3-5):
   reconstruction (binary cross entropy over the 42 bits) + KL + MSE between the requested
@@ -15,6 +17,8 @@ Splits are seeded (10% test, 10% validation); the test set is never used in trai
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -29,9 +33,12 @@ from ..ml.scaling import nested_subset
 from ..ml.train import TrainConfig, fit
 from ..networks.network import in_design_space, symmetry_indices
 from ..networks.specimen import PROPERTY_NAMES, READOUTS
-from .models import CVAE, forward_model, size_agnostic_model
+from .models import CVAE, OUTPUTS, forward_model, size_agnostic_model
 
 __all__ = [
+    "ForwardOptions",
+    "CVAEOptions",
+    "SizeAgnosticOptions",
     "split",
     "train_forward",
     "train_cvae",
@@ -47,6 +54,107 @@ __all__ = [
     "generate",
     "best_of",
 ]
+
+
+class _Options:
+    """What the three option objects share: checks, ``replace`` and ``key``."""
+
+    def __post_init__(self):
+        for name in ("epochs", "batch_size"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)!r}")
+        if not self.lr > 0 or not self.width > 0:
+            raise ValueError(f"lr and width must be positive, got {self.lr!r}, {self.width!r}")
+        readout = getattr(self, "readout", "paper")
+        if readout not in READOUTS:
+            raise ValueError(f"unknown read-out {readout!r}; expected one of {tuple(READOUTS)}")
+        train_size = getattr(self, "train_size", None)
+        if train_size is not None and int(train_size) < 1:
+            raise ValueError(f"train_size must be at least 1 or None, got {train_size!r}")
+
+    def replace(self, **changes):
+        return dataclasses.replace(self, **changes)
+
+    def key(self) -> dict:
+        """The options as a JSON dict: with the device and the data's folder, the training's
+        cache key (:mod:`trussdesign.pipelines.deepdram`)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def config(self, progress: bool = False, device=None) -> TrainConfig:
+        return TrainConfig(epochs=self.epochs, batch_size=self.batch_size, lr=self.lr,
+                           seed=self.seed, progress=progress, device=device)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ForwardOptions(_Options):
+    """Every option of one forward-model training (:func:`train_forward`).
+
+    ``output``: the last layer (:data:`~trussdesign.deepdram.models.OUTPUTS`; ``"relu"`` the
+    paper's). ``augment``: train on the symmetry images of the designs that the labels'
+    ``readout`` keeps exact (:func:`cell_symmetries`, :class:`SymmetryAugmentedLoss`).
+    ``train_size``: train on a nested subset of the training split (:func:`_train_subset`).
+    The defaults are the paper's (Adam at 1e-4 for 200 epochs), bar the output layer.
+    """
+
+    epochs: int = 200
+    width: float = 1.0
+    seed: int = 0
+    lr: float = 1e-4
+    augment: bool = False
+    readout: str = "paper"
+    output: str = "linear"
+    batch_size: int = 256
+    train_size: int | None = None
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.output not in OUTPUTS:
+            raise ValueError(f"unknown output layer {self.output!r}; expected one of {OUTPUTS}")
+
+
+@dataclass(frozen=True)
+class CVAEOptions(_Options):
+    """Every option of one CVAE training (:func:`train_cvae`): ``latent`` dimensions,
+    ``lambda_prop`` the weight of the property term (paper eq. 5: 1), ``train_size`` as in
+    :class:`ForwardOptions`."""
+
+    epochs: int = 200
+    width: float = 1.0
+    seed: int = 0
+    lr: float = 1e-4
+    latent: int = 8
+    lambda_prop: float = 1.0
+    batch_size: int = 256
+    train_size: int | None = None
+
+    def __post_init__(self):
+        super().__post_init__()
+        if int(self.latent) < 1 or not self.lambda_prop >= 0:
+            raise ValueError(f"latent must be at least 1 and lambda_prop at least 0, got "
+                             f"{self.latent!r}, {self.lambda_prop!r}")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SizeAgnosticOptions(_Options):
+    """Every option of one size-agnostic training (:func:`train_size_agnostic`);
+    ``augment`` as in :class:`ForwardOptions` (the transpose for tilings)."""
+
+    epochs: int = 200
+    width: float = 1.0
+    seed: int = 0
+    lr: float = 1e-4
+    augment: bool = False
+    readout: str = "paper"
+    batch_size: int = 256
+
+
+def _options(cls, options, changes: dict):
+    """``options`` (a ``cls``, or None for its defaults) with ``changes`` applied."""
+    if options is None:
+        return cls(**changes)
+    if not isinstance(options, cls):
+        raise TypeError(f"options must be a {cls.__name__}, got {type(options).__name__}")
+    return options.replace(**changes) if changes else options
 
 
 def split(n: int, seed: int = 0, fraction: float = 0.1) -> dict:
@@ -149,49 +257,38 @@ def symmetric_scaler(Y, swap) -> MinMaxScaler:
 def train_forward(
     data: dict,
     run_dir,
-    epochs=200,
-    width=1.0,
-    seed=0,
-    progress=False,
-    lr=1e-4,
-    augment=False,
-    readout: str = "paper",
+    options: ForwardOptions | None = None,
+    *,
+    progress: bool = False,
     device=None,
-    train_size: int | None = None,
-    output: str = "linear",
+    **changes,
 ) -> tuple:
-    """Forward model on unit-cell records (``design`` + the four properties).
+    """Forward model on unit-cell records (``design`` + the four properties), trained (or
+    loaded, or resumed) in ``run_dir`` by ``options`` (:class:`ForwardOptions`, with
+    ``changes``: any of its fields) on ``device`` (:func:`trussdesign.ml.pick_device`).
 
-    ``output``: the last layer (:data:`~trussdesign.deepdram.models.OUTPUTS`; ``"relu"`` the
-    paper's).
-
-    ``augment``: train on the symmetry images of the designs that the labels' ``readout``
-    keeps exact (:func:`cell_symmetries`, :class:`SymmetryAugmentedLoss`); the target scaler is
-    then symmetric in the swapped pairs. ``train_size``: train on a nested subset of the
-    training split (:func:`_train_subset`; test and validation splits unchanged).
+    With ``augment`` the target scaler is symmetric in the swapped pairs.
 
     Returns ``(model, scaler, info)`` with test metrics in original units.
     """
+    o = _options(ForwardOptions, options, changes)
+    seed, augment, readout = o.seed, o.augment, o.readout
     X = data["design"].astype(np.float32)
     Y = _props(data)
-    sp = _train_subset(split(len(X), seed), train_size, seed)
+    sp = _train_subset(split(len(X), seed), o.train_size, seed)
     if augment:
         scaler = symmetric_scaler(Y[sp["train"]], _SWAP_Y)
     else:
         scaler = MinMaxScaler().fit(Y[sp["train"]])
     Ys = scaler.transform(Y)
     torch.manual_seed(seed)
-    model = forward_model(width, output)
+    model = forward_model(o.width, o.output)
     tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
     va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
-    cfg = TrainConfig(
-        epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress, device=device
-    )
     group = cell_symmetries(readout) if augment else 1
     loss = SymmetryAugmentedLoss(seed, group) if augment else _mse_loss
-    describe = {"model": "forward", "seed": seed, "augment": bool(augment), "readout": readout,
-                **({} if output == "linear" else {"output": output})}  # fmt: skip
-    res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
+    describe = {"model": "forward", "options": o.key()}
+    res = fit(model, loss, tr, va, o.config(progress, device), Path(run_dir), describe)
     model.eval()
     model.symmetric = bool(augment)
     model.cell_group = group
@@ -224,27 +321,25 @@ def train_cvae(
     forward,
     scaler,
     run_dir,
-    epochs=200,
-    width=1.0,
-    seed=0,
-    progress=False,
-    lr=1e-4,
-    latent=8,
-    lambda_prop=1.0,
+    options: CVAEOptions | None = None,
+    *,
+    progress: bool = False,
     device=None,
-    train_size: int | None = None,
+    **changes,
 ) -> tuple:
     """The CVAE conditioned on the scaled properties, with the frozen forward model (moved to
-    the training device for the loss and back to the CPU after it, like every trained model;
-    ``device``: :func:`trussdesign.ml.pick_device`; ``train_size`` as in
-    :func:`train_forward`)."""
+    the training device for the loss and back to the CPU after it, like every trained model),
+    trained in ``run_dir`` by ``options`` (:class:`CVAEOptions`, with ``changes``) on
+    ``device`` (:func:`trussdesign.ml.pick_device`)."""
+    o = _options(CVAEOptions, options, changes)
+    seed, lambda_prop = o.seed, o.lambda_prop
     X = data["design"].astype(np.float32)
     Ys = scaler.transform(_props(data))
-    sp = _train_subset(split(len(X), seed), train_size, seed)
+    sp = _train_subset(split(len(X), seed), o.train_size, seed)
     for p in forward.parameters():
         p.requires_grad_(False)
     torch.manual_seed(seed)
-    model = CVAE(latent=latent, width=width)
+    model = CVAE(latent=o.latent, width=o.width)
 
     def loss_fn(m, b, epoch):
         out = m(b["x"], b["y"])
@@ -262,11 +357,9 @@ def train_cvae(
 
     tr = {"x": _t(X[sp["train"]]), "y": _t(Ys[sp["train"]])}
     va = {"x": _t(X[sp["val"]]), "y": _t(Ys[sp["val"]])}
-    cfg = TrainConfig(
-        epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress, device=device
-    )
+    describe = {"model": "cvae", "options": o.key()}
     try:
-        res = fit(model, loss_fn, tr, va, cfg, Path(run_dir), {"model": "cvae", "seed": seed})
+        res = fit(model, loss_fn, tr, va, o.config(progress, device), Path(run_dir), describe)
     finally:
         forward.to("cpu")
     model.eval()
@@ -332,15 +425,12 @@ def size_inputs(designs, D1, D2) -> np.ndarray:
 def train_size_agnostic(
     tilings: dict,
     run_dir,
-    epochs=200,
-    width=1.0,
-    seed=0,
-    progress=False,
-    lr=1e-4,
+    options: SizeAgnosticOptions | None = None,
+    *,
     cells: dict | None = None,
-    augment: bool = False,
-    readout: str = "paper",
+    progress: bool = False,
     device=None,
+    **changes,
 ) -> tuple:
     """(design, D1, D2) -> tiling properties; inputs and targets MinMax-scaled.
 
@@ -348,15 +438,17 @@ def train_size_agnostic(
     ----------
     tilings : dict
         Records with ``design`` (N, 42), ``D1``, ``D2`` (N,) and the four properties.
+    options : SizeAgnosticOptions, optional
+        The training's options (defaults: :class:`SizeAgnosticOptions`), with ``changes``
+        (any of its fields) applied; ``device``: :func:`trussdesign.ml.pick_device`.
     cells : dict, optional
         Unit-cell records, added to the training and validation sets as the 1 x 1 member of
         the family (``D1 = D2 = 1``). The paper trains on all 100 sizes of all 81,569 cells;
         with our far fewer tilings the plentiful unit cells teach the design -> property map
         and the tilings its size dependence. The test set holds tilings only.
-    augment : bool
-        Train on symmetry images (:class:`SymmetryAugmentedLoss`: for the unit cells those the
-        ``readout`` keeps exact, :func:`cell_symmetries`; the transpose for tilings); the
-        scalers are then symmetric in the swapped pairs.
+    With ``options.augment`` it trains on symmetry images (:class:`SymmetryAugmentedLoss`: for
+    the unit cells those the ``readout`` keeps exact, :func:`cell_symmetries`; the transpose
+    for tilings); the scalers are then symmetric in the swapped pairs.
 
     Returns
     -------
@@ -364,6 +456,8 @@ def train_size_agnostic(
         ``info["test"]`` has the regression metrics on the test tilings, ``info["split"]`` the
         tiling indices per split.
     """
+    o = _options(SizeAgnosticOptions, options, changes)
+    seed, augment, readout = o.seed, o.augment, o.readout
     X = size_inputs(tilings["design"], tilings["D1"], tilings["D2"])
     Y = _props(tilings)
     sp = split(len(X), seed)
@@ -382,16 +476,13 @@ def train_size_agnostic(
         xs = MinMaxScaler().fit(Xtr)
         ys = MinMaxScaler().fit(Ytr)
     torch.manual_seed(seed)
-    model = size_agnostic_model(width)
+    model = size_agnostic_model(o.width)
     is_cell = (Xtr[:, 42] == 1) & (Xtr[:, 43] == 1)
     tr = {"x": _t(xs.transform(Xtr)), "y": _t(ys.transform(Ytr)), "cell": torch.from_numpy(is_cell)}
     va = {"x": _t(xs.transform(Xva)), "y": _t(ys.transform(Yva))}
-    cfg = TrainConfig(
-        epochs=epochs, batch_size=256, lr=lr, seed=seed, progress=progress, device=device
-    )
     loss = SymmetryAugmentedLoss(seed, cell_symmetries(readout)) if augment else _mse_loss
-    describe = {"model": "size-agnostic", "augment": bool(augment), "readout": readout}
-    res = fit(model, loss, tr, va, cfg, Path(run_dir), describe)
+    describe = {"model": "size-agnostic", "options": o.key(), "cells": cells is not None}
+    res = fit(model, loss, tr, va, o.config(progress, device), Path(run_dir), describe)
     model.eval()
     model.symmetric = bool(augment)
     te = sp["test"]

@@ -10,6 +10,9 @@ import numpy as np
 from .. import __version__
 from ..deepdram.design import DeepDRAMModels
 from ..deepdram.training import (
+    CVAEOptions,
+    ForwardOptions,
+    SizeAgnosticOptions,
     nearest_size_lookup,
     train_cvae,
     train_forward,
@@ -36,6 +39,7 @@ from .artifacts import artifact_folder
 
 __all__ = [
     "deepdram_params",
+    "deepdram_options",
     "PAPER_FORWARD",
     "unit_cell_dataset",
     "tiling_sample_dataset",
@@ -125,30 +129,47 @@ def _version(name: str) -> str:
     return f"{name}/{__version__}/{code_version(*_MODEL_CODE)}"
 
 
-def _regression_options(seed: int, readout: str) -> dict:
-    """The options of the forward and size-agnostic models (learning rate 1e-3 for the shorter
-    training, symmetry images, full width, the training device)."""
-    return {"seed": seed, "lr": 1e-3, "augment": True, "readout": readout, "width": 1.0,
-            "device": str(pick_device())}  # fmt: skip
+def _regression_options(seed: int, readout: str) -> ForwardOptions:
+    """Our forward model's options (learning rate 1e-3 for the shorter training, symmetry
+    images, full width, linear output); the preset sets the epochs."""
+    return ForwardOptions(seed=seed, lr=1e-3, augment=True, readout=readout, width=1.0)
 
 
-def deepdram_params(P, seed: int, readout: str, cells_folder: str) -> tuple[dict, dict, dict]:
-    """The cache-key parameters of :func:`deepdram_models` (every option that changes the
-    models: epochs, learning rates, widths, batch size, augmentation, read-out, device, the
-    cells' folder), the forward models' options and the CVAE's options."""
-    options = _regression_options(seed, readout)
-    cvae_options = {"seed": seed, "lr": P.cvae_lr, "width": 1.0, "latent": 8,
-                    "lambda_prop": 1.0, "device": options["device"]}  # fmt: skip
-    params = {"forward": options, "cvae": cvae_options, "e": P.deepdram_epochs,
-              "c": P.cvae_epochs, "batch_size": 256, "folder": cells_folder,
-              "paper_protocol": {**PAPER_FORWARD, "e": P.forward_paper_epochs}}  # fmt: skip
-    return params, options, cvae_options
+def _device() -> str:
+    return str(pick_device())
 
 
 #: the paper's training of the forward model (Results, Table S5; the learning rate of its
-#: Experimental Section): on the balanced undersample, Adam at 1e-4, ReLU output on
-#: MinMax-scaled targets, no symmetry images (epochs: the preset's ``forward_paper_epochs``)
+#: Experimental Section), as changes to :class:`~trussdesign.deepdram.training.ForwardOptions`:
+#: on the balanced undersample, Adam at 1e-4, ReLU output on MinMax-scaled targets, no symmetry
+#: images (epochs: the preset's ``forward_paper_epochs``)
 PAPER_FORWARD = {"lr": 1e-4, "output": "relu", "augment": False}
+
+
+def deepdram_options(P, seed: int, readout: str) -> dict:
+    """The option objects of :func:`deepdram_models`' four trainings for preset ``P``:
+    ``forward`` (ours, on all cells), ``forward_paper`` (:data:`PAPER_FORWARD` on the balanced
+    cells), ``cvae`` (ours, with the forward model of ours) and ``cvae_paper`` (the paper's
+    protocol: 1e-4 for ``forward_paper_epochs``, eq. 5's unit weights)."""
+    ours = _regression_options(seed, readout)
+    return {
+        "forward": ours.replace(epochs=P.deepdram_epochs),
+        "forward_paper": ours.replace(epochs=P.forward_paper_epochs, **PAPER_FORWARD),
+        "cvae": CVAEOptions(epochs=P.cvae_epochs, seed=seed, lr=P.cvae_lr),
+        "cvae_paper": CVAEOptions(
+            epochs=P.forward_paper_epochs, seed=seed, lr=PAPER_FORWARD["lr"]
+        ),  # fmt: skip
+    }
+
+
+def deepdram_params(P, seed: int, readout: str, cells_folder: str) -> tuple[dict, dict]:
+    """The cache-key parameters of :func:`deepdram_models` (every option of its trainings,
+    :func:`deepdram_options`, with the training device and the cells' folder) and the option
+    objects."""
+    options = deepdram_options(P, seed, readout)
+    params = {k: o.key() for k, o in options.items()}
+    params.update(device=_device(), folder=cells_folder)
+    return params, options
 
 
 def deepdram_models(
@@ -173,24 +194,20 @@ def deepdram_models(
     """
     P = preset(scale)
     ds = unit_cell_dataset(scale, seed, progress=progress, readout=readout)
-    params, options, cvae_options = deepdram_params(P, seed, readout, ds["folder"].name)
-    root = artifact_folder(scale, "deepdram", "deepdram", params, _version("deepdram-5"))
-    options = {**options, "progress": progress}
-    fwd, scaler, finfo = train_forward(ds["all"], root / "forward", P.deepdram_epochs, **options)
-    paper = {**options, **PAPER_FORWARD}
+    params, o = deepdram_params(P, seed, readout, ds["folder"].name)
+    root = artifact_folder(scale, "deepdram", "deepdram", params, _version("deepdram-6"))
+    run = {"progress": progress, "device": params["device"]}
+    fwd, scaler, finfo = train_forward(ds["all"], root / "forward", o["forward"], **run)
     fwd_bal, scaler_bal, binfo = train_forward(
-        ds["balanced"], root / "forward-paper", P.forward_paper_epochs, **paper
+        ds["balanced"], root / "forward-paper", o["forward_paper"], **run
     )
     binfo["balanced_index"], binfo["scaler"] = ds["balanced_index"], scaler_bal
-    cvae, cinfo = train_cvae(
-        ds["all"], fwd, scaler, root / "cvae", P.cvae_epochs, progress=progress, **cvae_options
-    )
+    cvae, cinfo = train_cvae(ds["all"], fwd, scaler, root / "cvae", o["cvae"], **run)
     # the paper's protocol: the CVAE on the balanced cells with the forward model of the same
     # protocol, at its learning rate, for its epochs, eq. 5's unit weights
     cvae_p, pcinfo = train_cvae(
-        ds["balanced"], fwd_bal, scaler_bal, root / "cvae-paper", P.forward_paper_epochs,
-        progress=progress, **{**cvae_options, "lr": PAPER_FORWARD["lr"], "lambda_prop": 1.0},
-    )  # fmt: skip
+        ds["balanced"], fwd_bal, scaler_bal, root / "cvae-paper", o["cvae_paper"], **run
+    )
     # evaluation targets: balanced cells (the paper's flattened property distribution) whose
     # records are in the CVAE's test split; indices into ds["balanced"]
     cinfo["eval_index"] = np.flatnonzero(np.isin(ds["balanced_index"], cinfo["split"]["test"]))
@@ -210,11 +227,12 @@ def size_agnostic_models(
     P = preset(scale)
     cells = unit_cell_dataset(scale, seed, progress=progress, readout=readout)["all"]
     tl = tiling_sample_dataset(scale, seed, progress=progress, readout=readout)
-    options = _regression_options(seed, readout)
-    params = {**options, "e": P.deepdram_epochs, "folder": tl["folder"].name, "batch_size": 256}
-    root = artifact_folder(scale, "deepdram", "size-agnostic", params, _version("size-agnostic-4"))
+    options = SizeAgnosticOptions(epochs=P.deepdram_epochs, seed=seed, lr=1e-3, augment=True,
+                                  readout=readout)  # fmt: skip
+    params = {**options.key(), "device": _device(), "folder": tl["folder"].name}
+    root = artifact_folder(scale, "deepdram", "size-agnostic", params, _version("size-agnostic-5"))
     model, scalers, info = train_size_agnostic(
-        tl, root, P.deepdram_epochs, progress=progress, cells=cells, **options
+        tl, root, options, cells=cells, progress=progress, device=params["device"]
     )
     return {"model": model, "scalers": scalers, "info": info, "tilings": tl}
 
@@ -243,13 +261,13 @@ def size_agnostic_paper_split(
     k = min(P.size_split_cells, len(bal["design"]))
     pick = np.sort(stream(seed, "size_split").choice(len(bal["design"]), k, replace=False))
     tl = tiling_dataset(scale, bal["design"][pick], progress=progress, readout=readout)
-    options = {**_regression_options(seed, readout), **PAPER_SIZE_AGNOSTIC}
-    params = {**options, "e": P.forward_paper_epochs, "folder": tl["folder"].name,
-              "batch_size": 256}  # fmt: skip
+    options = SizeAgnosticOptions(epochs=P.forward_paper_epochs, seed=seed, readout=readout,
+                                  **PAPER_SIZE_AGNOSTIC)  # fmt: skip
+    params = {**options.key(), "device": _device(), "folder": tl["folder"].name}
     root = artifact_folder(scale, "deepdram", "size-agnostic-paper", params,
-                           _version("size-agnostic-paper-1"))  # fmt: skip
+                           _version("size-agnostic-paper-2"))  # fmt: skip
     model, scalers, info = train_size_agnostic(
-        tl, root, P.forward_paper_epochs, progress=progress, **options
+        tl, root, options, progress=progress, device=params["device"]
     )
     sp = info["split"]
     true = np.column_stack([tl[name][sp["test"]] for name in PROPERTY_NAMES])
@@ -329,22 +347,23 @@ def protocol_study(
                                                           replace=False))  # fmt: skip
     Xn = ds["all"]["design"][nat]
     Yn = np.column_stack([ds["all"][k][nat] for k in PROPERTY_NAMES])
-    ours = {**_regression_options(seed, readout), "progress": progress}
-    recipes = {"paper": {**ours, **PAPER_FORWARD}, "ours": ours}
-    params = {"folder": ds["folder"].name, "e": P.forward_paper_epochs, "batch_size": 256,
-              "recipes": {k: {o: v for o, v in r.items() if o != "progress"}
-                          for k, r in recipes.items()}}  # fmt: skip
-    root = artifact_folder(scale, "deepdram-protocol", "protocol", params, _version("protocol-1"))
+    ours = _regression_options(seed, readout).replace(epochs=P.forward_paper_epochs)
+    recipes = {"paper": ours.replace(**PAPER_FORWARD), "ours": ours}
+    cvae_options = CVAEOptions(epochs=P.forward_paper_epochs, seed=seed, lr=PAPER_FORWARD["lr"])
+    params = {"folder": ds["folder"].name, "device": _device(), "cvae": cvae_options.key(),
+              "recipes": {k: r.key() for k, r in recipes.items()}}  # fmt: skip
+    run = {"progress": progress, "device": params["device"]}
+    root = artifact_folder(scale, "deepdram-protocol", "protocol", params, _version("protocol-2"))
     out = {"pool": int(n_pool), "balanced": int(len(Y)), "natural_cells": int(len(nat)),
            "forward": {}, "cvae": None, "cvae_ours_forward": None}  # fmt: skip
     models = {}
-    runs = {name: (name, options, P.forward_paper_epochs) for name, options in recipes.items()}
+    runs = {name: (name, options) for name, options in recipes.items()}
     if longer > 1:
-        runs["ours-long"] = ("ours", ours, longer * P.forward_paper_epochs)
+        runs["ours-long"] = ("ours", ours.replace(epochs=longer * ours.epochs))
         _continue_run(root / "forward-ours-long", root / "forward-ours")
-    for name, (recipe, options, epochs) in runs.items():
+    for name, (recipe, options) in runs.items():
         t0 = time.perf_counter()
-        model, scaler, info = train_forward(bal, root / f"forward-{name}", epochs, **options)
+        model, scaler, info = train_forward(bal, root / f"forward-{name}", options, **run)
         models[name] = (model, scaler, info)
         sp, X = info["split"], bal["design"]
         test = _scored(model, scaler, X[sp["test"]], Y[sp["test"]], predict)
@@ -358,11 +377,9 @@ def protocol_study(
             "n_train": int(len(sp["train"])), "epochs": int(m["epochs_run"]),
             "best_epoch": int(m["best_epoch"]), "train_seconds": round(m["wall_seconds"], 1),
             "recipe": recipe,
-            "options": {k: v for k, v in options.items() if k not in ("progress", "device")},
+            "options": options.key(),
             "seconds": round(time.perf_counter() - t0, 1),
         }  # fmt: skip
-    cvae_options = {"seed": seed, "lr": PAPER_FORWARD["lr"], "width": 1.0, "latent": 8,
-                    "lambda_prop": 1.0, "device": ours["device"]}  # fmt: skip
     for key, (fwd_name, folder) in {
         "cvae": ("paper", "cvae-paper"),
         "cvae_ours_forward": ("ours", "cvae-ours-forward"),
@@ -371,8 +388,7 @@ def protocol_study(
             break
         t0 = time.perf_counter()
         fwd, scaler, _ = models[fwd_name]
-        model, cinfo = train_cvae(bal, fwd, scaler, root / folder, P.forward_paper_epochs,
-                                  progress=progress, **cvae_options)  # fmt: skip
+        model, cinfo = train_cvae(bal, fwd, scaler, root / folder, cvae_options, **run)
         targets = Y[cinfo["split"]["test"][: P.cvae_eval_targets]]
         ev = evaluate_cvae(model, fwd, scaler, targets, seed, f1=cinfo["reconstruction_f1"])
         row = {k: v for k, v in ev.items() if k not in ("best", "fe", "ok")}

@@ -131,7 +131,7 @@ def forward_point(cells: dict, n_train: int, epochs: int, root, seed: int = 0,
                            f"{epochs} (ask a size's epochs in ascending order); delete the "
                            "folder to retrain")  # fmt: skip
     model, scaler, info = train_forward(
-        cells["all"], run, epochs, seed=seed, lr=1e-3, augment=True, readout=readout,
+        cells["all"], run, epochs=epochs, seed=seed, lr=1e-3, augment=True, readout=readout,
         progress=progress, train_size=n_train,
     )  # fmt: skip
     if snapshot.is_file():
@@ -172,7 +172,7 @@ def cvae_point(cells: dict, forward, scaler, n_train: int, epochs: int, root, sc
 
     P = preset(scale)
     run = Path(root) / f"cvae-{n_train}-e{epochs}"
-    cvae, info = train_cvae(cells["all"], forward, scaler, run, epochs, seed=seed,
+    cvae, info = train_cvae(cells["all"], forward, scaler, run, epochs=epochs, seed=seed,
                             lr=P.cvae_lr, progress=progress, train_size=n_train)  # fmt: skip
 
     def evaluate():
