@@ -31,6 +31,7 @@ studies: venv
 	  --seeds 0 1 --publish
 	$(PY) -m trussdesign.studies readout --scale paper --tilings 100000 --publish
 	$(PY) -m trussdesign.studies designs --scale default --seeds 0 1 2 --publish
+	$(PY) -m trussdesign.studies protocol --scale paper --publish
 	$(MAKE) report
 
 # The README's results tables from results/default, and the ledger's floors: fails naming
