@@ -25,7 +25,7 @@ figures: venv
 # evaluates), published in results/studies/; then the README's tables (make report).
 studies: venv
 	$(PY) -m trussdesign.studies recipe --scale default --publish
-	$(PY) -m trussdesign.studies extremes --scale paper --generators paper --seeds 0 5 \
+	$(PY) -m trussdesign.studies extremes --scale paper --generators paper authors --seeds 0 5 \
 	  --publish
 	$(PY) -m trussdesign.studies extremes --scale default --generators authors authors-scripts \
 	  --seeds 0 1 --publish

@@ -4,6 +4,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from trussdesign import studies
 from trussdesign.networks.specimen import READOUTS
@@ -19,6 +20,28 @@ def test_extremes_study_relabels_the_same_trusses(capsys):
     assert merged["n"] == doubled["n"] and merged["struts_median"] == doubled["struts_median"]
     assert merged["max_E22"] != doubled["max_E22"]  # the labels differ, not the trusses
     assert "| paper | doubled | 0 |" in capsys.readouterr().out
+
+
+def test_publishing_one_generator_keeps_the_other_generators_rows():
+    def rec(generator, seeds, commit):
+        rows = [{"generator": generator, "mirror_struts": m, "seed": s, "commit": commit,
+                 "summary": {"n": 1}} for s in seeds for m in ("merged", "doubled")]  # fmt: skip
+        return {"rows": rows, "_run": {"scale": "paper", "seeds": seeds, "commit": commit}}
+
+    old = rec("paper", [0, 5], "aaa")
+    for r in old["rows"]:
+        del r["commit"]  # records published before rows carried their commit
+    merged = studies.merge_rows(old, rec("authors", [0], "bbb"))
+    keys = [(r["generator"], r["mirror_struts"], r["seed"], r["commit"]) for r in merged["rows"]]
+    assert keys[:4] == [("paper", m, s, "aaa") for s in (0, 5) for m in ("merged", "doubled")]
+    assert keys[4:] == [("authors", "merged", 0, "bbb"), ("authors", "doubled", 0, "bbb")]
+    assert merged["_run"]["seeds"] == [0, 5] and merged["_run"]["commits"] == ["aaa", "bbb"]
+    again = studies.merge_rows(merged, rec("paper", [5], "ccc"))  # a rerun replaces its rows
+    assert [(r["seed"], r["commit"]) for r in again["rows"] if r["generator"] == "paper"] == [
+        (0, "aaa"), (0, "aaa"), (5, "ccc"), (5, "ccc")]  # fmt: skip
+    assert len(again["rows"]) == 6
+    with pytest.raises(ValueError, match="cannot merge"):
+        studies.merge_rows(old, {**rec("authors", [0], "b"), "_run": {"scale": "ci"}})
 
 
 def test_readout_study_reads_every_readout_of_the_same_fe(capsys):

@@ -425,7 +425,9 @@ def extremes_table(study: dict) -> str:
                     f"{'' if build is None else f'{build / 60:.1f} min'} |")  # fmt: skip
     run = study.get("_run", {})
     if run:
-        rows.append(f"\nScale `{run['scale']}`, commit `{run['commit']}`.")
+        commits = run.get("commits") or [run["commit"]]
+        rows.append(f"\nScale `{run['scale']}`, commit{'s' if len(commits) > 1 else ''} "
+                    + ", ".join(f"`{c}`" for c in commits) + ".")  # fmt: skip
     return "\n".join(rows)
 
 

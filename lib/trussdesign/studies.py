@@ -17,7 +17,9 @@ them, as from the notebooks' records).
     and doubled): the preset's dataset (at ``paper``: 965,736 trusses, about 8 min per build
     on 2 workers) for each seed and generator, built under ``data/<scale>/`` (cached) and
     summarized (:func:`trussdesign.trusses.population.population_summary`). Writes
-    ``build/studies/extremes-<scale>.json``; with ``--publish`` also ``results/studies/``.
+    ``build/studies/extremes-<scale>.json``; with ``--publish`` also ``results/studies/``,
+    keeping the published rows of the generators and seeds not run again
+    (:func:`merge_rows`).
 
 ``python -m trussdesign.studies readout [--scale paper] [--tilings N] [--publish]``
     Deep-DRAM's Poisson read-outs at the paper's sizes: the ``paper`` preset's unit cells
@@ -61,6 +63,7 @@ from .paths import build_dir, results_dir
 
 __all__ = [
     "run_recipe_study",
+    "merge_rows",
     "run_extremes_study",
     "run_readout_study",
     "run_designs_study",
@@ -115,7 +118,7 @@ def run_extremes_study(scale: str = "paper", seeds=(0, 5), generators=("paper",)
                 rng = np.random.default_rng([seed, 29])
                 summary = population_summary(data, rng, geometry_sample)
                 rows.append({"generator": generator, "mirror_struts": mirror_struts,
-                             "seed": seed, "summary": summary,
+                             "seed": seed, "summary": summary, "commit": commit,
                              "build_seconds": info.get("build_seconds")})  # fmt: skip
                 del data
     run = {"scale": scale, "seeds": list(seeds), "commit": commit,
@@ -268,6 +271,29 @@ def run_protocol_study(
     return out
 
 
+#: the fields that name an extremes-study row (:func:`merge_rows`)
+EXTREMES_KEY = ("generator", "mirror_struts", "seed")
+
+
+def merge_rows(old: dict | None, new: dict, key=EXTREMES_KEY) -> dict:
+    """``new`` with the rows of ``old`` (a record of the same study) that ``new`` did not
+    measure again (same ``key`` fields), so that publishing one generator or seed keeps the
+    others'. Each row keeps the ``commit`` it was measured at; ``_run`` lists every row's
+    commit and the seeds of all rows."""
+    if not old:
+        return new
+    if old.get("_run", {}).get("scale") != new["_run"]["scale"]:
+        raise ValueError(f"cannot merge a {old['_run'].get('scale')!r} record into a "
+                         f"{new['_run']['scale']!r} one")  # fmt: skip
+    fresh = {tuple(r[k] for k in key) for r in new["rows"]}
+    kept = [dict(r, commit=r.get("commit", old["_run"].get("commit"))) for r in old["rows"]
+            if tuple(r[k] for k in key) not in fresh]  # fmt: skip
+    rows = kept + new["rows"]
+    run = dict(new["_run"], seeds=sorted({r["seed"] for r in rows}),
+               commits=sorted({r["commit"] for r in rows}))  # fmt: skip
+    return {**new, "rows": rows, "_run": run}
+
+
 def _write(record: dict, name: str, scale: str, publish: bool) -> list:
     text = json.dumps(record, indent=1, default=float) + "\n"
     paths = [study_path(name, scale)] + ([study_path(name, scale, True)] if publish else [])
@@ -323,6 +349,9 @@ def main(argv=None) -> int:
         table = report.protocol_study_table
     elif args.study == "extremes":
         record = run_extremes_study(args.scale, args.seeds, args.generators, args.workers)
+        published = study_path("extremes", args.scale, True)
+        if args.publish and published.is_file():  # keep the other generators' and seeds' rows
+            record = merge_rows(json.loads(published.read_text()), record)
         table = report.extremes_table
     else:
         record = run_readout_study(args.scale, args.tilings, flips=args.flips,
