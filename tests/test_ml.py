@@ -165,3 +165,26 @@ def test_training_thread_policy_is_opt_in_and_restores_torch(tmp_path, monkeypat
     monkeypatch.setenv("TRUSSDESIGN_TRAIN_THREADS", "many")
     with pytest.raises(ValueError, match="an integer or 'auto'"):
         training_threads()
+
+
+def test_adam_implementations_take_the_same_step():
+    """The fused update every training runs equals torch's per-parameter loop to rounding;
+    an unknown implementation is named."""
+    from trussdesign.ml.train import ADAM_IMPLEMENTATIONS, adam
+
+    results = []
+    for impl in ADAM_IMPLEMENTATIONS:
+        torch.manual_seed(0)
+        net = torch.nn.Sequential(torch.nn.Linear(5, 7), torch.nn.ReLU(), torch.nn.Linear(7, 2))
+        opt = adam(net.parameters(), 1e-2, impl)
+        x = torch.randn(16, 5, generator=torch.Generator().manual_seed(1))
+        for _ in range(20):
+            opt.zero_grad()
+            net(x).square().mean().backward()
+            opt.step()
+        results.append(torch.cat([p.detach().flatten() for p in net.parameters()]))
+    assert adam(net.parameters(), 1e-3).defaults["fused"] is True
+    for r in results[1:]:
+        torch.testing.assert_close(r, results[0], rtol=1e-5, atol=1e-6)
+    with pytest.raises(ValueError, match="Adam implementation must be one of"):
+        adam(net.parameters(), 1e-3, "adamw")

@@ -16,10 +16,12 @@
     guesses (paper: 100 guesses in 5 min on 30 cores), the FE check of every recorded path
     point, and FE-guided refinement per 1,000 FE checks.
 
-``python -m trussdesign.bench training [--steps N]``
+``python -m trussdesign.bench training [--steps N] [--threads T ...] [--adam IMPL ...]``
     Truss-VAE training throughput (samples per second of forward, backward and Adam step), for
     our recipe at the ``default`` preset's width and batch and for both recipes at the paper's
-    (width 1, batch 512), quiet and with one core busy.
+    (width 1, batch 512), and of the Deep-DRAM models, quiet and with one core busy; per torch
+    thread count and per Adam implementation (:func:`trussdesign.ml.train.adam`; default the
+    one the trainings use, ``fused``), interleaved so that every ratio comes from one run.
 
 ``python -m trussdesign.bench all [--quick] [--json PATH]``
     Every rate below in one table, on a quiet machine and with one core busy (a bounded
@@ -493,12 +495,13 @@ DEEPDRAM_TRAINING_CASES = {
 }
 
 
-def _deepdram_step(kind: str, batch: int, g, dev):
+def _deepdram_step(kind: str, batch: int, g, dev, implementation: str = "fused"):
     """One optimizer step's closure for a Deep-DRAM model on a synthetic batch."""
     import torch
 
     from .deepdram.models import CVAE, forward_model, size_agnostic_model
     from .ml.nn import kl_divergence
+    from .ml.train import adam
 
     x = (torch.rand(batch, 42, generator=g) < 0.5).float().to(dev)
     y = torch.rand(batch, 4, generator=g).to(dev)
@@ -523,7 +526,7 @@ def _deepdram_step(kind: str, batch: int, g, dev):
             kl = kl_divergence(out["mu"], out["logvar"]).mean()
             return rec * 42 + kl + ((fwd(torch.sigmoid(out["logits"])) - y) ** 2).sum(-1).mean()
 
-    opt = torch.optim.Adam(model.parameters(), lr=1e-4)
+    opt = adam(model.parameters(), 1e-4, implementation)
 
     def step():
         value = loss()
@@ -535,21 +538,22 @@ def _deepdram_step(kind: str, batch: int, g, dev):
 
 
 def bench_training(steps: int = 30, seed: int = 0, device=None, cases=None,
-                   deepdram=None) -> dict:  # fmt: skip
+                   deepdram=None, implementation: str = "fused") -> dict:  # fmt: skip
     """Training samples per second per case: the truss VAE (``cases``, default
     :data:`TRAINING_CASES`) and the Deep-DRAM models (``deepdram``, default
     :data:`DEEPDRAM_TRAINING_CASES`): ``steps`` optimizer steps (after 3 warm-up steps) on
     synthetic batches of the model's shapes (the throughput does not depend on the values),
-    with the recipe's own loss (the VAE) or the training's (Deep-DRAM)."""
+    with the recipe's own loss (the VAE) or the training's (Deep-DRAM), and Adam's
+    ``implementation`` (:func:`~trussdesign.ml.train.adam`)."""
     import torch
 
-    from .ml.train import pick_device
+    from .ml.train import adam, pick_device
     from .vae.model import build_vae
     from .vae.training import VAELoss, VAEOptions, authors_loss
 
     dev = pick_device(device)
     g = torch.Generator().manual_seed(seed)
-    out = {"device": str(dev), "steps": steps, "rows": {}}
+    out = {"device": str(dev), "steps": steps, "adam": implementation, "rows": {}}
 
     def timed(step, n_steps):
         for _ in range(3):
@@ -566,7 +570,7 @@ def bench_training(steps: int = 30, seed: int = 0, device=None, cases=None,
     dd = DEEPDRAM_TRAINING_CASES if deepdram is None else deepdram
     for label, (kind, batch) in dd.items():
         torch.manual_seed(seed)
-        dt = timed(_deepdram_step(kind, batch, g, dev), steps)
+        dt = timed(_deepdram_step(kind, batch, g, dev, implementation), steps)
         out["rows"][label] = {"samples_per_s": steps * batch / dt, "model": kind, "batch": batch}
     for label, (recipe, width, batch) in (cases or TRAINING_CASES).items():
         opts = VAEOptions(width=width, batch_size=batch, recipe=recipe, epochs=10)
@@ -577,7 +581,7 @@ def bench_training(steps: int = 30, seed: int = 0, device=None, cases=None,
             if recipe == "authors"
             else VAELoss(10, seed, epochs=10)
         )
-        opt = torch.optim.Adam(model.parameters(), lr=opts.lr)
+        opt = adam(model.parameters(), opts.lr, implementation)
         data = {"a": (torch.rand(batch, 378, generator=g) < 0.07).float(),
                 "x": torch.rand(batch, 27, generator=g) - 0.5,
                 "s": torch.randn(batch, 9, generator=g)}  # fmt: skip
@@ -818,6 +822,9 @@ def main(argv=None) -> int:
     tr.add_argument("--threads", type=int, nargs="+", default=None,
                     help="torch threads to time each case at (default: torch's own)")  # fmt: skip
     tr.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
+    tr.add_argument("--adam", nargs="+", default=["fused"],
+                    help="Adam implementations to time: fused (the trainings'), foreach, "
+                         "for-loop (trussdesign.ml.train.adam)")  # fmt: skip
     de = sub.add_parser("design", help="latent-space inverse design of trusses with FE checks")
     de.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     de.add_argument("--target", default="maximize-E22")
@@ -849,17 +856,23 @@ def main(argv=None) -> int:
         for threads in args.threads or [before]:
             torch.set_num_threads(threads)
             try:
-                quiet = bench_training(args.steps, device=args.device)
+                quiet = {a: bench_training(args.steps, device=args.device, implementation=a)
+                         for a in args.adam}  # fmt: skip
                 with busy_core():
-                    busy = bench_training(args.steps, device=args.device)
+                    busy = {a: bench_training(args.steps, device=args.device, implementation=a)
+                            for a in args.adam}  # fmt: skip
             finally:
                 torch.set_num_threads(before)
-            print(f"training on {quiet['device']}, {threads} torch threads ({args.steps} steps "
-                  "each)")  # fmt: skip
-            for label, row in quiet["rows"].items():
-                b = busy["rows"][label]["samples_per_s"]
-                print(f"  {label:60s} {row['samples_per_s']:9,.0f} samples/s quiet, {b:9,.0f} "
-                      f"busy ({b / row['samples_per_s']:.2f})")  # fmt: skip
+            first = args.adam[0]
+            print(f"training on {quiet[first]['device']}, {threads} torch threads "
+                  f"({args.steps} steps each)")  # fmt: skip
+            for label in quiet[first]["rows"]:
+                for a in args.adam:
+                    q, b = (r[a]["rows"][label]["samples_per_s"] for r in (quiet, busy))
+                    ratio = q / quiet[first]["rows"][label]["samples_per_s"]
+                    vs = f"; {ratio:.2f}x {first}" if a != first else ""
+                    print(f"  {label:60s} Adam {a:8s} {q:9,.0f} samples/s quiet, {b:9,.0f} busy "
+                          f"({b / q:.2f}){vs}")  # fmt: skip
     if args.what == "design":
         r = bench_design(args.scale, args.target, args.n_init, args.steps, args.seed)
         print(

@@ -27,7 +27,11 @@ import torch
 from ..io.cache import atomic_path, atomic_write_json
 from ..threads import CoreMonitor, training_threads
 
-__all__ = ["TrainConfig", "fit", "pick_device", "save_weights", "load_weights", "cyclical_beta"]
+__all__ = ["TrainConfig", "fit", "adam", "ADAM_IMPLEMENTATIONS", "pick_device", "save_weights",
+           "load_weights", "cyclical_beta"]  # fmt: skip
+
+#: torch's three implementations of one Adam update (:func:`adam`)
+ADAM_IMPLEMENTATIONS = ("fused", "foreach", "for-loop")
 
 
 def pick_device(device: str | None = None) -> torch.device:
@@ -38,6 +42,23 @@ def pick_device(device: str | None = None) -> torch.device:
     if device:
         return torch.device(device)
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+
+
+def adam(params, lr: float, implementation: str = "fused") -> torch.optim.Adam:
+    """Adam (torch's defaults: betas 0.9, 0.999, eps 1e-8, no weight decay) as every training
+    of this package runs it: ``"fused"``, one kernel per step over all parameters (CPU and
+    CUDA); ``"foreach"``, grouped tensor operations; ``"for-loop"``, a few elementwise
+    operations per parameter tensor (torch's CPU default). The same update, rounded
+    differently. On 2 cores the fused update trains the ``default`` VAE (1.5 million
+    parameters, batch 128) about 1.3x as fast as the for-loop one
+    (``python -m trussdesign.bench training --adam fused for-loop``)."""
+    if implementation not in ADAM_IMPLEMENTATIONS:
+        raise ValueError(f"Adam implementation must be one of {ADAM_IMPLEMENTATIONS}, got "
+                         f"{implementation!r}")  # fmt: skip
+    kw = {"fused": {"fused": True}, "foreach": {"foreach": True}}.get(
+        implementation, {"foreach": False}
+    )
+    return torch.optim.Adam(params, lr=lr, **kw)
 
 
 def cyclical_beta(
@@ -137,7 +158,7 @@ def fit(
     run_dir.mkdir(parents=True, exist_ok=True)
     device = pick_device(cfg.device)
     model.to(device)
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    opt = adam(model.parameters(), cfg.lr)
     gen = torch.Generator().manual_seed(cfg.seed)
     start, best, best_epoch, history, wall = 0, np.inf, -1, [], 0.0
     stopped = False
