@@ -15,10 +15,11 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m pip install -q -c constraints.txt -e ".[all,test,browser]"
 	@touch $(STAMP)
 
-# Every notebook at scale "default"; figures go to figures/, the recorded numbers to
+# Every notebook at scale "default", two at a time (one thread each; each after the notebooks
+# whose cache it reads); figures go to figures/, the recorded numbers to
 # results/default/; then the README's tables and the floors (make report).
 figures: venv
-	PYVISTA_OFF_SCREEN=true MPLBACKEND=Agg $(PY) -m trussdesign.notebooks run --scale default
+	PYVISTA_OFF_SCREEN=true MPLBACKEND=Agg $(PY) -m trussdesign.notebooks run --scale default --jobs 2
 	$(MAKE) report
 
 # Comparisons too long for `make figures` (trainings cached under data/default/, so a rerun only

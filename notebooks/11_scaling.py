@@ -95,7 +95,9 @@ def fmt(value):
 data = truss_dataset(scale, seed, progress=False)
 split = dataset_split(data["folder"], len(data["stiffness"]), seed)
 n_full = len(split["train"])
-sizes = [n for n in P.scaling_vae_sizes if n <= n_full]
+# a size beyond the training split is the whole split: the same model as the steps curve's
+# point at the same steps, so it is trained once
+sizes = sorted({min(n, n_full) for n in P.scaling_vae_sizes})
 by_size = [vae_point(data, n, P.scaling_vae_steps, scale, seed) for n in sizes]
 by_steps = [vae_point(data, n_full, s, scale, seed) for s in P.scaling_vae_step_list]
 paper_n = PAPER["zheng2023.dataset_size"].value - 2 * 2000
@@ -161,7 +163,7 @@ savefig(fig, "beyond_scaling_truss_vae", figures_dir, scale)
 plain = {r["n_train"]: r for r in by_size}
 augmented = [
     vae_point(data, n, P.scaling_vae_steps, scale, seed, augment=True)
-    for n in P.scaling_vae_augment_sizes
+    for n in sorted({min(n, n_full) for n in P.scaling_vae_augment_sizes})
 ]
 rec["augmentation"] = [
     {"n_train": r["n_train"], **{f"{m}_plain": plain[r["n_train"]][m] for m in VAE_METRICS},

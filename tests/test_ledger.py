@@ -131,6 +131,18 @@ def test_report_tables_from_records(tmp_path):
     assert "| total | | | 41 s | 13 min (754 s) |" in out
     again = report.notebook_runtimes(out, {"03_x": {"_run": one_run}})
     assert "| `03_x` | a | `f` |  | 13 min |" in again  # the new layout reads back
+    # two notebooks at a time: the total row adds the run's wall time, first start to last end
+    two = {
+        "03_x": {"_run": {**one_run, "jobs": 2, "started": 100.0, "finished": 854.0}},
+        "04_y": {"_run": {**one_run, "jobs": 2, "started": 110.0, "finished": 700.0}},
+    }
+    assert (
+        report.run_wall(two) == (754.0, 2) and report.run_wall({"03_x": {"_run": one_run}}) is None
+    )
+    block2 = block + "\n| `04_y` | b | `g` | |"
+    assert "25 min (1,508 s); wall 13 min, 2 notebooks at a time |" in report.notebook_runtimes(
+        block2, two
+    )
     # the times of mixed commits, of uncommitted code or of a cached rerun are not published
     for bad, why in (({"commit": "def"}, "2 commits"), ({"commit": "abc+modified"}, "uncommitted"),
                      ({"from_scratch": False}, "empty data cache")):  # fmt: skip

@@ -1,5 +1,6 @@
 """Execute every notebook at scale="ci" and assert the key numbers it records."""
 
+import io
 import json
 import operator
 import shutil
@@ -8,7 +9,13 @@ import subprocess
 import pytest
 
 from trussdesign import ledger
-from trussdesign.notebooks import NotebookError, list_notebooks, run_notebook
+from trussdesign.notebooks import (
+    NotebookError,
+    _run_parallel,
+    critical_paths,
+    list_notebooks,
+    run_notebook,
+)
 from trussdesign.paths import source_root
 
 from .notebook_expectations import EXPECTATIONS
@@ -57,6 +64,43 @@ def test_failing_cell_fails_and_names_the_notebook(tmp_path):
     )
     with pytest.raises(NotebookError, match=r"99_broken.*ValueError: deliberate failure"):
         run_notebook(src, scale="ci", out_dir=tmp_path / "out")
+
+
+def _toy(folder, name, body):
+    src = folder / f"{name}.py"
+    src.write_text('# %% tags=["parameters"]\nscale = "ci"\nseed = 0\nfigures_dir = None\n'
+                   "results_path = None\n\n# %%\nimport os, pathlib, time\n"
+                   "from trussdesign.notebooks import Recorder\nrec = Recorder(results_path)\n"
+                   'rec["omp"] = os.environ.get("OMP_NUM_THREADS")\n' + body + "\n")  # fmt: skip
+    return src
+
+
+def test_critical_paths_put_the_longest_chain_first():
+    needs = {"b": ("a",), "c": ("b",), "d": ("a",)}
+    cp = critical_paths(["a", "b", "c", "d", "e"], {"a": 1, "b": 10, "c": 5, "d": 2}, needs)
+    assert cp == {"a": 16, "b": 15, "c": 5, "d": 2, "e": 1}  # e: unknown time counts 1
+
+
+def test_notebooks_run_two_at_a_time_after_what_they_need(tmp_path):
+    """``run --jobs 2``: each notebook in its own one-thread process, one that needs another
+    only after it finished; a failure is named, and what needs the failed one never starts."""
+    marker = tmp_path / "a-done"
+    a = _toy(tmp_path, "90_a", f"time.sleep(2)\npathlib.Path({str(marker)!r}).write_text('x')")
+    b = _toy(tmp_path, "91_b", f"assert pathlib.Path({str(marker)!r}).is_file(), 'ran before a'")
+    c = _toy(tmp_path, "92_c", "x = 1")
+    runs, out = [], io.StringIO()
+    _run_parallel([a, b, c], "ci", None, out, 60.0, 2, False, runs, {"91_b": ("90_a",)})
+    rec = {r.name: r.results for r in runs}
+    assert set(rec) == {"90_a", "91_b", "92_c"}
+    assert all(r["omp"] == "1" and r["_run"]["jobs"] == 2 and r["_run"]["threads"] == "1"
+               for r in rec.values())  # fmt: skip
+    assert rec["91_b"]["_run"]["started"] >= rec["90_a"]["_run"]["finished"] - 0.2
+    assert rec["92_c"]["_run"]["started"] < rec["90_a"]["_run"]["finished"]  # beside a
+    bad = _toy(tmp_path, "93_bad", "raise ValueError('deliberate failure')")
+    after = _toy(tmp_path, "94_after", "x = 2")
+    with pytest.raises(NotebookError, match="93_bad failed"):
+        _run_parallel([bad, after], "ci", None, out, 60.0, 2, False, [], {"94_after": ("93_bad",)})
+    assert "93_bad FAILED" in out.getvalue() and "94_after" not in out.getvalue()
 
 
 def test_notebook_runs_leave_the_checkout_unchanged():

@@ -3,7 +3,7 @@
 Command line::
 
     python -m trussdesign.notebooks list
-    python -m trussdesign.notebooks run [NN ...] --scale ci|default|paper [--seed S]
+    python -m trussdesign.notebooks run [NN ...] --scale ci|default|paper [--seed S] [--jobs J]
 
 Each notebook ``notebooks/NN_topic.py`` (jupytext py:percent) has a cell tagged ``parameters``
 declaring at least ``scale`` and ``seed``, plus ``figures_dir`` and ``results_path``, which the
@@ -15,6 +15,16 @@ figures (``default`` and ``paper``, no ``fig_dir`` given) also publishes that JS
 :mod:`trussdesign.report` read it); a ``ci`` run from this command line publishes its times to
 ``results/ci/timings.json`` (the README's ``ci`` column). The run stops at the first failing
 notebook and names it with the failing cell.
+
+``--jobs J`` runs up to ``J`` notebooks at once, each in its own process with one thread per
+numeric library and per training (``OMP_NUM_THREADS=1``, ``TRUSSDESIGN_TRAIN_THREADS=1``), a
+notebook only after those whose cache it reads (:data:`NEEDS`), the longest remaining chain
+first (:func:`critical_paths`, from the published runtimes). On this project's 2-core machine
+a one-thread VAE training runs at about 0.9 of a two-thread one, so two notebooks at a time do
+nearly twice the training per second, and an FE stage of one overlaps the other's training.
+A training's rounding depends on its thread count, so a record says which it ran with
+(``_run.jobs``, ``_run.threads``); to repeat a published number exactly, run its notebook with
+the same ``TRUSSDESIGN_TRAIN_THREADS`` and ``OMP_NUM_THREADS``.
 """
 
 from __future__ import annotations
@@ -41,6 +51,8 @@ from .paths import (
 from .presets import SCALES
 
 __all__ = [
+    "NEEDS",
+    "critical_paths",
     "running_stage",
     "expected_seconds",
     "NotebookError",
@@ -53,6 +65,42 @@ __all__ = [
     "results_path_for",
     "setup",
 ]
+
+
+#: the notebooks that build what a notebook loads from the data cache first: with ``--jobs``
+#: it starts only after them (so that no two notebooks build or train the same thing at once)
+NEEDS = {
+    "03_vae_training": ("02_design_space",),  # the truss dataset
+    "04_latent_space": ("03_vae_training",),  # the preset's VAE
+    "05_latent_interpolation": ("03_vae_training",),
+    "06_inverse_design": ("03_vae_training",),
+    "08_deepdram_generative": ("07_random_networks",),  # unit cells and tilings
+    "09_deepdram_heatmaps": ("08_deepdram_generative",),  # forward model and CVAE
+    "10_deepdram_stress_and_features": ("09_deepdram_heatmaps",),  # the size-agnostic model
+    "11_scaling": ("02_design_space", "07_random_networks"),
+}
+
+#: the environment of a notebook run with ``--jobs`` above 1: one thread per library
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+              "TRUSSDESIGN_TRAIN_THREADS": "1"}  # fmt: skip
+
+
+def critical_paths(names, seconds: dict, needs: dict = NEEDS) -> dict:
+    """Per notebook, its expected seconds plus the longest chain of selected notebooks that
+    need it (``seconds``: name -> expected seconds, missing ones count 1), the priority of
+    :func:`run_all` with ``jobs > 1``: the longest remaining chain starts first."""
+    names = list(names)
+    below = {n: [m for m in names if n in needs.get(m, ())] for n in names}
+    out: dict = {}
+
+    def path(n):
+        if n not in out:
+            out[n] = (seconds.get(n) or 1.0) + max((path(m) for m in below[n]), default=0.0)
+        return out[n]
+
+    for n in names:
+        path(n)
+    return out
 
 
 class NotebookError(RuntimeError):
@@ -154,6 +202,7 @@ def run_notebook(
     fig_dir: str | os.PathLike | None = None,
     timeout: float | None = None,
     from_scratch: bool | None = None,
+    jobs: int = 1,
 ) -> NotebookRun:
     """Execute one jupytext notebook with papermill.
 
@@ -174,6 +223,8 @@ def run_notebook(
     from_scratch : bool, optional
         Recorded in ``_run``: whether the batch run this notebook belongs to started from an
         empty data cache (:func:`run_all` sets it; None: a notebook run on its own).
+    jobs : int
+        Recorded in ``_run``: how many notebooks the batch ran at once (:func:`run_all`).
 
     Raises
     ------
@@ -210,7 +261,7 @@ def run_notebook(
     env_before = dict(os.environ)
     os.environ.update({"TRUSSDESIGN_BATCH": "1", "MPLBACKEND": "Agg", "PYVISTA_OFF_SCREEN": "true"})
     os.environ.setdefault("TRUSSDESIGN_ROOT", str(repo_root()))
-    t0 = time.perf_counter()
+    t0, started = time.perf_counter(), time.time()
     try:
         pm.execute_notebook(
             str(src_nb),
@@ -237,7 +288,9 @@ def run_notebook(
     seconds = time.perf_counter() - t0
     data = json.loads(results.read_text()) if results.is_file() else {}
     data["_run"] = {"seconds": round(seconds, 1), "scale": scale, "seed": seed,
-                    "commit": source_commit(), "from_scratch": from_scratch}  # fmt: skip
+                    "commit": source_commit(), "from_scratch": from_scratch, "jobs": int(jobs),
+                    "threads": os.environ.get("TRUSSDESIGN_TRAIN_THREADS") or None,
+                    "started": round(started, 1), "finished": round(time.time(), 1)}  # fmt: skip
     atomic_write_json(results, data)
     if fig_dir is None and scale != "ci":  # published figures: publish the numbers beside them
         atomic_write_json(results_dir(scale) / results.name, data)
@@ -327,31 +380,32 @@ def _cache_empty(scale: str) -> bool:
 
 
 def run_all(selection=None, scale="ci", seed=None, stream=sys.stdout,
-            every: float = 60.0) -> list[NotebookRun]:  # fmt: skip
-    """Run the selected notebooks in order; stop at the first failure; print a progress line
-    every ``every`` seconds (notebook, stage, elapsed, the published time as expected) and a
-    timing table. Each record's ``_run`` says whether this run started from an empty data
-    cache (``from_scratch``): only such a run's times are published as runtimes
-    (:func:`trussdesign.report.notebook_runtimes`)."""
+            every: float = 60.0, jobs: int = 1) -> list[NotebookRun]:  # fmt: skip
+    """Run the selected notebooks; stop at the first failure; print a progress line every
+    ``every`` seconds (notebook, stage, elapsed, the published time as expected) and a timing
+    table. Each record's ``_run`` says whether this run started from an empty data cache
+    (``from_scratch``): only such a run's times are published as runtimes
+    (:func:`trussdesign.report.notebook_runtimes`). ``jobs > 1``: that many at once, each in
+    its own process with one thread per library (module docstring); after a failure the
+    running ones finish and nothing new starts."""
+    if int(jobs) < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs!r}")
     runs: list[NotebookRun] = []
     from_scratch = _cache_empty(scale)
     paths = list_notebooks(selection)
     try:
-        for k, path in enumerate(paths, 1):
-            expected = expected_seconds(path.stem, scale)
-            exp = "" if expected is None else f", ~{_clock(expected)} expected"
-            print(f"[{scale}] {path.stem} ({k}/{len(paths)}{exp}) ...", file=stream, flush=True)
-            executed = build_dir() / "notebooks" / scale / f"{path.stem}.ipynb"
-            Path(executed).unlink(missing_ok=True)
-            beat = _Progress(path.stem, scale, executed, expected, stream, every)
-            beat.start()
-            try:
-                runs.append(run_notebook(path, scale=scale, seed=seed,
-                                         from_scratch=from_scratch))  # fmt: skip
-            finally:
-                beat.stop.set()
-            print(f"[{scale}] {path.stem} done in {_clock(runs[-1].seconds)}", file=stream,
-                  flush=True)  # fmt: skip
+        if jobs == 1:
+            for k, path in enumerate(paths, 1):
+                beat = _start(path, k, len(paths), scale, stream, every)
+                try:
+                    runs.append(run_notebook(path, scale=scale, seed=seed,
+                                             from_scratch=from_scratch))  # fmt: skip
+                finally:
+                    beat.stop.set()
+                print(f"[{scale}] {path.stem} done in {_clock(runs[-1].seconds)}", file=stream,
+                      flush=True)  # fmt: skip
+        else:
+            _run_parallel(paths, scale, seed, stream, every, int(jobs), from_scratch, runs)
     finally:
         if runs:
             print(_table(runs), file=stream)
@@ -360,6 +414,85 @@ def run_all(selection=None, scale="ci", seed=None, stream=sys.stdout,
             if scale == "ci":  # the README's ci column: the latest time of each notebook
                 _publish_ci_timings(runs)
     return runs
+
+
+def _start(path, k, n, scale, stream, every) -> _Progress:
+    expected = expected_seconds(path.stem, scale)
+    exp = "" if expected is None else f", ~{_clock(expected)} expected"
+    print(f"[{scale}] {path.stem} ({k}/{n}{exp}) ...", file=stream, flush=True)
+    executed = build_dir() / "notebooks" / scale / f"{path.stem}.ipynb"
+    Path(executed).unlink(missing_ok=True)
+    beat = _Progress(path.stem, scale, executed, expected, stream, every)
+    beat.start()
+    return beat
+
+
+def _run_parallel(paths, scale, seed, stream, every, jobs, from_scratch, runs,
+                  needs: dict = NEEDS) -> None:  # fmt: skip
+    """:func:`run_all` with up to ``jobs`` notebook processes (``python -m
+    trussdesign.notebooks run-one``), each after the notebooks it ``needs``; appends to
+    ``runs`` as they finish."""
+    import subprocess
+
+    names = {p.stem: p for p in paths}
+    todo = list(names)
+    priority = critical_paths(todo, {n: expected_seconds(n, scale) for n in todo}, needs)
+    env = {**os.environ, **ONE_THREAD}
+    running: dict = {}  # name -> (process, progress thread, log path)
+    done: set = set()
+    failed: list = []
+    count = 0
+    log_dir = build_dir() / "notebooks" / scale
+    log_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        while todo or running:
+            ready = [n for n in todo if all(d in done or d not in names
+                                            for d in needs.get(n, ()))]  # fmt: skip
+            while ready and len(running) < jobs and not failed:
+                name = max(ready, key=lambda n: priority[n])
+                ready.remove(name)
+                todo.remove(name)
+                count += 1
+                beat = _start(names[name], count, len(names), scale, stream, every)
+                log = log_dir / f"{name}.log"
+                cmd = [sys.executable, "-m", "trussdesign.notebooks", "run-one",
+                       str(names[name]), "--scale", scale, "--jobs", str(jobs),
+                       "--from-scratch", "yes" if from_scratch else "no"]  # fmt: skip
+                if seed is not None:
+                    cmd += ["--seed", str(seed)]
+                with open(log, "w") as f:
+                    proc = subprocess.Popen(cmd, env=env, stdout=f, stderr=subprocess.STDOUT)
+                running[name] = (proc, beat, log)
+            if failed and not running:
+                break
+            if not running:  # nothing runnable: a selected notebook needs a failed one
+                break
+            time.sleep(0.5)
+            for name, (proc, beat, log) in list(running.items()):
+                if proc.poll() is None:
+                    continue
+                beat.stop.set()
+                del running[name]
+                if proc.returncode != 0:
+                    failed.append((name, log))
+                    print(f"[{scale}] {name} FAILED (log: {log})", file=stream, flush=True)
+                    continue
+                done.add(name)
+                record = json.loads(results_path_for(name, scale).read_text())
+                run = NotebookRun(name=name, scale=scale, seconds=record["_run"]["seconds"],
+                                  output=log_dir / f"{name}.ipynb", results=record)  # fmt: skip
+                runs.append(run)
+                print(f"[{scale}] {name} done in {_clock(run.seconds)}", file=stream, flush=True)
+    finally:
+        for proc, beat, _ in running.values():  # interrupted: stop the children
+            beat.stop.set()
+            proc.terminate()
+    if failed:
+        name, log = failed[0]
+        tail = log.read_text()[-3000:] if log.is_file() else ""
+        raise NotebookError(f"notebook {name} failed (log: {log})\n{tail}")
+    if todo:
+        raise NotebookError(f"not run: {', '.join(todo)} (they need a notebook not run)")
 
 
 def _publish_ci_timings(runs: list[NotebookRun]) -> None:
@@ -388,13 +521,25 @@ def main(argv=None) -> int:
     run.add_argument("notebooks", nargs="*", help="numbers (01) or stems; default: all")
     run.add_argument("--scale", default="default", choices=SCALES)
     run.add_argument("--seed", type=int, default=None)
+    run.add_argument("--jobs", type=int, default=1,
+                     help="notebooks at once, one thread each (default 1)")  # fmt: skip
+    one = sub.add_parser("run-one", help=argparse.SUPPRESS)  # a child of run --jobs
+    one.add_argument("source")
+    one.add_argument("--scale", default="default", choices=SCALES)
+    one.add_argument("--seed", type=int, default=None)
+    one.add_argument("--jobs", type=int, default=1)
+    one.add_argument("--from-scratch", choices=("yes", "no"), default="no")
     args = ap.parse_args(argv)
     if args.cmd == "list":
         for p in list_notebooks():
             print(p.relative_to(source_root()))
         return 0
     try:
-        run_all(args.notebooks, scale=args.scale, seed=args.seed)
+        if args.cmd == "run-one":
+            run_notebook(args.source, scale=args.scale, seed=args.seed, jobs=args.jobs,
+                         from_scratch=args.from_scratch == "yes")  # fmt: skip
+        else:
+            run_all(args.notebooks, scale=args.scale, seed=args.seed, jobs=args.jobs)
     except NotebookError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1

@@ -133,8 +133,9 @@ class Preset:
     window_refine_evals: int
     #: learning curves (notebook 11, beyond both papers). Truss VAE: training-set sizes (nested
     #: subsets of the preset's training split) at ``scaling_vae_steps`` optimizer steps, and
-    #: the steps of ``scaling_vae_step_list`` on the whole training split; prior samples
-    #: decoded per model for the validity
+    #: the steps of ``scaling_vae_step_list`` on the whole training split (a size beyond the
+    #: split is the whole split: the generators' splits differ); prior samples decoded per
+    #: model for the validity
     scaling_vae_sizes: tuple
     scaling_vae_steps: int
     scaling_vae_step_list: tuple

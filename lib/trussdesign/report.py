@@ -34,6 +34,7 @@ __all__ = [
     "render",
     "check_floors",
     "notebook_runtimes",
+    "run_wall",
     "status_table",
     "comparison_table",
     "verdict",
@@ -971,8 +972,24 @@ def notebook_runtimes(block: str, records: dict, ci: dict | None = None) -> str:
     if why:
         out.append(f"| total | | | {_runtime(total_ci)} | not published: {why} |")
     else:
-        out.append(f"| total | | | {_runtime(total_ci)} | {_runtime(total)} ({total:,.0f} s) |")
+        wall = run_wall(records)
+        at_once = "" if wall is None else (f"; wall {_runtime(wall[0])}, {wall[1]} notebooks "
+                                           "at a time")  # fmt: skip
+        out.append(f"| total | | | {_runtime(total_ci)} | {_runtime(total)} ({total:,.0f} s)"
+                   f"{at_once} |")  # fmt: skip
     return "\n".join(out)
+
+
+def run_wall(records: dict) -> tuple[float, int] | None:
+    """``(seconds, jobs)``: the wall time of a run of several notebooks at once, from the
+    first start to the last finish of its records (``_run.started``, ``_run.finished``), and
+    how many ran at once; None for a run of one at a time or records without those times."""
+    runs = [r.get("_run", {}) for r in records.values()]
+    jobs = {r.get("jobs", 1) for r in runs}
+    if not runs or jobs == {1} or any(r.get("started") is None or r.get("finished") is None
+                                      for r in runs):  # fmt: skip
+        return None
+    return max(r["finished"] for r in runs) - min(r["started"] for r in runs), max(jobs)
 
 
 def not_one_run(records: dict) -> str | None:
