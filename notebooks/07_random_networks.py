@@ -177,7 +177,7 @@ t0 = time.perf_counter()
 samples = tiling_sample_dataset(scale, seed, progress=False)
 rec["tiling_samples_seconds"] = time.perf_counter() - t0
 rec["n_tiling_samples"] = len(samples["D1"])
-fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.4))
+fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.4), layout="constrained")
 for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=True):
     ax.scatter(bal[a], bal[b], s=1, c="0.8", label="unit cells", rasterized=True)
     sc = ax.scatter(
@@ -337,17 +337,22 @@ savefig(fig, "pahlavani2023_fig4a_size_dependence", figures_dir, scale)
 rec["large_size_limits"] = limits
 
 # %% [markdown]
-# ## One cell deformed at 4x4, 4x10 and 10x10
-# Load case 1, 5% strain, coloured by von Mises stress.
+# ## One cell deformed at 4x4, 4x10 and 10x10 (Fig. 4a, right)
+# The cell of the maps above, tiled at the paper's three sizes and strained along 2 (the
+# paper's load case for this figure: $\varepsilon_{22}$), coloured by the von Mises stress; the
+# displacements are drawn at the linear solution's scale, so the pattern, not its magnitude,
+# is what compares with the paper's 5%, 3.4% and 5%.
 
 # %%
 design = bal["design"][cells[0]]
-fig, axes = plt.subplots(1, 3, figsize=(11, 4.2))
+fig, axes = plt.subplots(1, 3, figsize=(11, 4.4), layout="constrained")
 for ax, (d1, d2) in zip(axes, ((4, 4), (4, 10), (10, 10)), strict=True):
     r = specimen_test(tile(design, d1, d2))
-    charts.plot_specimen(r, 0, ax=ax, lw=0.8, undeformed=False)
-    ax.set_title(f"{d1} x {d2}: E11={r.E11_rel:.3f}, nu12={r.nu12:.2f}")
-savefig(fig, "pahlavani2023_deformed_tilings", figures_dir, scale)
+    charts.plot_specimen(r, 1, ax=ax, lw=0.8, undeformed=False)
+    ax.set_title(f"{d1} x {d2}, strain along 2\n$E_{{11}}/E_b$ = {r.E11_rel:.4f}, "
+                 f"$E_{{22}}/E_b$ = {r.E22_rel:.4f}\n$\\nu_{{12}}$ = {r.nu12:.3f}, "
+                 f"$\\nu_{{21}}$ = {r.nu21:.3f}", fontsize=8)  # fmt: skip
+savefig(fig, "pahlavani2023_fig4a_deformed_tilings", figures_dir, scale)
 
 # %% [markdown]
 # ## Throughput

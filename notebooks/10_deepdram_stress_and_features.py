@@ -96,17 +96,18 @@ study = [
 ]
 pairs = [peak_stress_extremes(g.mse, g.peaks) for g in study]
 vmax_mse = max(0.1, max(float(g.mse.max()) for g in study))
-fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
+fig, axes = plt.subplots(1, 3, figsize=(10, 3.4), layout="constrained")
 rec["stress"] = []
 for ax, g, (a, b) in zip(axes, study, pairs, strict=True):
     sc = ax.scatter(g.peaks[:, 0], g.peaks[:, 1], c=g.mse, s=8, cmap="viridis", vmin=0,
                     vmax=vmax_mse)  # fmt: skip
     for k, lab in ((a, "1"), (b, "2")):
         ax.annotate(lab, g.peaks[k], fontsize=9, color="C3", weight="bold")
-    ax.set_xlabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, load 1")
-    ax.set_ylabel("load 2")
+    ax.set_xlabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, strain along 1")
+    ax.set_ylabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, strain along 2")
     D1, D2 = g.size
-    ax.set_title(f"{D1} x {D2}, nu = ({g.target[2]}, {g.target[3]})", fontsize=8)
+    ax.set_title(f"{D1} x {D2}, nu = ({g.target[2]}, {g.target[3]}): {len(g.mse):,} designs",
+                 fontsize=8)  # fmt: skip
     na, nb = np.linalg.norm(g.peaks[a]), np.linalg.norm(g.peaks[b])
     rec["stress"].append(
         {
@@ -165,28 +166,34 @@ rec["stl_bytes"] = stl.stat().st_size
 # 0.01)/0.6$ at $4 \times 4$, $2 \times 6$, $4 \times 10$ and $10 \times 10$ (capped at the
 # preset's largest size). Per size, Deep-DRAM candidates for a few such requests are ranked by
 # the size-agnostic model and FE-checked until one lies in that window by FE
-# (`deepdram.design.window_designs`); drawn under 5% strain along 1.
+# (`deepdram.design.window_designs`), a cell not shown at another size, so the four are four
+# designs; drawn strained along 1 (the paper's load case for this figure).
 
 # %%
 E_win = 0.02 / 0.6
 req4b = np.array([[0.017, e22, -0.3, n21] for e22 in (0.017, 0.05) for n21 in (-0.3, 0.3)])
 lo4b, hi4b = [0.0, 0.0, -5.0, -5.0], [E_win, 1.0, 0.0, 5.0]
-fig, axes = plt.subplots(1, 4, figsize=(12, 3.4), squeeze=False)
-rec["fig4b"] = {}
+fig, axes = plt.subplots(1, 4, figsize=(12, 3.8), squeeze=False, layout="constrained")
+rec["fig4b"], shown = {}, set()
 for ax, (D1, D2) in zip(axes[0], ((4, 4), (2, 6), (4, 10), (10, 10)), strict=True):
     D1, D2 = cap(D1), cap(D2)
-    w = window_designs(models, req4b, D1, D2, lo4b, hi4b, n=P.deepdram_candidates, want=1,
-                       max_checks=2 * P.feature_designs, seed=seed)  # fmt: skip
-    entry = {"checked": w.checked, "found": bool(len(w.designs))}
-    if len(w.designs):
-        r = specimen_test(tile(w.designs[0], D1, D2))
+    w = window_designs(models, req4b, D1, D2, lo4b, hi4b, n=P.deepdram_candidates,
+                       want=len(shown) + 1, max_checks=2 * P.feature_designs, seed=seed)  # fmt: skip
+    new = [d for d in w.designs if d.tobytes() not in shown]  # a design not drawn yet
+    entry = {"checked": w.checked, "found": bool(new)}
+    if new:
+        shown.add(new[0].tobytes())
+        r = specimen_test(tile(new[0], D1, D2))
         entry.update(E11_rel=r.E11_rel, nu12=r.nu12, E22_rel=r.E22_rel, nu21=r.nu21)
         charts.plot_specimen(r, 0, ax=ax, lw=0.8)
-        ax.set_title(f"{D1} x {D2}: E11={r.E11_rel:.3f}, nu12={r.nu12:.2f}", fontsize=8)
+        title = (f"{D1} x {D2}\n$E_{{11}}/E_b$ = {r.E11_rel:.4f}, $\\nu_{{12}}$ = {r.nu12:.3f}\n"
+                 f"$E_{{22}}/E_b$ = {r.E22_rel:.4f}, $\\nu_{{21}}$ = {r.nu21:.3f}")  # fmt: skip
     else:
         ax.set_axis_off()
-        ax.set_title(f"{D1} x {D2}: none in {w.checked} FE checks", fontsize=8)
+        title = f"{D1} x {D2}: no new design in the window\nin {w.checked} FE checks"
+    ax.set_title(title, fontsize=8)
     rec["fig4b"][f"{D1}x{D2}"] = entry
+rec["fig4b_distinct_designs"] = len(shown)
 savefig(fig, "pahlavani2023_fig4b_similar_properties", figures_dir, scale)
 print(rec["fig4b"])
 
