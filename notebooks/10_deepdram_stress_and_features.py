@@ -178,7 +178,8 @@ rec["fig4b"], shown = {}, set()
 for ax, (D1, D2) in zip(axes[0], ((4, 4), (2, 6), (4, 10), (10, 10)), strict=True):
     D1, D2 = cap(D1), cap(D2)
     w = window_designs(models, req4b, D1, D2, lo4b, hi4b, n=P.deepdram_candidates,
-                       want=len(shown) + 1, max_checks=2 * P.feature_designs, seed=seed)  # fmt: skip
+                       want=len(shown) + 1, max_checks=2 * P.feature_designs,
+                       seed=seed)  # fmt: skip
     new = [d for d in w.designs if d.tobytes() not in shown]  # a design not drawn yet
     entry = {"checked": w.checked, "found": bool(new)}
     if new:

@@ -301,6 +301,7 @@ EXPECTATIONS = {
             None,
         ),
         ("stl_bytes", ">", 10_000),
+        ("fig4b_distinct_designs", "==", 4),  # Fig. 4b: four different designs
         ("features", lambda f: set(f) == {"4x4", "6x6"}, None),
         ("fig4b", _fig4b_in_window, None),
     ],

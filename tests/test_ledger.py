@@ -223,6 +223,28 @@ def test_paper_preset_training_estimates_come_from_the_benchmark_rates():
     assert "| 4.0 h |" in rows[1]  # 72,000 cells x 200 epochs / 1,000 per s
 
 
+def test_the_paper_size_extremes_claims_read_the_paper_presets_own_dataset():
+    """The status table's paper-size training-data rows read the extremes study's row of the
+    ``paper`` preset's generator and strut count at seed 0, also when a ``default`` study of
+    the same name exists."""
+    from trussdesign.presets import preset
+
+    P = preset("paper")
+
+    def row(generator, mirror, seed, e22):
+        return {"generator": generator, "mirror_struts": mirror, "seed": seed,
+                "summary": {"max_E22": e22, "min_nu21": -1.0, "max_KV_over_GV": 5.0}}  # fmt: skip
+
+    paper = {"rows": [row("paper", "merged", 0, 0.09), row(P.dataset_generator, "merged", 0, 0.01),
+                      row(P.dataset_generator, P.dataset_mirror_struts, 5, 0.02),
+                      row(P.dataset_generator, P.dataset_mirror_struts, 0, 0.0654)],
+             "_run": {"scale": "paper"}}  # fmt: skip
+    recs = report.study_records({"extremes-paper": paper, "extremes-default": {"rows": []}})
+    table = report.status_table(recs)
+    line = [ln for ln in table.splitlines() if "at the paper's size (965,736" in ln]
+    assert line and "| 0.0654 |" in line[0] and "study `extremes` at `paper`" in line[0]
+
+
 def test_a_study_run_only_at_the_paper_size_has_its_floors_and_claims():
     """The protocol study is published at ``paper`` size only: it stands in for the default
     study's name, a default study of the same name wins, its floors fail when a number drops
@@ -232,9 +254,9 @@ def test_a_study_run_only_at_the_paper_size_has_its_floors_and_claims():
     cv = {"r2_best_of_100": 0.93, "r2_target_vs_fe": 0.9, "r2_one_shot": 0.74}
     rec = {"forward": rows, "cvae": cv, "cvae_ours_forward": cv, "_run": {"scale": "paper"}}
     recs = report.study_records({"protocol-paper": rec})
-    assert recs == {"study:protocol": rec}
+    assert recs == {"study:protocol": rec, "study:protocol@paper": rec}
     assert report.study_records({"protocol-paper": rec, "protocol-default": {}}) == {
-        "study:protocol": {}}  # fmt: skip
+        "study:protocol": {}, "study:protocol@paper": rec}  # fmt: skip
     assert ledger.floors_for("study:protocol", "paper")
     assert report.check_floors(recs) == []
     low = {**rec, "forward": {**rows, "ours": {"r2": [0.99, 0.99, 0.8, 0.8]}}}

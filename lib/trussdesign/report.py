@@ -579,12 +579,15 @@ def study_records(studies: dict, scale: str = "default") -> dict:
     """The published studies at ``scale`` as floor records: ``{"study:<name>": record}`` (the
     ledger's floors and the status table's claims name a study so,
     :data:`trussdesign.ledger.FLOORS`); a study published only at ``paper`` size stands in
-    where there is none at ``scale`` (its record's own scale selects its floors)."""
+    where there is none at ``scale`` (its record's own scale selects its floors), and every
+    study published at ``paper`` is also ``"study:<name>@paper"``."""
     tail = f"-{scale}"
     out = {f"study:{k[: -len(tail)]}": v for k, v in studies.items() if k.endswith(tail)}
     for k, v in studies.items():  # a study run only at the paper's size stands for itself
         if k.endswith("-paper") and f"study:{k[: -len('-paper')]}" not in out:
             out[f"study:{k[: -len('-paper')]}"] = v
+        if k.endswith("-paper"):  # and every paper-size study under its own name
+            out[f"study:{k[: -len('-paper')]}@paper"] = v
     if "study:recipe" in out:  # its adopted row: the one the presets train now
         rec = out["study:recipe"]
         rows = [r for r in rec["rows"] if (r["data"], r["recipe"]) == adopted_recipe(scale)]
@@ -1042,6 +1045,23 @@ def _min_of(path, start=None, stop=None):
     return lambda r: None if _get(r, path) is None else min(_get(r, path)[start:stop])
 
 
+def _paper_data(key: str):
+    """``key`` of the extremes study's row for the ``paper`` preset's own dataset (its
+    generator and strut count, seed 0: the data a paper-size VAE trains on); None where the
+    study has no such row."""
+
+    def get(record):
+        from .presets import preset
+
+        P = preset("paper")
+        rows = [r for r in record.get("rows", ()) if r.get("seed") == 0
+                and (r.get("generator"), r.get("mirror_struts"))
+                == (P.dataset_generator, P.dataset_mirror_struts)]  # fmt: skip
+        return rows[0]["summary"].get(key) if rows else None
+
+    return get
+
+
 #: the status table of the README: every headline number of the two papers
 STATUS: tuple[Claim, ...] = (
     Claim("training data: max E22", "zheng2023.max_E22", "02_design_space",
@@ -1050,6 +1070,13 @@ STATUS: tuple[Claim, ...] = (
           lambda r: _get(r, "ranges.min_nu21"), more="docs/datasets.md"),
     Claim("training data: max K_V/G_V", "zheng2023.max_KV_over_GV", "02_design_space",
           lambda r: _get(r, "ranges.max_KV_over_GV"), more="docs/datasets.md"),
+    Claim("training data at the paper's size (965,736 by the `paper` preset's generator and "
+          "strut count, seed 0): max E22", "zheng2023.max_E22", "study:extremes@paper",
+          _paper_data("max_E22"), more="docs/datasets.md"),
+    Claim("training data at the paper's size: min nu21", "zheng2023.min_nu21",
+          "study:extremes@paper", _paper_data("min_nu21"), more="docs/datasets.md"),
+    Claim("training data at the paper's size: max K_V/G_V", "zheng2023.max_KV_over_GV",
+          "study:extremes@paper", _paper_data("max_KV_over_GV"), more="docs/datasets.md"),
     Claim("VAE: links correct (all pairs)", "zheng2023.adjacency_accuracy", "03_vae_training",
           lambda r: _get(r, "test_metrics.adjacency_accuracy_all_pairs"), "abs", (0.005, 0.02),
           "docs/truss_vae.md"),
@@ -1229,7 +1256,8 @@ def status_table(records: dict) -> str:
             continue
         p, ours, v = _claim_cells(c, records.get(c.notebook))
         if c.notebook.startswith("study:"):  # make studies; its table is in the `more` page
-            nb = f"study `{c.notebook.removeprefix('study:')}`"
+            name, _, at = c.notebook.removeprefix("study:").partition("@")
+            nb = f"study `{name}`" + (f" at `{at}`" if at else "")
         else:
             nb = f"[`{c.notebook[:2]}`](notebooks/{c.notebook}.py)"
         more = f"[{c.more.removeprefix('docs/')}]({c.more})" if c.more else ""
