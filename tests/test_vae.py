@@ -392,3 +392,33 @@ def test_check_trusses_judges_given_trusses_as_decoded_ones():
     assert out.valid.tolist() == [True, False, False] and out.trusses[1:] == [None, None]
     np.testing.assert_allclose(out.C[0], homogenize([sc]).C[0])
     assert np.isnan(out.C[1:]).all() and out.threshold[0] == 0.5
+
+
+def test_decoded_designs_can_be_judged_by_the_rules_and_strut_count_of_their_data():
+    """``rules="authors"`` keeps the struts longer than sqrt(3)/2 and the crossing pairs that
+    the authors' scheme makes (the paper text's rules drop or reject them); ``mirror_struts``
+    labels the design as its data was labelled. Unknown names are named."""
+    from trussdesign.core.homogenize import homogenize
+    from trussdesign.trusses import ELEMENTARY_LATTICES
+    from trussdesign.vae.decode import RULES, check_trusses, rules_for
+
+    sc = Truss.from_edges(ELEMENTARY_LATTICES["sc_2x2x2"])
+    long = Truss.from_edges(ELEMENTARY_LATTICES["sc_2x2x2"] + [(0, 3)])  # one strut too long
+    assert [type(p).__name__ for p in long.problems()] == ["StrutTooLongError"]
+    assert repair(long, "paper-text").n_struts == 24
+    kept = repair(long, "authors")
+    assert kept.n_struts == 25 and kept.adjacency[0, 3]
+    strict = check_trusses([long], rules="paper-text")
+    loose = check_trusses([long], rules="authors")
+    assert not strict.valid[0] and loose.valid[0]
+    np.testing.assert_allclose(loose.C[0], homogenize([long]).C[0])
+    # the strut count of the FE: a lattice with struts on the mirror planes differs
+    merged, doubled = (check_trusses([sc], mirror_struts=m).C[0] for m in ("merged", "doubled"))
+    np.testing.assert_allclose(doubled, homogenize([sc], mirror_struts="doubled").C[0])
+    assert not np.allclose(merged, doubled)
+    assert set(RULES) == {"paper-text", "authors"}
+    assert rules_for("paper") == "paper-text" and rules_for("authors-scripts") == "authors"
+    with pytest.raises(ValueError, match="unknown design rules"):
+        repair(sc, "loose")
+    with pytest.raises(ValueError, match="unknown dataset generator"):
+        rules_for("random")

@@ -22,12 +22,47 @@ __all__ = [
     "decode_and_homogenize",
     "check_trusses",
     "POST_PROCESS_THRESHOLDS",
+    "RULES",
+    "rules_for",
 ]
 
 #: adjacency thresholds tried in turn for a decoded point that is not a valid design at 0.5:
 #: the paper's "light post-processing step" for a lack of connectivity or a mechanism
 #: (main text, latent interpolation), read as adding the decoder's next most likely struts
 POST_PROCESS_THRESHOLDS = (0.5, 0.45, 0.4, 0.35, 0.3, 0.25, 0.2, 0.15, 0.1)
+
+#: the design rules a decoded truss is checked and repaired by: name -> (longest strut, or
+#: None for no limit; whether crossing struts are allowed). ``"paper-text"``: Supplementary
+#: Note 1 (struts up to sqrt(3)/2, none crossing), what every check used so far;
+#: ``"authors"``: the authors' generation scripts, which keep neither rule (most of their
+#: trusses have a longer strut, many a crossing pair). Both require struts, one connected
+#: component, no dangling node, a lattice that spans the cell and no mechanism.
+RULES = {"paper-text": (MAX_STRUT_LENGTH, False), "authors": (None, True)}
+
+
+def rules_for(generator: str) -> str:
+    """The :data:`RULES` of the trusses a dataset ``generator`` makes (``"paper"``,
+    ``"authors"``, ``"authors-scripts"``; :mod:`trussdesign.trusses.generators`)."""
+    if generator == "paper":
+        return "paper-text"
+    if generator in ("authors", "authors-scripts"):
+        return "authors"
+    raise ValueError(f"unknown dataset generator {generator!r}")
+
+
+def _rules(rules: str) -> tuple:
+    if rules not in RULES:
+        raise ValueError(f"unknown design rules {rules!r}; expected one of {tuple(RULES)}")
+    return RULES[rules]
+
+
+def _problems(t: Truss, rules: str) -> list:
+    """``t.problems()`` less what ``rules`` allow."""
+    longest, crossing = _rules(rules)
+    found = t.problems(check_crossings=not crossing)
+    if longest is None:
+        found = [p for p in found if type(p).__name__ != "StrutTooLongError"]
+    return found
 
 
 @torch.no_grad()
@@ -44,15 +79,19 @@ def decode_trusses(model, z, threshold: float = 0.5) -> list[Truss]:
     return [Truss.from_vectors(pi, xi, threshold) for pi, xi in zip(p, x, strict=True)]
 
 
-def repair(t: Truss) -> Truss | None:
-    """Light post-processing: drop struts longer than ``sqrt(3)/2`` (the design space's length
-    limit, broken when decoded offsets stretch a decoded strut), then keep the largest connected
-    component and drop dangling struts (nodes with fewer than two struts in the mirrored
-    lattice), repeatedly; None if nothing is left."""
+def repair(t: Truss, rules: str = "paper-text") -> Truss | None:
+    """Light post-processing: drop struts longer than the ``rules``' limit (``"paper-text"``:
+    sqrt(3)/2, the design space's length limit, broken when decoded offsets stretch a decoded
+    strut; :data:`RULES`), then keep the largest connected component and drop dangling struts
+    (nodes with fewer than two struts in the mirrored lattice), repeatedly; None if nothing is
+    left."""
+    longest, _ = _rules(rules)
     A = t.adjacency.astype(np.int8).copy()
     e = t.edges
-    long = np.linalg.norm(t.positions[e[:, 1]] - t.positions[e[:, 0]], axis=1) > MAX_STRUT_LENGTH
-    A[e[long, 0], e[long, 1]] = A[e[long, 1], e[long, 0]] = 0
+    if longest is not None:
+        L = np.linalg.norm(t.positions[e[:, 1]] - t.positions[e[:, 0]], axis=1)
+        long = L > longest
+        A[e[long, 0], e[long, 1]] = A[e[long, 1], e[long, 0]] = 0
     for _ in range(30):
         cur = Truss(A, t.offsets)
         used = np.flatnonzero(cur.used)
@@ -114,6 +153,8 @@ def decode_and_homogenize(
     z,
     relative_density: float = DEFAULT_OPTIONS["relative_density"],
     thresholds=(0.5,),
+    rules: str = "paper-text",
+    mirror_struts: str = "merged",
 ) -> Decoded:
     """Decode latent points ``z`` (n, d), repair them (:func:`repair`), keep the valid ones
     that span the cell, and homogenize those by FE; mechanisms count as invalid.
@@ -121,17 +162,22 @@ def decode_and_homogenize(
     ``thresholds`` are the adjacency thresholds tried in turn: a point that is not a valid
     design at the first is decoded again at the next (``POST_PROCESS_THRESHOLDS``: the paper's
     light post-processing), and :attr:`Decoded.threshold` says which one each design used.
+    ``rules`` (:data:`RULES`) and ``mirror_struts`` (the FE's strut count,
+    :func:`~trussdesign.core.homogenize.homogenize`) judge and label the designs; to judge them
+    as the model's training data was made, pass the data's (:func:`rules_for` of its generator,
+    its ``mirror_struts``).
     """
     z = np.atleast_2d(z)
     thresholds = [float(t) for t in np.atleast_1d(thresholds)]
     if not thresholds or not all(0.0 < t < 1.0 for t in thresholds):
         raise ValueError(f"adjacency thresholds must lie in (0, 1), got {thresholds}")
-    out = _decode_checked(model, z, relative_density, thresholds[0])
+    kw = {"rules": rules, "mirror_struts": mirror_struts}
+    out = _decode_checked(model, z, relative_density, thresholds[0], **kw)
     for t in thresholds[1:]:
         left = np.flatnonzero(~out.valid)
         if len(left) == 0:
             break
-        again = _decode_checked(model, z[left], relative_density, t)
+        again = _decode_checked(model, z[left], relative_density, t, **kw)
         for k, i in enumerate(left):
             if again.valid[k]:
                 out.trusses[i] = again.trusses[k]
@@ -141,28 +187,36 @@ def decode_and_homogenize(
     return out
 
 
-def _decode_checked(model, z, relative_density: float, threshold: float) -> Decoded:
+def _decode_checked(model, z, relative_density: float, threshold: float,
+                   rules: str = "paper-text",
+                   mirror_struts: str = "merged") -> Decoded:  # fmt: skip
     """One pass of :func:`decode_and_homogenize` at one adjacency threshold."""
-    out = check_trusses([repair(t) for t in decode_trusses(model, z, threshold)], relative_density)
+    decoded = [repair(t, rules) for t in decode_trusses(model, z, threshold)]
+    out = check_trusses(decoded, relative_density, rules, mirror_struts)
     out.threshold = np.where(out.valid, threshold, np.nan)
     return out
 
 
 def check_trusses(
-    trusses, relative_density: float = DEFAULT_OPTIONS["relative_density"]
+    trusses,
+    relative_density: float = DEFAULT_OPTIONS["relative_density"],
+    rules: str = "paper-text",
+    mirror_struts: str = "merged",
 ) -> Decoded:
     """The validity and FE stiffness of given trusses (None entries allowed), as
     :func:`decode_and_homogenize` judges decoded ones: valid when the truss has struts, no
-    problems (:meth:`~trussdesign.trusses.octant.Truss.problems`), spans the cell and is no
-    mechanism by FE. Repair them first (:func:`repair`) where that is meant."""
+    problems (:meth:`~trussdesign.trusses.octant.Truss.problems`, less what ``rules`` allow,
+    :data:`RULES`), spans the cell and is no mechanism by FE (with ``mirror_struts``). Repair
+    them first (:func:`repair`) where that is meant."""
     fixed = list(trusses)
-    ok = np.array([t is not None and t.n_struts > 0 and not t.problems() and t.spans_cell()
-                   for t in fixed], bool)  # fmt: skip
+    ok = np.array([t is not None and t.n_struts > 0 and not _problems(t, rules)
+                   and t.spans_cell() for t in fixed], bool)  # fmt: skip
     C = np.full((len(fixed), 6, 6), np.nan)
     radius = np.full(len(fixed), np.nan)
     if ok.any():
         idx = np.flatnonzero(ok)
-        res = homogenize([fixed[i] for i in idx], relative_density, on_mechanism="ignore")
+        res = homogenize([fixed[i] for i in idx], relative_density, on_mechanism="ignore",
+                         mirror_struts=mirror_struts)  # fmt: skip
         C[idx], radius[idx] = res.C, res.radius
         # a mechanism (singular C) is not a design, as in the dataset; spans_cell() already
         # excludes most, this catches the rest
