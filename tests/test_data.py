@@ -158,3 +158,34 @@ def test_two_processes_building_one_dataset_wait_for_each_other(tmp_path, capfd)
     store.close()
     time.sleep(0.5)
     assert "waiting: another process is building" in capfd.readouterr().err
+
+
+def test_two_builds_writing_one_shard_at_once_keep_the_data(tmp_path, monkeypatch):
+    """Two builds of one folder (two notebooks opened together): when the other build renames
+    the same shard into place first, ours keeps theirs if it holds the same data, and names
+    the shard if it does not."""
+    import os
+
+    from trussdesign.io import store as store_module
+
+    meta = {"kind": "demo"}
+    ours, theirs = ShardedStore(tmp_path / "ds", meta), ShardedStore(tmp_path / "ds", meta)
+    arrays, _ = _task(0)
+    real_rename = os.rename
+
+    def racing(other_arrays):
+        def rename(src, dst):  # the other build finishes the same shard first
+            monkeypatch.setattr(store_module.os, "rename", real_rename)
+            theirs.write_shard(0, other_arrays)
+            real_rename(src, dst)  # raises: the folder exists and is not empty
+
+        return rename
+
+    monkeypatch.setattr(store_module.os, "rename", racing(arrays))
+    ours.write_shard(0, arrays)
+    assert ShardedStore(tmp_path / "ds").read(verify=True)["x"].shape == (5, 3)
+    assert ours.done() == {0} and not list((tmp_path / "ds" / "shards").glob(".tmp-*"))
+    other, _ = _task(1)
+    monkeypatch.setattr(store_module.os, "rename", racing(other))
+    with pytest.raises(StoreError, match="shard 0 .* another build, with different data"):
+        ours.write_shard(0, arrays)

@@ -25,6 +25,7 @@ one left and finds the finished shards done.
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
 import json
@@ -164,7 +165,18 @@ class ShardedStore:
                 arr = group.create_array(name, shape=a.shape, dtype=a.dtype, chunks=chunks)
                 if a.size:
                     arr[...] = a
-            os.rename(tmp, final)
+            try:
+                os.rename(tmp, final)
+            except OSError as err:
+                if err.errno not in (errno.ENOTEMPTY, errno.EEXIST) or not final.is_dir():
+                    raise
+                # another build of this folder wrote the same shard since the check above (two
+                # notebooks building one dataset at once): keep theirs if it holds our data
+                shutil.rmtree(tmp, ignore_errors=True)
+                if array_checksum(self.read_shard(shard)) != array_checksum(arrays):
+                    msg = (f"shard {shard} of {self.root} was written at the same time by "
+                           "another build, with different data")  # fmt: skip
+                    raise StoreError(msg) from err
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
