@@ -62,7 +62,7 @@ from trussdesign.plot import charts, render, savefig
 from trussdesign.trusses import Truss
 from trussdesign.trusses.dataset import trusses_of
 from trussdesign.trusses.octant import NODES
-from trussdesign.vae.decode import check_trusses, repair
+from trussdesign.vae.decode import check_trusses, data_conventions, design_problems, repair
 from trussdesign.vae.evaluate import evaluate_vae
 
 rec, P = setup(scale, results_path)
@@ -73,6 +73,7 @@ rec, P = setup(scale, results_path)
 # %%
 t0 = time.perf_counter()
 data, model, scaler, info = preset_vae(scale, seed)
+conv = data_conventions(data)  # decoded designs are judged by the data's rules and FE
 print(f"{len(data['stiffness'])} trusses; preset: {P.vae_epochs} epochs, width x{P.vae_width}, "
       f"batch {P.vae_batch_size}, learning rate {P.vae_lr}")  # fmt: skip
 rec["train_seconds"] = info["metrics"]["wall_seconds"]
@@ -111,7 +112,7 @@ ev = evaluate_vae(model, scaler, data, test, n_prior=P.vae_prior_samples, seed=s
 metrics = {k: v for k, v in ev.items() if not isinstance(v, np.ndarray)}
 rec["test_metrics"] = metrics
 for k, v in metrics.items():
-    print(f"{k:32s} {np.round(v, 4)}")
+    print(f"{k:32s} {v if isinstance(v, str) else np.round(v, 4)}")
 
 used = data["adjacency"][test].any(axis=2)
 pos_true = (NODES[None] + data["offsets"][test])[used]
@@ -198,12 +199,12 @@ for i in worst:
     recon = Truss.from_triangle(ev["reconstructed_adjacency"][i], ev["reconstructed_offsets"][i])
     for label, t in zip(("true", "reconstructed"), (trusses_of(data, test[[i]])[0], recon),
                         strict=True):  # fmt: skip
-        if t.n_struts and t.problems():  # FE of the repaired reconstruction, as for decodes
-            t, label = repair(t), f"{label}, repaired"
+        if t.n_struts and design_problems(t, conv["rules"]):  # repaired, as decodes are
+            t, label = repair(t, conv["rules"]), f"{label}, repaired"
         shown.append(t)
         titles.append(f"test {test[i]}: {label}")
         values.append(err[i] if label == "true" else np.nan)
-checked = check_trusses(shown)  # valid as decoded designs are: spans the cell, no mechanism
+checked = check_trusses(shown, **conv)  # valid as decoded designs are: spans, no mechanism
 fig = render.design_strip(
     checked.trusses, checked.C, titles, resolution=P.surface_resolution, values=values,
     value_label="max position error",

@@ -20,9 +20,10 @@
 # at the distribution of latent means and standard deviations, decode samples of the prior
 # $z \sim \mathcal N(0, I)$ and count how many are valid trusses: the paper's *validity score*
 # (the decoded struts form one connected component, as the authors' code counts it) and our
-# stricter ones (every constraint of the design space as decoded, and after a light repair
-# that drops struts longer than the design space allows, keeps the largest connected component
-# and drops dangling struts),
+# stricter ones (every rule of the training data's design space as decoded, and after a light
+# repair that drops struts longer than those rules allow, keeps the largest connected
+# component and drops dangling struts; the authors' scheme sets no length limit and allows
+# crossing struts, the paper's text forbids both),
 # project the latent means of the test set with PCA and t-SNE, and sample the neighbourhood
 # $z = z_0 + \beta\varepsilon$ of one truss (Supp. eq. 11). Neighbourhood samples are checked by
 # our FE, not by the predictor.
@@ -43,7 +44,7 @@ from sklearn.manifold import TSNE
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import preset_vae
 from trussdesign.plot import charts, render, savefig
-from trussdesign.vae.decode import decode_and_homogenize
+from trussdesign.vae.decode import data_conventions, decode_and_homogenize
 from trussdesign.vae.evaluate import prior_samples
 from trussdesign.vae.latent import neighbourhood
 from trussdesign.vae.training import tensors
@@ -51,6 +52,7 @@ from trussdesign.vae.training import tensors
 rec, P = setup(scale, results_path)
 rng = np.random.default_rng(seed)
 data, model, scaler, info = preset_vae(scale, seed)
+conv = data_conventions(data)  # decoded designs are judged by the data's rules and FE
 test = info["split"]["test"]
 with torch.no_grad():
     t = tensors(data, test, scaler)
@@ -81,7 +83,7 @@ print(f"{rec['active_dims']} of {c.d} dimensions have mean sigma < 0.5")
 # ## Decoding the prior (Supp. Fig. 5c) and the validity score
 
 # %%
-prior = prior_samples(model, P.vae_prior_samples, seed)
+prior = prior_samples(model, P.vae_prior_samples, seed, conv["rules"])
 valid, valid_rep, repaired = prior["valid"], prior["valid_repaired"], prior["repaired"]
 rec["validity_connected"] = float(prior["connected"].mean())
 rec["validity_raw"] = float(valid.mean())
@@ -136,7 +138,7 @@ rec["pca_explained"] = pca.explained_variance_ratio_.tolist()
 # %%
 z0 = mu[0]
 zs = neighbourhood(z0, 0.05, 6, rng)
-near = decode_and_homogenize(model, zs)
+near = decode_and_homogenize(model, zs, **conv)
 ok = [t for t in near.trusses if t is not None]
 rec["neighbourhood_valid"] = len(ok)
 first = {}  # distinct decoded trusses: same struts and offsets to 1e-3

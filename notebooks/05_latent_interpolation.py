@@ -43,12 +43,13 @@ from trussdesign.core import elasticity as el
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import preset_vae
 from trussdesign.plot import render, savefig, widgets
-from trussdesign.vae.decode import POST_PROCESS_THRESHOLDS, decode_and_homogenize
+from trussdesign.vae.decode import POST_PROCESS_THRESHOLDS, data_conventions, decode_and_homogenize
 from trussdesign.vae.latent import axis_groups, lerp, path_roughness, slerp, traverse
 from trussdesign.vae.training import tensors
 
 rec, P = setup(scale, results_path)
 data, model, scaler, info = preset_vae(scale, seed)
+conv = data_conventions(data)  # decoded designs are judged by the data's rules and FE
 test = info["split"]["test"]
 with torch.no_grad():
     t = tensors(data, test, scaler)
@@ -58,7 +59,7 @@ n = P.path_points
 
 def checked(z):
     """The decoded path, post-processed where a point is no valid design."""
-    return decode_and_homogenize(model, z, thresholds=POST_PROCESS_THRESHOLDS)
+    return decode_and_homogenize(model, z, thresholds=POST_PROCESS_THRESHOLDS, **conv)
 
 
 def validity(res):

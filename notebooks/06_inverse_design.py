@@ -56,12 +56,13 @@ from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
 from trussdesign.pipelines import preset_vae
 from trussdesign.plot import charts, render, savefig, widgets
-from trussdesign.vae.decode import decode_and_homogenize
+from trussdesign.vae.decode import data_conventions, decode_and_homogenize
 from trussdesign.vae.inverse import fe_property, inverse_design, to_property
 from trussdesign.vae.latent import neighbourhood
 
 rec, P = setup(scale, results_path)
 data, model, scaler, info = preset_vae(scale, seed)
+conv = data_conventions(data)  # decoded designs are judged by the data's rules and FE
 train = info["split"]["train"]
 C_train = from_orthotropic_components(data["stiffness"][train])  # FE labels, (n, 6, 6)
 # each target and the second property of the plane its path is drawn in
@@ -166,7 +167,7 @@ savefig(fig, "zheng2023_fig4_predictor_vs_fe", figures_dir, scale)
 for name, run in runs.items():
     res = run["res"]
     near = decode_and_homogenize(
-        model, neighbourhood(res.best.z, 0.05, 6, np.random.default_rng(seed))
+        model, neighbourhood(res.best.z, 0.05, 6, np.random.default_rng(seed)), **conv
     )
     vals = fe_property(res.property, near.C)
     summary[name]["neighbourhood_fe"] = [None if np.isnan(v) else float(v) for v in vals]

@@ -44,7 +44,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LogNorm
 
-from trussdesign.deepdram.analysis import heatmap_fe_check
+from trussdesign.deepdram.analysis import fe_mse_maps, heatmap_fe_check
 from trussdesign.deepdram.design import (
     MSE_THRESHOLD,
     design_tiling,
@@ -220,25 +220,23 @@ print(
     f" {sw.distinct:,} distinct valid, {sw.seconds:.0f} s"
 )
 
+# %% [markdown]
+# Beside each model map, the same targets' best designs tiled and homogenized by our FE
+# (lower row of each pair): the region the FE accepts. The paper draws the model's maps; where
+# the two differ, the model's acceptance is not yet a design.
+
 # %%
-fig, axes = plt.subplots(
-    2,
-    len(groups["square"]),
-    figsize=(1.9 * len(groups["square"]) + 1.2, 4.6),
-    squeeze=False,
-    sharex=True,
-    sharey=True,
-    layout="constrained",
-)
-for row, name in enumerate(("square", "slender")):
-    for col, s in enumerate(groups[name]):
-        m = sw.mse[sizes.index(s)].reshape(K, K)
-        charts.mse_heatmap(nu, m, ax=axes[row, col], title=f"{s[0]} x {s[1]}")
-        if col:
-            axes[row, col].set_ylabel("")
-        if row == 0:
-            axes[row, col].set_xlabel("")
-fig.colorbar(axes[0, 0].images[0], ax=axes, label="best MSE (grey: > 0.1)", shrink=0.8)
+fe_maps = fe_mse_maps(sw, targets, progress=True)
+model_ok, fe_ok = sw.mse <= MSE_THRESHOLD, fe_maps <= MSE_THRESHOLD
+rec["fe_accepted_fraction"] = {f"{a}x{b}": float(f)
+                               for (a, b), f in zip(sizes, fe_ok.mean(1), strict=True)}  # fmt: skip
+rec["fe_confirms_model"] = float((fe_ok & model_ok).sum() / max(1, model_ok.sum()))
+print(f"FE accepts {100 * rec['fe_confirms_model']:.1f}% of the targets the model accepts")
+fig = charts.mse_heatmap_grid(nu, {name: [sw.mse[sizes.index(s)] for s in groups[name]]
+                                   for name in ("square", "slender")},
+                              {name: [fe_maps[sizes.index(s)] for s in groups[name]]
+                               for name in ("square", "slender")},
+                              {name: groups[name] for name in ("square", "slender")})  # fmt: skip
 savefig(fig, "pahlavani2023_fig5b_mse_heatmaps", figures_dir, scale)
 
 # %% [markdown]

@@ -334,6 +334,28 @@ def test_heatmap_fe_check_repeats_the_fe_of_accepted_cells(models):
     np.testing.assert_array_equal(few, again)
 
 
+def test_fe_maps_are_the_fe_of_every_best_design(models):
+    """Fig. 5b's FE rows: every target's best design at every size through the FE, the MSE
+    in the model's units; no design, no value (inf); accepted by FE where the sample says."""
+    from trussdesign.deepdram.analysis import fe_mse_maps, heatmap_fe_check
+
+    targets = np.array([[0.03, 0.03, 0.2, 0.2], [0.03, 0.03, -0.3, 0.1], [0.03, 0.03, 5, 5]])
+    sw = sweep(models, targets, [(2, 2), (4, 2)], n=200, seed=1)
+    sw.mse[1, 2] = np.inf  # as if no valid candidate
+    fe = fe_mse_maps(sw, targets)
+    assert fe.shape == sw.mse.shape and np.isinf(fe[1, 2])
+    for s, (D1, D2) in enumerate(sw.sizes):
+        for t in range(len(targets)):
+            if np.isfinite(sw.mse[s, t]):
+                ref = tiling_mse(fe_check(sw.design[s, t][None], int(D1), int(D2)), targets[t])
+                assert fe[s, t] == pytest.approx(float(ref[0]), rel=1e-12)
+    assert (fe[:, 2][np.isfinite(fe[:, 2])] > MSE_THRESHOLD).all()  # nu = 5 is out of reach
+    rows = heatmap_fe_check(sw, targets, 5, np.random.default_rng(0), threshold=1.0)
+    for D1, D2, t, _, mse_fe, _ in rows:  # the sampled check agrees with the maps
+        s = [tuple(x) for x in sw.sizes].index((D1, D2))
+        assert mse_fe == pytest.approx(fe[s, int(t)], rel=1e-12)
+
+
 def test_stress_study_and_double_auxetic_search(models):
     from trussdesign.deepdram.analysis import double_auxetic_designs, stress_study
 

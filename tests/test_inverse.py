@@ -272,3 +272,27 @@ def test_decoded_mechanisms_are_invalid(tiny_vae, monkeypatch):
     assert after.valid.tolist() == [False, True, True] and after.trusses[0] is None
     assert np.isnan(after.C[0]).all() and np.isnan(after.radius[0])
     np.testing.assert_array_equal(after.C[1:], before.C[1:])
+
+
+def test_inverse_design_labels_and_exports_designs_as_its_data(tiny_vae, tmp_path):
+    """By default the data's rules and strut count (its store's meta); given ones are used by
+    every FE check, written into the summary and the export, which then homogenizes back to
+    the reported value."""
+    from trussdesign.cli import homogenize_records
+    from trussdesign.trusses.structures import load_structures
+    from trussdesign.vae.inverse import fe_property
+
+    data, model, scaler, info = tiny_vae
+    train = info["split"]["train"]
+    kw = dict(n_init=3, steps=2, refine_rounds=1, seed=0)
+    own = inverse_design(model, scaler, data, "maximize-E22", train, **kw)
+    assert own.conventions == {"rules": "paper-text", "mirror_struts": "merged"}
+    res = inverse_design(model, scaler, data, "maximize-E22", train, mirror_struts="doubled",
+                         rules="authors", **kw)  # fmt: skip
+    assert res.summary()["mirror_struts"] == "doubled" and res.summary()["rules"] == "authors"
+    again = decode_and_homogenize(model, res.best.z, rules="authors", mirror_struts="doubled")
+    np.testing.assert_allclose(again.C[0], res.best.C, rtol=1e-6)
+    files = res.export(tmp_path / "doubled")
+    (rec,) = homogenize_records(load_structures(files["json"]))
+    v = fe_property("E22", np.array(rec["C"])[None])[0]
+    assert v == pytest.approx(res.value(res.best), rel=1e-6)

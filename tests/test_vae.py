@@ -422,3 +422,30 @@ def test_decoded_designs_can_be_judged_by_the_rules_and_strut_count_of_their_dat
         repair(sc, "loose")
     with pytest.raises(ValueError, match="unknown dataset generator"):
         rules_for("random")
+
+
+def test_decoded_designs_are_judged_by_their_data_s_conventions_by_default(tiny, tmp_path):
+    """``data_conventions`` reads the generator's rules and the FE's strut count from the
+    store's meta (the defaults for data built in memory); ``evaluate_vae`` judges its prior
+    samples by them and says so; the authors' rules accept every design the paper text's do."""
+    from trussdesign.vae.decode import data_conventions
+    from trussdesign.vae.evaluate import prior_samples
+
+    assert data_conventions(tiny) == {"rules": "paper-text", "mirror_struts": "merged"}
+    in_memory = {k: v for k, v in tiny.items() if k != "folder"}
+    assert data_conventions(in_memory) == {"rules": "paper-text", "mirror_struts": "merged"}
+    folder = tmp_path / "authors"
+    build_dataset(folder, 40, seed=2, shard_size=40, workers=1, progress=False,
+                  generator="authors", mirror_struts="doubled")  # fmt: skip
+    theirs = {**load_dataset(folder), "folder": folder}
+    assert data_conventions(theirs) == {"rules": "authors", "mirror_struts": "doubled"}
+    model, scaler, _ = cached_vae(tiny, VAEOptions(latent=(2, 4, 2), epochs=3, width=0.05), "t",
+                                  progress=False)  # fmt: skip
+    test = np.arange(10)
+    assert evaluate_vae(model, scaler, tiny, test, n_prior=5)["rules"] == "paper-text"
+    ev = evaluate_vae(model, scaler, tiny, test, n_prior=5, rules="authors")
+    assert ev["rules"] == "authors"
+    strict, loose = (prior_samples(model, 200, 0, r) for r in ("paper-text", "authors"))
+    assert (loose["valid"] | ~strict["valid"]).all()  # the looser rules keep every valid one
+    assert (loose["valid_repaired"] | ~strict["valid_repaired"]).all()
+    np.testing.assert_array_equal(loose["connected"], strict["connected"])  # not a rule

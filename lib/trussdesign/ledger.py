@@ -188,12 +188,10 @@ FLOORS: tuple[Floor, ...] = (
     Floor("05_latent_interpolation", "traversals.*.valid_fraction", ">=", 0.5, ALL, None,
           "steps along a latent axis from a test truss decode to valid trusses"),
     Floor("05_latent_interpolation", "interpolation.*.valid_fraction", ">=", 0.5, BIG),
-    Floor("05_latent_interpolation", "interpolation.*.valid_fraction_post_processed", ">=", 0.85,
-          BIG, None, "at least 6 of the 7 points of every interpolation path are valid designs "
-          "after the paper's light post-processing (lower adjacency thresholds); not 7: the E11 "
-          "paths end at the test set's softest truss, which, like 96% of the authors' scheme's "
-          "trusses, has struts longer than sqrt(3)/2, and the decoder's check (Supplementary "
-          "Note 1) drops or rejects such struts at every threshold"),
+    Floor("05_latent_interpolation", "interpolation.*.valid_fraction_post_processed", ">=", 1.0,
+          BIG, None, "every point of every interpolation path is a valid design after the "
+          "paper's light post-processing (lower adjacency thresholds), judged by the rules of "
+          "the data the model learnt from"),
     # 06: the design improves on its starting point by FE, and (default) leaves the data
     Floor("06_inverse_design", "designs.*.gain_over_decoded_start", ">", 0.0, ALL, None,
           "the search improves by FE on its decoded starting points (targets with a valid "

@@ -300,8 +300,14 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
                     f"{_pct(m['validity_repaired'], 1)} | {x['max_E22']:.3f} / "
                     f"{x['min_nu21']:.3f} / {x['max_KV_over_GV']:.1f} | {_designs(r)} | "
                     f"{r['train_seconds'] / 60:.1f} min | {_pct(recipe_distance(r), 1)} |")  # fmt: skip
+    judged = {}
+    for r in study["rows"]:  # rows scored before the rules were recorded used the paper text's
+        judged.setdefault(r["metrics"].get("rules", "paper-text"), []).append(r["data"])
+    rows.append("\nEvery constraint and repaired: by the design rules "
+                + "; ".join(f"`{k}` ({', '.join(dict.fromkeys(v))})" for k, v in judged.items())
+                + " (`trussdesign.vae.decode.RULES`).")  # fmt: skip
     best = closest_recipe(study)
-    rows.append(f"\nDistance: the mean relative deviation from the paper's numbers of the row "
+    rows.append(f"Distance: the mean relative deviation from the paper's numbers of the row "
                 f"(`trussdesign.report.recipe_distance`); least: {best[0]} with the {best[1]} "
                 "recipe.")  # fmt: skip
     if run:

@@ -37,6 +37,7 @@ __all__ = [
     "FeatureDesigns",
     "double_auxetic_designs",
     "heatmap_fe_check",
+    "fe_mse_maps",
 ]
 
 
@@ -164,6 +165,27 @@ def double_auxetic_designs(models: DeepDRAMModels, requests, D1: int, D2: int, l
     best = soft[np.argsort(fe[soft, 2:].max(1), kind="stable")[:want]]
     return FeatureDesigns(w.checked_designs[best], fe[best], "most double-auxetic found",
                           **counts)  # fmt: skip
+
+
+def fe_mse_maps(sweep: Sweep, targets, progress: bool = False) -> np.ndarray:
+    """The FE counterpart of the heat maps (Fig. 5b): the best design of every target at
+    every size of a :func:`~trussdesign.deepdram.design.sweep` tiled and homogenized by FE,
+    and its MSE against the target in the same raw units as the model's.
+
+    Returns
+    -------
+    (S, T) array, FE MSE of ``sweep.design[s, t]`` against ``targets[t]``; inf where the
+    sweep has no valid candidate. The region accepted by FE is ``<= MSE_THRESHOLD``.
+    """
+    from tqdm.auto import tqdm
+
+    targets = np.atleast_2d(np.asarray(targets, float))
+    out = np.full(sweep.mse.shape, np.inf)
+    for si, (D1, D2) in enumerate(tqdm(sweep.sizes, desc="FE of the heat maps",
+                                       disable=not progress)):  # fmt: skip
+        ok = np.flatnonzero(np.isfinite(sweep.mse[si]))
+        out[si, ok] = tiling_mse(fe_check(sweep.design[si, ok], int(D1), int(D2)), targets[ok])
+    return out
 
 
 def heatmap_fe_check(sweep: Sweep, targets, per_size: int, rng: np.random.Generator,

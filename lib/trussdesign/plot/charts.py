@@ -7,6 +7,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 __all__ = [
+    "mse_heatmap_grid",
     "node_type_legend",
     "graph_representation",
     "learning_curve",
@@ -384,6 +385,45 @@ def mse_heatmap(nu, mse, ax=None, threshold=0.1, title=None, colorbar=False):
         ax.set_title(title)
     if colorbar:
         fig.colorbar(im, ax=ax, label="MSE", shrink=0.8)
+    return fig
+
+
+def mse_heatmap_grid(nu, model: dict, fe: dict, sizes: dict, threshold=0.1):
+    """Fig. 5b with its FE check: for each size group (``"square"``, ``"slender"``), a row of
+    the model's MSE heat maps (:func:`mse_heatmap`) over a row of the same targets' best
+    designs by FE, one column per size, one colour bar.
+
+    Parameters
+    ----------
+    nu : (K,) grid values of both Poisson's ratios
+    model, fe : group -> list of (K * K,) MSE arrays (raw units; inf: no design), one per size
+    sizes : group -> list of (D1, D2), the column titles
+    """
+    import matplotlib.pyplot as plt
+
+    K = len(nu)
+    groups = list(model)
+    ncol = max(len(sizes[g]) for g in groups)
+    fig, axes = plt.subplots(2 * len(groups), ncol, figsize=(1.45 * ncol + 1.3,
+                             1.45 * 2 * len(groups) + 0.5), squeeze=False, sharex=True,
+                             sharey=True, layout="constrained")  # fmt: skip
+    for gi, g in enumerate(groups):
+        for ri, (label, maps) in enumerate((("model", model[g]), ("FE", fe[g]))):
+            row = 2 * gi + ri
+            for col in range(ncol):
+                ax = axes[row, col]
+                if col >= len(maps):
+                    ax.set_axis_off()
+                    continue
+                D1, D2 = sizes[g][col]
+                mse_heatmap(nu, np.asarray(maps[col]).reshape(K, K), ax=ax,
+                            threshold=threshold)  # fmt: skip
+                ax.set_title(f"{D1} x {D2}" if ri == 0 else "", fontsize=8)
+                ax.set_xlabel(r"$\nu_{12}$" if row == 2 * len(groups) - 1 else "")
+                ax.set_ylabel(f"{label}\n" + r"$\nu_{21}$" if col == 0 else "", fontsize=8)
+                ax.tick_params(labelsize=7)
+    fig.colorbar(axes[0, 0].images[0], ax=axes, label=f"best MSE (grey: > {threshold:g})",
+                 shrink=0.6)  # fmt: skip
     return fig
 
 

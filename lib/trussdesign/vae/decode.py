@@ -12,6 +12,7 @@ import torch
 from scipy.sparse.csgraph import connected_components
 
 from ..core.homogenize import DEFAULT_OPTIONS, homogenize
+from ..trusses.generators import DEFAULT_GENERATOR
 from ..trusses.octant import MAX_STRUT_LENGTH, Truss
 
 __all__ = [
@@ -24,6 +25,8 @@ __all__ = [
     "POST_PROCESS_THRESHOLDS",
     "RULES",
     "rules_for",
+    "data_conventions",
+    "design_problems",
 ]
 
 #: adjacency thresholds tried in turn for a decoded point that is not a valid design at 0.5:
@@ -50,14 +53,34 @@ def rules_for(generator: str) -> str:
     raise ValueError(f"unknown dataset generator {generator!r}")
 
 
+def data_conventions(data: dict) -> dict:
+    """How a dataset's trusses were made and labelled, as keyword arguments of
+    :func:`decode_and_homogenize`, :func:`check_trusses` and :func:`repair`-based checks:
+    ``{"rules": rules_for(generator), "mirror_struts": ...}`` from the meta of the store at
+    ``data["folder"]`` (:func:`~trussdesign.pipelines.trusses.truss_dataset`). Decoded designs
+    judged this way are held to the same rules and labelled by the same FE as the data the
+    model learnt from. Data without a folder (built in memory) are taken as
+    :func:`~trussdesign.trusses.dataset.build_dataset`'s defaults (the paper generator, merged
+    struts)."""
+    from ..trusses.dataset import dataset_info
+
+    if data.get("folder") is None:
+        meta = {}
+    else:
+        meta = dataset_info(data["folder"])["meta"]
+    return {"rules": rules_for(meta.get("generator", DEFAULT_GENERATOR)),
+            "mirror_struts": meta.get("mirror_struts", "merged")}  # fmt: skip
+
+
 def _rules(rules: str) -> tuple:
     if rules not in RULES:
         raise ValueError(f"unknown design rules {rules!r}; expected one of {tuple(RULES)}")
     return RULES[rules]
 
 
-def _problems(t: Truss, rules: str) -> list:
-    """``t.problems()`` less what ``rules`` allow."""
+def design_problems(t: Truss, rules: str = "paper-text") -> list:
+    """The design-space violations of truss ``t`` (:meth:`~trussdesign.trusses.octant.Truss.
+    problems`) less what ``rules`` (:data:`RULES`) allow; empty when it is a valid design."""
     longest, crossing = _rules(rules)
     found = t.problems(check_crossings=not crossing)
     if longest is None:
@@ -209,7 +232,7 @@ def check_trusses(
     :data:`RULES`), spans the cell and is no mechanism by FE (with ``mirror_struts``). Repair
     them first (:func:`repair`) where that is meant."""
     fixed = list(trusses)
-    ok = np.array([t is not None and t.n_struts > 0 and not _problems(t, rules)
+    ok = np.array([t is not None and t.n_struts > 0 and not design_problems(t, rules)
                    and t.spans_cell() for t in fixed], bool)  # fmt: skip
     C = np.full((len(fixed), 6, 6), np.nan)
     radius = np.full(len(fixed), np.nan)

@@ -10,11 +10,15 @@ prior samples, three ways:
     graph of the decoded struts is one connected component (Supplementary Note 1's constraint
     (1)); no length, dangling-strut or crossing check. The measure behind the paper's 82.3%.
 ``validity_raw``
-    ours, stricter: every constraint of the design space holds as decoded
-    (:meth:`~trussdesign.trusses.octant.Truss.problems`: connected, struts at most
-    ``sqrt(3)/2``, no dangling strut, no crossing).
+    ours, stricter: every constraint of the training data's design rules holds as decoded
+    (:meth:`~trussdesign.trusses.octant.Truss.problems`: connected, no dangling strut, and
+    under the paper text's rules struts at most ``sqrt(3)/2`` and none crossing, which the
+    authors' scheme keeps neither of; :data:`~trussdesign.vae.decode.RULES`).
 ``validity_repaired``
     the same after the light post-processing of :func:`~trussdesign.vae.decode.repair`.
+
+The rules are the data's (:func:`~trussdesign.vae.decode.data_conventions`) unless given, so a
+model is held to the rules of the trusses it learnt from.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import torch
 from ..ml.data import scaler_inverse
 from ..ml.metrics import mean_baseline_r2, r2_columns
 from ..trusses.octant import FREE, NODES, TRIU, connected_batch, features_to_offsets
-from .decode import decode_trusses, repair
+from .decode import data_conventions, decode_trusses, design_problems, repair
 from .training import tensors
 
 __all__ = ["evaluate_vae", "prior_samples"]
@@ -33,12 +37,15 @@ __all__ = ["evaluate_vae", "prior_samples"]
 
 @torch.no_grad()
 def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0,
-                 train_index=None) -> dict:  # fmt: skip
+                 train_index=None, rules: str | None = None) -> dict:  # fmt: skip
     """Reconstruction, prediction and generation metrics on the records ``index``, with the
     trivial baselines on the same records: ``baseline_adjacency_accuracy_all_pairs`` (no strut
     anywhere), ``baseline_r2_stiffness`` and ``baseline_r2_offsets`` (the training mean;
     :func:`~trussdesign.ml.metrics.mean_baseline_r2`). The training records are
-    ``train_index`` (default: every record not in ``index``)."""
+    ``train_index`` (default: every record not in ``index``). Prior samples are judged by
+    ``rules`` (:data:`~trussdesign.vae.decode.RULES`; default: the data's,
+    :func:`~trussdesign.vae.decode.data_conventions`), which the result names."""
+    rules = data_conventions(data)["rules"] if rules is None else rules
     t = tensors(data, index, scaler)
     mu, _ = model.encode(t["a"], t["x"])
     logits, feats = model.decode(mu)
@@ -70,7 +77,7 @@ def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0,
                                       off_true[..., axis][free])  # fmt: skip
     S_hat = scaler_inverse(scaler, model.predict(mu).numpy())
     r2_S = r2_columns(data["stiffness"][index], S_hat)
-    prior = prior_samples(model, n_prior, seed)
+    prior = prior_samples(model, n_prior, seed, rules)
     return {
         "adjacency_accuracy_all_pairs": acc_all,
         "adjacency_accuracy_strut_pairs": acc_union,
@@ -86,6 +93,7 @@ def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0,
         "validity_raw": float(prior["valid"].mean()),
         "validity_repaired": float(prior["valid_repaired"].mean()),
         "valid_and_spanning_repaired": float(prior["spans"].mean()),
+        "rules": rules,
         "predicted_stiffness": S_hat,
         "reconstructed_offsets": off_hat,
         "reconstructed_adjacency": a_hat,
@@ -93,8 +101,9 @@ def evaluate_vae(model, scaler, data, index, n_prior: int = 1000, seed: int = 0,
 
 
 @torch.no_grad()
-def prior_samples(model, count: int, seed: int = 0) -> dict:
-    """Decode ``count`` prior samples ``z ~ N(0, I)`` and check them (the validity score).
+def prior_samples(model, count: int, seed: int = 0, rules: str = "paper-text") -> dict:
+    """Decode ``count`` prior samples ``z ~ N(0, I)`` and check them (the validity score) by
+    the design ``rules`` (:data:`~trussdesign.vae.decode.RULES`).
 
     Returns
     -------
@@ -106,14 +115,14 @@ def prior_samples(model, count: int, seed: int = 0) -> dict:
     g = torch.Generator().manual_seed(seed)
     z = torch.randn(count, model.config.d, generator=g)
     trusses = decode_trusses(model, z)
-    repaired = [repair(t) for t in trusses]
-    valid_rep = np.array([r is not None and not r.problems() for r in repaired])
+    repaired = [repair(t, rules) for t in trusses]
+    valid_rep = np.array([r is not None and not design_problems(r, rules) for r in repaired])
     return {
         "z": z.numpy(),
         "trusses": trusses,
         "repaired": repaired,
         "connected": connected_batch(np.stack([t.adjacency for t in trusses]).astype(bool)),
-        "valid": np.array([not t.problems() for t in trusses]),
+        "valid": np.array([not design_problems(t, rules) for t in trusses]),
         "valid_repaired": valid_rep,
         "spans": np.array([v and r.spans_cell() for v, r in zip(valid_rep, repaired, strict=True)]),
     }

@@ -40,7 +40,7 @@ from ..core.elasticity import (
 from ..core.homogenize import DEFAULT_OPTIONS
 from ..ml.data import scaler_inverse
 from ..trusses.export import truss_json, truss_stl
-from .decode import Decoded, decode_and_homogenize
+from .decode import Decoded, data_conventions, decode_and_homogenize
 from .latent import neighbourhood
 from .training import tensors
 
@@ -268,6 +268,12 @@ class Refinement:
     best: Design
 
 
+def _conventions(data, rules=None, mirror_struts=None) -> dict:
+    """``rules`` and ``mirror_struts``, each defaulting to the data's."""
+    own = data_conventions(data) if rules is None or mirror_struts is None else {}
+    return {"rules": rules or own["rules"], "mirror_struts": mirror_struts or own["mirror_struts"]}
+
+
 def _fe_best(name, z, checked: Decoded, target=None, **where) -> Design | None:
     """The best FE-checked design among latent points ``z`` (N, d) with their
     :func:`~trussdesign.vae.decode.decode_and_homogenize` result ``checked``; ``where`` maps
@@ -291,6 +297,8 @@ def optimize(
     target=None,
     train_index=None,
     record_every: int | None = None,
+    rules: str | None = None,
+    mirror_struts: str | None = None,
 ) -> GradientSearch:
     """Optimize ``n_init`` latent vectors for an objective; verify every candidate by FE.
 
@@ -299,10 +307,15 @@ def optimize(
     every ``record_every`` steps, default ``steps // 20``, and the end) is decoded, repaired
     and homogenized: the decoded trusses along the way are designs the search proposed too,
     and FE checks of all of them cost a few seconds. ``best`` is the best of them by FE.
+    The checks hold the designs to ``rules`` and label them with ``mirror_struts``
+    (:func:`~trussdesign.vae.decode.decode_and_homogenize`), by default the data's
+    (:func:`~trussdesign.vae.decode.data_conventions`), so a design and the training
+    extreme it is compared with are measured alike.
     """
     record_every = max(1, steps // 20) if record_every is None else record_every
     if steps < 1 or record_every < 1 or n_init < 1:
         raise ValueError("steps, record_every and n_init must be positive")
+    conv = _conventions(data, rules, mirror_struts)
     f = objective(name, target)
     idx = np.arange(len(data["stiffness"])) if train_index is None else np.asarray(train_index)
     labels = fe_objective(name, from_orthotropic_components(data["stiffness"][idx]), target)
@@ -330,7 +343,7 @@ def optimize(
     T, n, d = path.shape
     predicted = path_objective(model, scaler, name, path[-1:], target)[0]
     t_opt = time.perf_counter()
-    checked = decode_and_homogenize(model, path.reshape(-1, d))
+    checked = decode_and_homogenize(model, path.reshape(-1, d), **conv)
     path_fe = fe_objective(name, checked.C, target).reshape(T, n)
     rows, cand = np.divmod(np.arange(T * n), n)
     end = checked.take(slice((T - 1) * n, T * n))
@@ -362,6 +375,8 @@ def refine(
     children: int = 20,
     target=None,
     progress: bool = False,
+    rules: str = "paper-text",
+    mirror_struts: str = "merged",
 ) -> Refinement:
     """FE-guided refinement in latent space, past the paper: an elitist evolution strategy
     whose oracle is our FE, not the predictor.
@@ -380,6 +395,9 @@ def refine(
     z : (N, d) latent points already checked, with ``fe`` (N,) their FE objective (NaN:
         invalid, ignored)
     rng : the generator of the neighbourhood samples
+    rules, mirror_struts : how the children are judged and labelled
+        (:func:`~trussdesign.vae.decode.decode_and_homogenize`); pass the data's
+        (:func:`~trussdesign.vae.decode.data_conventions`), as :func:`inverse_design` does
     """
     from tqdm.auto import tqdm
 
@@ -388,19 +406,20 @@ def refine(
     if not keep.any():
         raise ValueError("refine needs at least one valid FE-checked starting point")
     Z, F, born = z[keep], fe[keep], np.zeros(int(keep.sum()), int)
+    conv = {"rules": rules, "mirror_struts": mirror_struts}
     history, evaluated, valid = [], 0, 0
     schedule = [b for b in betas for _ in range(rounds)]
     for k, beta in enumerate(tqdm(schedule, desc=f"refine {name}", disable=not progress), 1):
         top = Z[np.argsort(F)[:parents]]
         kids = np.concatenate([neighbourhood(p, beta, children, rng) for p in top])
-        f = fe_objective(name, decode_and_homogenize(model, kids).C, target)
+        f = fe_objective(name, decode_and_homogenize(model, kids, **conv).C, target)
         ok = np.isfinite(f)
         evaluated, valid = evaluated + len(kids), valid + int(ok.sum())
         Z, F = np.concatenate([Z, kids[ok]]), np.concatenate([F, f[ok]])
         born = np.concatenate([born, np.full(int(ok.sum()), k)])
         history.append(float(F.min()))
     i = int(np.argmin(F))
-    checked = decode_and_homogenize(model, Z[i])  # the decoder is deterministic
+    checked = decode_and_homogenize(model, Z[i], **conv)  # the decoder is deterministic
     best = _fe_best(name, Z[i : i + 1], checked, target, round=born[i : i + 1])
     return Refinement(Z, F, np.asarray(history), evaluated, valid / max(evaluated, 1), best)
 
@@ -430,6 +449,8 @@ class InverseDesign:
     training_extreme : the training set's extreme of the property (None for ``"match"``),
         computed on the ``n_training`` records the VAE was trained on
     seconds : wall times: ``gradient``, ``fe_check``, ``refine``, ``total``
+    conventions : the design rules and FE strut count the designs were judged by
+        (``{"rules", "mirror_struts"}``, :func:`~trussdesign.vae.decode.data_conventions`)
     """
 
     objective: str
@@ -440,6 +461,8 @@ class InverseDesign:
     n_training: int
     target: np.ndarray | None = None
     seconds: dict = field(default_factory=dict)
+    conventions: dict = field(default_factory=lambda: {"rules": "paper-text",
+                                                       "mirror_struts": "merged"})  # fmt: skip
 
     @property
     def property(self) -> str | None:
@@ -476,6 +499,7 @@ class InverseDesign:
             "valid_path_points": int(np.isfinite(s.path_fe).sum()),
             "initial_best_fe": float(np.nanmin(s.initial_fe)),
             **{f"{k}_seconds": v for k, v in self.seconds.items()},
+            **self.conventions,
         }
         ref = self.refinement
         for key, d in (("gradient_best", s.best), ("final_step_best", s.final_best),
@@ -594,7 +618,8 @@ class InverseDesign:
         self, stem, n: int = 1, relative_density: float = DEFAULT_OPTIONS["relative_density"]
     ) -> dict:
         """Write the best design as ``<stem>.stl`` (``n x n x n`` cells) and ``<stem>.json``
-        (the ``trussdesign homogenize`` format); returns the two paths."""
+        (the ``trussdesign homogenize`` format, with the strut count it was labelled by, so
+        ``trussdesign homogenize`` gives its value back); returns the two paths."""
         if self.best is None:
             raise ValueError(f"{self.objective}: no valid design to export")
         stem = Path(stem)
@@ -602,7 +627,10 @@ class InverseDesign:
         stl = truss_stl(self.best.truss, stem.with_suffix(".stl"), n=n,
                         relative_density=relative_density)  # fmt: skip
         js = stem.with_suffix(".json")
-        truss_json(self.best.truss, js, relative_density=relative_density)
+        opts = {"relative_density": relative_density}
+        if self.conventions["mirror_struts"] != "merged":  # the format's default
+            opts["mirror_struts"] = self.conventions["mirror_struts"]
+        truss_json(self.best.truss, js, **opts)
         return {"stl": stl, "json": js}
 
 
@@ -621,18 +649,23 @@ def inverse_design(
     seed: int = 0,
     target=None,
     progress: bool = False,
+    rules: str | None = None,
+    mirror_struts: str | None = None,
 ) -> InverseDesign:
     """Latent-space inverse design, FE-verified: :func:`optimize` (the paper's gradient
     search from the ``n_init`` training structures best for the objective), the FE check of
     every recorded path point, :func:`refine` from all of them (``refine_rounds`` rounds per
     radius, neighbourhood samples from ``numpy.random.default_rng(seed)``; 0: the paper's
     method alone) and the best design overall, with the training extreme it is measured
-    against (on ``train_index``, the records the VAE was trained on).
+    against (on ``train_index``, the records the VAE was trained on). Every design is judged
+    by ``rules`` and labelled with ``mirror_struts``, by default the data's
+    (:func:`~trussdesign.vae.decode.data_conventions`), as its training extreme was.
     """
+    conv = _conventions(data, rules, mirror_struts)
     t0 = time.perf_counter()
     search = optimize(
         model, scaler, data, name, n_init=n_init, steps=steps, lr=lr, target=target,
-        train_index=train_index, record_every=record_every,
+        train_index=train_index, record_every=record_every, **conv,
     )  # fmt: skip
     seconds = dict(search.seconds)
     ref, best = None, search.best
@@ -641,7 +674,7 @@ def inverse_design(
         d = search.path.shape[-1]
         ref = refine(model, name, search.path.reshape(-1, d), search.path_fe.ravel(),
                      np.random.default_rng(seed), rounds=refine_rounds, target=target,
-                     progress=progress)  # fmt: skip
+                     progress=progress, **conv)  # fmt: skip
         seconds["refine"] = time.perf_counter() - t1
         if ref.best.fe < best.fe:
             best = ref.best
@@ -656,4 +689,5 @@ def inverse_design(
         n_training=int(len(train_index)),
         target=None if target is None else np.asarray(target, float),
         seconds=seconds,
+        conventions=conv,
     )
