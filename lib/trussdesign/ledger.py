@@ -78,6 +78,9 @@ PAPER: dict[str, Value] = {
     "zheng2023.design.maximize-E22": Value(0.068 * 1.515, "E_s", f"{Z}, main text on Fig. 4a: 51.5% above E22,max = 0.068"),
     "zheng2023.design.minimize-nu21": Value(-2.711, "", f"{Z}, main text on Fig. 4b: nu21 = -2.711, 42.9% beyond -1.897"),
     "zheng2023.design.maximize-KV/GV": Value(14.0 * 1.286, "", f"{Z}, main text on Fig. 4c: 28.6% above the training maximum 14"),
+    "zheng2023.design_beyond.maximize-E22": Value(51.5, "%", f"{Z}, main text on Fig. 4a: 51.5% above the training maximum"),
+    "zheng2023.design_beyond.minimize-nu21": Value(42.9, "%", f"{Z}, main text on Fig. 4b: 42.9% beyond the training minimum"),
+    "zheng2023.design_beyond.maximize-KV/GV": Value(28.6, "%", f"{Z}, main text on Fig. 4c: 28.6% above the training maximum"),
     "zheng2023.design_seconds": Value(5 * 60, "s", f"{Z}, Methods: 100 initial guesses in about 5 min on 30 cores"),
     # ---- Pahlavani 2023: the design space and FE (Figs. 1b, 3b)
     "pahlavani2023.cells": Value(6_000_000, "cells", f"{P}, Fig. 1b: about 6 million unit cells"),
@@ -254,6 +257,11 @@ FLOORS: tuple[Floor, ...] = (
           "training size"),
     Floor("09_deepdram_heatmaps", "fe_check.fe_accepted_fraction", ">=", 0.6, BIG, None,
           "accepted best designs that FE puts below MSE 0.1"),
+    Floor("09_deepdram_heatmaps", "fe_confirms_model", ">=", 0.75, BIG, None,
+          "of the targets the model accepts on Fig. 5b's maps, the FE accepts at least three "
+          "quarters (the maps' FE rows; every target's best design at every size)"),
+    Floor("09_deepdram_heatmaps", "fe_confirms_model", ">=", 0.5, ALL, None,
+          "the FE rows of Fig. 5b confirm most of the model's accepted targets"),
     # 10: the Fig. 6 groups and the Fig. 7 designs confirmed by FE
     Floor("10_deepdram_stress_and_features", "stress.*.fe_accepted", ">=", 1, ALL, None,
           "each Fig. 6 group has analysed designs that FE accepts (MSE < 0.1)"),

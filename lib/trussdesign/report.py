@@ -1102,6 +1102,12 @@ STATUS: tuple[Claim, ...] = (
     Claim("inverse design: max K_V/G_V by FE", "zheng2023.design.maximize-KV/GV",
           "06_inverse_design", lambda r: _get(r, "designs.maximize-KV/GV.best_fe"), "max",
           more="docs/truss_vae.md"),
+    *(Claim(f"inverse design: {label} by FE, beyond its training extreme (%)",
+            f"zheng2023.design_beyond.{target}", "06_inverse_design",
+            lambda r, t=target: _get(r, f"designs.{t}.best_improvement_percent"), "max",
+            more="docs/truss_vae.md")
+      for target, label in (("maximize-E22", "max E22"), ("minimize-nu21", "min nu21"),
+                            ("maximize-KV/GV", "max K_V/G_V"))),  # fmt: skip
     Claim("unit cells: nu range", "pahlavani2023.cells_nu", "07_random_networks",
           lambda r: _get(r, "envelopes.cells.paper.nu"), tol=(0.1, 0.3),
           more="docs/deepdram.md"),
