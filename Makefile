@@ -47,7 +47,9 @@ LAB_SETTINGS := $(VENV)/share/jupyter/lab/settings
 lab: venv
 	$(PY) -m pip install -q -c constraints.txt -e ".[jupyter]"
 	@mkdir -p $(LAB_SETTINGS) && cp jupyter/overrides.json $(LAB_SETTINGS)/overrides.json
-	$(VENV)/bin/jupyter lab $(if $(filter 0,$(shell id -u)),--allow-root,)
+	$(if $(SCALE),TRUSSDESIGN_SCALE=$(SCALE),) $(VENV)/bin/jupyter lab \
+	  --ServerApp.contents_manager_class=trussdesign.lab.ContentsManager \
+	  $(if $(filter 0,$(shell id -u)),--allow-root,) notebooks/00_quickstart.py
 
 lint: venv
 	$(VENV)/bin/ruff check lib tests notebooks

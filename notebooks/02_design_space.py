@@ -56,7 +56,7 @@ from trussdesign.trusses import population
 from trussdesign.trusses.dataset import dataset_info, load_dataset, trusses_of
 from trussdesign.trusses.design_space import REJECTION_LABELS
 
-rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path)
 rng = np.random.default_rng(seed)
 G_S = 1.0 / (2 * 1.3)  # shear modulus of the base material
 RHO = 0.15
@@ -68,7 +68,7 @@ RHO = 0.15
 
 # %%
 t0 = time.perf_counter()
-data = truss_dataset(scale, seed, progress=False)
+data = truss_dataset(scale, seed, progress=True)
 seconds = time.perf_counter() - t0
 info = dataset_info(data["folder"])
 stats = info["info"]["stats"]
@@ -192,7 +192,7 @@ rec["fig1d_extremes"] = [title for _, title in extremes]
 # %%
 t0 = time.perf_counter()
 other_generator = "paper" if P.dataset_generator == "authors" else "authors"
-other = truss_dataset(scale, seed, progress=False, generator=other_generator)
+other = truss_dataset(scale, seed, progress=True, generator=other_generator)
 rec["other_build_or_load_seconds"] = time.perf_counter() - t0
 sets = {g: data if g == P.dataset_generator else other for g in ("paper", "authors")}
 pops = {g: population.population_summary(d, np.random.default_rng(seed)) for g, d in sets.items()}

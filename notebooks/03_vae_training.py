@@ -65,14 +65,14 @@ from trussdesign.trusses.octant import NODES
 from trussdesign.vae.decode import check_trusses, data_conventions, design_problems, repair
 from trussdesign.vae.evaluate import evaluate_vae
 
-rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path)
 
 # %% [markdown]
 # ## Training (8 / 32 / 8)
 
 # %%
 t0 = time.perf_counter()
-data, model, scaler, info = preset_vae(scale, seed)
+data, model, scaler, info = preset_vae(scale, seed, progress=True)
 conv = data_conventions(data)  # decoded designs are judged by the data's rules and FE
 print(f"{len(data['stiffness'])} trusses; preset: {P.vae_epochs} epochs, width x{P.vae_width}, "
       f"batch {P.vae_batch_size}, learning rate {P.vae_lr}")  # fmt: skip

@@ -70,7 +70,7 @@ from trussdesign.notebooks import setup
 from trussdesign.pipelines import tiling_dataset, tiling_sample_dataset, unit_cell_dataset
 from trussdesign.plot import charts, savefig
 
-rec, P = setup(scale, results_path, render3d=False)
+scale, rec, P = setup(scale, results_path, render3d=False)
 rng = np.random.default_rng(seed)
 LABELS = PROPERTY_LABELS
 
@@ -104,7 +104,7 @@ savefig(fig, "pahlavani2023_fig1a_design_space", figures_dir, scale)
 
 # %%
 t0 = time.perf_counter()
-ds = unit_cell_dataset(scale, seed, progress=False)
+ds = unit_cell_dataset(scale, seed, progress=True)
 rec["unit_cell_dataset_seconds"] = time.perf_counter() - t0
 full, bal = ds["all"], ds["balanced"]
 rec["n_unit_cells"] = len(full["design"])
@@ -174,7 +174,7 @@ savefig(fig, "pahlavani2023_fig1c_extreme_cells_deformed", figures_dir, scale)
 
 # %%
 t0 = time.perf_counter()
-samples = tiling_sample_dataset(scale, seed, progress=False)
+samples = tiling_sample_dataset(scale, seed, progress=True)
 rec["tiling_samples_seconds"] = time.perf_counter() - t0
 rec["n_tiling_samples"] = len(samples["D1"])
 fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.4), layout="constrained")
@@ -303,7 +303,7 @@ for kind, rows in loose.items():
 # %%
 cells = rng.choice(len(bal["design"]), size=min(P.tiling_cells, len(bal["design"])), replace=False)
 t0 = time.perf_counter()
-tl = tiling_dataset(scale, bal["design"][cells], progress=False)
+tl = tiling_dataset(scale, bal["design"][cells], progress=True)
 rec["tiling_dataset_seconds"] = time.perf_counter() - t0
 rec["n_tilings"] = len(tl["D1"])
 first = tl["cell"] == tl["cell"][0]

@@ -64,7 +64,7 @@ from trussdesign.pipelines import (
 from trussdesign.plot import charts, savefig
 from trussdesign.vae.training import dataset_split
 
-rec, P = setup(scale, results_path, render3d=False)
+scale, rec, P = setup(scale, results_path, render3d=False)
 
 
 def curve(rows, x, metrics, paper_x):
@@ -92,7 +92,7 @@ def fmt(value):
 # train with their own batch and learning rate (notebook 03).
 
 # %%
-data = truss_dataset(scale, seed, progress=False)
+data = truss_dataset(scale, seed, progress=True)
 split = dataset_split(data["folder"], len(data["stiffness"]), seed)
 n_full = len(split["train"])
 # a size beyond the training split is the whole split: the same model as the steps curve's
@@ -128,7 +128,8 @@ for name, (label, key) in VAE_METRICS.items():
     print(
         f"{label:30s} best {v['measured_best']:.3f}; fit at the paper's size "
         f"{fmt(v['at_paper_size'])} (error ~ x^{-v['exponent_size']:.2f}), at its steps "
-        f"{fmt(v['at_paper_steps'])} (x^{-v['exponent_steps']:.2f}); paper {v['paper']}"
+        f"{fmt(v['at_paper_steps'])} (x^{-v['exponent_steps']:.2f}); "
+        + ("not in the paper" if v["paper"] is None else f"paper {v['paper']}")
     )
 
 # %%
@@ -198,7 +199,7 @@ for r in rec["augmentation"]:
 # notebook 08 does; the CVAE's targets are the balanced cells in that test split.
 
 # %%
-cells = unit_cell_dataset(scale, seed, progress=False)
+cells = unit_cell_dataset(scale, seed, progress=True)
 root = deepdram_root(scale, cells, seed)
 n_max = max(P.scaling_cells)
 # one training of the largest size, continued through the epoch counts in ascending order

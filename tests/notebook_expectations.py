@@ -276,8 +276,14 @@ EXPECTATIONS = {
             None,
         ),
         ("accepted_fraction", lambda a: set(a) == {"2x2", "4x4", "6x6", "4x2", "6x2"}, None),
-        ("fe_accepted_fraction", lambda a: set(a) == {"2x2", "4x4", "6x6", "4x2", "6x2"}
-         and all(0 <= v <= 1 for v in a.values()), None),  # fmt: skip
+        (
+            "fe_accepted_fraction",
+            lambda a: (
+                set(a) == {"2x2", "4x4", "6x6", "4x2", "6x2"}
+                and all(0 <= v <= 1 for v in a.values())
+            ),
+            None,
+        ),  # fmt: skip
         ("fe_confirms_model", lambda f: 0 <= f <= 1, None),
         ("mirror_agreement", lambda m: all(0 <= v <= 1 for v in m.values()), None),
         ("generate_1e5_seconds", ">", 0),

@@ -52,6 +52,37 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path):
     np.testing.assert_array_equal(a["x"], b["x"])
 
 
+def _shifted_task(shard, offset=0.0):
+    arrays, info = _task(shard)
+    return {**arrays, "x": arrays["x"] + offset}, info
+
+
+def test_build_sharded_prepares_under_the_lock_binds_its_keywords_and_finishes(tmp_path):
+    """The one build helper of every dataset: ``prepare`` runs first and its keywords reach
+    every shard, ``finish`` gets the number of shards this call ran (0 when resumed done)."""
+    from trussdesign.io.parallel import build_sharded
+
+    calls = []
+
+    def prepare(store):
+        calls.append(("prepare", store.root.name))
+        return {"offset": 10.0}
+
+    def finish(store, ran):
+        calls.append(("finish", ran))
+
+    kw = dict(workers=1, progress=False, prepare=prepare, finish=finish)
+    store = build_sharded(tmp_path / "ds", {"kind": "demo"}, _shifted_task, 3, **kw)
+    data = store.read()
+    assert data["x"].min() > 5  # the prepared offset reached every shard
+    assert calls == [("prepare", "ds"), ("finish", 3)]
+    build_sharded(tmp_path / "ds", {"kind": "demo"}, _shifted_task, 3, **kw)
+    assert calls[-1] == ("finish", 0)
+    with pytest.raises(StoreError, match="different dataset"):
+        build_sharded(tmp_path / "ds", {"kind": "other"}, _shifted_task, 3, workers=1,
+                      progress=False)  # fmt: skip
+
+
 def test_unit_cells_same_on_pool_inprocess_and_dask(tmp_path):
     kw = dict(per_group=60, seed=3, shard_size=30, progress=False)
     pool = build_unit_cells(tmp_path / "pool", workers=2, **kw).read()

@@ -1,6 +1,7 @@
 """JupyterLab as a new user meets it: headless Chromium opens notebook 00 by double-click in the
 file browser, runs all cells, finds the figure and no error or warning output, and turns the
-live 3D view (pyvista's trame backend) with a mouse drag.
+live 3D view (pyvista's trame backend) with a mouse drag, served through JupyterLab's own port
+(the browser cannot reach any other).
 
 Needs Debian's ``chromium`` and ``chromium-driver`` (``.ci/run`` installs them) and the
 ``browser`` extra (selenium, JupyterLab; ``make test`` installs it); skipped without them.
@@ -66,9 +67,11 @@ def lab(tmp_path):
            "JUPYTERLAB_WORKSPACES_DIR": str(tmp_path / "workspaces")}  # fmt: skip
     for batch_only in ("TRUSSDESIGN_BATCH", "MPLBACKEND", "PYVISTA_OFF_SCREEN"):
         env.pop(batch_only, None)  # an interactive session, as a person opens it
+    env["TRUSSDESIGN_SCALE"] = "ci"  # as `make lab SCALE=ci` sets it
     cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
            f"--ServerApp.token={TOKEN}", f"--ServerApp.root_dir={root}",
-           "--LabApp.expose_app_in_browser=True", "--ServerApp.ip=127.0.0.1"]  # fmt: skip
+           "--LabApp.expose_app_in_browser=True", "--ServerApp.ip=127.0.0.1",
+           "--ServerApp.contents_manager_class=trussdesign.lab.ContentsManager"]  # fmt: skip
     if os.geteuid() == 0:  # CI runs as root
         cmd.append("--allow-root")
     log = open(tmp_path / "lab.log", "w")  # noqa: SIM115 (closed below)
@@ -103,8 +106,12 @@ def browser():
 
     opts = webdriver.ChromeOptions()
     opts.binary_location = CHROMIUM
+    # JupyterLab is reached at 127.0.0.1 and "localhost" resolves nowhere: a live view that
+    # asked the page to load its own port (http://localhost:<port>) fails, as it does where
+    # only JupyterLab's port is tunnelled; one served through JupyterLab's port works
     for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
-                "--window-size=1400,1000", "--disable-gpu"):  # fmt: skip
+                "--window-size=1400,1000", "--disable-gpu",
+                "--host-resolver-rules=MAP localhost ~NOTFOUND"):  # fmt: skip
         opts.add_argument(arg)
     driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
     try:
@@ -146,6 +153,8 @@ def _drag_turns_the_3d_view(driver):
                    ".jp-OutputArea-output iframe") if f.is_displayed()], 120,
                    "the live 3D view (an iframe in the output)")  # fmt: skip
     frame = frames[0]
+    src = frame.get_attribute("src") or ""
+    assert "/proxy/" in src and "localhost" not in src, f"the view is not proxied: {src}"
     driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", frame)
 
     def picture():
@@ -207,6 +216,8 @@ def test_notebook_00_opens_by_double_click_and_runs_clean(lab, browser):
         " && w.sessionContext.session.kernel; return k ? k.status : null;"
     )
     _wait(lambda: browser.execute_script(status) == "idle", 120, "the kernel to start")
+    dirty = "return window.jupyterapp.shell.currentWidget.context.model.dirty;"
+    assert browser.execute_script(dirty) is False, "the notebook shows unsaved changes on opening"
     browser.execute_script("window.jupyterapp.commands.execute('notebook:run-all-cells');")
 
     def done():
@@ -223,6 +234,7 @@ def test_notebook_00_opens_by_double_click_and_runs_clean(lab, browser):
     text = "\n".join(o.text for o in outputs)
     bad = [b for b in BAD_OUTPUT if b in text]
     assert not bad, f"the run printed {bad}:\n{text[-3000:]}"
+    assert "scale='ci'" in text, "the session's scale ($TRUSSDESIGN_SCALE) was not used"
     errors = browser.find_elements(By.CSS_SELECTOR, ".jp-OutputArea-output[data-mime-type="
                                    "'application/vnd.jupyter.stderr']")  # fmt: skip
     assert not [e.text for e in errors if e.text.strip()], "stderr output in a clean run"

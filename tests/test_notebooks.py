@@ -178,3 +178,23 @@ def test_every_notebook_ends_with_its_comparison_table():
         assert last.cell_type == "code" and f'comparison_table("{path.stem}"' in last.source, (
             f"{path.stem}: the last cell shows its paper-vs-ours table"
         )
+
+
+def test_an_interactive_session_chooses_its_scale_without_editing_a_notebook(monkeypatch):
+    """``make lab SCALE=ci`` sets ``$TRUSSDESIGN_SCALE``: it replaces the parameters cell's
+    ``"default"`` in an interactive session only; a scale given to papermill or the runner
+    (batch) wins, and a wrong name is named."""
+    from trussdesign.notebooks import SCALE_VARIABLE, session_scale
+
+    monkeypatch.delenv("TRUSSDESIGN_BATCH", raising=False)
+    monkeypatch.delenv(SCALE_VARIABLE, raising=False)
+    assert session_scale("default") == "default"
+    monkeypatch.setenv(SCALE_VARIABLE, "ci")
+    assert session_scale("default") == "ci"
+    assert session_scale("paper") == "paper"  # given explicitly
+    monkeypatch.setenv("TRUSSDESIGN_BATCH", "1")
+    assert session_scale("default") == "default"  # the runner's scale is the one it injected
+    monkeypatch.delenv("TRUSSDESIGN_BATCH")
+    monkeypatch.setenv(SCALE_VARIABLE, "huge")
+    with pytest.raises(ValueError, match="TRUSSDESIGN_SCALE='huge' is no scale"):
+        session_scale("default")

@@ -784,7 +784,8 @@ def _print_all(r: dict) -> None:
     )
 
 
-def main(argv=None) -> int:
+def parser() -> argparse.ArgumentParser:
+    """The benchmark command line: one sub-command per rate measured."""
     ap = argparse.ArgumentParser(prog="python -m trussdesign.bench", description=__doc__)
     sub = ap.add_subparsers(dest="what", required=True)
     al = sub.add_parser("all", help="every rate, quiet and with a busy core (JSON too)")
@@ -831,106 +832,134 @@ def main(argv=None) -> int:
     de.add_argument("--n-init", type=int, default=100)
     de.add_argument("--steps", type=int, default=200)
     de.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args(argv)
-    if args.what == "all":
+    return ap
+
+
+def _run_all(args) -> None:
+    import json
+    from pathlib import Path
+
+    from .io.cache import atomic_write_text
+    from .paths import build_dir, results_dir
+
+    r = bench_all(quick=args.quick)
+    path = Path(args.json) if args.json else build_dir() / "bench" / "all.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, json.dumps(r, indent=1, default=float) + "\n")
+    if not (args.json or args.quick):  # publish a full run beside the notebooks' records
+        published = results_dir("bench") / "all.json"
+        published.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(published, json.dumps(r, indent=1, default=float) + "\n")
+    _print_all(r)
+    print(f"JSON: {path}")
+
+
+def _run_training(args) -> None:
+    import torch
+
+    before = torch.get_num_threads()
+    for threads in args.threads or [before]:
+        torch.set_num_threads(threads)
+        try:
+            quiet = {a: bench_training(args.steps, device=args.device, implementation=a)
+                     for a in args.adam}  # fmt: skip
+            with busy_core():
+                busy = {a: bench_training(args.steps, device=args.device, implementation=a)
+                        for a in args.adam}  # fmt: skip
+        finally:
+            torch.set_num_threads(before)
+        first = args.adam[0]
+        print(f"training on {quiet[first]['device']}, {threads} torch threads "
+              f"({args.steps} steps each)")  # fmt: skip
+        for label in quiet[first]["rows"]:
+            for a in args.adam:
+                q, b = (r[a]["rows"][label]["samples_per_s"] for r in (quiet, busy))
+                ratio = q / quiet[first]["rows"][label]["samples_per_s"]
+                vs = f"; {ratio:.2f}x {first}" if a != first else ""
+                print(f"  {label:60s} Adam {a:8s} {q:9,.0f} samples/s quiet, {b:9,.0f} busy "
+                      f"({b / q:.2f}){vs}")  # fmt: skip
+
+
+def _run_design(args) -> None:
+    r = bench_design(args.scale, args.target, args.n_init, args.steps, args.seed)
+    print(f"{r['target']}, {r['n_init']} initial guesses, {r['steps']} Adam steps ({r['scale']})")
+    print(f"gradient search     : {r['gradient_seconds']:7.1f} s on {r['cores']} cores "
+          f"(paper: {r['paper_seconds']} s on {r['paper_cores']} cores)")  # fmt: skip
+    print(f"FE check of the path: {r['fe_check_seconds']:7.1f} s for {r['path_points']:,} points")
+    print(f"FE-guided refinement: {r['refine_seconds_per_1000']:7.1f} s per 1,000 FE checks")
+
+
+def _run_deepdram(args) -> None:
+    r = bench_deepdram(args.scale, args.candidates, args.size, args.seed)
+    print(f"{r['candidates']:,} CVAE candidates : {r['generate_seconds']:7.1f} s (paper 5.7 s)")
+    print(
+        f"196-target sweep at {args.size[0]}x{args.size[1]}: {r['sweep_seconds']:7.1f} s for "
+        f"{r['sweep_candidates']:,} candidates ({r['sweep_distinct']:,} distinct valid) on "
+        f"{r['cores']} cores (paper 38 min on 18 cores)"
+    )
+
+
+def _run_dataset(args) -> None:
+    r = bench_dataset(args.count, args.seed, generator=args.generator)
+    print(f"{r['generator']} generator: library of {r['library']} trusses in "
+          f"{r['library_seconds']:.1f} s")  # fmt: skip
+    print(f"generation           : {r['generate_per_s']:8.0f} trusses/s (one process)")
+    print(f"FE labelling         : {r['label_per_s']:8.0f} trusses/s (one process)")
+    print(f"generation + labels  : {r['generate_and_label_per_s']:8.0f} trusses/s (one process)")
+
+
+def _run_dataset_build(args) -> None:
+    r = bench_dataset_build(args.size, args.workers, library_streams=args.library_streams,
+                            out=args.out)  # fmt: skip
+    print(f"{r['size']:,} trusses on {r['workers']} workers (library "
+          f"{r['library_streams']}): library stage {r['library_seconds']:.0f} s, shards "
+          f"{r['shard_seconds']:.0f} s ({r['trusses_per_s']:,.0f} trusses/s), build "
+          f"{r['build_seconds']:.0f} s")  # fmt: skip
+    if args.publish:
         import json
-        from pathlib import Path
 
         from .io.cache import atomic_write_text
-        from .paths import build_dir, results_dir
+        from .paths import results_dir
 
-        r = bench_all(quick=args.quick)
-        path = Path(args.json) if args.json else build_dir() / "bench" / "all.json"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path, json.dumps(r, indent=1, default=float) + "\n")
-        if not (args.json or args.quick):  # publish a full run beside the notebooks' records
-            published = results_dir("bench") / "all.json"
-            published.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write_text(published, json.dumps(r, indent=1, default=float) + "\n")
-        _print_all(r)
-        print(f"JSON: {path}")
-    if args.what == "training":
-        import torch
+        atomic_write_text(results_dir("bench") / "dataset_build.json",
+                          json.dumps(r, indent=1) + "\n")  # fmt: skip
 
-        before = torch.get_num_threads()
-        for threads in args.threads or [before]:
-            torch.set_num_threads(threads)
-            try:
-                quiet = {a: bench_training(args.steps, device=args.device, implementation=a)
-                         for a in args.adam}  # fmt: skip
-                with busy_core():
-                    busy = {a: bench_training(args.steps, device=args.device, implementation=a)
-                            for a in args.adam}  # fmt: skip
-            finally:
-                torch.set_num_threads(before)
-            first = args.adam[0]
-            print(f"training on {quiet[first]['device']}, {threads} torch threads "
-                  f"({args.steps} steps each)")  # fmt: skip
-            for label in quiet[first]["rows"]:
-                for a in args.adam:
-                    q, b = (r[a]["rows"][label]["samples_per_s"] for r in (quiet, busy))
-                    ratio = q / quiet[first]["rows"][label]["samples_per_s"]
-                    vs = f"; {ratio:.2f}x {first}" if a != first else ""
-                    print(f"  {label:60s} Adam {a:8s} {q:9,.0f} samples/s quiet, {b:9,.0f} busy "
-                          f"({b / q:.2f}){vs}")  # fmt: skip
-    if args.what == "design":
-        r = bench_design(args.scale, args.target, args.n_init, args.steps, args.seed)
-        print(
-            f"{r['target']}, {r['n_init']} initial guesses, {r['steps']} Adam steps ({r['scale']})"
-        )
-        print(f"gradient search     : {r['gradient_seconds']:7.1f} s on {r['cores']} cores "
-              f"(paper: {r['paper_seconds']} s on {r['paper_cores']} cores)")  # fmt: skip
-        print(
-            f"FE check of the path: {r['fe_check_seconds']:7.1f} s for {r['path_points']:,} points"
-        )
-        print(f"FE-guided refinement: {r['refine_seconds_per_1000']:7.1f} s per 1,000 FE checks")
-    if args.what == "deepdram":
-        r = bench_deepdram(args.scale, args.candidates, args.size, args.seed)
-        print(f"{r['candidates']:,} CVAE candidates : {r['generate_seconds']:7.1f} s (paper 5.7 s)")
-        print(
-            f"196-target sweep at {args.size[0]}x{args.size[1]}: {r['sweep_seconds']:7.1f} s for "
-            f"{r['sweep_candidates']:,} candidates ({r['sweep_distinct']:,} distinct valid) on "
-            f"{r['cores']} cores (paper 38 min on 18 cores)"
-        )
-    if args.what == "dataset":
-        r = bench_dataset(args.count, args.seed, generator=args.generator)
-        print(f"{r['generator']} generator: library of {r['library']} trusses in "
-              f"{r['library_seconds']:.1f} s")  # fmt: skip
-        print(f"generation           : {r['generate_per_s']:8.0f} trusses/s (one process)")
-        print(f"FE labelling         : {r['label_per_s']:8.0f} trusses/s (one process)")
-        print(
-            f"generation + labels  : {r['generate_and_label_per_s']:8.0f} trusses/s (one process)"
-        )
-    if args.what == "dataset-build":
-        r = bench_dataset_build(args.size, args.workers, library_streams=args.library_streams,
-                                out=args.out)  # fmt: skip
-        print(f"{r['size']:,} trusses on {r['workers']} workers (library "
-              f"{r['library_streams']}): library stage {r['library_seconds']:.0f} s, shards "
-              f"{r['shard_seconds']:.0f} s ({r['trusses_per_s']:,.0f} trusses/s), build "
-              f"{r['build_seconds']:.0f} s")  # fmt: skip
-        if args.publish:
-            import json
 
-            from .io.cache import atomic_write_text
-            from .paths import results_dir
+def _run_specimen(args) -> None:
+    r = bench_specimen(args.cells, args.tilings, args.seed)
+    print(f"unit cells (batched) : {r['cells_per_s']:10.0f} cells/s on {r['cores']} cores")
+    print(f"paper (MATLAB)       : {r['paper_cells_per_s']:10.0f} cells/s")
+    print(f"20 x 20 tilings      : {r['tilings_20x20_per_s']:10.2f} tilings/s")
 
-            atomic_write_text(results_dir("bench") / "dataset_build.json",
-                              json.dumps(r, indent=1) + "\n")  # fmt: skip
-    if args.what == "specimen":
-        r = bench_specimen(args.cells, args.tilings, args.seed)
-        print(f"unit cells (batched) : {r['cells_per_s']:10.0f} cells/s on {r['cores']} cores")
-        print(f"paper (MATLAB)       : {r['paper_cells_per_s']:10.0f} cells/s")
-        print(f"20 x 20 tilings      : {r['tilings_20x20_per_s']:10.2f} tilings/s")
-    if args.what == "homogenize":
-        r = bench_homogenize(args.count, args.seed)
-        print(f"{r['count']} random octant trusses (10-60 struts, mean {r['mean_struts']:.1f})")
-        print(f"batched octant path : {r['trusses_per_s']:9.1f} trusses/s on {r['cores']} cores")
-        print(f"                      {r['per_core']:9.1f} trusses/s per core")
-        print(f"general sparse path : {r['general_trusses_per_s']:9.1f} trusses/s")
-        print(f"paper (ae108)       : {PAPER_TRUSSES_PER_CORE_SECOND:9.3f} trusses/s per core")
-        print(f"speed-up per core   : {r['speedup_per_core_vs_paper']:9.0f}x")
-        hours = 965_736 / r["trusses_per_s"] / 3600
-        print(f"965,736 trusses     : {hours:9.2f} h on this machine")
+
+def _run_homogenize(args) -> None:
+    r = bench_homogenize(args.count, args.seed)
+    print(f"{r['count']} random octant trusses (10-60 struts, mean {r['mean_struts']:.1f})")
+    print(f"batched octant path : {r['trusses_per_s']:9.1f} trusses/s on {r['cores']} cores")
+    print(f"                      {r['per_core']:9.1f} trusses/s per core")
+    print(f"general sparse path : {r['general_trusses_per_s']:9.1f} trusses/s")
+    print(f"paper (ae108)       : {PAPER_TRUSSES_PER_CORE_SECOND:9.3f} trusses/s per core")
+    print(f"speed-up per core   : {r['speedup_per_core_vs_paper']:9.0f}x")
+    hours = 965_736 / r["trusses_per_s"] / 3600
+    print(f"965,736 trusses     : {hours:9.2f} h on this machine")
+
+
+#: sub-command -> the function that runs it
+_RUN = {
+    "all": _run_all,
+    "training": _run_training,
+    "design": _run_design,
+    "deepdram": _run_deepdram,
+    "dataset": _run_dataset,
+    "dataset-build": _run_dataset_build,
+    "specimen": _run_specimen,
+    "homogenize": _run_homogenize,
+}
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    _RUN[args.what](args)
     return 0
 
 

@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "homogenize_records"]
+__all__ = ["main", "parser", "homogenize_records"]
 
 
 def _emit(records, output) -> None:
@@ -391,9 +391,8 @@ def _cmd_deepdram(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="trussdesign", description="Truss metamaterial design tools")
-    sub = ap.add_subparsers(dest="command", required=True)
+def _add_homogenize(sub) -> None:
+    """``trussdesign homogenize``: the effective stiffness of lattices."""
     h = sub.add_parser("homogenize", help="effective stiffness of lattices in a JSON file")
     h.add_argument("input", help="JSON file: one structure or a list")
     h.add_argument("-o", "--output", help="write JSON here instead of stdout")
@@ -404,10 +403,18 @@ def main(argv=None) -> int:
                         "the default) or one per mirror image (doubled); overrides the "
                         "file's")  # fmt: skip
     h.set_defaults(func=_cmd_homogenize)
+
+
+def _add_specimen(sub) -> None:
+    """``trussdesign specimen``: 2D specimen tests of random networks."""
     s = sub.add_parser("specimen", help="2D specimen tests of random-network designs (Deep-DRAM)")
     s.add_argument("input", help='JSON: one or a list of {"design": [42 bits]} or grid+edges')
     s.add_argument("-o", "--output", help="write JSON here instead of stdout")
     s.set_defaults(func=_cmd_specimen)
+
+
+def _add_dataset(sub) -> None:
+    """``trussdesign dataset``: the truss dataset: build, info."""
     d = sub.add_parser("dataset", help="the truss design-space dataset (Zheng et al. 2023)")
     dsub = d.add_subparsers(dest="action", required=True)
     b = dsub.add_parser("build", help="generate and label trusses (resumable)")
@@ -451,6 +458,10 @@ def main(argv=None) -> int:
     i = dsub.add_parser("info", help="summary of a dataset folder")
     i.add_argument("dir")
     d.set_defaults(func=_cmd_dataset)
+
+
+def _add_train(sub) -> None:
+    """``trussdesign train``: training a model."""
     tr = sub.add_parser("train", help="train a model")
     tsub = tr.add_subparsers(dest="model", required=True)
     v = tsub.add_parser("vae", help="the truss VAE on the scale's dataset (cached, resumable)")
@@ -477,6 +488,10 @@ def main(argv=None) -> int:
     )
     v.add_argument("--device", default=None, help="cpu, cuda, ... (default: cuda if available)")
     tr.set_defaults(func=_cmd_train)
+
+
+def _add_design(sub) -> None:
+    """``trussdesign design``: latent-space inverse design of trusses."""
     de = sub.add_parser("design", help="latent-space inverse design of trusses, FE-verified")
     de.add_argument(
         "--target",
@@ -508,6 +523,10 @@ def main(argv=None) -> int:
     de.add_argument("--stl", default=None, help="write the best design as STL here")
     de.add_argument("--tessellate", type=int, default=1, help="n x n x n unit cells in the STL")
     de.set_defaults(func=_cmd_design)
+
+
+def _add_deepdram(sub) -> None:
+    """``trussdesign deepdram``: Deep-DRAM inverse design of tilings."""
     dd = sub.add_parser(
         "deepdram", help="size-agnostic inverse design of random-network tilings, FE-checked"
     )
@@ -526,7 +545,23 @@ def main(argv=None) -> int:
     dd.add_argument("--fe", type=int, default=5, help="best candidates checked by FE")
     dd.add_argument("--stl", default=None, help="write the FE-best tiling as a 2.5D STL here")
     dd.set_defaults(func=_cmd_deepdram)
-    args = ap.parse_args(argv)
+
+
+def parser() -> argparse.ArgumentParser:
+    """The ``trussdesign`` command line: one sub-command per task."""
+    ap = argparse.ArgumentParser(prog="trussdesign", description="Truss metamaterial design tools")
+    sub = ap.add_subparsers(dest="command", required=True)
+    _add_homogenize(sub)
+    _add_specimen(sub)
+    _add_dataset(sub)
+    _add_train(sub)
+    _add_design(sub)
+    _add_deepdram(sub)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
     try:
         with np.errstate(all="raise"):  # a silent NaN in a command is a bug; no global change
             return args.func(args)

@@ -156,13 +156,36 @@ def _jsonable(v):
     return v
 
 
+#: the environment variable that sets the scale of an interactive session
+#: (``make lab SCALE=ci``), so choosing one edits no tracked notebook
+SCALE_VARIABLE = "TRUSSDESIGN_SCALE"
+
+
+def session_scale(scale: str) -> str:
+    """The scale a notebook runs at: its ``scale`` parameter, or ``$TRUSSDESIGN_SCALE`` where
+    that is set and the parameter is still the notebooks' own ``"default"`` outside a batch
+    run (``make lab SCALE=ci``). A scale given to papermill or the runner always wins: the
+    runner runs in batch, and any other value than ``"default"`` is taken as given."""
+    from .plot.figures import is_batch
+    from .presets import SCALES
+
+    chosen = os.environ.get(SCALE_VARIABLE)
+    if chosen and scale == "default" and not is_batch():
+        if chosen not in SCALES:
+            raise ValueError(f"${SCALE_VARIABLE}={chosen!r} is no scale; expected one of "
+                             f"{tuple(SCALES)}")  # fmt: skip
+        return chosen
+    return scale
+
+
 def setup(scale: str, results_path=None, render3d: bool = True) -> tuple:
     """The common first lines of every notebook: house style, the 3D backend (trame when
-    interactive, static in batch runs), the recorder of key numbers and the scale's preset.
+    interactive, static in batch runs), the scale in effect (:func:`session_scale`), the
+    recorder of key numbers and the scale's preset.
 
     Returns
     -------
-    (Recorder, Preset)
+    (scale, Recorder, Preset)
     """
     from .plot import use_style
     from .presets import preset
@@ -172,7 +195,8 @@ def setup(scale: str, results_path=None, render3d: bool = True) -> tuple:
         from .plot import render
 
         render.setup_notebook()
-    return Recorder(results_path), preset(scale)
+    scale = session_scale(scale)
+    return scale, Recorder(results_path), preset(scale)
 
 
 def list_notebooks(selection: list[str] | None = None) -> list[Path]:

@@ -301,11 +301,13 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
                     f"{x['min_nu21']:.3f} / {x['max_KV_over_GV']:.1f} | {_designs(r)} | "
                     f"{r['train_seconds'] / 60:.1f} min | {_pct(recipe_distance(r), 1)} |")  # fmt: skip
     judged = {}
-    for r in study["rows"]:  # rows scored before the rules were recorded used the paper text's
-        judged.setdefault(r["metrics"].get("rules", "paper-text"), []).append(r["data"])
-    rows.append("\nEvery constraint and repaired: by the design rules "
-                + "; ".join(f"`{k}` ({', '.join(dict.fromkeys(v))})" for k, v in judged.items())
-                + " (`trussdesign.vae.decode.RULES`).")  # fmt: skip
+    for r in study["rows"]:  # rows scored before the conventions were recorded used these
+        c = r.get("conventions", {"rules": "paper-text", "mirror_struts": "merged"})
+        judged.setdefault((c["rules"], c["mirror_struts"]), []).append(r["data"])
+    rows.append("\nValidity (every constraint, repaired) and the designs by FE: judged by "
+                + "; ".join(f"the `{k[0]}` rules with the {k[1]} strut count "
+                            f"({', '.join(dict.fromkeys(v))})" for k, v in judged.items())
+                + " (`trussdesign.vae.decode.data_conventions`).")  # fmt: skip
     best = closest_recipe(study)
     rows.append(f"Distance: the mean relative deviation from the paper's numbers of the row "
                 f"(`trussdesign.report.recipe_distance`); least: {best[0]} with the {best[1]} "

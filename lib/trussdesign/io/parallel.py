@@ -16,6 +16,7 @@ them (``workers=1`` runs in-process, handy for debugging).
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -23,7 +24,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from ..threads import limit_threads
 from .store import ShardedStore
 
-__all__ = ["run_shards", "default_workers", "SingleThreaded"]
+__all__ = ["build_sharded", "run_shards", "default_workers", "SingleThreaded"]
 
 
 class SingleThreaded:
@@ -64,6 +65,35 @@ def default_workers() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover
         return os.cpu_count() or 1
+
+
+def build_sharded(
+    out,
+    meta: dict,
+    task: Callable,
+    n_shards: int,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    desc: str = "shards",
+    prepare: Callable | None = None,
+    finish: Callable | None = None,
+) -> ShardedStore:
+    """The resumable sharded build every dataset uses: open (or create) the
+    :class:`~trussdesign.io.store.ShardedStore` at ``out`` whose meta is ``meta`` (a folder
+    with other meta is refused), hold its writer lock, and run ``task(shard, **kw)`` for the
+    shards ``0 .. n_shards - 1`` not yet written (:func:`run_shards`).
+
+    ``prepare(store) -> dict`` runs first under the lock (a stage the shards need, such as a
+    library) and its keywords ``kw`` are bound into ``task``; ``finish(store, ran)`` runs last,
+    with the number of shards this call ran (0 for a finished folder). Returns the store."""
+    with ShardedStore(out, meta) as store:  # the writer lock, released on return
+        kw = prepare(store) if prepare is not None else {}
+        bound = functools.partial(task, **kw) if kw else task
+        ran = run_shards(bound, range(n_shards), store, scheduler, workers, progress, desc)
+        if finish is not None:
+            finish(store, ran)
+        return store
 
 
 def run_shards(

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.parallel import run_shards
+from ..io.parallel import build_sharded
 from ..io.store import ShardedStore
 from .network import FLIPS, N_EDGES, Z_GROUPS, random_designs
 from .specimen import RESULT_FIELDS, unit_cell_properties
@@ -100,19 +100,10 @@ def build_unit_cells(
         "groups": list(groups),
         "readout": readout,
     }
-    with ShardedStore(out, meta) as store:  # the writer lock, released on return
-        task = functools.partial(
-            _unit_cell_shard,
-            seed=seed,
-            shard_size=shard_size,
-            shards_per_group=spg,
-            groups=groups,
-            readout=readout,
-        )
-        run_shards(
-            task, range(spg * len(groups)), store, scheduler, workers, progress, "unit cells"
-        )
-        return store
+    task = functools.partial(_unit_cell_shard, seed=seed, shard_size=shard_size,
+                             shards_per_group=spg, groups=groups, readout=readout)  # fmt: skip
+    return build_sharded(out, meta, task, spg * len(groups), scheduler, workers, progress,
+                         "unit cells")  # fmt: skip
 
 
 def balanced_undersample(props, target: int, rng: np.random.Generator, bins: int = 8) -> np.ndarray:
@@ -203,19 +194,10 @@ def build_tilings(
         "chunk": chunk,
         "readout": readout,
     }
-    with ShardedStore(out, meta) as store:  # the writer lock, released on return
-        task = functools.partial(
-            _tiling_shard,
-            designs=designs,
-            sizes=sizes,
-            chunk=chunk,
-            n_chunks=n_chunks,
-            readout=readout,
-        )
-        run_shards(
-            task, range(n_chunks * len(sizes)), store, scheduler, workers, progress, "tilings"
-        )
-        return store
+    task = functools.partial(_tiling_shard, designs=designs, sizes=sizes, chunk=chunk,
+                             n_chunks=n_chunks, readout=readout)  # fmt: skip
+    return build_sharded(out, meta, task, n_chunks * len(sizes), scheduler, workers, progress,
+                         "tilings")  # fmt: skip
 
 
 def sample_tilings(n_designs: int, sizes, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -304,14 +286,11 @@ def build_tiling_samples(
         "readout": readout,
         **({} if flip == "mirror" else {"flip": flip}),
     }
-    with ShardedStore(out, meta) as store:  # the writer lock, released on return
-        rows = _Triples(triples, len(designs), sizes)
-        task = functools.partial(
-            _sample_shard, designs=designs, triples=rows, chunk=chunk, readout=readout, flip=flip
-        )
-        n_shards = -(-len(triples) // chunk)
-        run_shards(task, range(n_shards), store, scheduler, workers, progress, "tilings")
-        return store
+    rows = _Triples(triples, len(designs), sizes)
+    task = functools.partial(_sample_shard, designs=designs, triples=rows, chunk=chunk,
+                             readout=readout, flip=flip)  # fmt: skip
+    return build_sharded(out, meta, task, -(-len(triples) // chunk), scheduler, workers,
+                         progress, "tilings")  # fmt: skip
 
 
 def large_size_limit(sizes, values, min_size: int = 6) -> float:

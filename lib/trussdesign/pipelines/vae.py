@@ -100,6 +100,7 @@ def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict |
     its percent beyond the training extreme, the training extreme; None where no valid design).
     """
     from ..trusses.population import extremes
+    from ..vae.decode import data_conventions
     from ..vae.evaluate import evaluate_vae
     from ..vae.inverse import inverse_design
 
@@ -122,6 +123,8 @@ def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict |
                 "metrics": {k: v for k, v in ev.items() if not hasattr(v, "shape")},
                 "extremes": extremes(d, split["train"]),
                 "train_seconds": float(info["metrics"]["wall_seconds"]),
+                # the rules and strut count the samples and designs are judged by: the data's
+                "conventions": data_conventions(d),
             }  # fmt: skip
             if design:
                 row["design"] = {}

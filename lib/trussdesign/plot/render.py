@@ -78,8 +78,31 @@ def setup_notebook() -> str:
             pv.set_jupyter_backend(backend)
         except Exception:  # outside IPython pyvista has no backend to set: images still work
             pass
+    if backend == "trame":
+        _use_server_proxy(pv)
     pv.OFF_SCREEN = backend == "static"
     return backend
+
+
+def _use_server_proxy(pv) -> bool:
+    """Serve live views through JupyterLab's own port (jupyter-server-proxy's
+    ``/proxy/<port>/``, the ``jupyter`` extra) instead of a port of their own, so they work
+    wherever JupyterLab does: behind an SSH tunnel to its port alone, or on JupyterHub
+    (``$JUPYTERHUB_SERVICE_PREFIX``). ``$PYVISTA_TRAME_SERVER_PROXY_PREFIX`` overrides the
+    prefix; without jupyter-server-proxy the views keep their own port. Returns whether the
+    proxy is used."""
+    import os
+
+    try:
+        import jupyter_server_proxy  # noqa: F401
+    except ImportError:
+        return False
+    prefix = os.environ.get("PYVISTA_TRAME_SERVER_PROXY_PREFIX") or (
+        os.environ.get("JUPYTERHUB_SERVICE_PREFIX", "/").rstrip("/") + "/proxy/"
+    )
+    pv.global_theme.trame.server_proxy_enabled = True
+    pv.global_theme.trame.server_proxy_prefix = prefix
+    return True
 
 
 def _view(pl, zoom=1.0):
@@ -232,6 +255,7 @@ def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: floa
     """
     import matplotlib.pyplot as plt
     from matplotlib.colors import Normalize
+    from matplotlib.ticker import FormatStrFormatter, MaxNLocator
 
     from ..core.elasticity import elastic_surface
 
@@ -272,7 +296,10 @@ def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: floa
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     cax = fig.add_axes((0.3, 0.05, 0.4, 0.025))
     sm = plt.cm.ScalarMappable(norm=Normalize(lo, hi), cmap=cmap)
-    fig.colorbar(sm, cax=cax, orientation="horizontal", label=r"$E(\mathbf{d}) / E_s$")
+    cb = fig.colorbar(sm, cax=cax, orientation="horizontal", label=r"$E(\mathbf{d}) / E_s$")
+    cb.locator = MaxNLocator(nbins=4)  # legible ticks on a short bar (not "0.00500.0075")
+    cb.formatter = FormatStrFormatter("%.2g")
+    cb.update_ticks()
     return fig
 
 

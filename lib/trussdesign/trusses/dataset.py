@@ -40,7 +40,7 @@ from ..core.elasticity import (
 )
 from ..core.homogenize import DEFAULT_OPTIONS, MIRROR_STRUTS, homogenize
 from ..io.cache import atomic_path
-from ..io.parallel import run_shards
+from ..io.parallel import build_sharded, run_shards
 from ..io.store import ShardedStore
 from .generators import (
     DEFAULT_GENERATOR,
@@ -248,23 +248,18 @@ def build_dataset(
         raise ValueError(f"mirror_struts must be one of {MIRROR_STRUTS}, got {mirror_struts!r}")
     if mirror_struts != "merged":  # absent for "merged", likewise
         meta["mirror_struts"] = mirror_struts
-    with ShardedStore(out, meta) as store:  # the writer lock, released on return
-        t0 = time.perf_counter()
+    n_shards = -(-size // shard_size)
+    t0 = time.perf_counter()
+    t_lib = 0.0
+
+    def prepare(store):  # the library the shards draw from, under the store's lock
+        nonlocal t_lib
         adj, off = _library(store, seed, chains, progress, generator, starting, library_streams,
                             scheduler, workers)  # fmt: skip
         t_lib = time.perf_counter() - t0
-        task = functools.partial(
-            _shard_task,
-            lib_adj=adj,
-            lib_off=off,
-            seed=seed,
-            shard_size=shard_size,
-            size=size,
-            generator=generator,
-            mirror_struts=mirror_struts,
-        )
-        n_shards = -(-size // shard_size)
-        ran = run_shards(task, range(n_shards), store, scheduler, workers, progress, "trusses")
+        return {"lib_adj": adj, "lib_off": off}
+
+    def finish(store, ran):
         if ran:  # wall time of the runs that did work, summed over resumes (seconds)
             info = store.manifest["info"]
             store.set_info(
@@ -282,7 +277,11 @@ def build_dataset(
                 cross_shard_duplicates=int(len(hashes) - len(first)),
                 unique=int(len(first)),
             )
-        return store
+
+    task = functools.partial(_shard_task, seed=seed, shard_size=shard_size, size=size,
+                             generator=generator, mirror_struts=mirror_struts)  # fmt: skip
+    return build_sharded(out, meta, task, n_shards, scheduler, workers, progress, "trusses",
+                         prepare, finish)  # fmt: skip
 
 
 def load_dataset(folder, fields=None, drop_duplicates: bool = True) -> dict:
