@@ -144,7 +144,7 @@ def test_fe_check_and_2p5d_stl(cells, tmp_path):
     assert fe.shape == (2, 4) and np.isfinite(fe).all()
     m = network_mesh([[0, 0], [10, 0]], [[0, 1]], t=1.0, T=10.0, n_sides=8)
     pillar = 0.5 * 8 * 0.5**2 * np.sin(2 * np.pi / 8) * 10.0  # regular octagon, radius t/2
-    assert m.volume == pytest.approx(10 * 1 * 10 + 2 * pillar)
+    assert m.volume == pytest.approx(10 * 1 * 10 + pillar)  # one solid: half of each pillar in
     open_edges = m.extract_feature_edges(
         boundary_edges=True, non_manifold_edges=True, feature_edges=False, manifold_edges=False
     )

@@ -68,6 +68,7 @@ def lab(tmp_path):
     for batch_only in ("TRUSSDESIGN_BATCH", "MPLBACKEND", "PYVISTA_OFF_SCREEN"):
         env.pop(batch_only, None)  # an interactive session, as a person opens it
     env["TRUSSDESIGN_SCALE"] = "ci"  # as `make lab SCALE=ci` sets it
+    env["TRUSSDESIGN_ROOT"] = str(root)  # data, build and figures in the copy: an empty cache
     cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
            f"--ServerApp.token={TOKEN}", f"--ServerApp.root_dir={root}",
            "--LabApp.expose_app_in_browser=True", "--ServerApp.ip=127.0.0.1",
@@ -199,41 +200,64 @@ def _changed_fraction(png_a: bytes, png_b: bytes) -> float:
     return float((np.abs(a - b).max(axis=2) > 0.25).mean())
 
 
-def test_notebook_00_opens_by_double_click_and_runs_clean(lab, browser):
+_KERNEL_STATUS = (
+    "const w = window.jupyterapp.shell.currentWidget;"
+    "const k = w && w.sessionContext && w.sessionContext.session"
+    " && w.sessionContext.session.kernel; return k ? k.status : null;"
+)
+
+
+def _open_clean(browser, url, name: str):
+    """Open ``notebooks/<name>`` by double-click, wait for its kernel, and check that opening
+    it left it unmodified."""
     from selenium.webdriver.common.by import By
 
-    url, root = lab
-    before = (root / "notebooks" / "00_quickstart.py").read_text()
     browser.get(f"{url}/lab?token={TOKEN}")
     _double_click(browser, "notebooks")
-    _double_click(browser, "00_quickstart.py")
+    _double_click(browser, name)
     # the default viewer opened it as a notebook (cells), not in the text editor
     _wait(lambda: browser.find_elements(By.CSS_SELECTOR, ".jp-NotebookPanel .jp-Cell"), 60,
-          "the notebook view of 00_quickstart.py")  # fmt: skip
-    status = (
-        "const w = window.jupyterapp.shell.currentWidget;"
-        "const k = w && w.sessionContext && w.sessionContext.session"
-        " && w.sessionContext.session.kernel; return k ? k.status : null;"
-    )
-    _wait(lambda: browser.execute_script(status) == "idle", 120, "the kernel to start")
+          f"the notebook view of {name}")  # fmt: skip
+    _wait(lambda: browser.execute_script(_KERNEL_STATUS) == "idle", 120, "the kernel to start")
     dirty = "return window.jupyterapp.shell.currentWidget.context.model.dirty;"
-    assert browser.execute_script(dirty) is False, "the notebook shows unsaved changes on opening"
+    assert browser.execute_script(dirty) is False, f"{name} shows unsaved changes on opening"
+
+
+def _run_all(browser, timeout: float, seen=None) -> str:
+    """Run every cell and wait until all have run; returns the outputs' text. ``seen``: a CSS
+    selector whose elements, if they show at any moment of the run, make ``_run_all.seen``
+    true (a progress bar may close when its work is done)."""
+    from selenium.webdriver.common.by import By
+
     browser.execute_script("window.jupyterapp.commands.execute('notebook:run-all-cells');")
+    _run_all.seen = False
 
     def done():
+        if seen and not _run_all.seen:
+            _run_all.seen = bool(browser.find_elements(By.CSS_SELECTOR, seen))
         found = browser.find_elements(By.CSS_SELECTOR, ".jp-CodeCell .jp-InputPrompt")
         prompts = [e.text for e in found]
         return (
             prompts
             and all(p.strip() not in ("[ ]:", "[*]:", "") for p in prompts)
-            and (browser.execute_script(status) == "idle")
+            and (browser.execute_script(_KERNEL_STATUS) == "idle")
         )
 
-    _wait(done, 300, "every cell to run")
+    _wait(done, timeout, "every cell to run", poll=0.5)
     outputs = browser.find_elements(By.CSS_SELECTOR, ".jp-OutputArea-output")
     text = "\n".join(o.text for o in outputs)
     bad = [b for b in BAD_OUTPUT if b in text]
     assert not bad, f"the run printed {bad}:\n{text[-3000:]}"
+    return text
+
+
+def test_notebook_00_opens_by_double_click_and_runs_clean(lab, browser):
+    from selenium.webdriver.common.by import By
+
+    url, root = lab
+    before = (root / "notebooks" / "00_quickstart.py").read_text()
+    _open_clean(browser, url, "00_quickstart.py")
+    text = _run_all(browser, 300)
     assert "scale='ci'" in text, "the session's scale ($TRUSSDESIGN_SCALE) was not used"
     errors = browser.find_elements(By.CSS_SELECTOR, ".jp-OutputArea-output[data-mime-type="
                                    "'application/vnd.jupyter.stderr']")  # fmt: skip
@@ -244,3 +268,19 @@ def test_notebook_00_opens_by_double_click_and_runs_clean(lab, browser):
     browser.execute_script("window.jupyterapp.commands.execute('docmanager:save');")
     time.sleep(2)
     assert (root / "notebooks" / "00_quickstart.py").read_text() == before
+
+
+def test_notebook_06_at_ci_shows_progress_and_says_what_it_found(lab, browser):
+    """Notebook 06 from an empty cache at the session's scale (``ci``): it builds the dataset
+    and trains the model with progress bars, and every output is a sentence, never a bare
+    "None" (the ``ci`` model often finds no valid design, and says so)."""
+    import re
+
+    url, root = lab
+    before = (root / "notebooks" / "06_inverse_design.py").read_text()
+    _open_clean(browser, url, "06_inverse_design.py")
+    text = _run_all(browser, 600, seen=".jp-OutputArea-output .widget-hprogress")
+    assert _run_all.seen, "no progress bar while the dataset was built and the model trained"
+    nones = [line for line in text.splitlines() if re.search(r"\bNone\b", line)]
+    assert not nones, f"outputs print None: {nones[:5]}"
+    assert (root / "notebooks" / "06_inverse_design.py").read_text() == before

@@ -264,3 +264,18 @@ def test_a_study_run_only_at_the_paper_size_has_its_floors_and_claims():
     assert any("forward.ours.r2" in m for m in failed)
     table = report.status_table(recs)
     assert "study `protocol`" in table and "at the paper's size" in table
+
+
+def test_two_runs_compare_number_by_number_leaving_times_out():
+    """Repeatability (``python -m trussdesign.report --compare A B``): equal numbers counted
+    as identical, a changed one named, times and rates and the ``_run`` entry ignored."""
+    from trussdesign.report import compare_records
+
+    a = {"_run": {"seconds": 3.0}, "r2": [0.9, 0.8], "fit": {"b": 1.5, "train_seconds": 4.0},
+         "ok": True, "name": "x"}  # fmt: skip
+    b = {"_run": {"seconds": 9.0}, "r2": [0.9, 0.7], "fit": {"b": 1.5, "train_seconds": 8.0},
+         "ok": False, "name": "y", "extra": 1}  # fmt: skip
+    c = compare_records(a, b)
+    assert (c["compared"], c["identical"], c["differing"]) == (3, 2, ["r2[1]"])
+    assert c["only_in_one"] == 1
+    assert compare_records(a, a)["identical"] == 3

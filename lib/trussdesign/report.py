@@ -43,6 +43,8 @@ __all__ = [
     "recipe_distance",
     "closest_recipe",
     "not_one_run",
+    "compare_records",
+    "compare_runs",
     "load_ci_timings",
     "vae_table",
     "latent_splits_table",
@@ -1392,6 +1394,56 @@ def check_floors(records: dict, scale: str | None = None) -> list[str]:
     return failed
 
 
+#: record keys that hold times or rates: they differ between any two runs
+_TIMING_WORDS = ("seconds", "per_s", "_s", "wall", "time", "bench", "finished", "started")
+
+
+def _numbers(record, prefix: str = "") -> dict:
+    """The numbers of a record as ``{dotted key: value}`` (``_run`` and booleans left out)."""
+    out = {}
+    if isinstance(record, dict):
+        for k, v in record.items():
+            if not prefix and k == "_run":
+                continue
+            out.update(_numbers(v, f"{prefix}.{k}" if prefix else str(k)))
+    elif isinstance(record, list):
+        for i, v in enumerate(record):
+            out.update(_numbers(v, f"{prefix}[{i}]"))
+    elif isinstance(record, (int, float)) and not isinstance(record, bool):
+        out[prefix] = record
+    return out
+
+
+def compare_records(a: dict, b: dict) -> dict:
+    """How two runs' records of one notebook agree: of the numbers both hold (times and rates
+    left out), ``identical`` are bitwise equal, ``differing`` lists the others' keys, and
+    ``only_in_one`` counts the numbers one of them lacks."""
+    A, B = _numbers(a), _numbers(b)
+    keys = [k for k in A if k in B and not any(w in k.lower() for w in _TIMING_WORDS)]
+    differing = [k for k in keys if A[k] != B[k]]
+    return {"compared": len(keys), "identical": len(keys) - len(differing),
+            "differing": differing, "only_in_one": len(set(A) ^ set(B))}  # fmt: skip
+
+
+def compare_runs(rev_a: str, rev_b: str, scale: str = "default") -> dict:
+    """:func:`compare_records` for every notebook's published record at two git revisions
+    (``results/<scale>/``): notebook -> comparison, for notebooks recorded at both."""
+    import subprocess
+
+    out = {}
+    for path in sorted(results_dir(scale).glob("[0-9][0-9]_*.json")):
+        rel = path.relative_to(source_root()).as_posix()
+        try:
+            a, b = (json.loads(subprocess.check_output(["git", "show", f"{rev}:{rel}"],
+                                                       cwd=source_root(),
+                                                       stderr=subprocess.DEVNULL))
+                    for rev in (rev_a, rev_b))  # fmt: skip
+        except subprocess.CalledProcessError:
+            continue
+        out[path.stem] = compare_records(a, b)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m trussdesign.report", description=__doc__)
     ap.add_argument("--records", default=None, help="default: results/default")
@@ -1399,7 +1451,26 @@ def main(argv=None) -> int:
                     help="default: results/bench/all.json, else build/bench/all.json")  # fmt: skip
     ap.add_argument("--check", action="store_true", help="only report whether README differs")
     ap.add_argument("--floors", action="store_true", help="check the ledger's floors")
+    ap.add_argument(
+        "--compare",
+        nargs=2,
+        metavar=("REV_A", "REV_B"),
+        default=None,
+        help="how the published records of two commits agree (repeatability)",
+    )
     args = ap.parse_args(argv)
+    if args.compare:
+        for name, c in compare_runs(*args.compare).items():
+            print(
+                f"{name}: {c['identical']}/{c['compared']} numbers identical"
+                + (
+                    f"; differing: {', '.join(c['differing'][:3])}"
+                    + (" ..." if len(c["differing"]) > 3 else "")
+                    if c["differing"]
+                    else ""
+                )
+            )
+        return 0
     records = load_records(args.records)
     if not records:
         print(f"no records in {args.records or results_dir('default')}", file=sys.stderr)

@@ -1,7 +1,8 @@
 """Export octant trusses for 3D printing and for other tools.
 
-* :func:`truss_stl` - a tube mesh (cylinders with spherical joints) of a truss's mirrored unit
-  cell, optionally tessellated ``n x n x n``, strut radius from the relative density
+* :func:`truss_stl` - one watertight solid (the union of cylinders and spherical joints,
+  :func:`~trussdesign.io.mesh.solid_tubes`) of a truss's mirrored unit cell, optionally
+  tessellated ``n x n x n``, strut radius from the relative density
   (:meth:`~trussdesign.trusses.Truss.radius_for_density`), scaled so the unit cell has side
   ``cell_size`` (mm);
 * :func:`truss_json` - the structure format of ``trussdesign homogenize``
@@ -17,7 +18,7 @@ import numpy as np
 
 from ..core.homogenize import DEFAULT_OPTIONS
 from ..io.cache import atomic_path
-from ..io.mesh import tube_mesh, write_stl
+from ..io.mesh import solid_tubes, write_stl
 
 __all__ = ["truss_stl", "truss_json"]
 
@@ -44,7 +45,7 @@ def truss_stl(
     )
     all_edges = np.unique(np.sort(inv.reshape(-1)[all_edges], axis=1), axis=0)
     scale = cell_size / 2.0
-    mesh = tube_mesh(all_nodes[first] * scale, all_edges, radius * scale, n_sides=n_sides)
+    mesh = solid_tubes(all_nodes[first] * scale, all_edges, radius * scale, n_sides=n_sides)
     return write_stl(mesh, path)
 
 
