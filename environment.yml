@@ -11,6 +11,7 @@ dependencies:
   - scikit-learn=1.9.1
   - matplotlib=3.11.2
   - pyvista=0.49.3
+  - manifold3d=4.0.0
   - jupytext=1.19.7
   - papermill=2.7.0
   - ipykernel=7.4.0
