@@ -30,7 +30,8 @@ studies: venv
 	  --publish
 	$(PY) -m trussdesign.studies extremes --scale default --generators authors authors-scripts \
 	  --seeds 0 1 --publish
-	$(PY) -m trussdesign.studies readout --scale paper --tilings 100000 --publish
+	$(PY) -m trussdesign.studies readout --scale paper --tilings 100000 \
+	  --flips mirror swapped rotate translate --flip-tilings 100000 --publish
 	$(PY) -m trussdesign.studies designs --scale default --seeds 0 1 2 --publish
 	$(PY) -m trussdesign.studies protocol --scale paper --publish
 	$(MAKE) report

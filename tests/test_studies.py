@@ -50,6 +50,9 @@ def test_readout_study_reads_every_readout_of_the_same_fe(capsys):
     rec = json.loads(studies.study_path("readout", "ci").read_text())
     flips = rec["tilings_by_flip"]
     assert set(flips) == {"mirror", "translate"} and flips["translate"]["paper"]["n"] == 20
+    # the subset is drawn from every size, not the first (smallest) sizes of the sorted sample
+    # (the first 20 of the 60 span 3 of the 9 ci sizes)
+    assert rec["flip_sizes"] > 4
     # an even mirrored tiling is halved by the free one-edge reading, a translated one is not
     m, t = flips["mirror"], flips["translate"]
     np.testing.assert_allclose(m["paper-free"]["nu"], np.multiply(0.5, m["two-edge"]["nu"]))

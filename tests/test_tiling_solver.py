@@ -19,6 +19,7 @@ from trussdesign.networks import (
     tile_candidates,
     validity,
 )
+from trussdesign.networks.network import FLIPS, tile_sources
 from trussdesign.networks.tiling_solver import TilingSolver, tiling_solver
 
 
@@ -65,6 +66,32 @@ def test_batched_tilings_equal_the_general_solver(designs, method):
             for k in RESULT_FIELDS:
                 assert got[k][b] == pytest.approx(getattr(ref, k), rel=1e-10, abs=1e-13), (
                     D1, D2, k)  # fmt: skip
+
+
+@pytest.mark.parametrize("flip", [f for f in FLIPS if f != "mirror"])
+def test_other_tiling_conventions_equal_the_general_solver(designs, flip):
+    """Swapped, rotated and translated tilings (no mirror reduction; their neighbours share
+    struts that come from two different cell struts) by both methods, even, odd and wide
+    sizes (a wide one solved as the transposed tiling), to 1e-10 of specimen_test."""
+    for (D1, D2), rows in (((2, 2), slice(0, 3)), ((3, 2), slice(3, 5)), ((2, 5), slice(5, 7)),
+                           ((4, 4), slice(7, 9)), ((6, 3), slice(0, 2))):  # fmt: skip
+        for method in TilingSolver.METHODS:
+            got = TilingSolver(D1, D2, method, flip=flip).properties(designs[rows])
+            for b, d in enumerate(designs[rows]):
+                ref = specimen_test(tile(d, D1, D2, flip=flip))
+                for k in RESULT_FIELDS:
+                    assert got[k][b] == pytest.approx(getattr(ref, k), rel=1e-10, abs=1e-13), (
+                        flip, method, D1, D2, k)  # fmt: skip
+    # the conventions differ (a shared strut from two cell struts), and the entry point routes
+    cand, _ = tile_candidates(4, 4)
+    src = tile_sources(4, 4, flip)
+    assert src.shape == (len(cand), 2) and (src[:, 0] != src[:, 1]).any()
+    assert (tile_sources(4, 4, "mirror")[:, 0] == tile_sources(4, 4, "mirror")[:, 1]).all()
+    got = specimen_properties(designs[:2], 4, 2, flip=flip)
+    ref = specimen_test(tile(designs[1], 4, 2, flip=flip))
+    assert got["nu12"][1] == pytest.approx(ref.nu12, rel=1e-10)
+    with pytest.raises(ValueError, match="flip must be one of"):
+        TilingSolver(2, 2, flip="shifted")
 
 
 def test_other_parameters_and_readouts_reach_the_solver(designs):

@@ -368,8 +368,10 @@ def bench_flops(count: int = 1000, seed: int = 0) -> dict:
             "bound_trusses_per_s": bound, "fraction": rate / bound}  # fmt: skip
 
 
-def bench_tilings(size: int = 20, count: int = 32, full: int = 4, seed: int = 0) -> dict:
-    """``size`` x ``size`` tilings per second, in one run: the batched strip solver
+def bench_tilings(size: int = 20, count: int = 32, full: int = 4, seed: int = 0,
+                  flip: str = "mirror") -> dict:  # fmt: skip
+    """``size`` x ``size`` tilings (convention ``flip``) per second, in one run: the batched
+    strip solver
     (:class:`~trussdesign.networks.tiling_solver.TilingSolver`, what ``specimen_properties``
     and the tiling datasets use; ``count`` tilings after the size's one-off setup, timed
     apart), the same batch on the sparse kernel (``method="sparse"``), one ``specimen_test``
@@ -386,28 +388,30 @@ def bench_tilings(size: int = 20, count: int = 32, full: int = 4, seed: int = 0)
     out = {}
     for method in ("strips", "sparse"):
         t0 = time.perf_counter()
-        solver = TilingSolver(size, size, method)
+        solver = TilingSolver(size, size, method, flip=flip)
         out[f"setup_{method}"] = time.perf_counter() - t0
         solver.properties(designs[:2])
         t0 = time.perf_counter()
         solver.properties(designs)
         out[method] = count / (time.perf_counter() - t0)
-    nets = [tile(d, size, size) for d in designs[:full]]
+    nets = [tile(d, size, size, flip=flip) for d in designs[:full]]
     for name, sym in (("symmetric", True), ("full", False)):
         specimen_test(nets[0], symmetry=sym)
         t0 = time.perf_counter()
         for net in nets:
             specimen_test(net, symmetry=sym)
         out[name] = len(nets) / (time.perf_counter() - t0)
-    return {"size": size, "tilings_per_s": out["strips"], "sparse_kernel_per_s": out["sparse"],
+    return {"size": size, "flip": flip, "tilings_per_s": out["strips"],
+            "sparse_kernel_per_s": out["sparse"],
             "specimen_test_per_s": out["symmetric"], "full_solve_per_s": out["full"],
             "setup_seconds": out["setup_strips"],
             "speedup": out["strips"] / out["full"]}  # fmt: skip
 
 
-def bench_tiling_set(samples: int = 100, seed: int = 0) -> dict:
+def bench_tiling_set(samples: int = 100, seed: int = 0, flip: str = "mirror") -> dict:
     """The time of the paper's full tiling set (8,156,900 = 81,569 balanced cells x the 100
-    sizes D1, D2 in {2, 4, ..., 20}), estimated by sampling: ``samples`` random (cell, D1, D2)
+    sizes D1, D2 in {2, 4, ..., 20}; tiled by the convention ``flip``), estimated by
+    sampling: ``samples`` random (cell, D1, D2)
     triples, each size equally likely as in the full set, solved as a dataset build does
     (grouped by size through ``specimen_properties``) in one process. The per-size setup of
     the solver (once per size and process, whatever the number of tilings) is timed apart and
@@ -429,7 +433,7 @@ def bench_tiling_set(samples: int = 100, seed: int = 0) -> dict:
     seconds = np.empty(samples)
     for i in np.unique(pick):
         t0 = time.perf_counter()
-        solver = tiling_solver(*sizes[i])
+        solver = tiling_solver(*sizes[i], flip=flip)
         setup += time.perf_counter() - t0
         rows = np.flatnonzero(pick == i)
         solver.properties(designs[rows[:1]])  # warm caches
@@ -440,7 +444,7 @@ def bench_tiling_set(samples: int = 100, seed: int = 0) -> dict:
     per_tiling = float(seconds.mean())
     total = PAPER["pahlavani2023.tilings"].value * per_tiling
     cores = default_workers()
-    return {"samples": samples, "seconds_per_tiling": per_tiling,
+    return {"samples": samples, "flip": flip, "seconds_per_tiling": per_tiling,
             "standard_error": float(seconds.std(ddof=1) / np.sqrt(samples)),
             "setup_seconds_all_sizes": setup_all,
             "paper_tilings": PAPER["pahlavani2023.tilings"].value, "cores": cores,
@@ -826,6 +830,18 @@ def parser() -> argparse.ArgumentParser:
     tr.add_argument("--adam", nargs="+", default=["fused"],
                     help="Adam implementations to time: fused (the trainings'), foreach, "
                          "for-loop (trussdesign.ml.train.adam)")  # fmt: skip
+    ti = sub.add_parser("tilings", help="Deep-DRAM tilings per second under each convention, "
+                        "and the paper's tiling set's time")  # fmt: skip
+    ti.add_argument(
+        "--flip",
+        nargs="+",
+        default=["mirror"],
+        help="tiling conventions (trussdesign.networks.FLIPS)",
+    )
+    ti.add_argument("--size", type=int, default=20)
+    ti.add_argument("--count", type=int, default=16)
+    ti.add_argument("--samples", type=int, default=100, help="(cell, size) triples of the set")
+    ti.add_argument("--seed", type=int, default=0)
     de = sub.add_parser("design", help="latent-space inverse design of trusses with FE checks")
     de.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     de.add_argument("--target", default="maximize-E22")
@@ -878,6 +894,19 @@ def _run_training(args) -> None:
                 vs = f"; {ratio:.2f}x {first}" if a != first else ""
                 print(f"  {label:60s} Adam {a:8s} {q:9,.0f} samples/s quiet, {b:9,.0f} busy "
                       f"({b / q:.2f}){vs}")  # fmt: skip
+
+
+def _run_tilings(args) -> None:
+    for flip in args.flip:
+        r = bench_tilings(args.size, args.count, full=2, seed=args.seed, flip=flip)
+        t = bench_tiling_set(args.samples, args.seed, flip=flip)
+        gain = r["tilings_per_s"] / r["specimen_test_per_s"]
+        minutes = 1e5 * t["seconds_per_tiling"] / t["cores"] / 60
+        print(f"{flip:9s} {r['size']}x{r['size']}: strips {r['tilings_per_s']:7.2f}/s, sparse "
+              f"kernel {r['sparse_kernel_per_s']:6.2f}/s, specimen_test "
+              f"{r['specimen_test_per_s']:6.2f}/s ({gain:.1f}x); the paper's sizes: "
+              f"{1e3 * t['seconds_per_tiling']:.1f} +- {1e3 * t['standard_error']:.1f} ms per "
+              f"tiling, 100,000 tilings {minutes:.0f} min on {t['cores']} cores")  # fmt: skip
 
 
 def _run_design(args) -> None:
@@ -949,6 +978,7 @@ _RUN = {
     "all": _run_all,
     "training": _run_training,
     "design": _run_design,
+    "tilings": _run_tilings,
     "deepdram": _run_deepdram,
     "dataset": _run_dataset,
     "dataset-build": _run_dataset_build,

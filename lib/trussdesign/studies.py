@@ -135,9 +135,10 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
     Fig. 7 window and, for the tilings, the range extrapolated to the paper's set).
 
     Tilings are mirrored (:func:`~trussdesign.networks.network.tile`); with other ``flips``
-    (:data:`~trussdesign.networks.network.FLIPS`), the first ``flip_tilings`` of the same
-    tilings are also built under each convention (the general solver: slower) and measured
-    the same way, the mirror's own subset beside them (``"tilings_by_flip"``)."""
+    (:data:`~trussdesign.networks.network.FLIPS`), ``flip_tilings`` of the same tilings (a
+    random subset, so at every size in proportion; all of them when ``flip_tilings`` covers
+    the sample) are also built under each convention and measured the same way, the mirror's
+    own subset beside them (``"tilings_by_flip"``)."""
     import hashlib
 
     import numpy as np
@@ -197,15 +198,19 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
     others = [f for f in flips if f != "mirror"]
     if others:
         m = min(int(flip_tilings), len(triples))
+        # the subset at random (the triples are sorted by size: their first ones would be the
+        # smallest sizes only), kept in the sorted order
+        sub = np.sort(stream(seed, "readout_flips").choice(len(triples), m, replace=False))
         out["flip_tilings"] = m
+        out["flip_sizes"] = int(len(np.unique(triples[sub, 1:], axis=0)))
         out["tilings_by_flip"] = {
-            "mirror": measure({k: v[:m] for k, v in samples.items()},
+            "mirror": measure({k: v[sub] for k, v in samples.items()},
                               PAPER_ENVELOPES["tilings"]["n"])}  # fmt: skip
         for flip in others:
             f_folder = artifact_folder(scale, "randomnet-tilings", "r",
-                                       {**params, "flip": flip, "n": m},
+                                       {**params, "flip": flip, "n": m, "subset": "random"},
                                        TILING_SAMPLES_VERSION)  # fmt: skip
-            recs = build_tiling_samples(f_folder, designs, triples[:m], sizes,
+            recs = build_tiling_samples(f_folder, designs, triples[sub], sizes,
                                         progress=progress, flip=flip,
                                         workers=workers).read()  # fmt: skip
             out["tilings_by_flip"][flip] = measure(recs, PAPER_ENVELOPES["tilings"]["n"])
@@ -323,8 +328,8 @@ def main(argv=None) -> int:
     o.add_argument("--tilings", type=int, default=100_000)
     o.add_argument("--flips", nargs="+", default=["mirror"],
                    choices=("mirror", "swapped", "rotate", "translate"),
-                   help="tiling conventions (networks.FLIPS); others than the mirror on the "
-                        "first --flip-tilings tilings")  # fmt: skip
+                   help="tiling conventions (networks.FLIPS); others than the mirror on "
+                        "--flip-tilings of the tilings, drawn at random")  # fmt: skip
     o.add_argument("--flip-tilings", type=int, default=10_000)
     o.add_argument("--workers", type=int, default=None, help="default: all cores")
     o.add_argument("--publish", action="store_true", help="also write results/studies/")

@@ -50,6 +50,7 @@ STREAMS = {
     "readout_study": 3,
     "size_split": 4,
     "protocol_natural": 5,
+    "readout_flips": 6,
 }
 
 

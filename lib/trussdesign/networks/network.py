@@ -43,6 +43,7 @@ __all__ = [
     "from_design",
     "tile",
     "FLIPS",
+    "tile_sources",
     "tile_candidates",
     "join_crossings",
     "design_from_edges",
@@ -320,13 +321,12 @@ def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merg
     if D1 < 1 or D2 < 1:
         raise ValueError(f"tiling sizes must be >= 1, got {D1} x {D2}")
     nx, ny = 3 * D1 + 1, 3 * D2 + 1
-    if shared == "merge" and flip == "mirror":  # the size's candidate struts, in their order
-        cand, source = tile_candidates(D1, D2)
-        edges = cand[d[source]]
-    else:
+    if shared == "merge":  # the size's candidate struts, coinciding copies once, in order
+        cand, _ = tile_candidates(D1, D2)
+        src = tile_sources(D1, D2, flip)
+        edges = cand[d[src[:, 0]] | d[src[:, 1]]]
+    else:  # both copies of a shared strut
         edges = _place(EDGES[d], D1, D2, flip)
-        if shared == "merge":  # coinciding struts of two neighbours once, in sorted order
-            edges = np.unique(edges, axis=0)
     return Network(node_positions(nx, ny, spacing), edges, grid=(nx, ny))
 
 
@@ -382,6 +382,49 @@ def tile_candidates(D1: int, D2: int) -> tuple[np.ndarray, np.ndarray]:
             arr.setflags(write=False)
         _CANDIDATES[key] = (edges, source)
     return _CANDIDATES[key]
+
+
+_SOURCES: dict = {}
+
+
+def tile_sources(D1: int, D2: int, flip: str = "mirror") -> np.ndarray:
+    """(m, 2) the cell struts each candidate strut of a D1 x D2 tiling comes from under ``flip``.
+
+    Row ``k`` belongs to ``tile_candidates(D1, D2)[0][k]`` (every convention's tiling is a
+    subset of the same candidates: the cell's 42 struts are mapped onto themselves by every
+    flip). A strut inside a cell comes from one cell strut (both columns the same); a strut on
+    the edge two neighbours share comes from one strut of each, which under ``"mirror"`` are
+    the same one and under the other conventions need not be. The tiling of ``design`` has
+    the struts ``edges[design[s[:, 0]] | design[s[:, 1]]]`` (``shared="merge"``).
+
+    Cached per size and convention (read-only).
+    """
+    if flip not in FLIPS:
+        raise ValueError(f"flip must be one of {FLIPS}, got {flip!r}")
+    key = (int(D1), int(D2), flip)
+    if key not in _SOURCES:
+        nx, ny = 3 * D1 + 1, 3 * D2 + 1
+        cand, _ = tile_candidates(D1, D2)
+        e = _place(EDGES, D1, D2, flip)
+        src = np.tile(np.arange(N_EDGES), D1 * D2)
+        code = cand[:, 0] * (nx * ny) + cand[:, 1]
+        at = np.searchsorted(code, e[:, 0] * (nx * ny) + e[:, 1])
+        if not np.array_equal(code[np.minimum(at, len(code) - 1)], e[:, 0] * (nx * ny) + e[:, 1]):
+            raise AssertionError(f"a {flip} tiling strut is not a candidate of the size")
+        out = np.full((len(cand), 2), -1)
+        order = np.argsort(at, kind="stable")
+        at, src = at[order], src[order]
+        first = np.r_[True, at[1:] != at[:-1]]
+        count = np.bincount(at, minlength=len(cand))
+        if count.min() < 1 or count.max() > 2:
+            raise AssertionError(f"a candidate strut has {count.min()}..{count.max()} copies")
+        out[at[first], 0] = src[first]
+        out[at[~first], 1] = src[~first]
+        one = out[:, 1] < 0
+        out[one, 1] = out[one, 0]
+        out.setflags(write=False)
+        _SOURCES[key] = out
+    return _SOURCES[key]
 
 
 def join_crossings(network: Network) -> Network:

@@ -20,9 +20,15 @@ operators (reactions, edge displacements, von Mises stresses). Per tiling and lo
     one SuperLU factorization of the reduced system (what ``specimen_test`` does, without its
     per-tiling set-up).
 
+The other tiling conventions (``flip``, :data:`~trussdesign.networks.network.FLIPS`: swapped,
+rotated, translated cells) have no mirror planes, so their solver keeps every unknown; their
+cell rows still alternate between two kinds (each convention flips by parity), which is all
+the strips need (checked per size), and a strut two neighbours share is present when either
+cell has it (:func:`~trussdesign.networks.network.tile_sources`).
+
 Both solve the same problem as :func:`~trussdesign.networks.specimen.specimen_test` (equal to
-1e-10, tested); an invalid design (nodes left out, or pieces not connected to the grips) goes
-through ``specimen_test`` and gets its warnings and errors.
+1e-10, tested, under every convention); an invalid design (nodes left out, or pieces not
+connected to the grips) goes through ``specimen_test`` and gets its warnings and errors.
 
 The peak von Mises stress is taken over one strut per symmetry orbit: under a mirror the
 symmetric field maps a strut's local end forces to its image's with the shear and the moments
@@ -40,11 +46,13 @@ from scipy.linalg.lapack import dpotrf as _potrf
 
 from ..core.linalg import fe_threads
 from .network import (
+    FLIPS,
     N_EDGES,
     SPACING,
     node_positions,
     tile,
     tile_candidates,
+    tile_sources,
     transpose_design,
     validity,
 )
@@ -167,6 +175,23 @@ class _LoadCase:
         self.M_fp = scipy.sparse.csr_matrix(
             (-Kr[fp] * self.ur0[colsr[fp]], (fi[fp], elem[fp])), shape=(nF, R)
         )
+
+
+def _check_row_period(cand, sources, nx):
+    """The strips solver condenses two kinds of cell row (rows 0 and 1) and copies them: check
+    that every cell row's struts come from the same cell struts as row 0's or row 1's (true of
+    every convention of :data:`~trussdesign.networks.network.FLIPS`: each flips by parity)."""
+    j = cand // nx
+    i = cand % nx
+    inner = ~((j[:, 0] == j[:, 1]) & (j[:, 0] % 3 == 0))  # not on a grid line between rows
+    row = np.minimum(j[:, 0], j[:, 1]) // 3
+    key = {}
+    for e in np.flatnonzero(inner):
+        k = int(row[e])
+        shape = (k % 2, int(i[e, 0]), int(i[e, 1]), int(j[e, 0] - 3 * k), int(j[e, 1] - 3 * k))
+        got = tuple(sorted(sources[e]))
+        if key.setdefault(shape, got) != got:
+            raise AssertionError(f"cell row {k} is not a copy of row {k % 2}")
 
 
 def _chol(A):
@@ -409,11 +434,14 @@ class TilingSolver:
 
     METHODS = ("strips", "sparse")
 
-    def __init__(self, D1: int, D2: int, method: str = "strips", orient: bool = True, **params):
+    def __init__(self, D1: int, D2: int, method: str = "strips", orient: bool = True,
+                 flip: str = "mirror", **params):  # fmt: skip
         D1, D2 = int(D1), int(D2)
         if method not in self.METHODS:
             raise ValueError(f"method must be one of {self.METHODS}, got {method!r}")
-        self.method = method
+        if flip not in FLIPS:
+            raise ValueError(f"flip must be one of {FLIPS}, got {flip!r}")
+        self.method, self.flip = method, flip
         if D1 < 1 or D2 < 1:
             raise ValueError(f"tiling sizes must be >= 1, got {D1} x {D2}")
         self.D1, self.D2, self.params = D1, D2, dict(params)
@@ -423,17 +451,22 @@ class TilingSolver:
         # cases 1 and 2 exchanged)
         self._inner = None
         if orient and D1 > D2:
-            self._inner = TilingSolver(D2, D1, method, orient=False, **params)
-            self.source, self.reduced = self._inner.source, self._inner.reduced
+            self._inner = TilingSolver(D2, D1, method, orient=False, flip=flip, **params)
+            self.sources, self.reduced = self._inner.sources, self._inner.reduced
             return
         nodes = node_positions(3 * D1 + 1, 3 * D2 + 1, SPACING)
-        cand, self.source = tile_candidates(D1, D2)
+        cand, _ = tile_candidates(D1, D2)
+        # (m, 2) the cell struts of each candidate (two where neighbours share it)
+        self.sources = tile_sources(D1, D2, flip)
         n = len(nodes)
         lo = nodes.min(axis=0)
         size = nodes.max(axis=0) - lo
-        # the planes every tiling of this size has: even sizes only (an odd tiling is
-        # symmetric only for a symmetric cell, which the general solver finds by itself)
-        axes = tuple(a for a, D in ((0, D1), (1, D2)) if D % 2 == 0) if p["symmetry"] else ()
+        # the planes every tiling of this size has: even mirrored sizes only (an odd tiling,
+        # or another convention's, is symmetric only for a symmetric cell, which the general
+        # solver finds by itself)
+        axes = ()
+        if p["symmetry"] and flip == "mirror":
+            axes = tuple(a for a, D in ((0, D1), (1, D2)) if D % 2 == 0)
         sym = _mirror_reduction(nodes, cand, lo, size, axes) if axes else None
         if sym is None:
             T = scipy.sparse.identity(3 * n, format="csc")
@@ -476,6 +509,7 @@ class TilingSolver:
             if not np.isin(s_rep, (0.0, 1.0)).all():
                 raise AssertionError("a representative node's own DOF has a negative sign")
             nx = 3 * D1 + 1
+            _check_row_period(cand, self.sources, nx)
             imax = 3 * D1 // 2 if 0 in axes else 3 * D1
             jmax = 3 * D2 // 2 if 1 in axes else 3 * D2
             self._strips = _Strips(nx, imax, jmax, cand[self.rep], Kr)
@@ -485,7 +519,8 @@ class TilingSolver:
             ]
 
     def __repr__(self):
-        return (f"TilingSolver({self.D1} x {self.D2}: {len(self.source)} candidate struts, "
+        return (f"TilingSolver({self.D1} x {self.D2}, {self.flip}: {len(self.sources)} "
+                f"candidate struts, "
                 f"{self.reduced} reduced unknowns)")  # fmt: skip
 
     def properties(self, designs, progress: bool = False, batch: int = 32) -> dict:
@@ -509,7 +544,7 @@ class TilingSolver:
             bar = tqdm(total=len(D), desc=f"tilings {self.D1}x{self.D2}", unit="tiling")
         with fe_threads():
             for b in np.flatnonzero(~valid):  # the general solver, with its warnings and errors
-                r = specimen_test(tile(D[b], self.D1, self.D2), **self.params)
+                r = specimen_test(tile(D[b], self.D1, self.D2, flip=self.flip), **self.params)
                 if r.errors:
                     raise SpecimenError(f"design {b} at {self.D1}x{self.D2}: "
                                         f"{r.to_record()['error']}")  # fmt: skip
@@ -537,7 +572,8 @@ class TilingSolver:
         return out
 
     def _solve_batch(self, D, idx, out):
-        present = D[:, self.source][:, self.rep].T.astype(float)  # (R, B) representative struts
+        on_all = D[:, self.sources[:, 0]] | D[:, self.sources[:, 1]]  # (B, m) the tilings' struts
+        present = on_all[:, self.rep].T.astype(float)  # (R, B) representative struts
         chosen = self._p["readout"]
         strips = self.method == "strips"
         if strips:
@@ -560,7 +596,7 @@ class TilingSolver:
                     ur = lc.ur0.copy()
                     ur[lc.free] = _spd_solve(A, rhs[:, j])
                 reaction_el = lc.reaction_op @ ur + lc.reaction_shift
-                on = D[j, self.source[lc.hi_el]]
+                on = on_all[j, lc.hi_el]
                 E_rel = float(reaction_el[on].sum() / lc.area / self._p["strain"] / self._p["E"])
                 far, near, every, every_near = lc.edge_op @ ur
                 nu = {"paper": every * lc.scale, "paper-free": far * lc.scale,
@@ -591,14 +627,15 @@ assert set(_TRANSPOSED) == set(RESULT_FIELDS)
 _SOLVERS: dict = {}
 
 
-def tiling_solver(D1: int, D2: int, method: str = "strips", **params) -> TilingSolver:
-    """The :class:`TilingSolver` of one size and parameter set, built once per process (a few
-    of the largest, 20 x 20, take about a second and some tens of MB)."""
-    key = (int(D1), int(D2), method, tuple(sorted(params.items())))
+def tiling_solver(D1: int, D2: int, method: str = "strips", flip: str = "mirror",
+                  **params) -> TilingSolver:  # fmt: skip
+    """The :class:`TilingSolver` of one size, convention and parameter set, built once per
+    process (a few of the largest, 20 x 20, take about a second and some tens of MB)."""
+    key = (int(D1), int(D2), method, flip, tuple(sorted(params.items())))
     if key not in _SOLVERS:
         if len(_SOLVERS) >= 24:
             _SOLVERS.pop(next(iter(_SOLVERS)))
-        _SOLVERS[key] = TilingSolver(D1, D2, method, **params)
+        _SOLVERS[key] = TilingSolver(D1, D2, method, flip=flip, **params)
     return _SOLVERS[key]
 
 
@@ -616,7 +653,8 @@ def specimen_properties(
     ``specimen_test`` to 1e-10 (tested).
 
     ``flip``: the tiling convention (:data:`~trussdesign.networks.network.FLIPS`); other
-    than ``"mirror"``, each tiling goes through ``specimen_test`` (no shared structure).
+    than ``"mirror"``, the solver has no mirror reduction (the whole tiling's unknowns; its
+    cell rows are still two kinds of strip).
 
     Raises
     ------
@@ -627,12 +665,4 @@ def specimen_properties(
     if (D1, D2) == (1, 1):
         params.pop("method", None)
         return unit_cell_properties(D, **params)
-    if flip != "mirror":  # another tiling convention (network.FLIPS): the general solver
-        params.pop("method", None)
-        recs = [specimen_test(tile(d, D1, D2, flip=flip), **params).to_record() for d in D]
-        for d, r in zip(D, recs, strict=True):
-            if "error" in r:
-                raise SpecimenError(f"{D1} x {D2} tiling ({flip}) of {d.astype(int)}: "
-                                    f"{r['error']}")  # fmt: skip
-        return {k: np.array([r[k] for r in recs], float) for k in RESULT_FIELDS}
-    return tiling_solver(D1, D2, **params).properties(D, progress=progress)
+    return tiling_solver(D1, D2, flip=flip, **params).properties(D, progress=progress)
