@@ -39,7 +39,7 @@ import trussdesign as td
 from trussdesign.notebooks import setup
 from trussdesign.plot import savefig
 
-scale, rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path, "00_quickstart")
 print(f"trussdesign {td.__version__}, scale={scale!r}, repository root {td.paths.repo_root()}")
 
 # %% [markdown]

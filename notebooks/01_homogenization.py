@@ -46,7 +46,7 @@ from trussdesign.notebooks import setup
 from trussdesign.plot import charts, render, savefig
 from trussdesign.trusses import ELEMENTARY_LATTICES, elementary, random_trusses
 
-scale, rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path, "01_homogenization")
 
 # %% [markdown]
 # ## The octant and its 27 candidate nodes; the elementary lattices (Fig. 1a/b, Supp. Fig. 2)

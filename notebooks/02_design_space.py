@@ -56,7 +56,7 @@ from trussdesign.trusses import population
 from trussdesign.trusses.dataset import dataset_info, load_dataset, trusses_of
 from trussdesign.trusses.design_space import REJECTION_LABELS
 
-scale, rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path, "02_design_space")
 rng = np.random.default_rng(seed)
 G_S = 1.0 / (2 * 1.3)  # shear modulus of the base material
 RHO = 0.15

@@ -65,7 +65,7 @@ from trussdesign.trusses.octant import NODES
 from trussdesign.vae.decode import check_trusses, data_conventions, design_problems, repair
 from trussdesign.vae.evaluate import evaluate_vae
 
-scale, rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path, "03_vae_training")
 
 # %% [markdown]
 # ## Training (8 / 32 / 8)

@@ -49,7 +49,7 @@ from trussdesign.vae.evaluate import prior_samples
 from trussdesign.vae.latent import neighbourhood
 from trussdesign.vae.training import tensors
 
-scale, rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path, "04_latent_space")
 rng = np.random.default_rng(seed)
 data, model, scaler, info = preset_vae(scale, seed, progress=True)  # trained here if needed
 conv = data_conventions(data)  # decoded designs are judged by the data's rules and FE

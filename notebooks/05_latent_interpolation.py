@@ -47,7 +47,7 @@ from trussdesign.vae.decode import POST_PROCESS_THRESHOLDS, data_conventions, de
 from trussdesign.vae.latent import axis_groups, lerp, path_roughness, slerp, traverse
 from trussdesign.vae.training import tensors
 
-scale, rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path, "05_latent_interpolation")
 data, model, scaler, info = preset_vae(scale, seed, progress=True)  # trained here if needed
 conv = data_conventions(data)  # decoded designs are judged by the data's rules and FE
 test = info["split"]["test"]

@@ -60,7 +60,7 @@ from trussdesign.vae.decode import data_conventions, decode_and_homogenize
 from trussdesign.vae.inverse import fe_property, inverse_design, to_property
 from trussdesign.vae.latent import neighbourhood
 
-scale, rec, P = setup(scale, results_path)
+scale, rec, P = setup(scale, results_path, "06_inverse_design")
 data, model, scaler, info = preset_vae(scale, seed, progress=True)  # trained here if needed
 conv = data_conventions(data)  # decoded designs are judged by the data's rules and FE
 train = info["split"]["train"]

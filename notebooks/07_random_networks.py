@@ -70,7 +70,7 @@ from trussdesign.notebooks import setup
 from trussdesign.pipelines import tiling_dataset, tiling_sample_dataset, unit_cell_dataset
 from trussdesign.plot import charts, savefig
 
-scale, rec, P = setup(scale, results_path, render3d=False)
+scale, rec, P = setup(scale, results_path, "07_random_networks", render3d=False)
 rng = np.random.default_rng(seed)
 LABELS = PROPERTY_LABELS
 

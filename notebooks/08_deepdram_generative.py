@@ -57,7 +57,7 @@ from trussdesign.notebooks import setup
 from trussdesign.pipelines import deepdram_models
 from trussdesign.plot import charts, savefig
 
-scale, rec, P = setup(scale, results_path, render3d=False)
+scale, rec, P = setup(scale, results_path, "08_deepdram_generative", render3d=False)
 rng = np.random.default_rng(seed)
 M = deepdram_models(scale, seed)
 fwd, scaler, cvae = M.forward, M.scaler, M.cvae

@@ -64,7 +64,7 @@ from trussdesign.pipelines import pipeline_models
 from trussdesign.pipelines.deepdram import PAPER_SIZE_AGNOSTIC, size_agnostic_paper_split
 from trussdesign.plot import charts, savefig, widgets
 
-scale, rec, P = setup(scale, results_path, render3d=False)
+scale, rec, P = setup(scale, results_path, "09_deepdram_heatmaps", render3d=False)
 rng = np.random.default_rng(seed)
 t0 = time.perf_counter()
 models = pipeline_models(scale, seed)

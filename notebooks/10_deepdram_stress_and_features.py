@@ -61,7 +61,7 @@ from trussdesign.paths import build_dir
 from trussdesign.pipelines import pipeline_models
 from trussdesign.plot import charts, savefig
 
-scale, rec, P = setup(scale, results_path, render3d=False)
+scale, rec, P = setup(scale, results_path, "10_deepdram_stress_and_features", render3d=False)
 rng = np.random.default_rng(seed)
 models = pipeline_models(scale, seed)
 SIGMA0 = MATERIAL["E"] * MATERIAL["strain"]  # MPa, the stress scale of the normalization

@@ -64,7 +64,7 @@ from trussdesign.pipelines import (
 from trussdesign.plot import charts, savefig
 from trussdesign.vae.training import dataset_split
 
-scale, rec, P = setup(scale, results_path, render3d=False)
+scale, rec, P = setup(scale, results_path, "11_scaling", render3d=False)
 
 
 def curve(rows, x, metrics, paper_x):

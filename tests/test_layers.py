@@ -36,6 +36,7 @@ LAYERS = {
     "notebooks": 6,
     "lab": 6,  # JupyterLab's contents manager for the notebooks (make lab)
     "ledger": 0,  # the papers' numbers and the floors: plain data, below everything
+    "records": 0,  # the record schema: plain data, below everything
     "report": 7,  # reports on the records and the benchmarks: above them
     "studies": 8,  # runs the studies and prints their report tables
 }

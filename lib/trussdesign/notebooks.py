@@ -119,18 +119,30 @@ class NotebookRun:
 class Recorder:
     """Record a notebook's key numbers to JSON, so tests can assert them.
 
-    ``rec = Recorder(results_path); rec["r2_E11"] = 0.99`` writes the JSON file atomically
-    after every assignment (a crash keeps what was recorded). With ``results_path=None``
-    (an interactive session) the numbers are only kept in memory.
+    ``rec = Recorder(results_path, "08_deepdram_generative"); rec["forward_r2"] = [...]``
+    writes the JSON file atomically after every assignment (a crash keeps what was recorded).
+    With ``results_path=None`` (an interactive session) the numbers are only kept in memory.
+    With a ``notebook`` name, a key its schema (:data:`trussdesign.records.RECORDS`) does not
+    define raises :class:`~trussdesign.records.RecordKeyError` where it is written.
     """
 
-    def __init__(self, results_path: str | os.PathLike | None = None):
+    def __init__(self, results_path: str | os.PathLike | None = None,
+                 notebook: str | None = None):  # fmt: skip
+        from .records import fields
+
         self.path = Path(results_path) if results_path else None
+        self.notebook = notebook
+        if notebook is not None:
+            fields(notebook)  # a clear error for a notebook without a schema
         self.data: dict = {}
         if self.path is not None and self.path.is_file():
             self.path.unlink()
 
     def __setitem__(self, key: str, value) -> None:
+        if self.notebook is not None:
+            from .records import check_key
+
+            check_key(self.notebook, key)
         self.data[key] = _jsonable(value)
         if self.path is not None:
             atomic_write_json(self.path, self.data)
@@ -178,10 +190,12 @@ def session_scale(scale: str) -> str:
     return scale
 
 
-def setup(scale: str, results_path=None, render3d: bool = True) -> tuple:
+def setup(scale: str, results_path=None, notebook: str | None = None, render3d: bool = True
+          ) -> tuple:  # fmt: skip
     """The common first lines of every notebook: house style, the 3D backend (trame when
     interactive, static in batch runs), the scale in effect (:func:`session_scale`), the
-    recorder of key numbers and the scale's preset.
+    recorder of key numbers (checked against ``notebook``'s record schema,
+    :mod:`trussdesign.records`) and the scale's preset.
 
     Returns
     -------
@@ -196,7 +210,7 @@ def setup(scale: str, results_path=None, render3d: bool = True) -> tuple:
 
         render.setup_notebook()
     scale = session_scale(scale)
-    return scale, Recorder(results_path), preset(scale)
+    return scale, Recorder(results_path, notebook), preset(scale)
 
 
 def list_notebooks(selection: list[str] | None = None) -> list[Path]:

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import ledger
+from . import records as schema
 from .paths import build_dir, results_dir, source_root
 from .presets import preset
 
@@ -1308,8 +1309,20 @@ STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "designs-study-table": ("designs-default", designs_study_table),
                 "protocol-study-table": ("protocol-paper", protocol_study_table)}  # fmt: skip
 
+
+def records_table() -> str:
+    """``docs/records.md``'s table: every notebook's recorded keys and what they hold, from
+    :data:`trussdesign.records.RECORDS`."""
+    lines = ["| notebook | key | what it holds |", "|---|---|---|"]
+    for nb, keys in schema.RECORDS.items():
+        for key, f in keys.items():
+            doc = f.doc.replace("|", "/") + (f" (optional: {f.optional})" if f.optional else "")
+            lines.append(f"| {nb} | `{key}` | {doc} |")
+    return "\n".join(lines)
+
+
 #: docs/ block -> the function that generates it from the code alone
-DOC_TABLES = {"recipe-differences": recipe_differences_table}
+DOC_TABLES = {"recipe-differences": recipe_differences_table, "records-table": records_table}
 
 #: README block -> (the notebooks whose records it needs, the function of those records)
 TABLES = {
@@ -1330,7 +1343,8 @@ TABLES = {
 
 def load_records(folder: str | Path | None = None) -> dict:
     """``{notebook stem: record}`` of every ``NN_topic.json`` in ``folder`` (default
-    ``results/default``). A malformed file raises ValueError naming it."""
+    ``results/default``). A malformed file, or one with a key that its notebook's schema
+    (:data:`trussdesign.records.RECORDS`) does not define, raises ValueError naming it."""
     folder = Path(folder) if folder else results_dir("default")
     out = {}
     for path in sorted(folder.glob("[0-9][0-9]_*.json")):
@@ -1338,6 +1352,11 @@ def load_records(folder: str | Path | None = None) -> dict:
             out[path.stem] = json.loads(path.read_text())
         except json.JSONDecodeError as err:
             raise ValueError(f"{path}: not valid JSON ({err})") from None
+        if path.stem in schema.RECORDS:
+            wrong = schema.problems(path.stem, out[path.stem], complete=False)
+            if wrong:
+                raise ValueError(f"{path}: not a record of its notebook's schema: "
+                                 f"{'; '.join(wrong)}")  # fmt: skip
     return out
 
 
