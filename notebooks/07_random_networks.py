@@ -65,6 +65,7 @@ from trussdesign.networks.envelope import (
     extrapolated_range,
     loose_place_effects,
     loose_places,
+    quadrant_shape,
 )
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import tiling_dataset, tiling_sample_dataset, unit_cell_dataset
@@ -170,7 +171,12 @@ savefig(fig, "pahlavani2023_fig1c_extreme_cells_deformed", figures_dir, scale)
 # The tiling samples the size-agnostic model trains on: (cell, $D_1$, $D_2$) drawn without
 # replacement from the balanced cells and the 100 even sizes up to the preset's maximum
 # (`pipelines.tiling_sample_dataset`; all 8,156,900 at `scale="paper"`). Mirroring neighbours
-# and sharing their boundary struts changes the properties.
+# and sharing their boundary struts changes the properties. The paper reads the
+# $(\nu_{12}, \nu_{21})$ cloud as bounded by two hyperbolas, $\nu_{12}\nu_{21} = c > 0$ and
+# $= -c'$: arms along the axes and an edge that curves inwards between them. Per quadrant,
+# `networks.envelope.quadrant_shape` compares how far the cloud reaches along the diagonal with
+# the chord between its arms' tips: `inward` below 1 means the edge curves inwards (a convex
+# cloud gives at least 1); the dashed curves are the hyperbolas through the extreme products.
 
 # %%
 t0 = time.perf_counter()
@@ -192,9 +198,17 @@ for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=T
     )
     ax.set_xlabel(LABELS[a])
     ax.set_ylabel(LABELS[b])
+# the paper's two hyperbolas, here through the tilings' extreme products nu12 nu21
+rec["hyperbolas"] = {"cells": quadrant_shape(full["nu12"], full["nu21"]),
+                     "tilings": quadrant_shape(samples["nu12"], samples["nu21"])}  # fmt: skip
+charts.hyperbolas(rec["hyperbolas"]["tilings"]["product"], ax=axes[1])
+for ax in axes:
     ax.legend(markerscale=4, frameon=False, fontsize=7)
 fig.colorbar(sc, ax=axes, label="$D_1 D_2$")
 savefig(fig, "pahlavani2023_fig3b_combinatorial_envelope", figures_dir, scale)
+for kind, q in rec["hyperbolas"].items():
+    print(kind, {k: (v["n"], v["inward"] and round(v["inward"], 2)) for k, v in q.items()
+                 if k != "product"})  # fmt: skip
 
 # %% [markdown]
 # ## Which Poisson's-ratio read-out reproduces the paper? (Figs. 1b, 3b)

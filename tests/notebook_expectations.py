@@ -143,6 +143,15 @@ def _design_consistent(name, v):
     )
 
 
+def _quadrants_measured(h):
+    """Fig. 3b's shape measured for cells and tilings: products bracket every quadrant's, the
+    first quadrant (most specimens) has a finite positive inward measure"""
+    return all(
+        q["product"][0] <= 0 <= q["product"][1] or q["II"]["n"] + q["IV"]["n"] == 0
+        for q in h.values()
+    ) and all(0 < q["I"]["inward"] < 5 for q in h.values())
+
+
 EXPECTATIONS = {
     "00_quickstart": [
         ("n_preset_fields", ">=", 8),
@@ -364,5 +373,6 @@ EXPECTATIONS = {
         ("envelopes", _readouts_differ, None),
         ("loose_places", _loose_places_measured, None),
         ("large_size_limits", lambda d: 0 < d["E11_rel"] < 0.25, None),
+        ("hyperbolas", _quadrants_measured, None),
     ],
 }

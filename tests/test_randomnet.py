@@ -501,3 +501,49 @@ def test_tiling_conventions_place_flipped_copies_of_the_cell():
         np.testing.assert_array_equal(e, nets[0])
     with pytest.raises(ValueError, match="flip must be one of"):
         tile(d, 2, 2, flip="glide")
+
+
+def test_quadrant_shape_tells_a_hyperbola_bound_cloud_from_a_convex_one():
+    from trussdesign.networks.envelope import quadrant_shape
+
+    # points on nu12 nu21 = c in the first quadrant, arms of length R: inward = 2 sqrt(c) / R
+    c, R = 0.04, 1.0
+    x = np.geomspace(c / R, R, 401)
+    q = quadrant_shape(np.r_[x, -x], np.r_[c / x, -c / x])  # the branches in I and III
+    assert q["product"] == pytest.approx([c, c])
+    for name in ("I", "III"):
+        assert q[name]["arm_12"] == pytest.approx(R) and q[name]["arm_21"] == pytest.approx(R)
+        assert q[name]["diagonal"] == pytest.approx(np.sqrt(c), rel=1e-2)
+        assert q[name]["inward"] == pytest.approx(2 * np.sqrt(c) / R, rel=1e-2)
+    assert q["II"] == {"n": 0, "arm_12": None, "arm_21": None, "diagonal": None,
+                       "inward": None, "product": None}  # fmt: skip
+    # a quarter disc (convex): the diagonal reaches R / sqrt(2), inward = sqrt(2) >= 1
+    t = np.linspace(0, np.pi / 2, 201)[1:-1]
+    q = quadrant_shape(np.cos(t), -np.sin(t))
+    assert q["IV"]["inward"] == pytest.approx(np.sqrt(2), rel=1e-3) and q["product"][1] < 0
+    with pytest.raises(ValueError, match="must be finite"):
+        quadrant_shape([0.1, np.nan], [0.2, 0.3])
+    with pytest.raises(ValueError, match="equal, non-empty"):
+        quadrant_shape([0.1], [0.2, 0.3])
+
+
+def test_the_hyperbolas_are_drawn_inside_the_axes_on_both_branches():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.plot import charts
+
+    fig, ax = plt.subplots()
+    ax.set_xlim(-1, 2)
+    ax.set_ylim(-0.5, 1)
+    assert charts.hyperbolas([-0.05, 0.2], ax=ax) is fig
+    lines = ax.get_lines()
+    assert len(lines) == 4  # two hyperbolas, two branches each
+    for line in lines:
+        x, y = line.get_xdata(), line.get_ydata()
+        assert len(x) and (y >= -0.5).all() and (y <= 1).all()
+        np.testing.assert_allclose(x * y, x[0] * y[0])  # one product along each
+    assert ax.get_xlim() == (-1, 2) and len([h for h in lines if h.get_label()[0] != "_"]) == 2
+    plt.close(fig)

@@ -160,6 +160,11 @@ RECORDS: dict[str, dict[str, Field]] = {
         "property_ranges": F("(min, max) of E11/E_b, E22/E_b, nu12, nu21 over the cells"),
         "tiling_samples_seconds": F("time to build or load the tiling sample (s)"),
         "n_tiling_samples": F("(cell, D1, D2) tilings of the sample (int)"),
+        "hyperbolas": F(
+            "Fig. 3b's shape per specimen kind (cells, tilings), default "
+            "read-out: the range of nu12 nu21 and per quadrant the arms, the "
+            "diagonal reach and 'inward' (< 1: the edge curves inwards)"
+        ),
         "envelopes": F(
             "per specimen kind (cells, tilings) and read-out: E and nu ranges, "
             "double-auxetic fraction"

@@ -34,6 +34,8 @@ __all__ = [
     "envelope",
     "envelope_growth",
     "extrapolated_range",
+    "QUADRANTS",
+    "quadrant_shape",
     "loose_places",
     "loose_place_effects",
 ]
@@ -93,6 +95,56 @@ def envelope(records: dict, readout: str = "paper", index=None) -> dict:
         "double_auxetic": float(((n12 < 0) & (n21 < 0)).mean()),
         "strongly_double_auxetic": float(((n12 < -0.3) & (n21 < -0.3)).mean()),
     }
+
+
+#: the quadrants of the (nu12, nu21) plane: name -> (sign of nu12, sign of nu21)
+QUADRANTS = {"I": (1, 1), "II": (-1, 1), "III": (-1, -1), "IV": (1, -1)}
+
+
+def quadrant_shape(nu12, nu21, min_points: int = 20) -> dict:
+    """How the (nu12, nu21) cloud is bounded in each quadrant (Fig. 3b's two hyperbolas).
+
+    The paper reads its tilings' cloud as bounded by two hyperbolas, ``nu12 nu21 = c`` opening
+    into the first and third quadrants and ``nu12 nu21 = -c'`` into the second and fourth: a
+    cloud with arms along the axes whose edge curves inwards between them. Per quadrant, with
+    ``R12``, ``R21`` the largest ``|nu12|``, ``|nu21|`` there (the arms) and ``d`` the largest
+    ``min(|nu12|, |nu21|)`` (how far the cloud reaches along the diagonal): a convex cloud
+    that holds both arms' tips holds the chord between them, which crosses the diagonal at
+    ``R12 R21 / (R12 + R21)``, so ``inward = d (R12 + R21) / (R12 R21)`` is at least 1 for a
+    convex cloud and below 1 for one whose edge curves inwards (a hyperbola's: about
+    ``2 sqrt(c) / R`` for arms of length ``R``).
+
+    Parameters
+    ----------
+    nu12, nu21 : (N,) arrays (one read-out)
+    min_points : a quadrant with fewer points gets ``None`` for its shape
+
+    Returns
+    -------
+    dict: ``product`` (min, max of ``nu12 nu21``: the two hyperbolas through the extreme
+    points are ``nu12 nu21 = max`` and ``= min``) and per quadrant (:data:`QUADRANTS`) ``n``,
+    ``arm_12``, ``arm_21``, ``diagonal``, ``inward`` and ``product`` (largest ``|nu12 nu21|``).
+    """
+    x, y = np.asarray(nu12, float).ravel(), np.asarray(nu21, float).ravel()
+    if x.shape != y.shape or not len(x):
+        raise ValueError(f"nu12 and nu21 must be equal, non-empty (N,) arrays; got {x.shape} "
+                         f"and {y.shape}")  # fmt: skip
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise ValueError("nu12 and nu21 must be finite (a specimen without a defined ratio?)")
+    p = x * y
+    out = {"product": [float(p.min()), float(p.max())]}
+    for name, (sx, sy) in QUADRANTS.items():
+        m = (sx * x > 0) & (sy * y > 0)
+        row = {"n": int(m.sum())}
+        if m.sum() >= min_points:
+            ax, ay = np.abs(x[m]), np.abs(y[m])
+            r12, r21, d = float(ax.max()), float(ay.max()), float(np.minimum(ax, ay).max())
+            row.update(arm_12=r12, arm_21=r21, diagonal=d, inward=d * (r12 + r21) / (r12 * r21),
+                       product=float((ax * ay).max()))  # fmt: skip
+        else:
+            row.update(arm_12=None, arm_21=None, diagonal=None, inward=None, product=None)
+        out[name] = row
+    return out
 
 
 def envelope_growth(records: dict, readout: str, sizes, rng: np.random.Generator,

@@ -19,6 +19,7 @@ __all__ = [
     "plot_specimen",
     "parity",
     "mse_heatmap",
+    "hyperbolas",
     "strut_probability",
 ]
 
@@ -350,6 +351,32 @@ def parity(y, yhat, ax=None, label=None, r2=None, s=2, color="C0"):
     ax.set_title(title)
     ax.set_xlabel("true")
     ax.set_ylabel("predicted")
+    return fig
+
+
+def hyperbolas(product, ax=None, color="0.3", lw=0.8, label=True):
+    """The two hyperbolas ``nu12 nu21 = product[1]`` (first and third quadrants) and
+    ``nu12 nu21 = product[0]`` (second and fourth) over the axes' current limits: the bounds
+    of Fig. 3b's (nu12, nu21) cloud through its extreme products
+    (:func:`~trussdesign.networks.envelope.quadrant_shape`'s ``product``). Returns the figure."""
+    fig, ax = _figure_axes(ax, (3.0, 3.0))
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    for c in product:
+        if c == 0:
+            continue
+        first = True
+        for side in (1, -1):  # the branch at positive, then negative nu12
+            a, b = (max(x0, 0.0), x1) if side > 0 else (max(-x1, 0.0), -x0)  # |nu12| there
+            if b <= 0:
+                continue
+            x = side * np.geomspace(max(a, 1e-3 * b), b, 200)
+            y = c / x
+            keep = (y >= y0) & (y <= y1)
+            name = rf"$\nu_{{12}}\nu_{{21}}$ = {c:.2g}" if label and first else None
+            ax.plot(x[keep], y[keep], ls="--", color=color, lw=lw, label=name)
+            first = False
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     return fig
 
 
