@@ -271,6 +271,25 @@ ax.legend(frameon=False, fontsize=7)
 savefig(fig, "pahlavani2023_fig1b_envelope_growth", figures_dir, scale)
 
 # %% [markdown]
+# ## Every read-out and tiling convention at the paper's sizes
+# The same comparison on the `paper` preset's 6 million cells and 100,000 tilings of its
+# balanced cells under each convention of the paper's "repeat flipping"
+# (`tile(..., flip=...)`: the mirror, the flips swapped between the directions, a 180-degree
+# turn of alternate cells, plain translation), from `make studies`
+# (`python -m trussdesign.studies readout`, its record in `results/studies/`).
+
+# %%
+from IPython.display import Markdown, display  # noqa: E402
+
+from trussdesign.report import load_studies, readout_study_table  # noqa: E402
+
+study = load_studies().get("readout-paper")
+if study is None:
+    print("no published read-out study at the paper's sizes: run `make studies`")
+else:
+    display(Markdown(readout_study_table(study)))
+
+# %% [markdown]
 # ## The paper's other loose places, measured
 # How mirrored neighbours share their boundary struts is not written down: we keep coinciding
 # struts once (two struts of thickness $t$ on one line print as one); keeping both doubles
@@ -384,8 +403,6 @@ rec["bench"] = b
 # verdict by each claim's stated tolerance (`trussdesign.report.STATUS`).
 
 # %%
-from IPython.display import Markdown  # noqa: E402
-
 from trussdesign.report import comparison_table  # noqa: E402
 
 Markdown(comparison_table("07_random_networks", rec, scale))

@@ -478,7 +478,20 @@ def readout_study_table(study: dict) -> str:
     line(f"tilings in the Fig. 7 window (both nu in [{lo:.1f}, {hi:.1f}])",
          f"{_v('pahlavani2023.feature_designs')} per size",
          [f"{study['tilings'][r]['window_count']:,}" for r in readings])  # fmt: skip
-    by_flip = study.get("tilings_by_flip", {})
+
+    def inward(res):  # Fig. 3b's shape: < 1 where the cloud curves inwards between its arms
+        q = res.get("quadrants")
+        if q is None:
+            return "-"
+        return " / ".join("-" if q[k]["inward"] is None else f"{q[k]['inward']:.2f}"
+                          for k in ("I", "II", "III", "IV"))  # fmt: skip
+
+    if "quadrants" in t0:
+        line("tilings: inward, quadrants I / II / III / IV (< 1: curved inwards as a hyperbola)",
+             "two hyperbolas", [inward(study["tilings"][r]) for r in readings])  # fmt: skip
+    by_flip = dict(study.get("tilings_by_flip", {}))
+    if study.get("flip_tilings") == t0["n"]:  # the mirror's own rows are the ones above
+        by_flip.pop("mirror", None)
     for flip, res in by_flip.items():
         line(f"tilings, {flip}: nu range at {study['flip_tilings']:,}", "",
              [_rng(res[r]["nu"]) for r in readings])  # fmt: skip
@@ -488,10 +501,15 @@ def readout_study_table(study: dict) -> str:
         line(f"tilings, {flip}: double-auxetic / in the Fig. 7 window", "",
              [f"{100 * res[r]['double_auxetic']:.2f}% / {res[r]['window_count']:,}"
               for r in readings])  # fmt: skip
+        if "quadrants" in res[readings[0]]:
+            line(f"tilings, {flip}: inward, quadrants I / II / III / IV", "",
+                 [inward(res[r]) for r in readings])  # fmt: skip
     run = study.get("_run", {})
     if run:
-        conv = ("mirrored" if not by_flip else "mirrored (the first rows; the rows named by a "
-                "convention: the same tilings' first ones under `tile(flip=...)`)")  # fmt: skip
+        subset = ("the same tilings" if study.get("flip_tilings") == t0["n"] else
+                  f"{study.get('flip_tilings', 0):,} of the same tilings drawn at random")
+        conv = ("mirrored" if not by_flip else f"mirrored (the first rows; the rows named by a "
+                f"convention: {subset} under `tile(flip=...)`)")  # fmt: skip
         rows.append(f"\nCells: the `{run['scale']}` preset's, {study['balanced']:,} of them "
                     f"balanced; tilings: {conv}, drawn from the balanced cells at the "
                     f"{study['sizes']} even sizes. Commit `{run['commit']}`.")  # fmt: skip

@@ -156,6 +156,7 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
         envelope_growth,
         extrapolated_range,
         nu_values,
+        quadrant_shape,
     )
     from .networks.specimen import READOUTS
     from .notebooks import source_commit
@@ -190,7 +191,8 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
             inside = (np.abs(n12 - centre) <= half) & (np.abs(n21 - centre) <= half)
             g = envelope_growth(recs, ro, grow, np.random.default_rng([seed, 31]), repeats=10)
             res[ro] = {**e, "window_count": int(inside.sum()),
-                       "extrapolated": list(extrapolated_range(g, n_paper))}  # fmt: skip
+                       "extrapolated": list(extrapolated_range(g, n_paper)),
+                       "quadrants": quadrant_shape(n12, n21)}  # fmt: skip
         return res
 
     out["cells"] = measure(cells["all"], PAPER_ENVELOPES["cells"]["n"])
