@@ -19,7 +19,10 @@
 # (spacing 7.5 mm): 42 candidate struts join 8-neighbours, designs are grouped by their average
 # connectivity $Z_g = 2E/N$, and a design is valid when all 16 nodes form one network. Each
 # specimen is tested by beam FE under 5% strain: clamped at one edge, displaced at the
-# opposite edge. D1 x D2 specimens are tiled by "repeat flipping" (mirror every other cell).
+# opposite edge. D1 x D2 specimens are tiled by "repeat flipping", which the paper does not
+# define further: of the four readings built (`networks.FLIPS`), the package tiles by the one
+# that reproduces the paper's tiling envelope and Fig. 3b's shape at the paper's sizes
+# (`networks.FLIP`: every other cell turned by 180 degrees, a checkerboard; the table below).
 #
 # **Readings we chose** (documented in `trussdesign.networks.specimen`): $E_{11}$ is the
 # total reaction force on the displaced edge over its cross-section (the paper says "mean
@@ -170,7 +173,7 @@ savefig(fig, "pahlavani2023_fig1c_extreme_cells_deformed", figures_dir, scale)
 # ## Combinatorial designs: D1 x D2 tilings (Fig. 3b)
 # The tiling samples the size-agnostic model trains on: (cell, $D_1$, $D_2$) drawn without
 # replacement from the balanced cells and the 100 even sizes up to the preset's maximum
-# (`pipelines.tiling_sample_dataset`; all 8,156,900 at `scale="paper"`). Mirroring neighbours
+# (`pipelines.tiling_sample_dataset`; all 8,156,900 at `scale="paper"`). Flipping neighbours
 # and sharing their boundary struts changes the properties. The paper reads the
 # $(\nu_{12}, \nu_{21})$ cloud as bounded by two hyperbolas, $\nu_{12}\nu_{21} = c > 0$ and
 # $= -c'$: arms along the axes and an edge that curves inwards between them. Per quadrant,

@@ -241,8 +241,9 @@ savefig(fig, "pahlavani2023_fig5b_mse_heatmaps", figures_dir, scale)
 
 # %% [markdown]
 # The paper notes that for large square tilings the accepted region becomes symmetric about
-# $\nu_{12} = \nu_{21}$ (isotropy of large mirrored tilings), while $D_2 = 2$ stays anisotropic.
-# Measured here as the fraction of targets whose acceptance agrees with their mirror target.
+# $\nu_{12} = \nu_{21}$ (isotropy of large square tilings), while $D_2 = 2$ stays anisotropic.
+# Measured here as the fraction of targets whose acceptance agrees with their mirror target
+# (the target with $\nu_{12}$ and $\nu_{21}$ exchanged).
 
 
 # %%

@@ -207,7 +207,7 @@ print(rec["fig4b"])
 #
 # **Filling a window the CVAE misses.** Double-auxetic *tilings* are rare in our design space
 # (notebook 07 and `docs/deepdram.md` count them among random tilings), and cells that are
-# double-auxetic alone mostly lose it when mirrored into a tiling, so the CVAE's candidates,
+# double-auxetic alone mostly lose it when flipped into a tiling, so the CVAE's candidates,
 # trained on cells, seldom land in the window. Where they fall short, an FE-guided search
 # (`deepdram.design.refine_window`, at most `window_refine_evals` FE runs) starts from the
 # candidates nearest the window by FE and moves one strut at a time, keeping every design

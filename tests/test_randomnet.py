@@ -149,7 +149,7 @@ def test_tiling_of_full_cell_is_full_grid_and_mirrored_tiles_match():
     rng = np.random.default_rng(1)
     d = random_designs(rng, 28, 1)[0]
     # cell (1, 0) of a 2x1 tiling is the x-mirror of the design
-    t2 = tile(d, 2, 1)
+    t2 = tile(d, 2, 1, flip="mirror")
     right = {tuple(sorted(e)) for e in t2.edges.tolist()}
     mirrored = tile(mirror_design(d, "x"), 1, 1)
     # node k = 4j + i of the lone cell sits at (i + 3, j) on the 7-wide grid: 7j + i + 3
@@ -446,9 +446,9 @@ def test_mirror_symmetric_solve_equals_the_full_solve(designs):
     planes = []
     for d, (D1, D2) in cases:
         for net in (
-            tile(d, D1, D2),
-            tile(d, D1, D2, shared="double"),
-            join_crossings(tile(d, D1, D2)),
+            tile(d, D1, D2, flip="mirror"),
+            tile(d, D1, D2, shared="double", flip="mirror"),
+            join_crossings(tile(d, D1, D2, flip="mirror")),
         ):
             lo, hi = net.nodes.min(0), net.nodes.max(0)
             sym = _mirror_reduction(net.nodes, net.edges, lo, hi - lo)
@@ -479,7 +479,7 @@ def test_tiling_conventions_place_flipped_copies_of_the_cell():
         np.testing.assert_array_equal(tile(d, 1, 1, flip=flip).edges, tile(d, 1, 1).edges)
     for D1, D2 in ((2, 2), (3, 2), (4, 6)):
         generic = np.unique(_place(EDGES[d], D1, D2, "mirror"), axis=0)
-        np.testing.assert_array_equal(generic, tile(d, D1, D2).edges)
+        np.testing.assert_array_equal(generic, tile(d, D1, D2, flip="mirror").edges)
 
     def cell(flip, a, b, D1=2, D2=2):  # the design of cell (a, b), from its placed struts
         placed = _place(EDGES[d], D1, D2, flip).reshape(D1 * D2, -1, 2)[a * D2 + b]

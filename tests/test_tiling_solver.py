@@ -43,7 +43,8 @@ def test_tile_is_the_candidates_of_its_cell_struts(designs):
         cand, source = tile_candidates(D1, D2)
         assert cand.shape == (len(source), 2) and source.min() == 0 and source.max() == 41
         for d in designs[:4]:
-            np.testing.assert_array_equal(tile(d, D1, D2).edges, _placed_unique(d, D1, D2))
+            np.testing.assert_array_equal(tile(d, D1, D2, flip="mirror").edges,
+                                          _placed_unique(d, D1, D2))  # fmt: skip
         # a strut of the full tiling shared by two cells is counted once
         assert len(cand) < 42 * D1 * D2 or D1 * D2 == 1
 
@@ -149,7 +150,7 @@ def test_invalid_designs_go_through_the_general_solver(designs):
     bad = np.zeros((1, 42), bool)
     bad[0, :3] = True  # one row of horizontal struts: no strut reaches the top or bottom
     with pytest.raises(SpecimenError, match="design 0 at 2x2"):
-        specimen_properties(bad, 2, 2)
+        specimen_properties(bad, 2, 2, flip="mirror")
 
 
 @pytest.mark.parametrize("D1,D2", [(2, 2), (4, 2), (2, 6)])
@@ -179,7 +180,7 @@ def test_other_tiling_conventions_go_through_specimen_test():
             want = specimen_test(tile(one, 2, 4, flip=flip)).to_record()
             for f in ("E11_rel", "nu12", "nu21_two_edge"):
                 assert got[f][k] == pytest.approx(want[f], rel=1e-12, abs=1e-14)
-    mirror = specimen_properties(d, 2, 2)
+    mirror = specimen_properties(d, 2, 2, flip="mirror")
     np.testing.assert_allclose(mirror["nu12_paper_free"], 0.5 * mirror["nu12_two_edge"],
                                rtol=1e-9)  # fmt: skip
     turned = specimen_properties(d, 2, 2, flip="translate")

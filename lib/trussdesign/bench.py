@@ -369,7 +369,7 @@ def bench_flops(count: int = 1000, seed: int = 0) -> dict:
 
 
 def bench_tilings(size: int = 20, count: int = 32, full: int = 4, seed: int = 0,
-                  flip: str = "mirror") -> dict:  # fmt: skip
+                  flip: str | None = None) -> dict:  # fmt: skip
     """``size`` x ``size`` tilings (convention ``flip``) per second, in one run: the batched
     strip solver
     (:class:`~trussdesign.networks.tiling_solver.TilingSolver`, what ``specimen_properties``
@@ -379,9 +379,11 @@ def bench_tilings(size: int = 20, count: int = 32, full: int = 4, seed: int = 0,
     solve (``symmetry=False``: the path issue 20 measured, on ``full`` tilings)."""
     import numpy as np
 
-    from .networks.network import random_designs, tile
+    from .networks.network import FLIP, random_designs, tile
     from .networks.specimen import specimen_test
     from .networks.tiling_solver import TilingSolver
+
+    flip = flip or FLIP
 
     rng = np.random.default_rng(seed)
     designs = random_designs(rng, 28, count)
@@ -408,7 +410,7 @@ def bench_tilings(size: int = 20, count: int = 32, full: int = 4, seed: int = 0,
             "speedup": out["strips"] / out["full"]}  # fmt: skip
 
 
-def bench_tiling_set(samples: int = 100, seed: int = 0, flip: str = "mirror") -> dict:
+def bench_tiling_set(samples: int = 100, seed: int = 0, flip: str | None = None) -> dict:
     """The time of the paper's full tiling set (8,156,900 = 81,569 balanced cells x the 100
     sizes D1, D2 in {2, 4, ..., 20}; tiled by the convention ``flip``), estimated by
     sampling: ``samples`` random (cell, D1, D2)
@@ -422,8 +424,10 @@ def bench_tiling_set(samples: int = 100, seed: int = 0, flip: str = "mirror") ->
     import numpy as np
 
     from .networks.datasets import even_sizes
-    from .networks.network import random_designs
+    from .networks.network import FLIP, random_designs
     from .networks.tiling_solver import tiling_solver
+
+    flip = flip or FLIP
 
     rng = np.random.default_rng(seed)
     sizes = even_sizes(20)
@@ -835,8 +839,8 @@ def parser() -> argparse.ArgumentParser:
     ti.add_argument(
         "--flip",
         nargs="+",
-        default=["mirror"],
-        help="tiling conventions (trussdesign.networks.FLIPS)",
+        default=None,
+        help="tiling conventions (trussdesign.networks.FLIPS; default: the package's FLIP)",
     )
     ti.add_argument("--size", type=int, default=20)
     ti.add_argument("--count", type=int, default=16)
@@ -897,7 +901,9 @@ def _run_training(args) -> None:
 
 
 def _run_tilings(args) -> None:
-    for flip in args.flip:
+    from .networks.network import FLIP
+
+    for flip in args.flip or [FLIP]:
         r = bench_tilings(args.size, args.count, full=2, seed=args.seed, flip=flip)
         t = bench_tiling_set(args.samples, args.seed, flip=flip)
         gain = r["tilings_per_s"] / r["specimen_test_per_s"]

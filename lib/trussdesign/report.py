@@ -506,8 +506,11 @@ def readout_study_table(study: dict) -> str:
                  [inward(res[r]) for r in readings])  # fmt: skip
     run = study.get("_run", {})
     if run:
-        subset = ("the same tilings" if study.get("flip_tilings") == t0["n"] else
-                  f"{study.get('flip_tilings', 0):,} of the same tilings drawn at random")
+        subset = (
+            "the same tilings"
+            if study.get("flip_tilings") == t0["n"]
+            else f"{study.get('flip_tilings', 0):,} of the same tilings drawn at random"
+        )
         conv = ("mirrored" if not by_flip else f"mirrored (the first rows; the rows named by a "
                 f"convention: {subset} under `tile(flip=...)`)")  # fmt: skip
         rows.append(f"\nCells: the `{run['scale']}` preset's, {study['balanced']:,} of them "

@@ -177,7 +177,7 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
     }
     folder = artifact_folder(scale, "randomnet-tilings", "r", params, TILING_SAMPLES_VERSION)
     samples = build_tiling_samples(folder, designs, triples, sizes, progress=progress,
-                                   workers=workers).read()  # fmt: skip
+                                   workers=workers, flip="mirror").read()  # fmt: skip
     centre, half = window
     out = {"window": list(window), "balanced": int(len(designs)), "sizes": int(len(sizes))}
 

@@ -147,8 +147,11 @@ def double_auxetic_designs(models: DeepDRAMModels, requests, D1: int, D2: int, l
     if len(w.designs) >= want or (refine_evals <= 0 and len(w.designs) >= min(min_confirmed, want)):
         return FeatureDesigns(w.designs, w.fe, "window", **counts)
     if refine_evals > 0 and len(w.checked_designs):
+        # as many walkers (at most 32) as leave each about 20 steps of 24 moves in the budget:
+        # a small budget spread over 32 walkers ends before any has walked far
+        walkers = int(np.clip(refine_evals // (24 * 20), 4, 32))
         r = refine_window(w.checked_designs, D1, D2, lower, upper, want=want,
-                          max_evals=refine_evals, seed=seed)  # fmt: skip
+                          max_evals=refine_evals, walkers=walkers, seed=seed)  # fmt: skip
         designs = np.concatenate([w.designs, r.designs])
         fe_all = np.concatenate([w.fe, r.fe])
         _, first = np.unique(designs, axis=0, return_index=True)

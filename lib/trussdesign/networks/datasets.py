@@ -18,7 +18,7 @@ import numpy as np
 
 from ..io.parallel import build_sharded
 from ..io.store import ShardedStore
-from .network import FLIPS, N_EDGES, Z_GROUPS, random_designs
+from .network import FLIP, FLIPS, N_EDGES, Z_GROUPS, random_designs
 from .specimen import RESULT_FIELDS, unit_cell_properties
 from .tiling_solver import specimen_properties
 
@@ -157,11 +157,12 @@ def even_sizes(max_size: int = 20, step: int = 2) -> list[tuple[int, int]]:
     return [(a, b) for a in r for b in r]
 
 
-def _tiling_shard(shard: int, designs: np.ndarray, sizes, chunk: int, n_chunks: int, readout: str):
+def _tiling_shard(shard: int, designs: np.ndarray, sizes, chunk: int, n_chunks: int, readout: str,
+                  flip: str = FLIP):  # fmt: skip
     D1, D2 = sizes[shard // n_chunks]
     k = shard % n_chunks
     sel = np.arange(k * chunk, min(len(designs), (k + 1) * chunk))
-    props = specimen_properties(designs[sel], D1, D2, readout=readout)
+    props = specimen_properties(designs[sel], D1, D2, readout=readout, flip=flip)
     arrays = {
         "cell": sel,
         "design": designs[sel],
@@ -181,8 +182,12 @@ def build_tilings(
     workers=None,
     progress=True,
     readout: str = "paper",
+    flip: str = FLIP,
 ) -> ShardedStore:
-    """Every design tiled at every ``(D1, D2)`` in ``sizes`` and tested (sparse FE)."""
+    """Every design tiled at every ``(D1, D2)`` in ``sizes`` by the convention ``flip``
+    (:data:`~trussdesign.networks.network.FLIPS`) and tested."""
+    if flip not in FLIPS:
+        raise ValueError(f"flip must be one of {FLIPS}, got {flip!r}")
     designs = np.asarray(designs, np.uint8).reshape(-1, N_EDGES)
     sizes = [tuple(map(int, s)) for s in sizes]
     n_chunks = -(-len(designs) // chunk)
@@ -194,9 +199,10 @@ def build_tilings(
         "sizes": [list(s) for s in sizes],
         "chunk": chunk,
         "readout": readout,
+        **({} if flip == "mirror" else {"flip": flip}),
     }
     task = functools.partial(_tiling_shard, designs=designs, sizes=sizes, chunk=chunk,
-                             n_chunks=n_chunks, readout=readout)  # fmt: skip
+                             n_chunks=n_chunks, readout=readout, flip=flip)  # fmt: skip
     return build_sharded(out, meta, task, n_chunks * len(sizes), scheduler, workers, progress,
                          "tilings")  # fmt: skip
 
@@ -242,7 +248,7 @@ class _Triples:
 
 
 def _sample_shard(shard: int, designs: np.ndarray, triples: _Triples, chunk: int, readout: str,
-                  flip: str = "mirror"):  # fmt: skip
+                  flip: str = FLIP):  # fmt: skip
     t = triples[slice(shard * chunk, (shard + 1) * chunk)]
     out = {k: np.empty(len(t)) for k in _FIELDS}
     sizes, inv = np.unique(t[:, 1:], axis=0, return_inverse=True)
@@ -266,7 +272,7 @@ def build_tiling_samples(
     workers=None,
     progress=True,
     readout: str = "paper",
-    flip: str = "mirror",
+    flip: str = FLIP,
 ) -> ShardedStore:
     """FE of the tilings ``(designs[i], D1, D2)`` for every row ``(i, D1, D2)`` of ``triples``
     (drawn by :func:`sample_tilings` from ``sizes``), tiled by the convention ``flip``

@@ -43,6 +43,7 @@ __all__ = [
     "from_design",
     "tile",
     "FLIPS",
+    "FLIP",
     "tile_sources",
     "tile_candidates",
     "join_crossings",
@@ -274,6 +275,12 @@ def design_from_edges(edges) -> np.ndarray:
 #: not defined further, so the readings it may mean are all built
 FLIPS = ("mirror", "swapped", "rotate", "translate")
 
+#: the convention every tiling of the package uses unless told otherwise (:func:`tile`,
+#: the tiling solver, the datasets, the models): the one whose tilings, read out as the
+#: paper's Methods read them, come closest to the paper's tiling envelope at the paper's
+#: sizes (``python -m trussdesign.studies readout``; docs/deepdram.md)
+FLIP = "rotate"
+
 
 def _flips(a, b, flip: str):
     """Whether cell ``(a, b)`` is mirrored in x and in y under the convention ``flip``."""
@@ -288,18 +295,19 @@ def _flips(a, b, flip: str):
 
 
 def tile(design, D1: int, D2: int, spacing: float = SPACING, shared: str = "merge",
-         flip: str = "mirror") -> Network:  # fmt: skip
+         flip: str = FLIP) -> Network:  # fmt: skip
     """The D1 x D2 "repeat flipping" tiling of a unit cell (Pahlavani et al., Fig. 1).
 
-    ``flip`` (:data:`FLIPS`) says how the copies are flipped; cell ``(a, b)`` (``a`` along x,
-    ``b`` along y) is the unit cell
+    ``flip`` (:data:`FLIPS`; default :data:`FLIP`) says how the copies are flipped; cell
+    ``(a, b)`` (``a`` along x, ``b`` along y) is the unit cell
 
-    - ``"mirror"`` (default): mirrored in x when ``a`` is odd and in y when ``b`` is odd, so
+    - ``"mirror"``: mirrored in x when ``a`` is odd and in y when ``b`` is odd, so
       neighbours are mirror images across every shared edge (the tiling is mirror-symmetric
       about its mid-lines for even sizes);
     - ``"swapped"``: mirrored in y when ``a`` is odd and in x when ``b`` is odd (the flips
       exchanged between the two directions);
-    - ``"rotate"``: turned by 180 degrees when ``a + b`` is odd (a checkerboard);
+    - ``"rotate"`` (:data:`FLIP`): turned by 180 degrees when ``a + b`` is odd (a
+      checkerboard);
     - ``"translate"``: never flipped (plain periodic repetition).
 
     Neighbouring cells share their boundary nodes. The result lives on a
@@ -387,7 +395,7 @@ def tile_candidates(D1: int, D2: int) -> tuple[np.ndarray, np.ndarray]:
 _SOURCES: dict = {}
 
 
-def tile_sources(D1: int, D2: int, flip: str = "mirror") -> np.ndarray:
+def tile_sources(D1: int, D2: int, flip: str = FLIP) -> np.ndarray:
     """(m, 2) the cell struts each candidate strut of a D1 x D2 tiling comes from under ``flip``.
 
     Row ``k`` belongs to ``tile_candidates(D1, D2)[0][k]`` (every convention's tiling is a

@@ -46,6 +46,7 @@ from scipy.linalg.lapack import dpotrf as _potrf
 
 from ..core.linalg import fe_threads
 from .network import (
+    FLIP,
     FLIPS,
     N_EDGES,
     SPACING,
@@ -435,7 +436,7 @@ class TilingSolver:
     METHODS = ("strips", "sparse")
 
     def __init__(self, D1: int, D2: int, method: str = "strips", orient: bool = True,
-                 flip: str = "mirror", **params):  # fmt: skip
+                 flip: str = FLIP, **params):  # fmt: skip
         D1, D2 = int(D1), int(D2)
         if method not in self.METHODS:
             raise ValueError(f"method must be one of {self.METHODS}, got {method!r}")
@@ -627,7 +628,7 @@ assert set(_TRANSPOSED) == set(RESULT_FIELDS)
 _SOLVERS: dict = {}
 
 
-def tiling_solver(D1: int, D2: int, method: str = "strips", flip: str = "mirror",
+def tiling_solver(D1: int, D2: int, method: str = "strips", flip: str = FLIP,
                   **params) -> TilingSolver:  # fmt: skip
     """The :class:`TilingSolver` of one size, convention and parameter set, built once per
     process (a few of the largest, 20 x 20, take about a second and some tens of MB)."""
@@ -640,7 +641,7 @@ def tiling_solver(D1: int, D2: int, method: str = "strips", flip: str = "mirror"
 
 
 def specimen_properties(
-    designs, D1: int = 1, D2: int = 1, progress: bool = False, flip: str = "mirror", **params
+    designs, D1: int = 1, D2: int = 1, progress: bool = False, flip: str = FLIP, **params
 ) -> dict:
     """Properties of the D1 x D2 tilings of a batch of designs: dict of (B,) arrays with the
     keys :data:`~trussdesign.networks.specimen.RESULT_FIELDS`.

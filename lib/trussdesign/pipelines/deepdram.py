@@ -33,6 +33,7 @@ from ..networks.datasets import (
     sample_tilings,
     stream,
 )
+from ..networks.network import FLIP
 from ..networks.specimen import PROPERTY_NAMES
 from ..presets import preset
 from .artifacts import artifact_folder
@@ -92,10 +93,11 @@ def tiling_sample_dataset(
         "designs": hashlib.sha256(designs.tobytes()).hexdigest(),
         "triples": hashlib.sha256(triples.tobytes()).hexdigest(),
         "readout": readout,
+        "flip": FLIP,
     }
     folder = artifact_folder(scale, "randomnet-tilings", "s", params, TILING_SAMPLES_VERSION)
     store = build_tiling_samples(
-        folder, designs, triples, sizes, progress=progress, readout=readout, **kw
+        folder, designs, triples, sizes, progress=progress, readout=readout, flip=FLIP, **kw
     )
     return {**store.read(), "folder": folder}
 
@@ -111,12 +113,12 @@ def tiling_dataset(
         "designs": hashlib.sha256(designs.tobytes()).hexdigest(),
         "max": P.tiling_max,
         "readout": readout,
+        "flip": FLIP,
     }
     folder = artifact_folder(scale, "randomnet-tilings", "t", params, TILINGS_VERSION)
     chunk = max(1, min(64, len(designs)))
-    store = build_tilings(
-        folder, designs, even_sizes(P.tiling_max), chunk, progress=progress, readout=readout, **kw
-    )
+    store = build_tilings(folder, designs, even_sizes(P.tiling_max), chunk, progress=progress,
+                          readout=readout, flip=FLIP, **kw)  # fmt: skip
     return {**store.read(), "folder": folder}
 
 
