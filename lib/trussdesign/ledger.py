@@ -249,12 +249,15 @@ FLOORS: tuple[Floor, ...] = (
     # 09: size-agnostic model against the mean; the heat maps' designs confirmed by FE
     Floor("09_deepdram_heatmaps", "size_agnostic_r2", ">", "size_agnostic_r2_baseline", ALL,
           "pahlavani2023.size_agnostic_r2_overall", "better than the training mean"),
-    Floor("09_deepdram_heatmaps", "size_agnostic_r2", ">=", (0.97, 0.97, 0.60, 0.60), BIG,
-          "pahlavani2023.size_agnostic_r2_overall"),
+    Floor("09_deepdram_heatmaps", "size_agnostic_r2", ">=", (0.95, 0.95, 0.45, 0.45), BIG,
+          "pahlavani2023.size_agnostic_r2_overall",
+          "tilings of turned cells (networks.FLIP), mostly unseen cells: measured 0.969 / "
+          "0.964 / 0.490 / 0.507 at default (mirrored tilings gave 0.98 / 0.98 / 0.69 / 0.71)"),
     Floor("09_deepdram_heatmaps", "size_agnostic_paper_split.r2", ">=",
-          (0.998, 0.998, 0.985, 0.99), BIG, "pahlavani2023.size_agnostic_r2_overall",
-          "the paper's split (seen cells, unseen sizes), measured 0.9995 / 0.9997 / 0.992 / "
-          "0.996 at default; margin about 0.002 on the moduli and 0.006 on the Poisson ratios"),
+          (0.997, 0.997, 0.97, 0.975), BIG, "pahlavani2023.size_agnostic_r2_overall",
+          "the paper's split (seen cells, unseen sizes), measured 0.9990 / 0.9991 / 0.977 / "
+          "0.980 at default on tilings of turned cells; margin about 0.002 on the moduli and "
+          "0.006 on the Poisson ratios"),
     Floor("09_deepdram_heatmaps", "size_agnostic_paper_split.r2_overall", ">",
           "size_agnostic_paper_split.lookup.r2_overall", BIG, None,
           "under the paper's split the model beats looking the cell up at its nearest "

@@ -607,6 +607,16 @@ def load_studies(folder: str | Path | None = None) -> dict:
     return {p.stem: json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))}
 
 
+def _study_flip_range(r: dict):
+    """The readout study's extrapolated tiling range under the package's convention
+    (:data:`~trussdesign.networks.network.FLIP`) and the paper's read-out; None when the study
+    did not tile by it."""
+    from .networks.network import FLIP
+
+    res = r.get("tilings_by_flip", {}).get(FLIP)
+    return None if res is None else res["paper"]["extrapolated"]
+
+
 def study_records(studies: dict, scale: str = "default") -> dict:
     """The published studies at ``scale`` as floor records: ``{"study:<name>": record}`` (the
     ledger's floors and the status table's claims name a study so,
@@ -1137,8 +1147,15 @@ STATUS: tuple[Claim, ...] = (
     Claim("unit cells: nu range", "pahlavani2023.cells_nu", "07_random_networks",
           lambda r: _get(r, "envelopes.cells.paper.nu"), tol=(0.1, 0.3),
           more="docs/deepdram.md"),
-    Claim("tilings: nu range (extrapolated to the paper's count)", "pahlavani2023.tilings_nu",
-          "07_random_networks", lambda r: _get(r, "envelope_extrapolated.paper"), tol=(0.1, 0.3),
+    Claim("unit cells at the paper's count (6,000,000): nu range", "pahlavani2023.cells_nu",
+          "study:readout@paper", lambda r: _get(r, "cells.paper.nu"), tol=(0.1, 0.3),
+          more="docs/deepdram.md"),
+    Claim("tilings: nu range at the preset's sample", "pahlavani2023.tilings_nu",
+          "07_random_networks", lambda r: _get(r, "envelopes.tilings.paper.nu"), tol=(0.1, 0.3),
+          more="docs/deepdram.md"),
+    Claim("tilings at the paper's sizes (100,000 of the balanced cells' tilings, the package's "
+          "convention), extrapolated to the paper's 8,156,900: nu range",
+          "pahlavani2023.tilings_nu", "study:readout@paper", _study_flip_range, tol=(0.1, 0.3),
           more="docs/deepdram.md"),
     Claim("forward model: R^2 of the moduli (smaller)", "pahlavani2023.forward_r2_moduli",
           "08_deepdram_generative", lambda r: None if r.get("forward_r2") is None else
