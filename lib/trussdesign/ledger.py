@@ -206,7 +206,7 @@ FLOORS: tuple[Floor, ...] = (
     # 07: the shape of Fig. 3b's cloud
     Floor("07_random_networks", "hyperbolas.tilings.I.inward", "<", 1.0, BIG, None,
           "Fig. 3b: between its arms the tilings' cloud curves inwards, as the paper's "
-          "hyperbola (a convex cloud gives >= 1; 0.89 measured at default)"),
+          "hyperbola (a convex cloud gives >= 1; 0.56 measured at default)"),
     # 08: forward model and CVAE against a mean predictor and random designs
     Floor("08_deepdram_generative", "forward_r2", ">", "forward_r2_baseline", ALL,
           "pahlavani2023.forward_r2_overall", "forward model: better than the training mean"),
