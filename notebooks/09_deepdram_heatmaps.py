@@ -121,7 +121,9 @@ print(
 # cells, then the model trained as the paper trains it (`PAPER_SIZE_AGNOSTIC`: tilings only,
 # learning rate 1e-4) on `size_split_cells` cells at every size, scored on its held-out
 # sizes, beside the no-learning look-up of the same cell at its nearest training size (the
-# bar this split sets).
+# bar this split sets), and where its Poisson error lies over the tilings' widths
+# min(D1, D2) (`deepdram.analysis.error_by_width`; the study `sizesplit` in docs/deepdram.md
+# compares the tiling conventions and counts of cells).
 
 # %%
 seen = seen_cells(tl["design"], info["split"]["train"], test)
@@ -140,6 +142,8 @@ rec["size_agnostic_paper_split"] = {
     "lr": PAPER_SIZE_AGNOSTIC["lr"],
     **{k: pinfo["test"][k] for k in ("r2", "r2_overall", "r2_uniform")},
     "lookup": {k: pinfo["lookup"][k] for k in ("r2", "r2_overall", "r2_uniform")},
+    "by_width": pinfo["by_width"]["model"],
+    "within_cell_fraction": pinfo["within_cell_fraction"],
     "train_seconds": pinfo["metrics"]["wall_seconds"],
 }
 ptest = pinfo["split"]["test"]
@@ -159,6 +163,11 @@ print(f"ours: {seen.mean():.0%} of the test tilings' cells seen in training;",
 print("the paper's split: R^2", np.round(pinfo["test"]["r2"], 4), "overall",
       round(pinfo["test"]["r2_overall"], 4), "| look-up", np.round(pinfo["lookup"]["r2"], 4),
       "overall", round(pinfo["lookup"]["r2_overall"], 4))  # fmt: skip
+for b in pinfo["by_width"]["model"]:  # where its error lies: the narrowest tilings
+    if b["n"]:
+        print(f"  width {b['width']:>4}: {b['fraction']:.0%} of the test tilings, "
+              f"{b['sse_share'][2]:.0%} / {b['sse_share'][3]:.0%} of the nu12 / nu21 squared "
+              f"error, rms {b['rms'][2]:.3f} / {b['rms'][3]:.3f}")  # fmt: skip
 
 # %% [markdown]
 # ## One inverse design and the cost of generation

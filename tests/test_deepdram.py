@@ -118,6 +118,40 @@ def test_nearest_size_lookup_and_seen_cells():
     np.testing.assert_array_equal(seen_cells(tl["design"], [0, 1], [5, 6, 4]), [True, False, False])
 
 
+def test_error_by_width_and_within_cell_fraction_closed_forms():
+    """where a size-agnostic model errs over the tilings' widths, and how much of a tiling
+    set's variance is one cell's sizes: hand-computed values"""
+    from trussdesign.deepdram.analysis import error_by_width, within_cell_fraction
+
+    y = np.zeros((4, 2))
+    yhat = np.array([[3.0, 1.0], [0.0, 1.0], [1.0, 0.0], [0.0, 0.0]])
+    D1, D2 = np.array([2, 20, 4, 12]), np.array([8, 2, 4, 10])  # widths 2, 2, 4, 10
+    rows = {r["width"]: r for r in error_by_width(y, yhat, D1, D2)}
+    np.testing.assert_allclose(rows["2"]["sse_share"], [9 / 10, 1.0])
+    np.testing.assert_allclose(rows["2"]["rms"], [np.sqrt(4.5), 1.0])
+    np.testing.assert_allclose(rows["4"]["sse_share"], [1 / 10, 0.0])
+    assert rows["10+"]["n"] == 1 and rows["10+"]["sse_share"] == [0.0, 0.0]
+    assert rows["6-8"]["n"] == 0 and rows["6-8"]["rms"] is None
+    assert sum(r["fraction"] for r in rows.values()) == 1.0
+    with pytest.raises(ValueError, match="shape"):
+        error_by_width(y, yhat[:3], D1, D2)
+    with pytest.raises(ValueError, match="one size per row"):
+        error_by_width(y, yhat, D1[:3], D2[:3])
+
+    a, b = np.zeros(42, np.uint8), np.ones(42, np.uint8)
+    tl = {"design": np.array([a, a, b, b])}
+    # cell means 1 and 3 about the mean 2: between-cell SS 4, within-cell SS (1 + 1) + 0
+    values = ([0, 2, 3, 3], [1, 1, 3, 3], [0, 2, 2, 0], [5, 5, 5, 6])
+    for k, v in zip(PROPERTY_NAMES, values, strict=True):
+        tl[k] = np.array(v, float)
+    got = within_cell_fraction(tl)
+    np.testing.assert_allclose(got[:3], [2 / 6, 0.0, 1.0])
+    np.testing.assert_allclose(got[3], 0.5 / 0.75)
+    tl["nu21"] = np.ones(4)
+    with pytest.raises(ValueError, match="does not vary"):
+        within_cell_fraction(tl)
+
+
 def test_each_training_has_one_options_object_that_is_its_key(cells, tmp_path):
     """The three Deep-DRAM trainings take one frozen options object each (or its fields as
     keywords); bad options are named, and the key changes with every option."""

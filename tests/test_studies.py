@@ -98,6 +98,10 @@ def test_recipe_distance_is_zero_at_the_paper_and_grows_away_from_it():
     assert abs(recipe_distance(row) - 0.5 / 15) < 1e-12
     row["design"] = {"maximize-E22": {"best_fe": None}}  # no valid design scores 1
     assert abs(recipe_distance(row) - 1.5 / 16) < 1e-12
+    # several search seeds: a target scores the mean of its searches' deviations
+    paper = ledger.paper("zheng2023.design.maximize-E22").value
+    row["design_by_seed"] = {"maximize-E22": [paper, None, 0.5 * paper]}
+    assert abs(recipe_distance(row) - (0.5 + 0.5) / 16) < 1e-12
 
 
 def test_designs_study_reads_every_optimum_back(capsys):
@@ -144,3 +148,22 @@ def test_protocol_study_trains_both_recipes_on_the_same_balanced_cells(capsys):
     out = capsys.readouterr().out
     assert "| paper | 81,569 balanced cells, 200 epochs |" in out and "CVAE by the paper" in out
     assert "| our recipe (1e-3, linear output, symmetry images), continued |" in out
+
+
+def test_sizesplit_study_splits_the_error_by_width_for_each_convention(capsys):
+    """the size-agnostic model's paper split per tiling convention and count of cells: the
+    error shares over the widths cover every test tiling, the conventions' data differ"""
+    assert studies.main(["sizesplit", "--scale", "ci", "--cells", "6", "12",
+                         "--flips", "rotate", "mirror"]) == 0  # fmt: skip
+    rec = json.loads(studies.study_path("sizesplit", "ci").read_text())
+    assert [(r["flip"], r["cells"]) for r in rec["rows"]] == [
+        ("rotate", 6), ("rotate", 12), ("mirror", 6), ("mirror", 12)]  # fmt: skip
+    for r in rec["rows"]:
+        for which in ("model", "lookup"):
+            shares = np.array([b["sse_share"] for b in r["by_width"][which]])
+            np.testing.assert_allclose(shares.sum(0), 1.0)
+        assert sum(r["tilings"]) == r["cells"] * r["sizes"]  # train, validation, test
+        assert all(0 <= f <= 1 for f in r["within_cell_fraction"])
+    rot, mir = rec["rows"][1], rec["rows"][3]
+    assert rot["within_cell_fraction"] != mir["within_cell_fraction"]
+    assert "| rotate | 12 x " in capsys.readouterr().out

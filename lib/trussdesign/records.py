@@ -228,8 +228,9 @@ RECORDS: dict[str, dict[str, Field]] = {
         "size_agnostic_r2_by_cell": F("test R^2 on tilings of seen / never-seen cells"),
         "size_agnostic_paper_split": F(
             "the paper's split (seen cells, unseen sizes): R^2 per "
-            "property, overall, uniform, and the nearest-size "
-            "look-up's"
+            "property, overall, uniform, the nearest-size "
+            "look-up's, the error by tiling width and the variance "
+            "within one cell's sizes"
         ),
         "generate_1e5_seconds": F("time for 10^5 CVAE candidates of one target (s)"),
         "single_design": F(

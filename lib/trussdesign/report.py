@@ -66,6 +66,7 @@ __all__ = [
     "extremes_table",
     "designs_study_table",
     "readout_study_table",
+    "sizesplit_study_table",
     "adopted_recipe",
     "load_studies",
     "study_records",
@@ -282,7 +283,8 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
     adopted = adopted or adopted_recipe()
     rows = ["| data | recipe | links, all pairs | positions R^2 (mean) | stiffness R^2 (9) | "
             "validity: one component / every constraint / repaired | training max E22 / "
-            "min nu21 / max K_V/G_V | designed by FE: max E22 / min nu21 / max K_V/G_V | "
+            "min nu21 / max K_V/G_V | designed by FE (median over search seeds, range): max E22 "
+            "/ min nu21 / max K_V/G_V | "
             "training | distance to the paper |", "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     p = _v("zheng2023.table2.8/32/8")
     rows.append(f"| paper (965,736 trusses) | theirs | {p[0]:.3f} | {p[1]:.3f} | {_span(p[2:])} | "
@@ -316,7 +318,10 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
                 f"(`trussdesign.report.recipe_distance`); least: {best[0]} with the {best[1]} "
                 "recipe.")  # fmt: skip
     if run:
-        rows.append(f"Scale `{run['scale']}`, seed {run['seed']}, commit `{run['commit']}`.")
+        seeds = study["rows"][0].get("design_seeds") if study["rows"] else None
+        searches = f", design searches by seeds {', '.join(map(str, seeds))}" if seeds else ""
+        rows.append(f"Scale `{run['scale']}`, seed {run['seed']}{searches}, commit "
+                    f"`{run['commit']}`.")  # fmt: skip
     return "\n".join(rows)
 
 
@@ -326,10 +331,20 @@ def _designs(row: dict) -> str:
     if "design" not in row:
         return ""
     fmt = {"maximize-E22": ".3f", "minimize-nu21": ".3f", "maximize-KV/GV": ".1f"}
-    vals = [row["design"][t]["best_fe"] for t in fmt]
-    return " / ".join(
-        "none" if v is None else format(v, f) for v, f in zip(vals, fmt.values(), strict=True)
-    )
+    by_seed = row.get("design_by_seed")
+    if not by_seed:
+        vals = [row["design"][t]["best_fe"] for t in fmt]
+        return " / ".join("none" if v is None else format(v, f)
+                          for v, f in zip(vals, fmt.values(), strict=True))  # fmt: skip
+
+    def span(t, f):  # the median over the search seeds, then the range
+        v = sorted(b for b in by_seed[t] if b is not None)
+        if not v:
+            return "none"
+        mid = v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+        return f"{mid:{f}}" + (f" ({v[0]:{f}} to {v[-1]:{f}})" if len(v) > 1 else "")
+
+    return " / ".join(span(t, f) for t, f in fmt.items())
 
 
 def recipe_differences_table() -> str:
@@ -519,6 +534,36 @@ def readout_study_table(study: dict) -> str:
     return "\n".join(rows)
 
 
+def sizesplit_study_table(study: dict) -> str:
+    """Markdown: the size-agnostic model under the paper's split per tiling convention and
+    count of cells (``python -m trussdesign.studies sizesplit``): its R^2 beside the
+    nearest-size look-up's, where its Poisson error lies over the tilings' widths, and how
+    much of the Poisson variance is one cell's size dependence."""
+    rows = ["| tiling convention | cells x sizes (train / test tilings) | test R^2 (E11, E22, "
+            "nu12, nu21); overall | nearest-size look-up R^2; overall | share of the model's "
+            "nu12 / nu21 squared error at width 2 (its share of the tilings) | model's rms nu12 "
+            "/ nu21 error at width 2 and at 10+ | variance of nu12 / nu21 within one cell's "
+            "sizes | training |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    rows.append(f"| paper (Fig. S12) | {_v('pahlavani2023.balanced_cells'):,} x 100 | "
+                f"{_v('pahlavani2023.size_agnostic_r2_overall')} | | | | | |")  # fmt: skip
+    for r in study["rows"]:
+        w = {b["width"]: b for b in r["by_width"]["model"]}
+        two = w["2"]
+        rms = "; ".join("-" if w[c]["rms"] is None else
+                        " / ".join(f"{x:.3f}" for x in w[c]["rms"][2:])
+                        for c in ("2", "10+"))  # fmt: skip
+        rows.append(
+            f"| {r['flip']} | {r['cells']:,} x {r['sizes']} ({r['tilings'][0]:,} / "
+            f"{r['tilings'][-1]:,}) | {_r2(r['r2'])}; {r['r2_overall']:.3f} | "
+            f"{_r2(r['lookup']['r2'])}; {r['lookup']['r2_overall']:.3f} | "
+            f"{_pct(two['sse_share'][2])} / {_pct(two['sse_share'][3])} "
+            f"({_pct(two['fraction'])}) | {rms} | "
+            f"{_pct(r['within_cell_fraction'][2])} / {_pct(r['within_cell_fraction'][3])} | "
+            f"{r['train_seconds'] / 60:.1f} min |"
+        )  # fmt: skip
+    return "\n".join(rows)
+
+
 def protocol_study_table(study: dict) -> str:
     """Markdown: Deep-DRAM's unit-cell models by the paper's protocol and by our recipe at the
     preset's size (``python -m trussdesign.studies protocol``) against the paper's numbers."""
@@ -573,8 +618,9 @@ def recipe_distance(row: dict) -> float:
     ``|ours - paper| / |paper|`` over every number the paper gives for its model, data and
     designs: links (all pairs), positions R^2 (mean of x, y, z), the nine stiffness R^2 (each
     against its own), validity (the paper's measure), the training extremes (max E22,
-    min nu21, max K_V/G_V) and, where the row has them, the three designs by FE (a row without
-    a valid design scores 1 there). The presets adopt the row of least distance."""
+    min nu21, max K_V/G_V) and, where the row has them, the three designs by FE (each the mean
+    deviation over the row's search seeds, ``design_by_seed``; a search without a valid design
+    scores 1). The presets adopt the row of least distance."""
     p = _v("zheng2023.table2.8/32/8")
     m, x = row["metrics"], row["extremes"]
     pairs = [(m["adjacency_accuracy_all_pairs"], p[0]), (sum(m["r2_positions"]) / 3, p[1])]
@@ -582,9 +628,12 @@ def recipe_distance(row: dict) -> float:
     pairs += [(m["validity_connected"], _v("zheng2023.validity"))]
     pairs += [(x[k], _v(f"zheng2023.{k}")) for k in ("max_E22", "min_nu21", "max_KV_over_GV")]
     dev = [abs(a - b) / abs(b) for a, b in pairs]
-    for target, best in (row.get("design") or {}).items():
+    by_seed = row.get("design_by_seed") or {
+        t: [b["best_fe"]] for t, b in (row.get("design") or {}).items()}  # fmt: skip
+    for target, bests in by_seed.items():
         paper = _v(f"zheng2023.design.{target}")
-        dev.append(1.0 if best["best_fe"] is None else abs(best["best_fe"] - paper) / abs(paper))
+        d = [1.0 if b is None else abs(b - paper) / abs(paper) for b in bests]
+        dev.append(sum(d) / len(d))
     return float(sum(dev) / len(dev))
 
 
@@ -1345,7 +1394,8 @@ STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "generators-table": ("extremes-default", extremes_table),
                 "readout-study-table": ("readout-paper", readout_study_table),
                 "designs-study-table": ("designs-default", designs_study_table),
-                "protocol-study-table": ("protocol-paper", protocol_study_table)}  # fmt: skip
+                "protocol-study-table": ("protocol-paper", protocol_study_table),
+                "sizesplit-study-table": ("sizesplit-default", sizesplit_study_table)}  # fmt: skip
 
 
 def records_table() -> str:

@@ -7,7 +7,8 @@ them, as from the notebooks' records).
     paper-text generator with the merged strut count and the authors' scheme with the doubled
     count, each trained with our recipe and with the authors' (cached under ``data/<scale>/``,
     so a rerun only evaluates), scored with the paper's metrics and by the inverse design of
-    Fig. 4 (the preset's settings; checked by FE). Writes
+    Fig. 4 (the preset's settings; checked by FE; one search per ``--design-seeds``, default
+    0 1 2). Writes
     ``build/studies/recipe-<scale>.json``; with ``--publish`` also
     ``results/studies/recipe-<scale>.json``.
 
@@ -47,6 +48,15 @@ them, as from the notebooks' records).
     Writes ``build/studies/protocol-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
 
+``python -m trussdesign.studies sizesplit [--scale default] [--cells 120 480] [--flips rotate
+mirror] [--publish]``
+    Deep-DRAM's size-agnostic model under the paper's split
+    (:func:`trussdesign.pipelines.deepdram.size_agnostic_paper_split`) for each tiling
+    convention and count of cells: its R^2 beside the nearest-size look-up's, where the squared
+    error lies over the tilings' widths, and how much of each property's variance is one cell's
+    size dependence. Writes ``build/studies/sizesplit-<scale>.json``; with ``--publish`` also
+    ``results/studies/``.
+
 Each record carries ``_run``: scale, seed, the commit of the sources, the wall time of the
 call and, per row, the wall time of its training (a cached training keeps the time it took
 when it ran).
@@ -68,6 +78,7 @@ __all__ = [
     "run_readout_study",
     "run_designs_study",
     "run_protocol_study",
+    "run_sizesplit_study",
     "study_path",
     "main",
 ]
@@ -79,7 +90,8 @@ def study_path(name: str, scale: str, published: bool = False):
     return folder / f"{name}-{scale}.json"
 
 
-def run_recipe_study(scale: str = "default", seed: int = 0, progress: bool = True) -> dict:
+def run_recipe_study(scale: str = "default", seed: int = 0, progress: bool = True,
+                     design_seeds=(0, 1, 2)) -> dict:  # fmt: skip
     """The record of :func:`~trussdesign.pipelines.vae.recipe_study`: ``rows``, ``adopted``
     (the row of the combination the preset trains, :func:`~trussdesign.report.adopted_recipe`;
     the ledger's floors read it) and ``_run``."""
@@ -88,7 +100,7 @@ def run_recipe_study(scale: str = "default", seed: int = 0, progress: bool = Tru
     from .report import adopted_recipe
 
     t0, commit = time.perf_counter(), source_commit()  # the code that runs, not the end's
-    rows = recipe_study(scale, seed, progress=progress, design=True)
+    rows = recipe_study(scale, seed, progress=progress, design=True, design_seeds=design_seeds)
     run = {"scale": scale, "seed": seed, "commit": commit,
            "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
     (adopted,) = [r for r in rows if (r["data"], r["recipe"]) == adopted_recipe(scale)]
@@ -278,6 +290,38 @@ def run_protocol_study(
     return out
 
 
+def run_sizesplit_study(scale: str = "default", cells=(120, 480), flips=("rotate", "mirror"),
+                        seed: int = 0, progress: bool = True) -> dict:  # fmt: skip
+    """Rows of :func:`~trussdesign.pipelines.deepdram.size_agnostic_paper_split` per tiling
+    convention (``flips``) and count of ``cells``: ``flip``, ``cells``, ``sizes``, ``tilings``
+    (train / validation / test), ``r2`` and ``r2_overall`` of the model and of the look-up,
+    ``by_width``, ``within_cell_fraction``, ``train_seconds``; with ``_run``."""
+    from .notebooks import source_commit
+    from .pipelines.deepdram import size_agnostic_paper_split
+
+    t0, commit = time.perf_counter(), source_commit()
+    rows = []
+    for flip in flips:
+        for k in cells:
+            info = size_agnostic_paper_split(scale, seed, progress=progress, cells=k,
+                                             flip=flip)["info"]  # fmt: skip
+            sp = info["split"]
+            rows.append({
+                "flip": flip, "cells": info["cells"], "sizes": info["sizes"],
+                "tilings": [int(len(sp[k])) for k in ("train", "val", "test")],
+                "r2": info["test"]["r2"], "r2_overall": info["test"]["r2_overall"],
+                "lookup": {k2: info["lookup"][k2] for k2 in ("r2", "r2_overall")},
+                "by_width": info["by_width"], "within_cell_fraction": info["within_cell_fraction"],
+                "train_seconds": float(info["metrics"]["wall_seconds"]),
+            })  # fmt: skip
+            if progress:
+                print(f"{flip} x {k} cells: R^2 {rows[-1]['r2_overall']:.3f} (look-up "
+                      f"{rows[-1]['lookup']['r2_overall']:.3f})", flush=True)  # fmt: skip
+    run = {"scale": scale, "seed": seed, "commit": commit,
+           "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return {"rows": rows, "_run": run}
+
+
 #: the fields that name an extremes-study row (:func:`merge_rows`)
 EXTREMES_KEY = ("generator", "mirror_struts", "seed")
 
@@ -317,6 +361,8 @@ def main(argv=None) -> int:
     r = sub.add_parser("recipe", help="the truss VAE: data x recipe (ours, the authors')")
     r.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--design-seeds", type=int, nargs="+", default=[0, 1, 2],
+                   help="search seeds of each model's inverse design")  # fmt: skip
     r.add_argument("--publish", action="store_true", help="also write results/studies/")
     e = sub.add_parser("extremes", help="the dataset's extremes under both strut counts")
     e.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
@@ -344,16 +390,28 @@ def main(argv=None) -> int:
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--no-cvae", action="store_true", help="the forward models only")
     q.add_argument("--publish", action="store_true", help="also write results/studies/")
+    z = sub.add_parser("sizesplit", help="Deep-DRAM: the size-agnostic model's paper split by "
+                       "tiling convention and count of cells")  # fmt: skip
+    z.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    z.add_argument("--seed", type=int, default=0)
+    z.add_argument("--cells", type=int, nargs="+", default=[120, 480])
+    z.add_argument("--flips", nargs="+", default=["rotate", "mirror"],
+                   choices=("mirror", "swapped", "rotate", "translate"))  # fmt: skip
+    z.add_argument("--publish", action="store_true", help="also write results/studies/")
     args = ap.parse_args(argv)
     from . import report
 
     if args.study == "recipe":
-        record, table = run_recipe_study(args.scale, args.seed), report.recipe_table
+        record = run_recipe_study(args.scale, args.seed, design_seeds=args.design_seeds)
+        table = report.recipe_table
     elif args.study == "designs":
         record, table = run_designs_study(args.scale, args.seeds), report.designs_study_table
     elif args.study == "protocol":
         record = run_protocol_study(args.scale, args.seed, cvae=not args.no_cvae)
         table = report.protocol_study_table
+    elif args.study == "sizesplit":
+        record = run_sizesplit_study(args.scale, args.cells, args.flips, args.seed)
+        table = report.sizesplit_study_table
     elif args.study == "extremes":
         record = run_extremes_study(args.scale, args.seeds, args.generators, args.workers)
         published = study_path("extremes", args.scale, True)

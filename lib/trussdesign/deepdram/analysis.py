@@ -9,6 +9,10 @@ designs, an FE-guided search from the CVAE's checked candidates fills it
 (:func:`~trussdesign.deepdram.design.refine_window`, when given a budget), and only if that
 falls short too the maps are made from the FE-checked designs with the most negative
 ``max(nu12, nu21)`` and moduli in the window; the selection is recorded as such.
+
+Where a size-agnostic model errs: :func:`error_by_width` splits its squared error over the
+tilings' widths, :func:`within_cell_fraction` measures how much of a tiling set's variance is
+the size of one cell's tiling rather than the cell.
 """
 
 from __future__ import annotations
@@ -32,6 +36,9 @@ from .design import (
 )
 
 __all__ = [
+    "WIDTH_CLASSES",
+    "error_by_width",
+    "within_cell_fraction",
     "StressStudy",
     "stress_study",
     "FeatureDesigns",
@@ -215,3 +222,67 @@ def heatmap_fe_check(sweep: Sweep, targets, per_size: int, rng: np.random.Genera
             mse_fe = float(tiling_mse(fe[j], targets[t]))
             rows.append((D1, D2, t, sweep.mse[si, t], mse_fe, float(ok[j])))
     return np.array(rows, float).reshape(-1, 6)
+
+
+#: the classes of a tiling's width min(D1, D2) that :func:`error_by_width` reports, as
+#: (label, smallest, largest) in cells
+WIDTH_CLASSES = (("2", 2, 2), ("4", 4, 4), ("6-8", 6, 8), ("10+", 10, np.inf))
+
+
+def error_by_width(y, yhat, D1, D2, classes=WIDTH_CLASSES) -> list[dict]:
+    """Where a tiling predictor's error lies across the tilings' widths ``min(D1, D2)``.
+
+    Parameters
+    ----------
+    y, yhat : (n, k) arrays
+        True and predicted properties (any units; shares are per column).
+    D1, D2 : (n,) ints
+        The tilings' sizes in cells.
+    classes : sequence of (label, smallest, largest)
+        Width classes (closed intervals); :data:`WIDTH_CLASSES` by default.
+
+    Returns
+    -------
+    list of dict
+        Per class: ``width`` (its label), ``n``, ``fraction`` (of the n tilings),
+        ``sse_share`` (k,) (its share of each column's summed squared error; the shares of
+        classes covering every tiling sum to 1) and ``rms`` (k,) (root mean squared error
+        within the class; None where the class is empty).
+    """
+    y, yhat = np.atleast_2d(np.asarray(y, float)), np.atleast_2d(np.asarray(yhat, float))
+    if y.shape != yhat.shape:
+        raise ValueError(f"y and yhat differ in shape: {y.shape} vs {yhat.shape}")
+    w = np.minimum(np.asarray(D1), np.asarray(D2))
+    if w.shape != (len(y),):
+        raise ValueError(f"D1 and D2 must hold one size per row of y ({len(y)}), got {w.shape}")
+    e = (y - yhat) ** 2
+    total = e.sum(0)
+    out = []
+    for label, lo, hi in classes:
+        m = (w >= lo) & (w <= hi)
+        n = int(m.sum())
+        share = np.divide(e[m].sum(0), total, out=np.zeros_like(total), where=total > 0)
+        out.append({"width": label, "n": n, "fraction": n / len(y), "sse_share": share.tolist(),
+                    "rms": np.sqrt(e[m].mean(0)).tolist() if n else None})  # fmt: skip
+    return out
+
+
+def within_cell_fraction(tilings: dict) -> list[float]:
+    """The share of each property's variance over ``tilings`` that lies between the sizes of
+    one cell rather than between cells: sum over tilings of (y - the mean of its cell's
+    tilings)^2 over sum of (y - the mean of all)^2, one per property (E11, E22, nu12, nu21).
+    0: a cell's tilings all alike (its size does not matter); 1: every cell averages alike.
+    A cell is its 42 bits."""
+    Y = np.column_stack([tilings[k] for k in PROPERTY_NAMES])
+    keys = np.packbits(np.asarray(tilings["design"], np.uint8), axis=1)
+    _, cell = np.unique(keys, axis=0, return_inverse=True)
+    cell = cell.ravel()
+    count = np.bincount(cell)
+    out = []
+    for y in Y.T:
+        mean = np.bincount(cell, y) / count
+        total = ((y - y.mean()) ** 2).sum()
+        if total == 0:
+            raise ValueError("the tilings' property does not vary: its variance has no parts")
+        out.append(float(((y - mean[cell]) ** 2).sum() / total))
+    return out

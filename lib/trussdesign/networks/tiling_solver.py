@@ -38,6 +38,8 @@ negated (and the ends swapped where the mirror reverses the strut), which leaves
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse
 from scipy.linalg.blas import dsyrk as _syrk
@@ -74,11 +76,74 @@ from .specimen import (
 __all__ = ["TilingSolver", "tiling_solver", "specimen_properties"]
 
 
+@dataclass(frozen=True)
+class _Structure:
+    """The size-only arrays of one D1 x D2 tiling (no design yet): its nodes and their bounds,
+    every candidate strut, the symmetry reduction ``T`` (full DOFs -> reduced unknowns; the
+    identity without one) with ``cols`` (the full DOF each unknown stands for), ``rmap`` and
+    ``sign`` (each full DOF's unknown and sign, -1 where it has none), the element stiffness
+    ``Ke`` and end-force operators ``F`` of every candidate, ``dof`` (m, 6), the representative
+    struts ``rep`` (one per orbit) with their reduced stiffness ``Kr`` and unknowns ``rd``,
+    and ``axes`` (the mirror planes reduced)."""
+
+    nodes: np.ndarray
+    lo: np.ndarray
+    size: np.ndarray
+    cand: np.ndarray
+    T: scipy.sparse.spmatrix
+    cols: np.ndarray
+    rmap: np.ndarray
+    sign: np.ndarray
+    Ke: np.ndarray
+    F: np.ndarray
+    dof: np.ndarray
+    rep: np.ndarray
+    Kr: np.ndarray
+    rd: np.ndarray
+    axes: tuple
+
+
+def _structure(D1: int, D2: int, flip: str, p: dict) -> _Structure:
+    """The :class:`_Structure` of a D1 x D2 tiling by ``flip`` with the material ``p``.
+
+    The mirror planes every tiling of this size has are reduced: even mirrored sizes only (an
+    odd tiling, or another convention's, is symmetric only for a symmetric cell, which the
+    general solver finds by itself)."""
+    nodes = node_positions(3 * D1 + 1, 3 * D2 + 1, SPACING)
+    cand, _ = tile_candidates(D1, D2)
+    n = len(nodes)
+    lo = nodes.min(axis=0)
+    size = nodes.max(axis=0) - lo
+    axes = ()
+    if p["symmetry"] and flip == "mirror":
+        axes = tuple(a for a, D in ((0, D1), (1, D2)) if D % 2 == 0)
+    sym = _mirror_reduction(nodes, cand, lo, size, axes) if axes else None
+    if sym is None:
+        T = scipy.sparse.identity(3 * n, format="csc")
+        cols, weight = np.arange(3 * n), np.ones(len(cand))
+    else:
+        T, cols, weight = sym
+    Tr = T.tocsr()
+    rmap = np.full(3 * n, -1)
+    sign = np.zeros(3 * n)
+    has = np.diff(Tr.indptr) > 0
+    rmap[has], sign[has] = Tr.indices, Tr.data
+    Ke, F = _element_parts(nodes, cand, p)
+    dof = np.concatenate([3 * cand[:, :1] + np.arange(3), 3 * cand[:, 1:] + np.arange(3)], 1)
+    rep = np.flatnonzero(weight)
+    sg = sign[dof[rep]] * np.sqrt(weight[rep])[:, None]
+    Kr = Ke[rep] * sg[:, :, None] * sg[:, None, :]
+    return _Structure(nodes, lo, size, cand, T, cols, rmap, sign, Ke, F, dof, rep, Kr,
+                      rmap[dof[rep]], axes)  # fmt: skip
+
+
 class _LoadCase:
     """The size-only parts of one load case (``axis`` 0: load case 1, 1: load case 2)."""
 
-    def __init__(self, axis, nodes, lo, size, T, cols, rd, Kr, Ke_full, F_rep, dof, rep, p,
-                 sparse=True):  # fmt: skip
+    def __init__(self, axis: int, st: _Structure, p: dict, sparse: bool = True):
+        nodes, lo, size, T, cols = st.nodes, st.lo, st.size, st.T, st.cols
+        rd, Kr, Ke_full, dof, rep = st.rd, st.Kr, st.Ke, st.dof, st.rep
+        F_rep = st.F[rep]
         n3, r = T.shape
         other = 1 - axis
         x, y = nodes[:, axis], nodes[:, other]
@@ -455,69 +520,26 @@ class TilingSolver:
             self._inner = TilingSolver(D2, D1, method, orient=False, flip=flip, **params)
             self.sources, self.reduced = self._inner.sources, self._inner.reduced
             return
-        nodes = node_positions(3 * D1 + 1, 3 * D2 + 1, SPACING)
-        cand, _ = tile_candidates(D1, D2)
         # (m, 2) the cell struts of each candidate (two where neighbours share it)
         self.sources = tile_sources(D1, D2, flip)
-        n = len(nodes)
-        lo = nodes.min(axis=0)
-        size = nodes.max(axis=0) - lo
-        # the planes every tiling of this size has: even mirrored sizes only (an odd tiling,
-        # or another convention's, is symmetric only for a symmetric cell, which the general
-        # solver finds by itself)
-        axes = ()
-        if p["symmetry"] and flip == "mirror":
-            axes = tuple(a for a, D in ((0, D1), (1, D2)) if D % 2 == 0)
-        sym = _mirror_reduction(nodes, cand, lo, size, axes) if axes else None
-        if sym is None:
-            T = scipy.sparse.identity(3 * n, format="csc")
-            cols, weight = np.arange(3 * n), np.ones(len(cand))
-        else:
-            T, cols, weight = sym
-        Tr = T.tocsr()
-        rmap = np.full(3 * n, -1)
-        sign = np.zeros(3 * n)
-        has = np.diff(Tr.indptr) > 0
-        rmap[has], sign[has] = Tr.indices, Tr.data
-        Ke, F = _element_parts(nodes, cand, p)
-        dof = np.concatenate([3 * cand[:, :1] + np.arange(3), 3 * cand[:, 1:] + np.arange(3)], 1)
-        self.rep = np.flatnonzero(weight)
-        sg = sign[dof[self.rep]] * np.sqrt(weight[self.rep])[:, None]
-        Kr = Ke[self.rep] * sg[:, :, None] * sg[:, None, :]
-        rd = rmap[dof[self.rep]]
-        self.reduced = T.shape[1]
-        self.cases = [
-            _LoadCase(
-                axis,
-                nodes,
-                lo,
-                size,
-                T,
-                cols,
-                rd,
-                Kr,
-                Ke,
-                F[self.rep],
-                dof,
-                self.rep,
-                p,
-                sparse=method == "sparse",
-            )  # fmt: skip
-            for axis in (0, 1)
-        ]
+        st = _structure(D1, D2, flip, p)
+        self.rep, self.reduced = st.rep, st.T.shape[1]
+        self.cases = [_LoadCase(axis, st, p, sparse=method == "sparse") for axis in (0, 1)]
         if method == "strips":
-            s_rep = sign[dof[self.rep]]
-            if not np.isin(s_rep, (0.0, 1.0)).all():
-                raise AssertionError("a representative node's own DOF has a negative sign")
-            nx = 3 * D1 + 1
-            _check_row_period(cand, self.sources, nx)
-            imax = 3 * D1 // 2 if 0 in axes else 3 * D1
-            jmax = 3 * D2 // 2 if 1 in axes else 3 * D2
-            self._strips = _Strips(nx, imax, jmax, cand[self.rep], Kr)
-            self._strip_cases = [
-                _StripCase(self._strips, rmap, self.reduced, lc.full_free, lc.full_value)
-                for lc in self.cases
-            ]
+            self._strips, self._strip_cases = self._strip_solver(st)
+
+    def _strip_solver(self, st: _Structure):
+        """The strips of ``method="strips"`` and each load case's solver over them."""
+        if not np.isin(st.sign[st.dof[st.rep]], (0.0, 1.0)).all():
+            raise AssertionError("a representative node's own DOF has a negative sign")
+        nx = 3 * self.D1 + 1
+        _check_row_period(st.cand, self.sources, nx)
+        imax = 3 * self.D1 // 2 if 0 in st.axes else 3 * self.D1
+        jmax = 3 * self.D2 // 2 if 1 in st.axes else 3 * self.D2
+        strips = _Strips(nx, imax, jmax, st.cand[st.rep], st.Kr)
+        cases = [_StripCase(strips, st.rmap, self.reduced, lc.full_free, lc.full_value)
+                 for lc in self.cases]  # fmt: skip
+        return strips, cases
 
     def __repr__(self):
         return (f"TilingSolver({self.D1} x {self.D2}, {self.flip}: {len(self.sources)} "

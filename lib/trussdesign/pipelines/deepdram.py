@@ -14,6 +14,7 @@ from ..deepdram.training import (
     ForwardOptions,
     SizeAgnosticOptions,
     nearest_size_lookup,
+    predict_sizes,
     train_cvae,
     train_forward,
     train_size_agnostic,
@@ -103,22 +104,23 @@ def tiling_sample_dataset(
 
 
 def tiling_dataset(
-    scale: str, designs, progress: bool = True, readout: str = "paper", **kw
+    scale: str, designs, progress: bool = True, readout: str = "paper", flip: str = FLIP, **kw
 ) -> dict:
-    """The combinatorial dataset of ``designs`` at the scale's sizes, cached like
-    :func:`unit_cell_dataset`. Returns ``{field: array}`` plus ``"folder"``."""
+    """The combinatorial dataset of ``designs`` at the scale's sizes, tiled by ``flip``
+    (:data:`~trussdesign.networks.network.FLIPS`), cached like :func:`unit_cell_dataset`.
+    Returns ``{field: array}`` plus ``"folder"``."""
     P = preset(scale)
     designs = np.asarray(designs, np.uint8)
     params = {
         "designs": hashlib.sha256(designs.tobytes()).hexdigest(),
         "max": P.tiling_max,
         "readout": readout,
-        "flip": FLIP,
+        "flip": flip,
     }
     folder = artifact_folder(scale, "randomnet-tilings", "t", params, TILINGS_VERSION)
     chunk = max(1, min(64, len(designs)))
     store = build_tilings(folder, designs, even_sizes(P.tiling_max), chunk, progress=progress,
-                          readout=readout, flip=FLIP, **kw)  # fmt: skip
+                          readout=readout, flip=flip, **kw)  # fmt: skip
     return {**store.read(), "folder": folder}
 
 
@@ -246,23 +248,37 @@ PAPER_SIZE_AGNOSTIC = {"lr": 1e-4, "augment": False}
 
 
 def size_agnostic_paper_split(
-    scale: str, seed: int = 0, progress: bool = False, readout: str = "paper"
+    scale: str,
+    seed: int = 0,
+    progress: bool = False,
+    readout: str = "paper",
+    cells: int | None = None,
+    flip: str = FLIP,
 ) -> dict:
-    """The size-agnostic model under the paper's split: ``size_split_cells`` balanced cells
-    (a seeded draw) tiled at every even size up to ``tiling_max``, a random tenth of those
-    tilings held out, so the test set holds cells seen in training at other sizes (the paper's
-    81,569 cells x 100 sizes, of which each test cell was seen at about 90), trained by
+    """The size-agnostic model under the paper's split: ``cells`` (default: the preset's
+    ``size_split_cells``) balanced cells (a seeded draw) tiled by ``flip`` at every even size
+    up to ``tiling_max``, a random tenth of those tilings held out, so the test set holds cells
+    seen in training at other sizes (the paper's 81,569 cells x 100 sizes, of which each test
+    cell was seen at about 90), trained by
     :data:`PAPER_SIZE_AGNOSTIC` on the tilings alone, cached under ``data/<scale>/deepdram/``.
 
     Returns ``{"model", "scalers", "info", "tilings"}``; ``info["lookup"]`` holds the metrics of
     :func:`~trussdesign.deepdram.training.nearest_size_lookup` on the same test tilings (the
-    same cell at its nearest training size, no learning), the bar this split sets.
+    same cell at its nearest training size, no learning), the bar this split sets;
+    ``info["by_width"]`` where the model's and the look-up's squared errors lie over the
+    tilings' widths (:func:`~trussdesign.deepdram.analysis.error_by_width`);
+    ``info["within_cell_fraction"]`` the share of each property's variance that is one cell's
+    size dependence (:func:`~trussdesign.deepdram.analysis.within_cell_fraction`).
     """
+    from ..deepdram.analysis import error_by_width, within_cell_fraction
+
     P = preset(scale)
     bal = unit_cell_dataset(scale, seed, progress=progress, readout=readout)["balanced"]
-    k = min(P.size_split_cells, len(bal["design"]))
+    k = min(P.size_split_cells if cells is None else int(cells), len(bal["design"]))
+    if k < 1:
+        raise ValueError(f"cells must be at least 1, got {cells}")
     pick = np.sort(stream(seed, "size_split").choice(len(bal["design"]), k, replace=False))
-    tl = tiling_dataset(scale, bal["design"][pick], progress=progress, readout=readout)
+    tl = tiling_dataset(scale, bal["design"][pick], progress=progress, readout=readout, flip=flip)
     options = SizeAgnosticOptions(epochs=P.forward_paper_epochs, seed=seed, readout=readout,
                                   **PAPER_SIZE_AGNOSTIC)  # fmt: skip
     params = {**options.key(), "device": _device(), "folder": tl["folder"].name}
@@ -276,7 +292,13 @@ def size_agnostic_paper_split(
     look = nearest_size_lookup(tl, sp["train"], sp["test"])
     ok = np.isfinite(look).all(1)  # a cell with every tiling held out has nothing to look up
     info["lookup"] = {**regression_metrics(true[ok], look[ok]), "n": int(ok.sum())}
-    info["cells"], info["sizes"] = k, len(even_sizes(P.tiling_max))
+    pred = predict_sizes(model, scalers, tl["design"][sp["test"]], tl["D1"][sp["test"]],
+                         tl["D2"][sp["test"]])  # fmt: skip
+    D1, D2 = tl["D1"][sp["test"]], tl["D2"][sp["test"]]
+    info["by_width"] = {"model": error_by_width(true, pred, D1, D2),
+                        "lookup": error_by_width(true[ok], look[ok], D1[ok], D2[ok])}  # fmt: skip
+    info["within_cell_fraction"] = within_cell_fraction(tl)
+    info["cells"], info["sizes"], info["flip"] = k, len(even_sizes(P.tiling_max)), flip
     return {"model": model, "scalers": scalers, "info": info, "tilings": tl}
 
 

@@ -80,7 +80,8 @@ STUDY_TARGETS = ("maximize-E22", "minimize-nu21", "maximize-KV/GV")
 
 
 def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict | None = None,
-                 n_prior: int | None = None, design: bool = False) -> list[dict]:  # fmt: skip
+                 n_prior: int | None = None, design: bool = False,
+                 design_seeds=None) -> list[dict]:  # fmt: skip
     """The four combinations of data (:data:`STUDY_DATA`: our paper-text generator with the
     merged strut count, the authors' scheme with the doubled count) and recipe (ours, the
     authors'), each trained at the preset's size (cached) and scored on its own test split
@@ -92,12 +93,16 @@ def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict |
 
     With ``design``, each model also runs the inverse design of Fig. 4 for
     :data:`STUDY_TARGETS` at the preset's settings (:func:`~trussdesign.vae.inverse.
-    inverse_design`: gradient search, FE check, FE-guided refinement).
+    inverse_design`: gradient search, FE check, FE-guided refinement), once per search seed of
+    ``design_seeds`` (default: ``seed`` alone): one search's best design varies with its seed
+    (the designs study), so several seeds score a model's designs, not one search's luck.
 
     Returns one dict per combination: ``data``, ``recipe``, ``n_train``, ``metrics`` (the
     scalar outputs of :func:`~trussdesign.vae.evaluate.evaluate_vae`), ``extremes``,
-    ``train_seconds`` and, with ``design``, ``design`` (target -> the best design's FE value,
-    its percent beyond the training extreme, the training extreme; None where no valid design).
+    ``train_seconds`` and, with ``design``, ``design`` (target -> the first seed's best
+    design: its FE value, its percent beyond the training extreme, the training extreme; None
+    where no valid design), ``design_seeds`` and ``design_by_seed`` (target -> the best FE
+    value of each seed's search, None where it found no valid design).
     """
     from ..trusses.population import extremes
     from ..vae.decode import data_conventions
@@ -127,14 +132,20 @@ def recipe_study(scale: str, seed: int = 0, progress: bool = False, data: dict |
                 "conventions": data_conventions(d),
             }  # fmt: skip
             if design:
-                row["design"] = {}
+                seeds = [seed] if design_seeds is None else [int(x) for x in design_seeds]
+                row["design"], row["design_seeds"], row["design_by_seed"] = {}, seeds, {}
                 for target in STUDY_TARGETS:
-                    res = inverse_design(
-                        model, scaler, d, target, split["train"], n_init=P.design_init,
-                        steps=P.design_steps, refine_rounds=P.design_refine_rounds, seed=seed,
-                    )  # fmt: skip
-                    s = res.summary()
-                    row["design"][target] = {k: s[k] for k in (
-                        "best_fe", "best_improvement_percent", "training_extreme")}  # fmt: skip
+                    best = []
+                    for s_ in seeds:
+                        res = inverse_design(
+                            model, scaler, d, target, split["train"], n_init=P.design_init,
+                            steps=P.design_steps, refine_rounds=P.design_refine_rounds, seed=s_,
+                        )  # fmt: skip
+                        s = res.summary()
+                        best.append(s["best_fe"])
+                        if s_ == seeds[0]:
+                            keep = ("best_fe", "best_improvement_percent", "training_extreme")
+                            row["design"][target] = {k: s[k] for k in keep}
+                    row["design_by_seed"][target] = best
             rows.append(row)
     return rows
