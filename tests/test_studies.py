@@ -70,9 +70,10 @@ def test_readout_study_reads_every_readout_of_the_same_fe(capsys):
 
 
 def test_presets_adopt_the_published_study_row_closest_to_the_paper():
-    """The presets' data x recipe is the published recipe study's row of least distance to the
-    paper (``report.recipe_distance``), so a new study that moves the answer fails here until
-    the presets follow it."""
+    """The presets' data x recipe is the one the published recipe study puts closest to the
+    paper (``report.closest_recipe``: the data by its training extremes, then its recipe by
+    ``report.recipe_distance``), so a new study that moves the answer fails here until the
+    presets follow it."""
     from trussdesign.paths import source_root
     from trussdesign.report import adopted_recipe, closest_recipe, load_studies
 
@@ -167,3 +168,26 @@ def test_sizesplit_study_splits_the_error_by_width_for_each_convention(capsys):
     rot, mir = rec["rows"][1], rec["rows"][3]
     assert rot["within_cell_fraction"] != mir["within_cell_fraction"]
     assert "| rotate | 12 x " in capsys.readouterr().out
+
+
+def test_closest_recipe_chooses_the_data_by_its_extremes_then_the_recipe():
+    """a row that wins the single distance by its model scores on data further from the
+    paper's does not choose the data; on the chosen data, the recipe of least distance wins"""
+    from trussdesign import ledger
+    from trussdesign.report import closest_recipe, data_distance, least_distance_recipe
+
+    p = ledger.paper("zheng2023.table2.8/32/8").value
+    good = {"adjacency_accuracy_all_pairs": p[0], "r2_positions": [p[1]] * 3,
+            "r2_stiffness": list(p[2:]), "validity_connected": 0.823}  # fmt: skip
+    poor = dict(good, r2_stiffness=[0.5] * 9)
+    paper_x = {k: ledger.paper(f"zheng2023.{k}").value
+               for k in ("max_E22", "min_nu21", "max_KV_over_GV")}  # fmt: skip
+    near = dict(paper_x, min_nu21=0.9 * paper_x["min_nu21"])  # one extreme 10% off
+    far = dict(paper_x, min_nu21=0.5 * paper_x["min_nu21"])  # 50% off
+    rows = [{"data": "far", "recipe": "a", "metrics": good, "extremes": far},
+            {"data": "near", "recipe": "a", "metrics": poor, "extremes": near},
+            {"data": "near", "recipe": "b", "metrics": dict(poor, r2_stiffness=[0.6] * 9),
+             "extremes": near}]  # fmt: skip
+    assert abs(data_distance(rows[1]) - 0.1 / 3) < 1e-12
+    assert least_distance_recipe({"rows": rows}) == ("far", "a")
+    assert closest_recipe({"rows": rows}) == ("near", "b")

@@ -42,7 +42,9 @@ __all__ = [
     "STATUS",
     "Claim",
     "recipe_distance",
+    "data_distance",
     "closest_recipe",
+    "least_distance_recipe",
     "not_one_run",
     "compare_records",
     "compare_runs",
@@ -313,9 +315,15 @@ def recipe_table(study: dict, adopted: tuple | None = None) -> str:
                 + "; ".join(f"the `{k[0]}` rules with the {k[1]} strut count "
                             f"({', '.join(dict.fromkeys(v))})" for k, v in judged.items())
                 + " (`trussdesign.vae.decode.data_conventions`).")  # fmt: skip
-    best = closest_recipe(study)
-    rows.append(f"Distance: the mean relative deviation from the paper's numbers of the row "
-                f"(`trussdesign.report.recipe_distance`); least: {best[0]} with the {best[1]} "
+    best, least = closest_recipe(study), least_distance_recipe(study)
+    data_d = {r["data"]: data_distance(r) for r in study["rows"]}
+    rows.append("Distance: the mean relative deviation from the paper's numbers of the row "
+                "(`trussdesign.report.recipe_distance`); least: "
+                f"{least[0]} with the {least[1]} recipe. Adopted "
+                "(`trussdesign.report.closest_recipe`): the data whose training extremes are "
+                "closest to the paper's ("
+                + ", ".join(f"{k} {_pct(v, 1)}" for k, v in data_d.items())
+                + f"), then its recipe of least distance: {best[0]} with the {best[1]} "
                 "recipe.")  # fmt: skip
     if run:
         seeds = study["rows"][0].get("design_seeds") if study["rows"] else None
@@ -613,6 +621,16 @@ def protocol_study_table(study: dict) -> str:
     return "\n".join(rows)
 
 
+def data_distance(row: dict) -> float:
+    """How far a recipe-study row's training data is from the paper's: the mean relative
+    deviation of its training extremes (max E22, min nu21, max K_V/G_V), the numbers the paper
+    gives for its data rather than for its model (the same for every recipe on one data)."""
+    x = row["extremes"]
+    ks = ("max_E22", "min_nu21", "max_KV_over_GV")
+    return float(sum(abs(x[k] - _v(f"zheng2023.{k}")) / abs(_v(f"zheng2023.{k}"))
+                     for k in ks) / len(ks))  # fmt: skip
+
+
 def recipe_distance(row: dict) -> float:
     """How far a recipe-study row is from the paper: the mean relative deviation
     ``|ours - paper| / |paper|`` over every number the paper gives for its model, data and
@@ -620,7 +638,7 @@ def recipe_distance(row: dict) -> float:
     against its own), validity (the paper's measure), the training extremes (max E22,
     min nu21, max K_V/G_V) and, where the row has them, the three designs by FE (each the mean
     deviation over the row's search seeds, ``design_by_seed``; a search without a valid design
-    scores 1). The presets adopt the row of least distance."""
+    scores 1). :func:`closest_recipe` chooses the data by :func:`data_distance` first."""
     p = _v("zheng2023.table2.8/32/8")
     m, x = row["metrics"], row["extremes"]
     pairs = [(m["adjacency_accuracy_all_pairs"], p[0]), (sum(m["r2_positions"]) / 3, p[1])]
@@ -638,7 +656,18 @@ def recipe_distance(row: dict) -> float:
 
 
 def closest_recipe(study: dict) -> tuple:
-    """``(data, recipe)`` of the study row of least :func:`recipe_distance`."""
+    """``(data, recipe)`` the presets adopt from a recipe study: the data of least
+    :func:`data_distance` (which data set reproduces the paper's is a question of the data's
+    own numbers, not of 12 model scores), then, on that data, the recipe of least
+    :func:`recipe_distance` (its model scores and designs; its extremes are the data's)."""
+    data = min(study["rows"], key=data_distance)["data"]
+    best = min((r for r in study["rows"] if r["data"] == data), key=recipe_distance)
+    return best["data"], best["recipe"]
+
+
+def least_distance_recipe(study: dict) -> tuple:
+    """``(data, recipe)`` of the study row of least :func:`recipe_distance` over all rows (one
+    number for data, model and designs together), shown beside :func:`closest_recipe`."""
     best = min(study["rows"], key=recipe_distance)
     return best["data"], best["recipe"]
 
