@@ -37,11 +37,12 @@ class Preset:
     dataset_size: int
     #: the generator behind the dataset (:mod:`trussdesign.trusses.generators`): ``"authors"``
     #: (the scheme of the authors' scripts) at ``default`` and ``paper``, with
-    #: ``dataset_mirror_struts`` ``"doubled"``: of the recipe study's two data sets, the one whose
-    #: training extremes are closest to the paper's, with its recipe of least distance
-    #: (:func:`~trussdesign.report.closest_recipe`, docs/truss_vae.md); ``"paper"`` (the paper's text, merged) at ``ci``, where the 300
-    #: trusses of the authors' scheme teach the VAE no offsets (free-offset R^2 at the training
-    #: mean's, measured); notebook 02 builds the other generator's set beside it
+    #: ``dataset_mirror_struts`` ``"doubled"``: of the recipe study's two data sets, the one
+    #: whose training extremes are closest to the paper's, with its recipe of least distance
+    #: (:func:`~trussdesign.report.closest_recipe`, docs/truss_vae.md); ``"paper"`` (the
+    #: paper's text, merged) at ``ci``, where the 300 trusses of the authors' scheme teach the
+    #: VAE no offsets (free-offset R^2 at the training mean's, measured); notebook 02 builds
+    #: the other generator's set beside it
     dataset_generator: str
     #: random streams of the paper generator's library stage
     #: (:func:`~trussdesign.trusses.dataset.build_dataset`): ``"shared"`` (one stream, chains in
