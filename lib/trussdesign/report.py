@@ -695,6 +695,15 @@ def _study_flip_range(r: dict):
     return None if res is None else res["paper"]["extrapolated"]
 
 
+def _study_sizesplit_best(r: dict):
+    """The sizesplit study's overall R^2 at its largest count of cells under the package's
+    tiling convention (:data:`~trussdesign.networks.network.FLIP`); None without such a row."""
+    from .networks.network import FLIP
+
+    rows = [x for x in (r or {}).get("rows", []) if x["flip"] == FLIP]
+    return max(rows, key=lambda x: x["cells"])["r2_overall"] if rows else None
+
+
 def study_records(studies: dict, scale: str = "default") -> dict:
     """The published studies at ``scale`` as floor records: ``{"study:<name>": record}`` (the
     ledger's floors and the status table's claims name a study so,
@@ -1300,6 +1309,9 @@ STATUS: tuple[Claim, ...] = (
           "(variance-weighted)", "pahlavani2023.size_agnostic_r2_overall",
           "09_deepdram_heatmaps", lambda r: _get(r, "size_agnostic_paper_split.r2_overall"),
           "abs", (0.01, 0.05), "docs/deepdram.md"),
+    Claim("size-agnostic model, the paper's split with the most cells studied (the package's "
+          "convention): overall R^2", "pahlavani2023.size_agnostic_r2_overall",
+          "study:sizesplit", _study_sizesplit_best, "abs", (0.01, 0.05), "docs/deepdram.md"),
     Claim("peak stress: max / min difference at similar MSE (%)",
           "pahlavani2023.peak_stress_difference_percent", "10_deepdram_stress_and_features",
           lambda r: None if not r.get("stress") else
