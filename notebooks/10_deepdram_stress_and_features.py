@@ -55,7 +55,12 @@ from trussdesign.networks import (
     tile,
 )
 from trussdesign.networks.export import network_stl
-from trussdesign.networks.features import dominant_structures, peak_stress_extremes
+from trussdesign.networks.features import (
+    dominant_structures,
+    peak_stress_difference,
+    peak_stress_extremes,
+    peak_stress_readings,
+)
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
 from trussdesign.pipelines import pipeline_models
@@ -76,7 +81,9 @@ def cap(D):
 # Per request, `stress_designs` of the accepted designs (`deepdram.analysis.stress_study`),
 # their tilings through the FE; marked: two designs of similar model MSE (the middle third of
 # the group's range) with the lowest and the highest peak stresses
-# (`networks.features.peak_stress_extremes`).
+# (`networks.features.peak_stress_extremes`). The paper's "difference" is loose; the record keeps
+# its readings side by side (`networks.features.PEAK_READINGS`: relative to the low peak or as a
+# ratio, among the middle third of the designs by MSE or among all accepted ones).
 
 # %%
 groups = [((4, 4), (-0.2, 0.2)), ((10, 4), (0.5, 0.5)), ((10, 10), (-0.2, -0.2))]
@@ -91,6 +98,7 @@ study = [
         n=P.deepdram_candidates,
         seed=seed,
         stress_scale=SIGMA0,
+        max_n=P.stress_candidates,
     )  # fmt: skip
     for (D1, D2), nu in groups
 ]
@@ -114,9 +122,12 @@ for ax, g, (a, b) in zip(axes, study, pairs, strict=True):
             "size": [D1, D2],
             "accepted": int(g.accepted),
             "analysed": int(len(g.mse)),
+            "candidates": int(g.candidates),
             "peak_norm_low": float(na),
             "peak_norm_high": float(nb),
-            "difference_percent": float(100 * (nb - na) / na),
+            "difference_percent": peak_stress_difference(g.mse, g.peaks),
+            # the other readings of the paper's "difference" (networks.features.PEAK_READINGS)
+            "readings": peak_stress_readings(g.mse, g.peaks),
             "mse_low": float(g.mse[a]),
             "mse_high": float(g.mse[b]),
             "fe_within_tolerance": int(g.within.sum()),
@@ -129,7 +140,9 @@ savefig(fig, "pahlavani2023_fig6b_peak_stresses", figures_dir, scale)
 for s in rec["stress"]:
     print(
         f"{s['size']}: {s['analysed']} of {s['accepted']} accepted designs analysed; "
-        f"peak-stress difference {s['difference_percent']:.0f}% at similar MSE; "
+        f"peak-stress difference {s['difference_percent']:.0f}% at similar MSE ("
+        + ", ".join(f"{k}: {v:.0f}%" for k, v in s["readings"].items())
+        + "); "
         f"{s['fe_within_tolerance']} within the per-property tolerances by FE"
     )
 

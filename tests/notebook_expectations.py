@@ -314,6 +314,12 @@ EXPECTATIONS = {
                 [g["size"] for g in s] == [[4, 4], [6, 4], [6, 6]]  # capped at tiling_max 6
                 and all(g["analysed"] == 12 and g["difference_percent"] >= 0 for g in s)
                 and all(g["peak_norm_high"] >= g["peak_norm_low"] > 0 for g in s)
+                and all(
+                    g["readings"]["relative, middle third"] == g["difference_percent"]
+                    and g["readings"]["relative, all accepted"] >= g["difference_percent"]
+                    and g["candidates"] >= g["analysed"]
+                    for g in s
+                )
                 and all(0 <= g["fe_within_tolerance"] <= g["analysed"] for g in s)
             ),
             None,

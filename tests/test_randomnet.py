@@ -547,3 +547,29 @@ def test_the_hyperbolas_are_drawn_inside_the_axes_on_both_branches():
         np.testing.assert_allclose(x * y, x[0] * y[0])  # one product along each
     assert ax.get_xlim() == (-1, 2) and len([h for h in lines if h.get_label()[0] != "_"]) == 2
     plt.close(fig)
+
+
+def test_peak_stress_readings_pin_the_band_and_the_measure():
+    from trussdesign.networks.features import (
+        PEAK_READINGS,
+        peak_stress_difference,
+        peak_stress_readings,
+    )
+
+    mse = np.array([0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
+    peaks = np.array([[0, 0.5], [9, 9], [3, 4], [1, 1], [5, 12], [100, 100]], float)
+    # middle third: designs 2, 3 (norms 5 and sqrt 2); all: norms 0.5 and 100 sqrt 2
+    assert peak_stress_difference(mse, peaks) == pytest.approx(100 * (5 / np.sqrt(2) - 1))
+    r = peak_stress_readings(mse, peaks)
+    assert list(r) == list(PEAK_READINGS)
+    assert r["ratio, middle third"] == pytest.approx(100 * 5 / np.sqrt(2))
+    assert r["relative, all accepted"] == pytest.approx(100 * (100 * np.sqrt(2) / 0.5 - 1))
+    assert r["ratio, all accepted"] - r["relative, all accepted"] == pytest.approx(100)
+    with pytest.raises(ValueError, match="measure"):
+        peak_stress_difference(mse, peaks, measure="absolute")
+    with pytest.raises(ValueError, match="band"):
+        peak_stress_difference(mse, peaks, band=0)
+    with pytest.raises(ValueError, match="zero"):
+        peak_stress_difference(mse[:1], np.zeros((1, 2)))
+    with pytest.raises(ValueError, match="finite"):
+        peak_stress_difference([0.1, np.nan], np.ones((2, 2)))

@@ -127,6 +127,9 @@ class Preset:
     heatmap_fe_checks: int
     #: designs FE-analysed per group for the peak-stress study of Fig. 6 (paper: 1,000)
     stress_designs: int
+    #: CVAE candidates at most for a Fig. 6 request that accepts fewer than
+    #: ``stress_designs`` of ``deepdram_candidates`` (the paper takes its first 1,000 accepted)
+    stress_candidates: int
     #: double-auxetic designs per size behind the probability maps of Fig. 7 (paper: 250)
     feature_designs: int
     #: FE runs of the guided search that fills Fig. 7's window from the CVAE's checked
@@ -196,6 +199,7 @@ _PRESETS = {
         deepdram_candidates=500,
         heatmap_fe_checks=2,
         stress_designs=12,
+        stress_candidates=500,
         feature_designs=30,
         window_refine_evals=3_000,
         scaling_vae_sizes=(60, 120, 240),
@@ -246,7 +250,8 @@ _PRESETS = {
         loose_place_specimens=400,
         deepdram_candidates=10_000,
         heatmap_fe_checks=10,
-        stress_designs=200,
+        stress_designs=1_000,
+        stress_candidates=500_000,
         feature_designs=250,
         window_refine_evals=40_000,
         scaling_vae_sizes=(1_000, 4_000, 16_000, 96_000),
@@ -298,6 +303,7 @@ _PRESETS = {
         deepdram_candidates=100_000,
         heatmap_fe_checks=30,
         stress_designs=1_000,
+        stress_candidates=1_000_000,
         feature_designs=250,
         window_refine_evals=40_000,
         scaling_vae_sizes=(10_000, 100_000, 961_736),

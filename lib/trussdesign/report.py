@@ -25,6 +25,7 @@ import numpy as np
 
 from . import ledger
 from . import records as schema
+from .networks.features import PEAK_READINGS
 from .paths import build_dir, results_dir, source_root
 from .presets import preset
 
@@ -809,10 +810,15 @@ def stress_table(r10: dict) -> str:
     rows = ["| study | ours | paper |", "|---|---|---|"]
     for g, p in zip(r10["stress"], paper):  # noqa: B905 (the paper's three groups)
         D1, D2 = g["size"]
+        cand = f" of {g['candidates']:,} candidates" if "candidates" in g else ""
+        readings = g.get("readings", {})  # the package's reading first, then the others
+        other = "".join(f"; {k}: {readings[k]:.0f}%" for k in list(PEAK_READINGS)[1:]
+                        if k in readings)  # fmt: skip
         rows.append(f"| Fig. 6, {D1} x {D2}: peak von Mises difference at similar MSE "
-                    f"({g['analysed']} of {g['accepted']} accepted designs analysed; FE: "
+                    f"({g['analysed']} of {g['accepted']} accepted designs{cand} analysed; FE: "
                     f"{g.get('fe_accepted', '?')} with MSE < 0.1, {g['fe_within_tolerance']} "
-                    f"within the tolerances) | {g['difference_percent']:.0f}% | {p:.0f}% |")  # fmt: skip
+                    f"within the tolerances) | {g['difference_percent']:.0f}%{other} | "
+                    f"{p:.0f}% |")  # fmt: skip
     want = _v("pahlavani2023.feature_designs")
     for size, f in r10["features"].items():
         lo, hi = f["max_nu_range"] or (float("nan"), float("nan"))

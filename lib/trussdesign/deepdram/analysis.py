@@ -61,6 +61,7 @@ class StressStudy:
         per-property tolerances of the target (:data:`~trussdesign.deepdram.design.TOLERANCES`);
         :attr:`fe_accepted` counts those FE puts below the acceptance MSE
     accepted : designs with model MSE below the threshold (before sampling)
+    candidates : CVAE candidates drawn for the request
     """
 
     size: tuple
@@ -71,6 +72,7 @@ class StressStudy:
     accepted: int
     fe: np.ndarray | None = None
     within: np.ndarray | None = None
+    candidates: int = 0
 
     @property
     def fe_accepted(self) -> int:
@@ -90,21 +92,31 @@ def stress_study(
     seed: int = 0,
     stress_scale: float = 1.0,
     threshold: float = MSE_THRESHOLD,
+    max_n: int | None = None,
 ) -> StressStudy:
     """Generate for ``target`` at ``D1 x D2`` (``n`` candidates,
     :func:`~trussdesign.deepdram.design.design_tiling`), take ``count`` of the accepted
     designs (a sample drawn with ``rng``; the best ``count`` by MSE when fewer are accepted)
-    and FE-analyse their tilings."""
+    and FE-analyse their tilings.
+
+    With ``max_n`` above ``n``, a request that accepts fewer than ``count`` designs of ``n``
+    candidates is generated again with more candidates (in proportion to the shortfall, at
+    most ``max_n``), as the paper takes the first 1,000 designs with MSE below 0.1.
+    """
     target = np.asarray(target, float)
     r = design_tiling(models, target, D1, D2, n=n, seed=seed)
     ok = np.flatnonzero(r.mse < threshold)
+    if max_n is not None and max_n > n and len(ok) < count:
+        n = int(min(max_n, np.ceil(1.25 * n * count / max(len(ok), 1))))
+        r = design_tiling(models, target, D1, D2, n=n, seed=seed)
+        ok = np.flatnonzero(r.mse < threshold)
     pool = ok if len(ok) >= count else np.arange(min(count, len(r.mse)))
     pick = np.sort(rng.choice(pool, size=min(count, len(pool)), replace=False))
     fe = specimen_properties(r.designs[pick], D1, D2)
     peaks = np.column_stack([fe["max_von_mises_1"], fe["max_von_mises_2"]]) / stress_scale
     props = np.column_stack([fe[k] for k in PROPERTY_NAMES])
     return StressStudy((D1, D2), target, r.designs[pick], r.mse[pick], peaks, len(ok), props,
-                       within_tolerance(props, target))  # fmt: skip
+                       within_tolerance(props, target), n)  # fmt: skip
 
 
 @dataclass

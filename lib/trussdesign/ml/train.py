@@ -136,6 +136,68 @@ def _batches(n, batch_size, generator):
     return [perm[i : i + batch_size] for i in range(0, n, batch_size)]
 
 
+@dataclass
+class _Progress:
+    """Where a training stands: the next epoch, the best validation loss and its epoch, the
+    per-epoch log, the seconds trained and whether early stopping ended it."""
+
+    start: int = 0
+    best: float = np.inf
+    best_epoch: int = -1
+    history: list = field(default_factory=list)
+    wall: float = 0.0
+    stopped: bool = False
+
+
+def _resume(run_dir: Path, model, opt, gen) -> _Progress:
+    """Restore ``run_dir/last.pt`` into the model, optimizer and generators (a fresh
+    :class:`_Progress` when there is none)."""
+    last = run_dir / "last.pt"
+    if not last.is_file():
+        return _Progress()
+    state = torch.load(last, map_location="cpu", weights_only=True)
+    model.load_state_dict(state["model"])
+    opt.load_state_dict(state["optimizer"])
+    gen.set_state(state["generator"])
+    _set_global_rng(state.get("global_rng"))
+    start = int(state["epoch"])
+    log = run_dir / "metrics.jsonl"
+    history = [json.loads(x) for x in log.read_text().splitlines()] if log.is_file() else []
+    return _Progress(start, float(state["best"]), int(state["best_epoch"]), history[:start],
+                     float(state["wall"]), bool(state.get("stopped", False)))  # fmt: skip
+
+
+def _train_epoch(model, loss_fn, train: dict, n: int, cfg: TrainConfig, opt, gen,
+                 epoch: int) -> dict:  # fmt: skip
+    """One pass over ``train`` in the generator's batch order; the loss parts summed over
+    the samples."""
+    for group in opt.param_groups:
+        group["lr"] = cfg.lr_at(epoch)
+    model.train()
+    sums: dict[str, float] = {}
+    for idx in _batches(n, cfg.batch_size, gen):
+        batch = {k: v[idx] for k, v in train.items()}
+        loss, parts = loss_fn(model, batch, epoch)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        for k, v in parts.items():
+            sums[k] = sums.get(k, 0.0) + v * len(idx)
+    return sums
+
+
+def _checkpoint(run_dir: Path, model, opt, gen, p: _Progress, epoch: int) -> None:
+    """Write the log and ``last.pt`` after ``epoch`` (0-based), each atomically."""
+    with atomic_path(run_dir / "metrics.jsonl") as tmp:
+        tmp.write_text("".join(json.dumps(h) + "\n" for h in p.history))
+    state = {"model": model.state_dict(), "optimizer": opt.state_dict(),
+             "generator": gen.get_state(), "global_rng": _global_rng(),
+             "epoch": epoch + 1, "best": p.best, "best_epoch": p.best_epoch, "wall": p.wall,
+             "stopped": p.stopped}  # fmt: skip
+    with atomic_path(run_dir / "last.pt") as tmp:
+        torch.save(state, tmp)
+
+
 def fit(
     model: torch.nn.Module,
     loss_fn: Callable,
@@ -160,25 +222,7 @@ def fit(
     model.to(device)
     opt = adam(model.parameters(), cfg.lr)
     gen = torch.Generator().manual_seed(cfg.seed)
-    start, best, best_epoch, history, wall = 0, np.inf, -1, [], 0.0
-    stopped = False
-    last = run_dir / "last.pt"
-    if last.is_file():
-        state = torch.load(last, map_location="cpu", weights_only=True)
-        model.load_state_dict(state["model"])
-        opt.load_state_dict(state["optimizer"])
-        gen.set_state(state["generator"])
-        _set_global_rng(state.get("global_rng"))
-        start, best, best_epoch = (
-            int(state["epoch"]),
-            float(state["best"]),
-            int(state["best_epoch"]),
-        )
-        stopped = bool(state.get("stopped", False))
-        wall = float(state["wall"])
-        log = run_dir / "metrics.jsonl"
-        history = [json.loads(x) for x in log.read_text().splitlines()] if log.is_file() else []
-        history = history[:start]
+    p = _resume(run_dir, model, opt, gen)
     train = {k: v.to(device) for k, v in train.items()}
     val = {k: v.to(device) for k, v in val.items()}
     n = len(next(iter(train.values())))
@@ -186,53 +230,36 @@ def fit(
     if cfg.progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=cfg.epochs, initial=start, desc="train", unit="epoch")
+        bar = tqdm(total=cfg.epochs, initial=p.start, desc="train", unit="epoch")
     monitor = CoreMonitor() if device.type == "cpu" else None
     threads_before = torch.get_num_threads()
     try:
-        for epoch in range(start, cfg.epochs if not stopped else start):
-            threads = training_threads(monitor, wait=0.1 if epoch == start else 0.0)
+        for epoch in range(p.start, cfg.epochs if not p.stopped else p.start):
+            threads = training_threads(monitor, wait=0.1 if epoch == p.start else 0.0)
             if monitor is not None and threads is not None:
                 torch.set_num_threads(threads)
             t0 = time.perf_counter()
-            for group in opt.param_groups:
-                group["lr"] = cfg.lr_at(epoch)
-            model.train()
-            sums: dict[str, float] = {}
-            for idx in _batches(n, cfg.batch_size, gen):
-                batch = {k: v[idx] for k, v in train.items()}
-                loss, parts = loss_fn(model, batch, epoch)
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                for k, v in parts.items():
-                    sums[k] = sums.get(k, 0.0) + v * len(idx)
+            sums = _train_epoch(model, loss_fn, train, n, cfg, opt, gen, epoch)
             model.eval()
             with torch.no_grad():
                 vloss, vparts = loss_fn(model, val, epoch)
             dt = time.perf_counter() - t0
-            wall += dt
-            rec = {"epoch": epoch + 1, **{f"train_{k}": v / n for k, v in sums.items()},
-                   **{f"val_{k}": v for k, v in vparts.items()}, "val_loss": float(vloss),
-                   "samples_per_s": n / dt, "lr": cfg.lr_at(epoch),
-                   "threads": torch.get_num_threads() if monitor is not None else None}  # fmt: skip
-            history.append(rec)
-            if float(vloss) < best:
-                best, best_epoch = float(vloss), epoch + 1
+            p.wall += dt
+            p.history.append(
+                {"epoch": epoch + 1, **{f"train_{k}": v / n for k, v in sums.items()},
+                 **{f"val_{k}": v for k, v in vparts.items()}, "val_loss": float(vloss),
+                 "samples_per_s": n / dt, "lr": cfg.lr_at(epoch),
+                 "threads": torch.get_num_threads() if monitor is not None else None}
+            )  # fmt: skip
+            if float(vloss) < p.best:
+                p.best, p.best_epoch = float(vloss), epoch + 1
                 save_weights(model, run_dir / "best.pt")
-            with atomic_path(run_dir / "metrics.jsonl") as tmp:
-                tmp.write_text("".join(json.dumps(h) + "\n" for h in history))
-            stopped = cfg.patience is not None and epoch + 1 - best_epoch >= cfg.patience
-            state = {"model": model.state_dict(), "optimizer": opt.state_dict(),
-                     "generator": gen.get_state(), "global_rng": _global_rng(),
-                     "epoch": epoch + 1, "best": best, "best_epoch": best_epoch, "wall": wall,
-                     "stopped": stopped}  # fmt: skip
-            with atomic_path(last) as tmp:
-                torch.save(state, tmp)
+            p.stopped = cfg.patience is not None and epoch + 1 - p.best_epoch >= cfg.patience
+            _checkpoint(run_dir, model, opt, gen, p, epoch)
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(val_loss=f"{float(vloss):.4g}")
-            if stopped:
+            if p.stopped:
                 break
     finally:
         torch.set_num_threads(threads_before)
@@ -240,13 +267,14 @@ def fit(
             bar.close()
     load_weights(model, run_dir / "best.pt")
     model.to("cpu")
+    h = p.history
     metrics = {
-        "best_epoch": best_epoch,
-        "best_val_loss": best,
-        "epochs_run": len(history),
-        "wall_seconds": wall,
-        "samples_per_s": float(np.mean([h["samples_per_s"] for h in history])) if history else 0,
+        "best_epoch": p.best_epoch,
+        "best_val_loss": p.best,
+        "epochs_run": len(h),
+        "wall_seconds": p.wall,
+        "samples_per_s": float(np.mean([r["samples_per_s"] for r in h])) if h else 0,
         "device": str(device),
     }
     atomic_write_json(run_dir / "model.json", {**(describe or {}), "metrics": metrics})
-    return {"metrics": metrics, "history": history}
+    return {"metrics": metrics, "history": h}

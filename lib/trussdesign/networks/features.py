@@ -3,11 +3,13 @@ similar error with low and high peak stresses, stiffness zones, per-strut probab
 the dominant structure of each zone, beside its most representative design.
 
 Choices where the paper is loose (documented, tested): "similar MSE" is the middle third of a
-group's MSE range; the zones are the terciles of the mean modulus ``(E11 + E22) / 2``; the
-dominant structure of a zone takes its most probable struts up to the zone's mean strut count
-(the paper's thresholding), which need not be a connected network nor lie in the window; the
-representative design of a zone (Fig. 7e's "representative examples") is the zone's member
-most probable under the zone's strut probabilities, so it is one of the confirmed designs.
+group's designs by MSE and the "difference" between the low and the high peak is relative to
+the low one (both kept beside other readings: :data:`PEAK_READINGS`); the zones are the
+terciles of the mean modulus ``(E11 + E22) / 2``; the dominant structure of a zone takes its
+most probable struts up to the zone's mean strut count (the paper's thresholding), which need
+not be a connected network nor lie in the window; the representative design of a zone (Fig.
+7e's "representative examples") is the zone's member most probable under the zone's strut
+probabilities, so it is one of the confirmed designs.
 """
 
 from __future__ import annotations
@@ -18,7 +20,10 @@ from .network import N_EDGES, tile, validity
 from .specimen import specimen_test
 
 __all__ = [
+    "PEAK_READINGS",
     "peak_stress_extremes",
+    "peak_stress_difference",
+    "peak_stress_readings",
     "stiffness_zones",
     "strut_probability",
     "dominant_structure",
@@ -27,28 +32,74 @@ __all__ = [
 ]
 
 
-def peak_stress_extremes(mse, peaks) -> tuple[int, int]:
+#: readings of the paper's "X% difference between the maximum and minimum values of the von
+#: Mises stresses" of two designs of "almost the same MSE" (Fig. 6): name -> (band, measure)
+#: of :func:`peak_stress_difference`. The first is the package's reading.
+PEAK_READINGS = {
+    "relative, middle third": (1 / 3, "relative"),
+    "relative, all accepted": (1.0, "relative"),
+    "ratio, middle third": (1 / 3, "ratio"),
+    "ratio, all accepted": (1.0, "ratio"),
+}
+_MEASURES = ("relative", "ratio")
+
+
+def peak_stress_extremes(mse, peaks, band: float = 1 / 3) -> tuple[int, int]:
     """Two designs of about the same error with the lowest and the highest peak stresses.
 
     Parameters
     ----------
     mse : (n,) error of each design (e.g. the model's MSE to the request)
     peaks : (n, 2) peak von Mises stress of each design under the two load cases
+    band : float in (0, 1]
+        The share of the designs, centred on the median MSE, that count as "about the same
+        error" (between the ``(1 - band) / 2`` and ``(1 + band) / 2`` quantiles; 1: all of
+        them). With at most three designs all of them count.
 
     Returns
     -------
-    (low, high) indices: among the designs in the middle third of the MSE range (all of them
-    when there are at most three), those with the smallest and the largest norm of the
-    peak-stress pair
+    (low, high) indices: among those designs, the ones with the smallest and the largest
+    Euclidean norm of the peak-stress pair (the paper's distance from the origin of Fig. 6b)
     """
     m = np.asarray(mse, float)
     peaks = np.asarray(peaks, float).reshape(len(m), 2)
     if len(m) == 0:
         raise ValueError("no designs to compare")
-    lo, hi = np.quantile(m, [1 / 3, 2 / 3]) if len(m) > 3 else (m.min(), m.max())
-    band = np.flatnonzero((m >= lo) & (m <= hi))
-    dist = np.linalg.norm(peaks[band], axis=1)
-    return int(band[np.argmin(dist)]), int(band[np.argmax(dist)])
+    if not 0.0 < band <= 1.0:
+        raise ValueError(f"band must be a share of the designs in (0, 1], got {band}")
+    if not (np.isfinite(m).all() and np.isfinite(peaks).all()):
+        raise ValueError("mse and peaks must be finite")
+    if len(m) > 3:
+        q = (1.0 - band) / 2.0
+        lo, hi = np.quantile(m, [1 / 3, 2 / 3] if band == 1 / 3 else [q, 1.0 - q])
+    else:
+        lo, hi = m.min(), m.max()
+    idx = np.flatnonzero((m >= lo) & (m <= hi))
+    dist = np.linalg.norm(peaks[idx], axis=1)
+    return int(idx[np.argmin(dist)]), int(idx[np.argmax(dist)])
+
+
+def peak_stress_difference(mse, peaks, band: float = 1 / 3, measure: str = "relative") -> float:
+    """The paper's peak-stress "difference" (%) of the two designs of
+    :func:`peak_stress_extremes`, with norms ``s_lo <= s_hi`` of their peak pairs.
+
+    ``measure="relative"``: ``100 (s_hi - s_lo) / s_lo``; ``"ratio"``: ``100 s_hi / s_lo``
+    (the two readings differ by exactly 100).
+    """
+    if measure not in _MEASURES:
+        raise ValueError(f"measure must be one of {_MEASURES}, got {measure!r}")
+    a, b = peak_stress_extremes(mse, peaks, band)
+    p = np.asarray(peaks, float).reshape(len(np.asarray(mse)), 2)
+    lo, hi = np.linalg.norm(p[a]), np.linalg.norm(p[b])
+    if lo <= 0:
+        raise ValueError("the lowest peak stress is zero: no relative difference")
+    return float(100.0 * (hi / lo - (1.0 if measure == "relative" else 0.0)))
+
+
+def peak_stress_readings(mse, peaks) -> dict:
+    """Every reading of :data:`PEAK_READINGS` -> :func:`peak_stress_difference` (%)."""
+    return {name: peak_stress_difference(mse, peaks, band, measure)
+            for name, (band, measure) in PEAK_READINGS.items()}  # fmt: skip
 
 
 def stiffness_zones(fe, zones: int = 3) -> np.ndarray:
