@@ -55,12 +55,7 @@ from trussdesign.networks import (
     tile,
 )
 from trussdesign.networks.export import network_stl
-from trussdesign.networks.features import (
-    dominant_structures,
-    peak_stress_difference,
-    peak_stress_extremes,
-    peak_stress_readings,
-)
+from trussdesign.networks.features import dominant_structures
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
 from trussdesign.pipelines import pipeline_models
@@ -102,41 +97,16 @@ study = [
     )  # fmt: skip
     for (D1, D2), nu in groups
 ]
-pairs = [peak_stress_extremes(g.mse, g.peaks) for g in study]
+pairs = [g.extremes() for g in study]
 vmax_mse = max(0.1, max(float(g.mse.max()) for g in study))
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.4), layout="constrained")
-rec["stress"] = []
-for ax, g, (a, b) in zip(axes, study, pairs, strict=True):
-    sc = ax.scatter(g.peaks[:, 0], g.peaks[:, 1], c=g.mse, s=8, cmap="viridis", vmin=0,
-                    vmax=vmax_mse)  # fmt: skip
-    for k, lab in ((a, "1"), (b, "2")):
-        ax.annotate(lab, g.peaks[k], fontsize=9, color="C3", weight="bold")
-    ax.set_xlabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, strain along 1")
-    ax.set_ylabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, strain along 2")
-    D1, D2 = g.size
-    ax.set_title(f"{D1} x {D2}, nu = ({g.target[2]}, {g.target[3]}): {len(g.mse):,} designs",
-                 fontsize=8)  # fmt: skip
-    na, nb = np.linalg.norm(g.peaks[a]), np.linalg.norm(g.peaks[b])
-    rec["stress"].append(
-        {
-            "size": [D1, D2],
-            "accepted": int(g.accepted),
-            "analysed": int(len(g.mse)),
-            "candidates": int(g.candidates),
-            "peak_norm_low": float(na),
-            "peak_norm_high": float(nb),
-            "difference_percent": peak_stress_difference(g.mse, g.peaks),
-            # the other readings of the paper's "difference" (networks.features.PEAK_READINGS)
-            "readings": peak_stress_readings(g.mse, g.peaks),
-            "mse_low": float(g.mse[a]),
-            "mse_high": float(g.mse[b]),
-            "fe_within_tolerance": int(g.within.sum()),
-            # designs FE accepts by the paper's criterion (MSE < 0.1 in raw units)
-            "fe_accepted": g.fe_accepted,
-        }
-    )
-fig.colorbar(sc, ax=axes, label="MSE (model)", shrink=0.8)
+for ax, g, pair in zip(axes, study, pairs, strict=True):
+    (D1, D2), (n12, n21) = g.size, g.target[2:]
+    title = f"{D1} x {D2}, nu = ({n12}, {n21}): {len(g.mse):,} designs"
+    charts.peak_stresses(g.peaks, g.mse, pair, ax=ax, title=title, vmax=vmax_mse, colorbar=False)
+fig.colorbar(axes[0].collections[0], ax=axes, label="MSE (model)", shrink=0.8)
 savefig(fig, "pahlavani2023_fig6b_peak_stresses", figures_dir, scale)
+rec["stress"] = [g.summary() for g in study]
 for s in rec["stress"]:
     print(
         f"{s['size']}: {s['analysed']} of {s['accepted']} accepted designs analysed; "

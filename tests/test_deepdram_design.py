@@ -380,6 +380,28 @@ def test_stress_study_and_double_auxetic_search(models):
     assert wide.selection == "window" and len(wide.designs) == 3
 
 
+def test_stress_study_grows_its_candidates_to_the_count_and_summarizes(models):
+    """A request that accepts fewer designs than asked is generated again with more
+    candidates (at most ``max_n``); the summary's numbers are those of the readings."""
+    from trussdesign.deepdram.analysis import stress_study
+    from trussdesign.networks.features import peak_stress_readings
+
+    target = [0.03, 0.03, 0.2, 0.2]
+    few = design_tiling(models, np.array(target), 2, 2, n=100)
+    want = int((few.mse < MSE_THRESHOLD).sum()) + 5
+    g = stress_study(models, target, 2, 2, want, np.random.default_rng(0), n=100, max_n=400)
+    assert 100 < g.candidates <= 400
+    again = design_tiling(models, np.array(target), 2, 2, n=g.candidates)
+    assert g.accepted == int((again.mse < MSE_THRESHOLD).sum())
+    s = g.summary()
+    assert s["candidates"] == g.candidates and s["analysed"] == len(g.mse)
+    assert s["readings"] == peak_stress_readings(g.mse, g.peaks)
+    assert s["difference_percent"] == s["readings"]["relative, middle third"]
+    lo, hi = g.extremes()
+    assert s["peak_norm_low"] == pytest.approx(np.linalg.norm(g.peaks[lo]))
+    assert s["peak_norm_high"] >= s["peak_norm_low"] > 0
+
+
 def test_a_broken_fe_check_fails_the_fig6_floor(models, monkeypatch):
     """Notebook 10's floor (each Fig. 6 group has analysed designs that FE accepts) holds with
     the specimen FE and fails when the FE is broken on purpose (every Poisson's ratio off by

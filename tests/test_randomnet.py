@@ -549,6 +549,23 @@ def test_the_hyperbolas_are_drawn_inside_the_axes_on_both_branches():
     plt.close(fig)
 
 
+def test_the_peak_stress_chart_marks_the_pair_on_their_points():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.plot import charts
+
+    peaks = np.array([[1.0, 2.0], [3.0, 1.5], [2.0, 2.5]])
+    fig, ax = plt.subplots()
+    assert charts.peak_stresses(peaks, [0.01, 0.02, 0.03], (2, 1), ax=ax, colorbar=False) is fig
+    np.testing.assert_allclose(ax.collections[0].get_offsets(), peaks)
+    marks = {t.get_text(): t.xy for t in ax.texts}
+    assert marks == {"1": tuple(peaks[2]), "2": tuple(peaks[1])}
+    plt.close(fig)
+
+
 def test_peak_stress_readings_pin_the_band_and_the_measure():
     from trussdesign.networks.features import (
         PEAK_READINGS,

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..networks.features import peak_stress_difference, peak_stress_extremes, peak_stress_readings
 from ..networks.specimen import PROPERTY_NAMES
 from ..networks.tiling_solver import specimen_properties
 from .design import (
@@ -79,6 +80,32 @@ class StressStudy:
         """Analysed designs that FE accepts by the paper's criterion (raw-unit MSE to the
         target below :data:`~trussdesign.deepdram.design.MSE_THRESHOLD`)."""
         return int((tiling_mse(self.fe, self.target) < MSE_THRESHOLD).sum())
+
+    def extremes(self) -> tuple[int, int]:
+        """(low, high): the designs of similar MSE with the lowest and the highest peak
+        stresses (:func:`~trussdesign.networks.features.peak_stress_extremes`)."""
+        return peak_stress_extremes(self.mse, self.peaks)
+
+    def summary(self) -> dict:
+        """The record of the group: sizes and counts, the two designs of :meth:`extremes`
+        (their peak-pair norms and MSE), the package's ``difference_percent`` and every
+        ``readings`` of :data:`~trussdesign.networks.features.PEAK_READINGS`."""
+        a, b = self.extremes()
+        return {
+            "size": [int(x) for x in self.size],
+            "accepted": int(self.accepted),
+            "analysed": int(len(self.mse)),
+            "candidates": int(self.candidates),
+            "peak_norm_low": float(np.linalg.norm(self.peaks[a])),
+            "peak_norm_high": float(np.linalg.norm(self.peaks[b])),
+            "difference_percent": peak_stress_difference(self.mse, self.peaks),
+            "readings": peak_stress_readings(self.mse, self.peaks),
+            "mse_low": float(self.mse[a]),
+            "mse_high": float(self.mse[b]),
+            "fe_within_tolerance": int(self.within.sum()),
+            # designs FE accepts by the paper's criterion (MSE < 0.1 in raw units)
+            "fe_accepted": self.fe_accepted,
+        }
 
 
 def stress_study(

@@ -21,6 +21,7 @@ __all__ = [
     "mse_heatmap",
     "hyperbolas",
     "strut_probability",
+    "peak_stresses",
 ]
 
 
@@ -479,4 +480,28 @@ def strut_probability(nodes, edges, probability, ax=None, cmap="Reds", lw=3.0, t
         ax.set_title(title, fontsize=8)
     if colorbar:
         fig.colorbar(lc, ax=ax, label="probability", shrink=0.7, pad=0.02)
+    return fig
+
+
+def peak_stresses(peaks, mse, pair=None, ax=None, title=None, vmax=0.1, colorbar=True):
+    """Fig. 6b: each design's peak von Mises stresses under strain along 1 and along 2,
+    coloured by its MSE to the request, with the two designs of ``pair`` (low, high) marked
+    "1" and "2".
+
+    Parameters
+    ----------
+    peaks : (n, 2) peak stresses, normalized (here by :math:`E_b \\varepsilon`)
+    mse : (n,) the designs' MSE (colour scale 0 .. ``vmax``)
+    """
+    fig, ax = _figure_axes(ax, (3.4, 3.0))
+    peaks = np.asarray(peaks, float)
+    sc = ax.scatter(peaks[:, 0], peaks[:, 1], c=mse, s=8, cmap="viridis", vmin=0, vmax=vmax)
+    for k, lab in zip(pair or (), ("1", "2"), strict=False):
+        ax.annotate(lab, peaks[k], fontsize=9, color="C3", weight="bold")
+    ax.set_xlabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, strain along 1")
+    ax.set_ylabel(r"peak $\sigma_{vM} / (E_b \varepsilon)$, strain along 2")
+    if title:
+        ax.set_title(title, fontsize=8)
+    if colorbar:
+        fig.colorbar(sc, ax=ax, label="MSE (model)", shrink=0.8)
     return fig
