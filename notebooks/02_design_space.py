@@ -139,48 +139,21 @@ savefig(fig, "zheng2023_fig1c_gallery", figures_dir, scale)
 m = min(P.property_cloud, n)
 sel = rng.choice(n, size=m, replace=False)
 size = 30 * (data["radius"][sel] / data["radius"].max()) ** 2
-fig = plt.figure(figsize=(15, 10.5), layout="constrained")
-# a narrow empty column keeps the 3D panel's z label apart from the next panel's y label
-gs = fig.add_gridspec(3, 5, height_ratios=[1, 1, 0.75], width_ratios=[1.35, 0.15, 1, 1, 1])
-extremes = []
-for row, (key, norm, lab) in enumerate((("E", 1.0, "E"), ("G", G_S, "G"))):
+panels, extremes = [], []
+for key, norm, names in (("E", 1.0, ("11", "22", "33")), ("G", G_S, ("23", "31", "12"))):
     vals = data[key][sel] / norm
-    names = ("11", "22", "33") if key == "E" else ("23", "31", "12")
-    labels = [f"${lab}_{{{c}}}/{lab}_s$" for c in names]
-    top = 1.08 * vals.max()
-    ax = fig.add_subplot(gs[row, 0], projection="3d")
-    sc = ax.scatter(*vals.T, s=size, c=data["K_V"][sel], cmap="viridis", depthshade=False)
-    for setter, label in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), labels, strict=True):
-        setter(label, labelpad=6)
-    ax.locator_params(nbins=4)
-    ax.set_box_aspect(None, zoom=0.8)  # keeps the z label inside its cell
-    best = [int(np.argmax(vals[:, i])) for i in range(3)]
-    for i, b in enumerate(best):
+    labels = [f"${key}_{{{c}}}/{key}_s$" for c in names]
+    panels.append((vals, labels))
+    for i in range(3):
+        b = int(np.argmax(vals[:, i]))
         extremes.append((sel[b], f"{len(extremes) + 1}: max {labels[i]} = {vals[b, i]:.3f}"))
-    for col, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
-        ax2 = fig.add_subplot(gs[row, 2 + col])
-        ax2.scatter(vals[:, i], vals[:, j], s=size, c=data["K_V"][sel], cmap="viridis")
-        for k, b in enumerate(best):
-            number = len(extremes) - 3 + k + 1
-            ax2.scatter(vals[b, i], vals[b, j], s=90, facecolors="none", edgecolors="r", lw=1.2)
-            ax2.annotate(str(number), (vals[b, i], vals[b, j]), xytext=(4, 4),
-                         textcoords="offset points", color="r", fontsize=8)  # fmt: skip
-        ax2.set_xlim(0, top)
-        ax2.set_ylim(0, top)
-        ax2.set_xlabel(labels[i])
-        ax2.set_ylabel(labels[j])
-        ax2.set_aspect("equal")
-fig.colorbar(sc, ax=fig.axes, shrink=0.5, label="$K_V/E_s$")
-sub = gs[2, :].subgridspec(1, len(extremes))
-for k, (index, title) in enumerate(extremes):
-    ax = fig.add_subplot(sub[0, k])
-    ax.imshow(render.snapshot(render.plot_truss(trusses_of(data, [index])[0])))
-    ax.set_title(title, fontsize=8)
-    ax.set_axis_off()
+images = [render.snapshot(render.plot_truss(trusses_of(data, [k])[0])) for k, _ in extremes]
+titles = [title for _, title in extremes]
+fig = charts.property_cloud(panels, data["K_V"][sel], size, images, titles)
 fig.suptitle(f"{m} random structures at relative density {RHO} (Voigt bound: {RHO} for each "
              "modulus, beyond the axes); 1-6: the extremes, drawn below")  # fmt: skip
 savefig(fig, "zheng2023_fig1d_property_cloud", figures_dir, scale)
-rec["fig1d_extremes"] = [title for _, title in extremes]
+rec["fig1d_extremes"] = titles
 
 # %% [markdown]
 # ## Two generators side by side
@@ -267,24 +240,8 @@ rec["paper_size"] = full
 rec["extremes_growth"] = {g: {k: (v.tolist() if k == "sizes" else
                                   {q: a.tolist() for q, a in v.items()})
                               for k, v in gr.items()} for g, gr in growth.items()}  # fmt: skip
-fig, axes = plt.subplots(1, 3, figsize=(13, 3.4), layout="constrained")
-titles = {"max_E22": "max $E_{22}/E_s$", "min_nu21": r"min $\nu_{21}$",
-          "max_KV_over_GV": "max $K_V/G_V$"}  # fmt: skip
-for ax, name in zip(axes, population.EXTREMES, strict=True):
-    for c, (g, gr) in enumerate(growth.items()):
-        q = gr[name]
-        ax.fill_between(gr["sizes"], q["p10"], q["p90"], color=f"C{c}", alpha=0.25, lw=0)
-        label = {"paper": "paper's text", "authors": "authors' scripts"}[g]
-        ax.plot(gr["sizes"], q["median"], "o-", color=f"C{c}", ms=3,
-                label=f"{label} generator: subsets")  # fmt: skip
-        if g in full:
-            ax.plot(full[g]["n"], full[g][name], "s", color=f"C{c}", ms=7,
-                    label=f"{label} generator: all {full[g]['n']:,}")  # fmt: skip
-    ax.plot(stated["size"], stated[name], "*", color="k", ms=12, label="the paper's dataset")
-    ax.set_xscale("log")
-    ax.set_xlabel("trusses N")
-    ax.set_ylabel(titles[name])
-axes[0].legend(fontsize=7)
+names = {"paper": "paper's text", "authors": "authors' scripts"}
+fig = charts.extremes_growth(growth, stated, full, labels=names)
 savefig(fig, "zheng2023_supnote1_extremes_growth", figures_dir, scale)
 for g, f in full.items():
     print(

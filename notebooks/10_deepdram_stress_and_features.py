@@ -49,13 +49,12 @@ from trussdesign.deepdram.design import window_designs
 from trussdesign.networks import (
     EDGES,
     MATERIAL,
-    PROPERTY_NAMES,
     node_positions,
     specimen_test,
     tile,
 )
 from trussdesign.networks.export import network_stl
-from trussdesign.networks.features import dominant_structures
+from trussdesign.networks.features import dominant_structures, zone_summaries
 from trussdesign.notebooks import setup
 from trussdesign.paths import build_dir
 from trussdesign.pipelines import pipeline_models
@@ -82,19 +81,9 @@ def cap(D):
 
 # %%
 groups = [((4, 4), (-0.2, 0.2)), ((10, 4), (0.5, 0.5)), ((10, 10), (-0.2, -0.2))]
+kw = dict(n=P.deepdram_candidates, seed=seed, stress_scale=SIGMA0, max_n=P.stress_candidates)
 study = [
-    stress_study(
-        models,
-        [0.03, 0.03, *nu],
-        cap(D1),
-        cap(D2),
-        P.stress_designs,
-        rng,
-        n=P.deepdram_candidates,
-        seed=seed,
-        stress_scale=SIGMA0,
-        max_n=P.stress_candidates,
-    )  # fmt: skip
+    stress_study(models, [0.03, 0.03, *nu], cap(D1), cap(D2), P.stress_designs, rng, **kw)
     for (D1, D2), nu in groups
 ]
 pairs = [g.extremes() for g in study]
@@ -215,20 +204,8 @@ for D in (4, 10):
     f = double_auxetic_designs(models, req, D, D, win_lo, win_hi, want=P.feature_designs,
                                n=P.deepdram_candidates, seed=seed,
                                refine_evals=P.window_refine_evals)  # fmt: skip
-    nu_hi = f.fe[:, 2:].max(1) if len(f.fe) else np.zeros(0)
     features[D] = f
-    summary[f"{D}x{D}"] = {
-        "candidates": f.candidates,
-        "predicted_inside": f.predicted_inside,
-        "checked": f.checked,
-        "confirmed_in_window": f.confirmed,
-        "confirmed_by_cvae": f.confirmed_by_cvae,
-        "refine_checks": f.refine_checks,
-        "selection": f.selection,
-        "used": int(len(f.designs)),
-        "max_nu_range": [float(nu_hi.min()), float(nu_hi.max())] if len(nu_hi) else None,
-        "double_auxetic_used": int((nu_hi < 0).sum()),
-    }
+    summary[f"{D}x{D}"] = f.summary()
     print(f"{D}x{D}:", summary[f"{D}x{D}"])
 rec["features"] = summary
 
@@ -247,38 +224,14 @@ dominants = {}
 for i, (D, f) in enumerate(features.items()):
     if len(f.designs) < 3:
         continue
-    E_mean = f.fe[:, :2].mean(1)
-    _, _, bars = ax_h.hist(E_mean, bins=20, alpha=0.6, label=f"{D}x{D}")
-    for edge in np.quantile(E_mean, [1 / 3, 2 / 3]):  # the zone boundaries (terciles)
-        ax_h.axvline(edge, color=bars[0].get_facecolor(), lw=1.0, ls="--")
+    charts.zone_histogram(f.fe[:, :2].mean(1), ax=ax_h, label=f"{D}x{D}")
     zones = dominant_structures(f.designs, f.fe, D, D, lower=win_lo, upper=win_hi)
     for z, entry in enumerate(zones):
+        rep = specimen_test(tile(entry["representative"], D, D)) if entry["designs"] else None
         title = f"{D}x{D} zone {z + 1} ({entry['designs']} designs)"
-        charts.strut_probability(nodes, EDGES, entry["probability"], ax=axes[3 * i, z], title=title)
-        ax = axes[3 * i + 1, z]
-        rep = specimen_test(tile(entry["representative"], D, D))
-        charts.plot_specimen(rep, 0, ax=ax, lw=0.8)
-        e11, _, n12, n21 = entry["representative_fe"]
-        ax.set_title(f"representative: nu12={n12:.2f} nu21={n21:.2f}\nE11={e11:.4f}", fontsize=7)
-        ax = axes[3 * i + 2, z]
-        if entry["valid"]:
-            charts.plot_specimen(entry["result"], 0, ax=ax, lw=0.8)
-            where = "in the window" if entry["in_window"] else "outside the window"
-            ax.set_title(f"dominant: nu12={entry['nu12']:.2f} nu21={entry['nu21']:.2f}\n"
-                         f"E11={entry['E11_rel']:.4f} ({where})", fontsize=7)  # fmt: skip
-        else:
-            charts.plot_network(nodes, EDGES[entry["dominant"].astype(bool)], ax=ax)
-            ax.set_title("dominant: not a connected network", fontsize=7)
-    keys = ("struts", "valid", "in_window", "E11_rel", "E22_rel", "nu12", "nu21")
-    dominants[f"{D}x{D}"] = [
-        {**{k: e[k] for k in keys if k in e},
-         "representative": dict(zip(PROPERTY_NAMES, e["representative_fe"].tolist(), strict=True))}
-        for e in zones
-    ]  # fmt: skip
+        charts.zone_column(entry, rep, nodes, EDGES, axes[3 * i : 3 * i + 3, z], title=title)
+    dominants[f"{D}x{D}"] = zone_summaries(zones)
 ax_h.axvline(E_max, color="0.5", lw=0.8)
-ax_h.set_xlabel(r"$(E_{11} + E_{22}) / (2 E_b)$ (FE)")
-ax_h.set_ylabel("designs")
-ax_h.yaxis.get_major_locator().set_params(integer=True)
 ax_h.set_title("zones 1-3 between the dashed lines", fontsize=8)
 ax_h.legend(frameon=False)
 savefig(fig_h, "pahlavani2023_fig7c_moduli", figures_dir, scale)

@@ -378,6 +378,10 @@ def test_stress_study_and_double_auxetic_search(models):
     wide = double_auxetic_designs(models, req, 2, 2, [0, 0, -2, -2], [0.25, 0.25, 3, 3],
                                   want=3, n=200, max_checks=20)  # fmt: skip
     assert wide.selection == "window" and len(wide.designs) == 3
+    s = f.summary()
+    assert s["used"] == len(f.designs) and s["confirmed_in_window"] == 0
+    assert s["max_nu_range"] == [nu_max.min(), nu_max.max()]
+    assert s["double_auxetic_used"] == int((nu_max < 0).sum())
 
 
 def test_stress_study_grows_its_candidates_to_the_count_and_summarizes(models):

@@ -181,6 +181,33 @@ def test_population_statistics_and_extremes_growth(tmp_path):
         assert worse  # a subset never beats the whole set
     table = generator_table({"generators": {"paper": p, "authors": p}})
     assert "| max K_V/G_V |" in table and "| 14 |" in table and f"{n:,}" in table
+    # drawn: per extreme, the band, the medians, the whole set's square and the paper's star
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.plot import charts
+
+    stated = {"size": 965_736, "max_E22": 0.1, "min_nu21": -1.0, "max_KV_over_GV": 50.0}
+    fig = charts.extremes_growth({"authors": g}, stated, {"authors": p}, labels={"authors": "A"})
+    axes = fig.axes
+    assert len(axes) == 3
+    for ax, name in zip(axes, population.EXTREMES, strict=True):
+        median, square, star = ax.get_lines()
+        np.testing.assert_allclose(median.get_ydata(), g[name]["median"])
+        assert square.get_xdata()[0] == n and square.get_ydata()[0] == p[name]
+        assert star.get_ydata()[0] == stated[name]
+    assert "A generator: all" in axes[0].get_legend().get_texts()[1].get_text()
+    plt.close(fig)
+    vals = data["E"][:20]
+    fig = charts.property_cloud([(vals, ["a", "b", "c"])], data["K_V"][:20], 5.0,
+                                [np.zeros((4, 4, 3))] * 3, ["1", "2", "3"])  # fmt: skip
+    ringed = [t for t in fig.axes[1].texts]
+    assert [t.get_text() for t in ringed] == ["1", "2", "3"]
+    assert ringed[1].xy == (vals[np.argmax(vals[:, 1]), 0], vals[:, 1].max())
+    assert [ax.get_title() for ax in fig.axes[-3:]] == ["1", "2", "3"]
+    plt.close(fig)
 
 
 def _one_at_a_time(rng, library, count, stats):

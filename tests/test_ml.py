@@ -142,6 +142,38 @@ def test_learning_curve_helpers():
         fit_power_law([5, 5], [0.1, 0.2])
 
 
+def test_learning_curve_summaries_and_verdicts():
+    """fit_curves on exact power laws predicts the closed form at the paper's x, skips
+    undefined points and predicts no gain for a rising error; curve_summary and
+    closes_with_scale read those predictions against the paper's value"""
+    from trussdesign.ml.scaling import (
+        closes_with_scale,
+        curve_summary,
+        describe_curve,
+        fit_curves,
+    )
+
+    x = [1e3, 1e4, 1e5]
+    rows = [{"n": n, "good": 1 - 0.1 * (n / 1e3) ** -0.5, "bad": 1 - 1e-3 * n / 1e3,
+             "some": None if n == 1e4 else 1 - (n / 1e3) ** -1.0} for n in x]  # fmt: skip
+    fits = fit_curves(rows, "n", ["good", "bad", "some"], 1e7)
+    assert fits["good"]["at_paper"] == pytest.approx(1 - 0.1 * 1e4**-0.5)
+    assert fits["good"]["decades"] == pytest.approx(2.0)
+    assert fits["bad"]["at_paper"] is None and fits["bad"]["fit"].b == pytest.approx(-1.0)
+    assert fits["some"]["fit"].b == pytest.approx(1.0)  # on the two defined points
+    s = curve_summary({"size": fits["good"], "steps": fits["bad"]}, [r["good"] for r in rows],
+                      paper=0.998)  # fmt: skip
+    assert s["exponent_size"] == pytest.approx(0.5) and s["at_paper_steps"] is None
+    assert s["measured_best"] == pytest.approx(rows[-1]["good"])
+    short = {**s, "paper": 0.9999}
+    table = {"vae": {"rows": rows, "n": 5, "a": s, "b": short, "none": {**s, "paper": None}}}
+    assert closes_with_scale(table) == {"vae.a": True, "vae.b": False}
+    line = describe_curve("R^2", s)
+    assert "at the paper's steps no gain" in line and "paper 0.998" in line
+    with pytest.raises(ValueError, match="no defined measurement"):
+        curve_summary({"size": fits["good"]}, [None, None])
+
+
 def test_training_thread_policy_is_opt_in_and_restores_torch(tmp_path, monkeypatch):
     """Unset, a training keeps torch's threads (reproducible whatever runs beside it); an
     integer fixes them; ``auto`` follows the free cores; the setting is restored after."""

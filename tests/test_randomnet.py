@@ -244,6 +244,7 @@ def test_zones_probabilities_and_dominant_structures(designs):
         representative_design,
         stiffness_zones,
         strut_probability,
+        zone_summaries,
     )
 
     E = np.array([0.05, 0.01, 0.09, 0.03, 0.07, 0.02, 0.08, 0.04, 0.06])
@@ -270,6 +271,13 @@ def test_zones_probabilities_and_dominant_structures(designs):
         member = np.flatnonzero((sel == z["representative"]).all(1))
         assert len(member) and zone[member[0]] == k
         np.testing.assert_array_equal(z["representative_fe"], fe[member[0]])
+    # the record: plain numbers by name, the FE result and the arrays left out
+    rows = zone_summaries([*zones, {"designs": 0, "valid": False, "struts": 0}])
+    assert rows[-1] == {"struts": 0, "valid": False}
+    for z, row in zip(zones, rows, strict=False):
+        assert row["representative"]["nu21"] == float(z["representative_fe"][3])
+        assert set(row) - {"representative"} <= set(z) and "result" not in row
+        json.dumps(row)
     # the representative is the most probable member: 3 of 4 designs share struts 0-2 and 5
     d4 = np.zeros((4, 42), np.uint8)
     d4[:, :3] = 1
@@ -563,6 +571,40 @@ def test_the_peak_stress_chart_marks_the_pair_on_their_points():
     np.testing.assert_allclose(ax.collections[0].get_offsets(), peaks)
     marks = {t.get_text(): t.xy for t in ax.texts}
     assert marks == {"1": tuple(peaks[2]), "2": tuple(peaks[1])}
+    plt.close(fig)
+
+
+def test_the_zone_charts_and_paired_bars_draw_what_they_are_given(designs):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.networks import EDGES, node_positions
+    from trussdesign.networks.features import dominant_structures
+    from trussdesign.plot import charts
+
+    fig, ax = plt.subplots()
+    E = np.arange(1.0, 10.0)
+    assert charts.zone_histogram(E, ax=ax, label="a") is fig
+    edges = [line.get_xdata()[0] for line in ax.get_lines()]
+    np.testing.assert_allclose(edges, np.quantile(E, [1 / 3, 2 / 3]))
+    plt.close(fig)
+    fig, ax = plt.subplots()
+    charts.paired_bars(["x", "y"], [1, 2], [3, 4], ("p", "q"), ax=ax)
+    assert [round(b.get_height()) for b in ax.patches] == [1, 2, 3, 4]
+    with pytest.raises(ValueError, match="one pair per category"):
+        charts.paired_bars(["x"], [1, 2], [3, 4], ax=ax)
+    plt.close(fig)
+    sel = designs[:9]
+    props = unit_cell_properties(sel)
+    fe = np.column_stack([props[k] for k in ("E11_rel", "E22_rel", "nu12", "nu21")])
+    zone = dominant_structures(sel, fe, 2, 2)[0]
+    rep = specimen_test(tile(zone["representative"], 2, 2))
+    fig, axes = plt.subplots(3, 1)
+    assert charts.zone_column(zone, rep, node_positions(), EDGES, axes, title="z") is fig
+    assert axes[0].get_title() == "z" and "representative" in axes[1].get_title()
+    assert axes[2].get_title().startswith("dominant")
     plt.close(fig)
 
 

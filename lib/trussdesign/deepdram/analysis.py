@@ -171,6 +171,24 @@ class FeatureDesigns:
     confirmed_by_cvae: int = 0
     refine_checks: int = 0
 
+    def summary(self) -> dict:
+        """The record of the search: its counts, the ``selection``, the designs ``used`` and,
+        over them, the range of ``max(nu12, nu21)`` (``max_nu_range``, None without designs)
+        and how many are double-auxetic by FE (``double_auxetic_used``)."""
+        nu_hi = self.fe[:, 2:].max(1) if len(self.fe) else np.zeros(0)
+        return {
+            "candidates": self.candidates,
+            "predicted_inside": self.predicted_inside,
+            "checked": self.checked,
+            "confirmed_in_window": self.confirmed,
+            "confirmed_by_cvae": self.confirmed_by_cvae,
+            "refine_checks": self.refine_checks,
+            "selection": self.selection,
+            "used": int(len(self.designs)),
+            "max_nu_range": [float(nu_hi.min()), float(nu_hi.max())] if len(nu_hi) else None,
+            "double_auxetic_used": int((nu_hi < 0).sum()),
+        }
+
 
 def double_auxetic_designs(models: DeepDRAMModels, requests, D1: int, D2: int, lower, upper,
                            want: int, n: int = 100_000, max_checks: int | None = None,

@@ -15,7 +15,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["nested_subset", "epochs_for_steps", "PowerLaw", "fit_power_law"]
+__all__ = [
+    "nested_subset",
+    "epochs_for_steps",
+    "PowerLaw",
+    "fit_power_law",
+    "fit_curves",
+    "curve_summary",
+    "closes_with_scale",
+    "describe_curve",
+]
 
 
 def nested_subset(index, n: int, seed) -> np.ndarray:
@@ -104,3 +113,88 @@ def fit_power_law(x, error) -> PowerLaw:
     ss = float(((le - le.mean()) ** 2).sum())
     r2 = 1.0 - float(((le - fit) ** 2).sum()) / ss if ss > 0 else 1.0
     return PowerLaw(float(np.exp(intercept)), float(-slope), float(x.min()), float(x.max()), r2)
+
+
+def fit_curves(rows, x: str, metrics, paper_x: float) -> dict:
+    """Each metric's learning curve against ``x``: the power law of its error
+    (:func:`fit_power_law`, on the rows where the metric is defined) and the metric it
+    predicts at the paper's ``paper_x``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One per trained model, each holding ``x`` and every metric (a metric may be None:
+        undefined at that point).
+    x : str
+        The key of the abscissa (``"n_train"``, ``"steps"``, ``"epochs"``).
+    metrics : iterable of str
+        The metrics' keys; each is 1 at perfection.
+    paper_x : float
+        The paper's training-set size or optimizer budget.
+
+    Returns
+    -------
+    dict
+        Per metric: ``fit`` (:class:`PowerLaw`), ``at_paper`` (the metric predicted at
+        ``paper_x``; None when the error does not fall, exponent <= 0, since carrying a
+        growing error on would leave the metric's range: no gain is predicted) and
+        ``decades`` (how far ``paper_x`` lies beyond the fitted range).
+    """
+    out = {}
+    for name in metrics:
+        have = [r for r in rows if r[name] is not None]
+        fit = fit_power_law([r[x] for r in have], [1.0 - r[name] for r in have])
+        at_paper = float(fit.metric(paper_x)) if fit.b > 0 else None
+        out[name] = {"fit": fit, "at_paper": at_paper, "decades": fit.extrapolation(paper_x)}
+    return out
+
+
+def curve_summary(fits: dict, measured, paper=None) -> dict:
+    """One metric's learning curves in a record: for each axis ``k`` of ``fits`` (a name such
+    as ``"size"`` or ``"steps"`` mapped to that metric's entry of :func:`fit_curves`),
+    ``at_paper_<k>`` and ``exponent_<k>`` (the fitted ``b``); ``measured_best``, the largest
+    defined value of ``measured``; ``paper``, the paper's value (None: not in the paper)."""
+    values = [float(v) for v in measured if v is not None]
+    if not values:
+        raise ValueError("no defined measurement of the metric to summarize")
+    return {
+        **{f"at_paper_{k}": f["at_paper"] for k, f in fits.items()},
+        **{f"exponent_{k}": f["fit"].b for k, f in fits.items()},
+        "measured_best": max(values),
+        "paper": paper,
+    }
+
+
+def closes_with_scale(groups: dict) -> dict:
+    """Whether scale alone closes each gap: ``"<group>.<metric>"`` -> True when any of the
+    metric's ``at_paper_*`` predictions (:func:`curve_summary`) reaches the paper's value;
+    False when none does or none predicts a gain. Entries of a group that are not summaries
+    with a paper value (the rows, the paper's sizes) are passed over.
+
+    Parameters
+    ----------
+    groups : dict of str -> dict of str -> summary
+    """
+    out = {}
+    for group, table in groups.items():
+        for name, v in table.items():
+            if not isinstance(v, dict) or v.get("paper") is None:
+                continue
+            predicted = [v[k] for k in v if k.startswith("at_paper") and v[k] is not None]
+            out[f"{group}.{name}"] = bool(predicted) and max(predicted) >= v["paper"]
+    return out
+
+
+def describe_curve(label: str, summary: dict) -> str:
+    """One line on a :func:`curve_summary`: the best measured value, each axis's prediction
+    at the paper's size (with the error's exponent) and the paper's value."""
+    parts = [f"{label}: best {summary['measured_best']:.3f}"]
+    for key, at in summary.items():
+        if key.startswith("at_paper_"):
+            axis = key.removeprefix("at_paper_")
+            b = summary[f"exponent_{axis}"]
+            shown = "no gain" if at is None else f"{at:.3f}"
+            parts.append(f"at the paper's {axis} {shown} (error ~ x^{-b:.2f})")
+    paper = summary.get("paper")
+    parts.append("not in the paper" if paper is None else f"paper {paper}")
+    return "; ".join(parts)

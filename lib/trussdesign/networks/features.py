@@ -29,6 +29,7 @@ __all__ = [
     "dominant_structure",
     "representative_design",
     "dominant_structures",
+    "zone_summaries",
 ]
 
 
@@ -180,4 +181,22 @@ def dominant_structures(designs, fe, D1: int, D2: int, zones: int = 3, lower=Non
                 v = np.array([r.E11_rel, r.E22_rel, r.nu12, r.nu21])
                 entry["in_window"] = bool(np.all((v >= lower) & (v <= upper)))
         out.append(entry)
+    return out
+
+
+def zone_summaries(zones) -> list[dict]:
+    """The record of :func:`dominant_structures`' zones: per zone its ``struts``, ``valid``
+    and, where present, ``in_window`` and the dominant structure's FE properties
+    (``E11_rel``, ``E22_rel``, ``nu12``, ``nu21``), and the ``representative`` design's FE
+    properties by name (an empty zone has none); arrays and FE results are left out."""
+    from .specimen import PROPERTY_NAMES
+
+    keys = ("struts", "valid", "in_window", "E11_rel", "E22_rel", "nu12", "nu21")
+    out = []
+    for e in zones:
+        row = {k: e[k] for k in keys if k in e}
+        if "representative_fe" in e:
+            fe = np.asarray(e["representative_fe"], float).tolist()
+            row["representative"] = dict(zip(PROPERTY_NAMES, fe, strict=True))
+        out.append(row)
     return out

@@ -17,7 +17,19 @@ from .deepdram import (
     tiling_sample_dataset,
     unit_cell_dataset,
 )
-from .scaling import cvae_point, deepdram_root, forward_point, vae_point
+from .scaling import (
+    CVAE_METRICS,
+    FORWARD_METRICS,
+    VAE_METRICS,
+    balanced_test_r2,
+    cvae_point,
+    deepdram_root,
+    forward_curves,
+    forward_point,
+    train_seconds_total,
+    vae_curves,
+    vae_point,
+)
 from .trusses import dataset_folder, truss_dataset
 from .vae import cached_vae, preset_vae, preset_vae_options
 
@@ -34,7 +46,14 @@ __all__ = [
     "preset_vae",
     "preset_vae_options",
     "vae_point",
+    "vae_curves",
     "deepdram_root",
     "forward_point",
+    "forward_curves",
     "cvae_point",
+    "balanced_test_r2",
+    "train_seconds_total",
+    "VAE_METRICS",
+    "FORWARD_METRICS",
+    "CVAE_METRICS",
 ]

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,9 +37,42 @@ from .artifacts import artifact_folder
 from .deepdram import _version as _model_version
 from .vae import cached_vae, preset_vae_options
 
-__all__ = ["SCALING_VERSION", "vae_point", "deepdram_root", "forward_point", "cvae_point"]
+__all__ = [
+    "SCALING_VERSION",
+    "VAE_METRICS",
+    "FORWARD_METRICS",
+    "CVAE_METRICS",
+    "vae_point",
+    "vae_curves",
+    "deepdram_root",
+    "forward_point",
+    "ForwardCurves",
+    "forward_curves",
+    "cvae_point",
+    "balanced_test_r2",
+    "train_seconds_total",
+]
 
 SCALING_VERSION = "scaling-1"
+
+#: the learning curves' metrics: key of a point's row -> (label, key of the paper's value in
+#: :data:`trussdesign.ledger.PAPER` or None where the paper has none)
+VAE_METRICS = {
+    "r2_stiffness_min": ("stiffness $R^2$ (smallest of 9)", "zheng2023.r2_stiffness_min"),
+    "link_accuracy": ("link accuracy (strut pairs)", None),
+    "r2_offsets": ("free-offset $R^2$", None),
+    "validity_connected": ("prior validity (one component)", "zheng2023.validity"),
+    "validity_raw": ("prior validity (every constraint)", None),
+}
+FORWARD_METRICS = {
+    "r2_moduli": ("forward $R^2$, moduli", "pahlavani2023.forward_r2_moduli"),
+    "r2_poisson": ("forward $R^2$, Poisson's ratios", "pahlavani2023.forward_r2_poisson"),
+    "r2_overall": ("forward $R^2$, overall", "pahlavani2023.forward_r2_overall"),
+}
+CVAE_METRICS = {
+    "r2_best_of_100": ("CVAE best of 100 $R^2$", "pahlavani2023.cvae_r2_best_of_100"),
+    "r2_best_of_100_fe": ("CVAE best of 100, by FE", "pahlavani2023.cvae_r2_best_of_100"),
+}
 
 
 def _cached(path: Path, compute) -> dict:
@@ -90,6 +124,33 @@ def vae_point(data: dict, n_train: int, steps: int, scale: str, seed: int = 0,
         }
 
     return _cached(Path(info["run"]) / f"scaling-{SCALING_VERSION}.json", evaluate)
+
+
+def vae_curves(data: dict, scale: str, seed: int = 0) -> tuple[list, list, list, int]:
+    """The truss VAE's learning curves of a preset: ``(by_size, by_steps, augmented,
+    n_full)``.
+
+    ``by_size``: :func:`vae_point` on nested subsets of the training split of sizes
+    ``scaling_vae_sizes`` at ``scaling_vae_steps``; ``by_steps``: on the whole split
+    (``n_full`` records) at each of ``scaling_vae_step_list``; ``augmented``: the sizes
+    ``scaling_vae_augment_sizes`` with the six axis permutations at ``scaling_vae_steps``. A
+    size beyond the split is the whole split (the same model as the step curve's point at
+    those steps: trained once).
+    """
+    from ..vae.training import dataset_split
+
+    P = preset(scale)
+    n_full = len(dataset_split(data["folder"], len(data["stiffness"]), seed)["train"])
+
+    def sizes(ns):
+        return sorted({min(n, n_full) for n in ns})
+
+    by_size = [vae_point(data, n, P.scaling_vae_steps, scale, seed)
+               for n in sizes(P.scaling_vae_sizes)]  # fmt: skip
+    by_steps = [vae_point(data, n_full, s, scale, seed) for s in P.scaling_vae_step_list]
+    augmented = [vae_point(data, n, P.scaling_vae_steps, scale, seed, augment=True)
+                 for n in sizes(P.scaling_vae_augment_sizes)]  # fmt: skip
+    return by_size, by_steps, augmented, n_full
 
 
 def deepdram_root(scale: str, cells: dict, seed: int = 0, readout: str = "paper") -> Path:
@@ -155,6 +216,53 @@ def forward_point(cells: dict, n_train: int, epochs: int, root, seed: int = 0,
     return _cached(cache, evaluate), model, scaler
 
 
+@dataclass
+class ForwardCurves:
+    """The forward model's learning curves (:func:`forward_curves`).
+
+    Attributes
+    ----------
+    by_size : list of dict
+        :func:`forward_point` rows of each ``scaling_cells`` size at ``scaling_forward_epochs``.
+    by_epochs : list of dict
+        The largest size's rows at each of ``scaling_epoch_list``.
+    models : dict
+        size -> ``(model, scaler)`` at ``scaling_forward_epochs`` (the CVAE's forward model).
+    at_epochs : dict
+        epochs -> ``(row, model, scaler)`` of the largest size, along its one training.
+    """
+
+    by_size: list
+    by_epochs: list
+    models: dict
+    at_epochs: dict
+
+    @property
+    def n_max(self) -> int:
+        """The largest training-set size (the epoch curve's)."""
+        return max(r["n_train"] for r in self.by_size)
+
+
+def forward_curves(cells: dict, root, scale: str, seed: int = 0) -> ForwardCurves:
+    """The forward model on nested subsets of the training cells (``scaling_cells``) at
+    ``scaling_forward_epochs``, and the largest subset along ``scaling_epoch_list``: one
+    training of that size, continued through the epoch counts in ascending order."""
+    P = preset(scale)
+    n_max = max(P.scaling_cells)
+    chain = sorted({*P.scaling_epoch_list, P.scaling_forward_epochs})
+    at_epochs = {e: forward_point(cells, n_max, e, root, seed) for e in chain}
+    by_size, models = [], {}
+    for n in P.scaling_cells:
+        if n == n_max:
+            row, *model = at_epochs[P.scaling_forward_epochs]
+        else:
+            row, *model = forward_point(cells, n, P.scaling_forward_epochs, root, seed)
+        by_size.append(row)
+        models[n] = tuple(model)
+    by_epochs = [at_epochs[e][0] for e in P.scaling_epoch_list]
+    return ForwardCurves(by_size, by_epochs, models, at_epochs)
+
+
 def cvae_point(cells: dict, forward, scaler, n_train: int, epochs: int, root, scale: str,
                seed: int = 0, progress: bool = False) -> dict:  # fmt: skip
     """The CVAE on ``n_train`` training cells with the frozen ``forward`` model of the same
@@ -201,3 +309,29 @@ def cvae_point(cells: dict, forward, scaler, n_train: int, epochs: int, root, sc
         }
 
     return _cached(run / f"scaling-{SCALING_VERSION}.json", evaluate)
+
+
+def balanced_test_r2(cells: dict, model, scaler, seed: int = 0) -> tuple[np.ndarray, int]:
+    """The forward model's R^2 (E11, E22, nu12, nu21) on the balanced cells in the test
+    split of all cells (the paper's test set is drawn from its balanced, flattened
+    distribution): ``(r2 (4,), number of those cells)``."""
+    from ..deepdram.training import predict
+    from ..deepdram.training import split as forward_split
+    from ..networks.specimen import PROPERTY_NAMES
+
+    test = forward_split(len(cells["all"]["design"]), seed)["test"]
+    index = cells["balanced_index"][np.isin(cells["balanced_index"], test)]
+    truth = np.column_stack([cells["all"][k][index] for k in PROPERTY_NAMES])
+    pred = predict(model, scaler, cells["all"]["design"][index])
+    return regression_metrics(truth, pred)["r2"], int(len(index))
+
+
+def train_seconds_total(vae_rows, forward: ForwardCurves, cvae_rows) -> float:
+    """What the learning curves cost to train (s): each distinct VAE point once (a size
+    capped at the split is the step curve's point), the forward models
+    (:meth:`ForwardCurves.train_seconds`) and the CVAEs; each point keeps its own wall time,
+    so a rerun that loads them reports the same total."""
+    vae = {(r["n_train"], r["steps"], r["augment"]): r for r in vae_rows}
+    smaller = [r for r in forward.by_size if r["n_train"] != forward.n_max]
+    chain = forward.at_epochs[max(forward.at_epochs)][0]["train_seconds"]
+    return float(sum(r["train_seconds"] for r in [*vae.values(), *smaller, *cvae_rows]) + chain)

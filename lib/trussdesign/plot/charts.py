@@ -22,6 +22,11 @@ __all__ = [
     "hyperbolas",
     "strut_probability",
     "peak_stresses",
+    "paired_bars",
+    "zone_histogram",
+    "zone_column",
+    "property_cloud",
+    "extremes_growth",
 ]
 
 
@@ -505,3 +510,168 @@ def peak_stresses(peaks, mse, pair=None, ax=None, title=None, vmax=0.1, colorbar
     if colorbar:
         fig.colorbar(sc, ax=ax, label="MSE (model)", shrink=0.8)
     return fig
+
+
+def paired_bars(categories, first, second, labels=("first", "second"), ax=None, xlabel=None,
+                ylabel=None, width=0.38):  # fmt: skip
+    """Two bars per category side by side (e.g. a metric without and with augmentation).
+
+    Parameters
+    ----------
+    categories : (K,) tick labels
+    first, second : (K,) the two values per category
+    labels : the two series' legend labels
+    """
+    fig, ax = _figure_axes(ax, (2.6, 2.4))
+    if not len(categories) == len(first) == len(second):
+        raise ValueError(f"need one pair per category: {len(categories)} categories, "
+                         f"{len(first)} and {len(second)} values")  # fmt: skip
+    pos = np.arange(len(categories))
+    ax.bar(pos - width / 2, first, width, label=labels[0])
+    ax.bar(pos + width / 2, second, width, label=labels[1])
+    ax.set_xticks(list(pos), [str(c) for c in categories])
+    if xlabel:
+        ax.set_xlabel(xlabel)
+    if ylabel:
+        ax.set_ylabel(ylabel)
+    return fig
+
+
+def zone_histogram(E_mean, ax=None, label=None, bins=20):
+    """Fig. 7c: a histogram of the designs' mean modulus ``(E11 + E22) / 2`` (relative to
+    :math:`E_b`) with the zone boundaries (its terciles) dashed in the bars' colour."""
+    fig, ax = _figure_axes(ax, (3.6, 3.0))
+    E_mean = np.asarray(E_mean, float)
+    _, _, bars = ax.hist(E_mean, bins=bins, alpha=0.6, label=label)
+    for edge in np.quantile(E_mean, [1 / 3, 2 / 3]):
+        ax.axvline(edge, color=bars[0].get_facecolor(), lw=1.0, ls="--")
+    ax.set_xlabel(r"$(E_{11} + E_{22}) / (2 E_b)$ (FE)")
+    ax.set_ylabel("designs")
+    ax.yaxis.get_major_locator().set_params(integer=True)
+    return fig
+
+
+def zone_column(entry, representative, nodes, edges, axes, title=None):
+    """Fig. 7b,d-f for one zone in a column of three axes: the zone's strut probabilities,
+    its representative design's tiling and its dominant structure (its tiling when it is a
+    connected network, else its struts).
+
+    Parameters
+    ----------
+    entry : one zone of :func:`~trussdesign.networks.features.dominant_structures`
+    representative : the representative's tiled :class:`~trussdesign.networks.specimen.
+        SpecimenResult` (None for an empty zone: the column stays blank)
+    nodes, edges : the unit cell's node positions and candidate struts
+    axes : three matplotlib axes, top to bottom
+    """
+    top, middle, bottom = axes
+    if representative is None:
+        return top.figure
+    strut_probability(nodes, edges, entry["probability"], ax=top, title=title)
+    plot_specimen(representative, 0, ax=middle, lw=0.8)
+    e11, _, n12, n21 = entry["representative_fe"]
+    middle.set_title(f"representative: nu12={n12:.2f} nu21={n21:.2f}\nE11={e11:.4f}", fontsize=7)
+    if entry["valid"]:
+        plot_specimen(entry["result"], 0, ax=bottom, lw=0.8)
+        where = "in the window" if entry.get("in_window") else "outside the window"
+        bottom.set_title(f"dominant: nu12={entry['nu12']:.2f} nu21={entry['nu21']:.2f}\n"
+                         f"E11={entry['E11_rel']:.4f} ({where})", fontsize=7)  # fmt: skip
+    else:
+        plot_network(nodes, np.asarray(edges)[entry["dominant"].astype(bool)], ax=bottom)
+        bottom.set_title("dominant: not a connected network", fontsize=7)
+    return top.figure
+
+
+def property_cloud(panels, colour, size, images=(), titles=(), fig=None,
+                   colour_label="$K_V/E_s$"):  # fmt: skip
+    """Fig. 1d: per row, a 3D scatter of three moduli and its three pairwise projections,
+    coloured by ``colour`` and sized by ``size``; in each projection the largest value along
+    each of the row's three axes is ringed and numbered (row by row, 1 to ``3 R``); below,
+    ``images`` (the numbered structures rendered) with ``titles``.
+
+    Parameters
+    ----------
+    panels : list of ``(values (m, 3), labels (3,))``, one row each (e.g. E and G)
+    colour, size : (m,) marker colours and areas (points^2)
+    images, titles : the rendered extremes and their titles, in the numbering's order
+    fig : a figure to draw in (default: a new 15 x 10.5 inch figure)
+    """
+    if fig is None:
+        fig = plt.figure(figsize=(15, 10.5), layout="constrained")
+    rows = len(panels)
+    # a narrow empty column keeps the 3D panel's z label apart from the next panel's y label
+    gs = fig.add_gridspec(rows + 1, 5, height_ratios=[1] * rows + [0.75],
+                          width_ratios=[1.35, 0.15, 1, 1, 1])  # fmt: skip
+    for row, (vals, labels) in enumerate(panels):
+        vals = np.asarray(vals, float)
+        top = 1.08 * vals.max()
+        ax = fig.add_subplot(gs[row, 0], projection="3d")
+        sc = ax.scatter(*vals.T, s=size, c=colour, cmap="viridis", depthshade=False)
+        for setter, label in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), labels,
+                                 strict=True):  # fmt: skip
+            setter(label, labelpad=6)
+        ax.locator_params(nbins=4)
+        ax.set_box_aspect(None, zoom=0.8)  # keeps the z label inside its cell
+        best = [int(np.argmax(vals[:, i])) for i in range(3)]
+        for col, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
+            ax2 = fig.add_subplot(gs[row, 2 + col])
+            ax2.scatter(vals[:, i], vals[:, j], s=size, c=colour, cmap="viridis")
+            for k, b in enumerate(best):
+                ax2.scatter(vals[b, i], vals[b, j], s=90, facecolors="none", edgecolors="r",
+                            lw=1.2)  # fmt: skip
+                ax2.annotate(str(3 * row + k + 1), (vals[b, i], vals[b, j]), xytext=(4, 4),
+                             textcoords="offset points", color="r", fontsize=8)  # fmt: skip
+            ax2.set_xlim(0, top)
+            ax2.set_ylim(0, top)
+            ax2.set_xlabel(labels[i])
+            ax2.set_ylabel(labels[j])
+            ax2.set_aspect("equal")
+    fig.colorbar(sc, ax=fig.axes, shrink=0.5, label=colour_label)
+    if len(images):
+        sub = gs[rows, :].subgridspec(1, len(images))
+        for k, (image, title) in enumerate(zip(images, titles, strict=True)):
+            ax = fig.add_subplot(sub[0, k])
+            ax.imshow(image)
+            ax.set_title(title, fontsize=8)
+            ax.set_axis_off()
+    return fig
+
+
+#: labels of the :data:`~trussdesign.trusses.population.EXTREMES` on a chart's axes
+EXTREME_LABELS = {"max_E22": "max $E_{22}/E_s$", "min_nu21": r"min $\nu_{21}$",
+                  "max_KV_over_GV": "max $K_V/G_V$"}  # fmt: skip
+
+
+def extremes_growth(growth, stated, full=None, axes=None, labels=None):
+    """Supplementary Note 1: how each dataset extreme grows with the number of trusses N,
+    per generator (median of random subsets and its 10-90% band; a square at the whole
+    set of ``full``), with the paper's stated extreme at its N (star).
+
+    Parameters
+    ----------
+    growth : generator -> :func:`~trussdesign.trusses.population.extremes_growth` result
+    stated : the paper's values: ``size`` and each extreme by name
+    full : generator -> summary of a paper-size set (``n`` and each extreme), optional
+    axes : one axis per extreme (default: a new 1 x 3 figure)
+    labels : generator -> legend name (default: the generator's name)
+    """
+    names = list(EXTREME_LABELS)
+    if axes is None:
+        _, axes = plt.subplots(1, len(names), figsize=(13, 3.4), layout="constrained")
+    full, labels = full or {}, labels or {}
+    for ax, name in zip(axes, names, strict=True):
+        for c, (g, gr) in enumerate(growth.items()):
+            q = gr[name]
+            ax.fill_between(gr["sizes"], q["p10"], q["p90"], color=f"C{c}", alpha=0.25, lw=0)
+            label = labels.get(g, g)
+            ax.plot(gr["sizes"], q["median"], "o-", color=f"C{c}", ms=3,
+                    label=f"{label} generator: subsets")  # fmt: skip
+            if g in full:
+                ax.plot(full[g]["n"], full[g][name], "s", color=f"C{c}", ms=7,
+                        label=f"{label} generator: all {full[g]['n']:,}")  # fmt: skip
+        ax.plot(stated["size"], stated[name], "*", color="k", ms=12, label="the paper's dataset")
+        ax.set_xscale("log")
+        ax.set_xlabel("trusses N")
+        ax.set_ylabel(EXTREME_LABELS[name])
+    axes[0].legend(fontsize=7)
+    return axes[0].figure
