@@ -315,8 +315,10 @@ EXPECTATIONS = {
                 and all(g["analysed"] == 12 and g["difference_percent"] >= 0 for g in s)
                 and all(g["peak_norm_high"] >= g["peak_norm_low"] > 0 for g in s)
                 and all(
-                    g["readings"]["relative, middle third"] == g["difference_percent"]
-                    and g["readings"]["relative, all accepted"] >= g["difference_percent"]
+                    g["readings"]["ratio, middle third"] == g["difference_percent"] >= 100
+                    and g["readings"]["ratio, all accepted"] >= g["difference_percent"]
+                    and abs(g["readings"]["relative, middle third"] + 100 - g["difference_percent"])
+                    < 1e-9
                     and g["candidates"] >= g["analysed"]
                     for g in s
                 )

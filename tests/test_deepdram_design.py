@@ -400,7 +400,7 @@ def test_stress_study_grows_its_candidates_to_the_count_and_summarizes(models):
     s = g.summary()
     assert s["candidates"] == g.candidates and s["analysed"] == len(g.mse)
     assert s["readings"] == peak_stress_readings(g.mse, g.peaks)
-    assert s["difference_percent"] == s["readings"]["relative, middle third"]
+    assert s["difference_percent"] == s["readings"]["ratio, middle third"]
     lo, hi = g.extremes()
     assert s["peak_norm_low"] == pytest.approx(np.linalg.norm(g.peaks[lo]))
     assert s["peak_norm_high"] >= s["peak_norm_low"] > 0

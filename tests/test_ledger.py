@@ -152,6 +152,29 @@ def test_report_tables_from_records(tmp_path):
         assert "13 min" not in out and why in out, out
 
 
+def test_the_peak_stress_readings_are_ranked_by_their_distance_to_the_paper():
+    """mean |ln(ours / paper)| over the paper's three Fig. 6 groups, nearest first; the
+    stress table names the ranking and both orders of the groups"""
+    paper = report._v("pahlavani2023.peak_stress_difference_percent")
+    groups = []
+    for k, p in enumerate(paper):
+        readings = {"ratio, middle third": p, "ratio, all accepted": 2 * p,
+                    "relative, middle third": p / 2, "relative, all accepted": p / 2}  # fmt: skip
+        if k == 0:
+            readings["relative, all accepted"] = p  # one group exact
+        groups.append({"size": [4 + k, 4], "readings": readings, "analysed": 10, "accepted": 10,
+                       "difference_percent": readings["ratio, middle third"],
+                       "fe_within_tolerance": 0})  # fmt: skip
+    d = report.peak_reading_distances({"stress": groups})
+    assert list(d)[0] == "ratio, middle third" and d["ratio, middle third"] == 0.0
+    assert d["ratio, all accepted"] == pytest.approx(np.log(2))
+    assert d["relative, all accepted"] == pytest.approx(2 / 3 * np.log(2))
+    table = report.stress_table({"stress": groups, "features": {}})
+    assert "ratio, middle third: 0.00; relative, all accepted: 0.46" in table
+    with pytest.raises(ValueError, match="3 Fig. 6 groups"):
+        report.peak_reading_distances({"stress": groups[:2]})
+
+
 def test_study_tables_and_floors_from_a_study_record():
     """The recipe and extremes studies' tables take the paper's row from the ledger and ours
     from the record; a study's floors are checked like a notebook's (and fail when the number

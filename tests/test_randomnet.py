@@ -618,7 +618,11 @@ def test_peak_stress_readings_pin_the_band_and_the_measure():
     mse = np.array([0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
     peaks = np.array([[0, 0.5], [9, 9], [3, 4], [1, 1], [5, 12], [100, 100]], float)
     # middle third: designs 2, 3 (norms 5 and sqrt 2); all: norms 0.5 and 100 sqrt 2
-    assert peak_stress_difference(mse, peaks) == pytest.approx(100 * (5 / np.sqrt(2) - 1))
+    assert peak_stress_difference(mse, peaks) == pytest.approx(100 * 5 / np.sqrt(2))  # ratio
+    assert peak_stress_difference(mse, peaks, measure="relative") == pytest.approx(
+        100 * (5 / np.sqrt(2) - 1)
+    )
+    assert list(PEAK_READINGS)[0] == "ratio, middle third"  # the package's reading
     r = peak_stress_readings(mse, peaks)
     assert list(r) == list(PEAK_READINGS)
     assert r["ratio, middle third"] == pytest.approx(100 * 5 / np.sqrt(2))

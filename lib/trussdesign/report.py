@@ -803,6 +803,27 @@ def design_table(r06: dict) -> str:
     return "\n".join(rows)
 
 
+def peak_reading_distances(r10: dict) -> dict:
+    """How far each reading of the paper's Fig. 6 "difference"
+    (:data:`~trussdesign.networks.features.PEAK_READINGS`) lies from the paper's three
+    numbers: reading -> mean over the groups of ``|ln(ours / paper)|`` (0: all three equal;
+    0.1: about 10% off on average), nearest first. Only readings recorded for every group."""
+    paper = _v("pahlavani2023.peak_stress_difference_percent")
+    groups = r10["stress"]
+    if len(groups) != len(paper):
+        raise ValueError(f"the paper has {len(paper)} Fig. 6 groups, the record {len(groups)}")
+    out = {}
+    for name in PEAK_READINGS:
+        ours = [g.get("readings", {}).get(name) for g in groups]
+        if all(v is not None and v > 0 for v in ours):
+            out[name] = float(np.mean([abs(np.log(o / p)) for o, p in zip(ours, paper)]))  # noqa: B905
+    return dict(sorted(out.items(), key=lambda kv: kv[1]))
+
+
+def _group_order(values, sizes) -> str:
+    return " > ".join(f"{sizes[k][0]} x {sizes[k][1]}" for k in np.argsort(values)[::-1])
+
+
 def stress_table(r10: dict) -> str:
     """Markdown: peak-stress filtering (Fig. 6) and the double-auxetic designs behind the
     probability maps (Fig. 7), notebook 10, against the paper."""
@@ -819,6 +840,14 @@ def stress_table(r10: dict) -> str:
                     f"{g.get('fe_accepted', '?')} with MSE < 0.1, {g['fe_within_tolerance']} "
                     f"within the tolerances) | {g['difference_percent']:.0f}%{other} | "
                     f"{p:.0f}% |")  # fmt: skip
+    distances = peak_reading_distances(r10) if len(r10["stress"]) == len(paper) else {}
+    if distances:
+        sizes = [g["size"] for g in r10["stress"]]
+        near = "; ".join(f"{k}: {v:.2f}" for k, v in distances.items())
+        ours = _group_order([g["difference_percent"] for g in r10["stress"]], sizes)
+        rows.append(f"| Fig. 6: each reading against the paper's three numbers, mean "
+                    f"\\|ln(ours / paper)\\| (nearest first); the groups ranked by the "
+                    f"package's reading | {near}; {ours} | {_group_order(paper, sizes)} |")  # fmt: skip
     want = _v("pahlavani2023.feature_designs")
     for size, f in r10["features"].items():
         lo, hi = f["max_nu_range"] or (float("nan"), float("nan"))

@@ -35,12 +35,17 @@ __all__ = [
 
 #: readings of the paper's "X% difference between the maximum and minimum values of the von
 #: Mises stresses" of two designs of "almost the same MSE" (Fig. 6): name -> (band, measure)
-#: of :func:`peak_stress_difference`. The first is the package's reading.
+#: of :func:`peak_stress_difference`. The first is the package's reading: the measure as a
+#: ratio, which lies about twice nearer the paper's three numbers than the relative
+#: difference does (measured on notebook 10's ``default`` record:
+#: :func:`trussdesign.report.peak_reading_distances`, generated into docs/deepdram.md), and
+#: the band of "almost the same MSE" that the text asks for (the two bands lie about equally
+#: near, so the text decides).
 PEAK_READINGS = {
-    "relative, middle third": (1 / 3, "relative"),
-    "relative, all accepted": (1.0, "relative"),
     "ratio, middle third": (1 / 3, "ratio"),
     "ratio, all accepted": (1.0, "ratio"),
+    "relative, middle third": (1 / 3, "relative"),
+    "relative, all accepted": (1.0, "relative"),
 }
 _MEASURES = ("relative", "ratio")
 
@@ -80,12 +85,12 @@ def peak_stress_extremes(mse, peaks, band: float = 1 / 3) -> tuple[int, int]:
     return int(idx[np.argmin(dist)]), int(idx[np.argmax(dist)])
 
 
-def peak_stress_difference(mse, peaks, band: float = 1 / 3, measure: str = "relative") -> float:
+def peak_stress_difference(mse, peaks, band: float = 1 / 3, measure: str = "ratio") -> float:
     """The paper's peak-stress "difference" (%) of the two designs of
     :func:`peak_stress_extremes`, with norms ``s_lo <= s_hi`` of their peak pairs.
 
-    ``measure="relative"``: ``100 (s_hi - s_lo) / s_lo``; ``"ratio"``: ``100 s_hi / s_lo``
-    (the two readings differ by exactly 100).
+    ``measure="ratio"`` (the package's reading, :data:`PEAK_READINGS`): ``100 s_hi / s_lo``;
+    ``"relative"``: ``100 (s_hi - s_lo) / s_lo`` (the two readings differ by exactly 100).
     """
     if measure not in _MEASURES:
         raise ValueError(f"measure must be one of {_MEASURES}, got {measure!r}")
