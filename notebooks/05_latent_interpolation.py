@@ -62,30 +62,6 @@ def checked(z):
     return decode_and_homogenize(model, z, thresholds=POST_PROCESS_THRESHOLDS, **conv)
 
 
-def validity(res):
-    """A path's validity before and after the post-processing, for the record."""
-    return {
-        "valid": int((res.valid & ~res.post_processed).sum()),
-        "valid_fraction": float((res.valid & ~res.post_processed).mean()),
-        "post_processed": int(res.post_processed.sum()),
-        "valid_fraction_post_processed": float(res.valid.mean()),
-        "thresholds": [None if np.isnan(t) else float(t) for t in res.threshold],
-    }
-
-
-def strip(res, title, values, label):
-    """Structures (top) and FE elastic surfaces (bottom) along a path, on one scale, with the
-    property under each surface; post-processed points marked with their threshold."""
-    titles = [f"{title} {k}" for k in range(len(res))]
-    marks = [
-        f"t = {t:.2g}" if pp else ""
-        for t, pp in zip(res.threshold, res.post_processed, strict=True)
-    ]
-    note = "orange: post-processed at adjacency threshold t" if any(marks) else None
-    return render.design_strip(res.trusses, res.C, titles, P.surface_resolution, values=values,
-                               value_label=label, marks=marks, title=note)  # fmt: skip
-
-
 # %% [markdown]
 # ## Traversals along one axis of each kind (Fig. 3a)
 # In each group we pick the axis along which the test set's latent means spread most, and
@@ -101,10 +77,11 @@ for g, idx in groups.items():
     res = checked(traverse(z0, ax, step, (n - 1) // 2))
     trav[g] = {
         "axis": ax,
-        **validity(res),
+        **res.validity_record(),
         "E11": [None if np.isnan(v) else float(v) for v in res.C[:, 0, 0]],
     }
-    fig = strip(res, f"{g} axis {ax}:", res.C[:, 0, 0], "$C_{1111}$")
+    fig = render.path_strip(res, f"{g} axis {ax}:", res.C[:, 0, 0], "$C_{1111}$",
+                            P.surface_resolution)  # fmt: skip
     savefig(fig, f"zheng2023_fig3a_traversal_{g}", figures_dir, scale)
 rec["traversals"] = trav
 
@@ -124,18 +101,15 @@ for key, vals, prop in (
     i, j = int(np.argmax(vals)), int(np.argmin(vals))
     for method, fn in (("slerp", slerp), ("lerp", lerp)):
         res = checked(fn(mu[i], mu[j], n))
-        ok = res.valid
-        p = np.full(n, np.nan)
-        if ok.any():
-            p[ok] = prop(res.C[ok])
+        p = res.values(prop)
         rough[f"{key}_{method}"] = {
             "roughness": path_roughness(p),
-            **validity(res),
+            **res.validity_record(),
             "values": [None if np.isnan(v) else float(v) for v in p],
         }
         name = "zheng2023_fig3b_slerp" if method == "slerp" else "zheng2023_supfig11_lerp"
         label = {"E11": "$E_{11}$", "A_U": "$A^U$"}[key]
-        fig = strip(res, f"{method} {key}:", p, label)
+        fig = render.path_strip(res, f"{method} {key}:", p, label, P.surface_resolution)
         savefig(fig, f"{name}_{key.lower()}", figures_dir, scale)
 rec["interpolation"] = rough
 for k, v in rough.items():
@@ -154,10 +128,9 @@ for k, v in rough.items():
 def interpolate(start, end, method, points):
     fn = slerp if method == "slerp" else lerp
     res = checked(fn(mu[start], mu[end], points))
-    p = np.full(points, np.nan)
-    if res.valid.any():
-        p[res.valid] = el.engineering_constants(res.C[res.valid])["E"][:, 0]
-    fig = strip(res, f"{method} {start} -> {end}:", p, "$E_{11}$")
+    p = res.values(lambda C: el.engineering_constants(C)["E"][:, 0])
+    fig = render.path_strip(res, f"{method} {start} -> {end}:", p, "$E_{11}$",
+                            P.surface_resolution)  # fmt: skip
     widgets.show(fig)
 
 

@@ -42,9 +42,8 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.colors import LogNorm
 
-from trussdesign.deepdram.analysis import fe_mse_maps, heatmap_fe_check
+from trussdesign.deepdram.analysis import fe_check_summary, fe_mse_maps, heatmap_fe_check
 from trussdesign.deepdram.design import (
     MSE_THRESHOLD,
     design_tiling,
@@ -280,35 +279,14 @@ print(rec["mirror_agreement"])
 
 # %%
 rows = heatmap_fe_check(sw, targets, P.heatmap_fe_checks, rng)  # (D1, D2, t, model, FE, within)
-rec["fe_check"] = {
-    "n": int(len(rows)),
-    "median_mse_model": float(np.median(rows[:, 3])) if len(rows) else None,
-    "median_mse_fe": float(np.median(rows[:, 4])) if len(rows) else None,
-    "fe_accepted_fraction": float((rows[:, 4] <= MSE_THRESHOLD).mean()) if len(rows) else None,
-    "fe_within_tolerance_fraction": float(rows[:, 5].mean()) if len(rows) else None,
-}
+rec["fe_check"] = fe_check_summary(rows)
 best_within = within_tolerance(sw.predicted.reshape(-1, 4), np.tile(targets, (len(sizes), 1)))
 rec["model_within_tolerance_fraction"] = {
     f"{a}x{b}": float(f)
     for (a, b), f in zip(sizes, best_within.reshape(len(sizes), -1).mean(1), strict=True)
 }
 fig, ax = plt.subplots(figsize=(3.4, 3.2))
-# MSEs span decades: log axes (the points sat in a strip near zero on linear ones)
-sc = ax.scatter(rows[:, 3], rows[:, 4], c=rows[:, 0] * rows[:, 1], s=12, cmap="plasma",
-                norm=LogNorm())  # fmt: skip
-pos = rows[:, 3:5][(rows[:, 3:5] > 0).all(1)] if len(rows) else np.zeros((0, 2))
-lo = float(pos.min()) / 2 if len(pos) else 1e-4
-hi = max(MSE_THRESHOLD, float(pos.max()) * 2 if len(pos) else MSE_THRESHOLD)
-ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="model = FE")
-ax.axhline(MSE_THRESHOLD, color="0.6", lw=0.8, label="acceptance, MSE 0.1")
-ax.set_xscale("log")
-ax.set_yscale("log")
-ax.set_xlim(lo, hi)
-ax.set_ylim(lo, hi)
-ax.legend(frameon=False, fontsize=7, loc="upper left")
-ax.set_xlabel("MSE (size-agnostic model)")
-ax.set_ylabel("MSE (FE)")
-fig.colorbar(sc, ax=ax, label=r"$D_1 D_2$")
+charts.mse_parity(rows[:, 3], rows[:, 4], rows[:, 0] * rows[:, 1], MSE_THRESHOLD, ax=ax)
 savefig(fig, "pahlavani2023_fig5b_fe_check", figures_dir, scale)
 print(rec["fe_check"])
 

@@ -406,6 +406,28 @@ def test_stress_study_grows_its_candidates_to_the_count_and_summarizes(models):
     assert s["peak_norm_high"] >= s["peak_norm_low"] > 0
 
 
+def test_fe_check_summary_and_its_parity_chart():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.deepdram.analysis import fe_check_summary
+    from trussdesign.plot import charts
+
+    rows = np.array([[2, 2, 0, 0.01, 0.05, 1.0], [4, 2, 1, 0.02, 0.2, 0.0],
+                     [6, 6, 2, 0.03, 0.1, 0.0]])  # fmt: skip
+    s = fe_check_summary(rows)
+    assert s == {"n": 3, "median_mse_model": 0.02, "median_mse_fe": 0.1,
+                 "fe_accepted_fraction": 2 / 3, "fe_within_tolerance_fraction": 1 / 3}  # fmt: skip
+    assert fe_check_summary(np.zeros((0, 6)))["median_mse_fe"] is None
+    fig, ax = plt.subplots()
+    assert charts.mse_parity(rows[:, 3], rows[:, 4], rows[:, 0] * rows[:, 1], 0.1, ax=ax) is fig
+    np.testing.assert_allclose(ax.collections[0].get_offsets(), rows[:, 3:5])
+    assert ax.get_xlim() == pytest.approx((0.005, 0.4)) and ax.get_xscale() == "log"
+    plt.close(fig)
+
+
 def test_a_broken_fe_check_fails_the_fig6_floor(models, monkeypatch):
     """Notebook 10's floor (each Fig. 6 group has analysed designs that FE accepts) holds with
     the specimen FE and fails when the FE is broken on purpose (every Poisson's ratio off by

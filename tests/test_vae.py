@@ -196,6 +196,35 @@ def test_decode_thresholds_adjacency():
     assert elementary("sc").n_struts == 6
 
 
+def test_decoded_values_validity_record_and_path_strip():
+    """values() leaves invalid points NaN; the validity record counts the plain and the
+    post-processed designs; the path strip marks the post-processed one with its threshold"""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.core.homogenize import homogenize
+    from trussdesign.plot import render
+    from trussdesign.vae.decode import Decoded
+
+    t = elementary("sc")
+    C = homogenize(t, relative_density=0.05).C
+    Cs = np.stack([C, np.full((6, 6), np.nan), C])
+    d = Decoded([t, None, t], np.array([True, False, True]), Cs, np.array([0.1, np.nan, 0.1]),
+                np.array([0.5, np.nan, 0.3]))  # fmt: skip
+    v = d.values(lambda c: c[:, 0, 0])
+    assert v[0] == v[2] == C[0, 0] and np.isnan(v[1])
+    assert d.validity_record() == {"valid": 1, "valid_fraction": 1 / 3, "post_processed": 1,
+                                   "valid_fraction_post_processed": 2 / 3,
+                                   "thresholds": [0.5, None, 0.3]}  # fmt: skip
+    fig = render.path_strip(d, "path", v, "$C_{1111}$", resolution=8)
+    texts = [x.get_text() for ax in fig.axes for x in ax.texts]
+    texts += [ax.get_title() for ax in fig.axes]
+    assert "path 2" in texts and any("t = 0.3" in x for x in texts)
+    plt.close(fig)
+
+
 def test_train_cli_parses(monkeypatch):
     import trussdesign.cli as cli
 

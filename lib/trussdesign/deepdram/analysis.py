@@ -45,6 +45,7 @@ __all__ = [
     "FeatureDesigns",
     "double_auxetic_designs",
     "heatmap_fe_check",
+    "fe_check_summary",
     "fe_mse_maps",
 ]
 
@@ -279,6 +280,21 @@ def heatmap_fe_check(sweep: Sweep, targets, per_size: int, rng: np.random.Genera
             mse_fe = float(tiling_mse(fe[j], targets[t]))
             rows.append((D1, D2, t, sweep.mse[si, t], mse_fe, float(ok[j])))
     return np.array(rows, float).reshape(-1, 6)
+
+
+def fe_check_summary(rows, threshold: float = MSE_THRESHOLD) -> dict:
+    """The record of :func:`heatmap_fe_check`'s rows: ``n`` checked, the median model and FE
+    MSE, the fraction FE accepts (FE MSE <= ``threshold``) and the fraction within the
+    per-property tolerances (all None without rows)."""
+    rows = np.asarray(rows, float).reshape(-1, 6)
+    have = len(rows) > 0
+    return {
+        "n": int(len(rows)),
+        "median_mse_model": float(np.median(rows[:, 3])) if have else None,
+        "median_mse_fe": float(np.median(rows[:, 4])) if have else None,
+        "fe_accepted_fraction": float((rows[:, 4] <= threshold).mean()) if have else None,
+        "fe_within_tolerance_fraction": float(rows[:, 5].mean()) if have else None,
+    }
 
 
 #: the classes of a tiling's width min(D1, D2) that :func:`error_by_width` reports, as

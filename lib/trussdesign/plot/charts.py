@@ -27,6 +27,7 @@ __all__ = [
     "zone_column",
     "property_cloud",
     "extremes_growth",
+    "mse_parity",
 ]
 
 
@@ -675,3 +676,28 @@ def extremes_growth(growth, stated, full=None, axes=None, labels=None):
         ax.set_ylabel(EXTREME_LABELS[name])
     axes[0].legend(fontsize=7)
     return axes[0].figure
+
+
+def mse_parity(model_mse, fe_mse, colour, threshold, ax=None, colour_label=r"$D_1 D_2$"):
+    """Fig. 5b's FE check: each checked design's FE MSE against the model's, on log axes
+    (the MSEs span decades), coloured by ``colour`` (log scale), with the parity line and the
+    acceptance threshold."""
+    from matplotlib.colors import LogNorm
+
+    fig, ax = _figure_axes(ax, (3.4, 3.2))
+    pairs = np.column_stack([np.asarray(model_mse, float), np.asarray(fe_mse, float)])
+    sc = ax.scatter(pairs[:, 0], pairs[:, 1], c=colour, s=12, cmap="plasma", norm=LogNorm())
+    pos = pairs[(pairs > 0).all(1)]
+    lo = float(pos.min()) / 2 if len(pos) else 1e-4
+    hi = max(threshold, float(pos.max()) * 2 if len(pos) else threshold)
+    ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="model = FE")
+    ax.axhline(threshold, color="0.6", lw=0.8, label=f"acceptance, MSE {threshold:g}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(lo, hi)
+    ax.legend(frameon=False, fontsize=7, loc="upper left")
+    ax.set_xlabel("MSE (size-agnostic model)")
+    ax.set_ylabel("MSE (FE)")
+    fig.colorbar(sc, ax=ax, label=colour_label)
+    return fig

@@ -27,6 +27,7 @@ __all__ = [
     "snapshot",
     "show",
     "design_strip",
+    "path_strip",
     "design_quad",
     "NODE_TYPE_COLORS",
 ]
@@ -226,6 +227,20 @@ def show(plotter) -> str:
     backend = pv.global_theme.jupyter_backend or "static"
     plotter.show(jupyter_backend=backend)
     return backend
+
+
+def path_strip(decoded, title: str, values=None, value_label: str | None = None,
+               resolution: int = 48):  # fmt: skip
+    """:func:`design_strip` of decoded latent points (a
+    :class:`~trussdesign.vae.decode.Decoded`): columns titled ``"<title> k"``, and each
+    post-processed point marked with its adjacency threshold (the figure's title says what
+    the orange marks mean when there are any)."""
+    titles = [f"{title} {k}" for k in range(len(decoded))]
+    marks = [f"t = {t:.2g}" if pp else ""
+             for t, pp in zip(decoded.threshold, decoded.post_processed, strict=True)]  # fmt: skip
+    note = "orange: post-processed at adjacency threshold t" if any(marks) else None
+    return design_strip(decoded.trusses, decoded.C, titles, resolution, values=values,
+                        value_label=value_label, marks=marks, title=note)  # fmt: skip
 
 
 def design_strip(trusses, C, titles=None, resolution: int = 48, panel_size: float = 1.8,

@@ -164,6 +164,28 @@ class Decoded:
     def __len__(self) -> int:
         return len(self.valid)
 
+    def values(self, prop) -> np.ndarray:
+        """(n,) ``prop(C)`` of the valid designs (``prop`` maps (m, 6, 6) stiffness to (m,)
+        values), NaN where a design is invalid."""
+        out = np.full(len(self), np.nan)
+        if self.valid.any():
+            out[self.valid] = prop(self.C[self.valid])
+        return out
+
+    def validity_record(self) -> dict:
+        """The points' validity before and after the post-processing: ``valid`` (count
+        valid at the plain threshold 0.5), ``valid_fraction``, ``post_processed`` (count
+        valid only below it), ``valid_fraction_post_processed`` (all valid) and each point's
+        ``thresholds`` (None where invalid)."""
+        plain = self.valid & ~self.post_processed
+        return {
+            "valid": int(plain.sum()),
+            "valid_fraction": float(plain.mean()),
+            "post_processed": int(self.post_processed.sum()),
+            "valid_fraction_post_processed": float(self.valid.mean()),
+            "thresholds": [None if np.isnan(t) else float(t) for t in self.threshold],
+        }
+
     def take(self, index) -> Decoded:
         """The points at ``index`` (a slice or integer array)."""
         idx = np.arange(len(self))[index]
