@@ -117,18 +117,11 @@ for k, v in metrics.items():
 used = data["adjacency"][test].any(axis=2)
 pos_true = (NODES[None] + data["offsets"][test])[used]
 pos_hat = (NODES[None] + ev["reconstructed_offsets"])[used]
-fig, axes = plt.subplots(1, 3, figsize=(8, 2.8))
-for k, ax in enumerate(axes):
-    charts.parity(pos_true[:, k], pos_hat[:, k], ax=ax, label="xyz"[k], r2=ev["r2_positions"][k])
-fig.tight_layout()
+fig = charts.parity_grid(pos_true, pos_hat, "xyz", ev["r2_positions"], figsize=(8, 2.8))
 savefig(fig, "zheng2023_supfig6_node_reconstruction", figures_dir, scale)
 
-fig, axes = plt.subplots(2, 5, figsize=(12, 5))
-for k, (name, ax) in enumerate(zip(ORTHOTROPIC_COMPONENTS, axes.flat, strict=False)):
-    charts.parity(data["stiffness"][test, k], ev["predicted_stiffness"][:, k], ax=ax, label=name,
-                  r2=ev["r2_stiffness"][k])  # fmt: skip
-axes.flat[-1].set_axis_off()
-fig.tight_layout()
+fig = charts.parity_grid(data["stiffness"][test], ev["predicted_stiffness"],
+                         ORTHOTROPIC_COMPONENTS, ev["r2_stiffness"], (2, 5), (12, 5))  # fmt: skip
 savefig(fig, "zheng2023_supfig7_stiffness_prediction", figures_dir, scale)
 
 # %% [markdown]
@@ -212,6 +205,7 @@ fig = render.design_strip(
 )  # fmt: skip
 savefig(fig, "zheng2023_supfig8a_outliers", figures_dir, scale)
 
+# %%
 e5 = ablation(lambda_recon=5.0)
 rec["supp_table3"] = {
     str(w): {"r2_positions": e["r2_positions"], "r2_stiffness": e["r2_stiffness"],
@@ -219,11 +213,9 @@ rec["supp_table3"] = {
     for w, e in ((1, ev_ref), (5, e5))
 }  # fmt: skip
 pos_hat5 = (NODES[None] + e5["reconstructed_offsets"])[used]
-fig, axes = plt.subplots(1, 3, figsize=(8, 2.8))
-for k, ax in enumerate(axes):
-    charts.parity(pos_true[:, k], pos_hat5[:, k], ax=ax, label="xyz"[k], r2=e5["r2_positions"][k])
-fig.suptitle(r"Supp. Fig. 8b: node positions with $\lambda_{recon} = 5$")
-fig.tight_layout()
+title = r"Supp. Fig. 8b: node positions with $\lambda_{recon} = 5$"
+fig = charts.parity_grid(pos_true, pos_hat5, "xyz", e5["r2_positions"], figsize=(8, 2.8),
+                         title=title)  # fmt: skip
 savefig(fig, "zheng2023_supfig8b_node_reconstruction_recon5", figures_dir, scale)
 for w, t3 in rec["supp_table3"].items():
     print(

@@ -141,29 +141,10 @@ zs = neighbourhood(z0, 0.05, 6, rng)
 near = decode_and_homogenize(model, zs, **conv)
 ok = [t for t in near.trusses if t is not None]
 rec["neighbourhood_valid"] = len(ok)
-first = {}  # distinct decoded trusses: same struts and offsets to 1e-3
-for k, t in enumerate(near.trusses):
-    if t is not None:
-        first.setdefault((t.adjacency.tobytes(), np.round(t.offsets, 3).tobytes()), k)
-distinct = sorted(first.values())
+distinct = near.distinct()  # the same struts and offsets to 1e-3: one design
 rec["neighbourhood_distinct"] = len(distinct)
 p, p0 = pca.transform(zs), pca.transform(z0[None])[0]
-fig, ax = plt.subplots(figsize=(4.6, 3.8))
-axins = ax.inset_axes([0.58, 0.58, 0.4, 0.4])
-for a in (ax, axins):
-    a.scatter(xy[:, 0], xy[:, 1], s=2, c="0.8", label="test set", rasterized=True)
-    a.scatter(*p0, s=70, facecolors="none", edgecolors="C3", lw=1.5, zorder=3, label="$z_0$")
-    a.scatter(p[:, 0], p[:, 1], s=12, c="C0", zorder=4, label=r"$z_0 + 0.05\,\varepsilon$")
-half = 1.5 * max(float(np.abs(p - p0).max()), 1e-6)
-axins.set_xlim(p0[0] - half, p0[0] + half)
-axins.set_ylim(p0[1] - half, p0[1] + half)
-axins.set_xticks([])
-axins.set_yticks([])
-ax.indicate_inset_zoom(axins, edgecolor="0.3")
-ax.set_xlabel(f"PC 1 ({100 * ev[0]:.0f}% of variance)")
-ax.set_ylabel(f"PC 2 ({100 * ev[1]:.0f}%)")
-ax.legend(frameon=False, fontsize=7, loc="lower left", markerscale=1.5)
-ax.set_title(r"(b) samples around $z_0$, $\beta$ = 0.05")
+fig = charts.neighbourhood_pca(xy, p0, p, ev, title=r"(b) samples around $z_0$, $\beta$ = 0.05")
 savefig(fig, "zheng2023_supfig9b_neighbourhood_pca", figures_dir, scale)
 if ok:
     C_near = near.C[distinct]

@@ -86,10 +86,7 @@ test = M.forward_info["split"]["test"]
 rec["forward_r2_baseline"] = mean_baseline_r2(props(full)[M.forward_info["split"]["train"]],
                                               props(full)[test])  # fmt: skip
 pred = predict(fwd, scaler, full["design"][test].astype(np.float32))
-fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))
-for k, ax in enumerate(axes):
-    charts.parity(props(full)[test, k], pred[:, k], ax=ax, label=LABELS[k], r2=t["r2"][k], s=1)
-fig.tight_layout()
+fig = charts.parity_grid(props(full)[test], pred, LABELS, t["r2"], figsize=(11, 2.8), s=1)
 savefig(fig, "pahlavani2023_figs7_forward_model", figures_dir, scale)
 print("forward model R^2:", np.round(t["r2"], 4), "overall", round(t["r2_overall"], 4))
 

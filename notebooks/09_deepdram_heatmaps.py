@@ -95,10 +95,7 @@ rec["size_agnostic_r2_baseline"] = mean_baseline_r2(
 )
 rec["n_tilings"] = int(len(tl["D1"]))
 rec["size_agnostic_train_seconds"] = info["metrics"]["wall_seconds"]
-fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))
-for k, ax in enumerate(axes):
-    charts.parity(true[:, k], pred[:, k], ax=ax, label=LABELS[k], r2=info["test"]["r2"][k], s=2)
-fig.tight_layout()
+fig = charts.parity_grid(true, pred, LABELS, info["test"]["r2"], figsize=(11, 2.8))
 savefig(fig, "pahlavani2023_figs12_size_agnostic_model", figures_dir, scale)
 fig = charts.training_curves(info["history"], title="size-agnostic model (Fig. S11)",
                              ylabel="MSE (scaled properties)")  # fmt: skip
@@ -149,12 +146,10 @@ ptest = pinfo["split"]["test"]
 ppred = predict_sizes(ps["model"], ps["scalers"], ptl["design"][ptest], ptl["D1"][ptest],
                       ptl["D2"][ptest])  # fmt: skip
 ptrue = np.column_stack([ptl[k][ptest] for k in PROPERTY_NAMES])
-fig, axes = plt.subplots(1, 4, figsize=(11, 2.8))
-for k, ax in enumerate(axes):
-    charts.parity(ptrue[:, k], ppred[:, k], ax=ax, label=LABELS[k], r2=pinfo["test"]["r2"][k], s=2)
-fig.suptitle(f"the paper's split: {pinfo['cells']} cells x {pinfo['sizes']} sizes, "
-             f"a tenth of the tilings held out", fontsize=9)  # fmt: skip
-fig.tight_layout()
+title = (f"the paper's split: {pinfo['cells']} cells x {pinfo['sizes']} sizes, a tenth of "
+         "the tilings held out")  # fmt: skip
+fig = charts.parity_grid(ptrue, ppred, LABELS, pinfo["test"]["r2"], figsize=(11, 2.8),
+                         title=title, title_size=9)  # fmt: skip
 savefig(fig, "pahlavani2023_figs12_size_agnostic_model_paper_split", figures_dir, scale)
 print(f"ours: {seen.mean():.0%} of the test tilings' cells seen in training;",
       "R^2 seen", np.round(rec["size_agnostic_r2_by_cell"]["seen"], 3),

@@ -218,10 +218,38 @@ def test_decoded_values_validity_record_and_path_strip():
     assert d.validity_record() == {"valid": 1, "valid_fraction": 1 / 3, "post_processed": 1,
                                    "valid_fraction_post_processed": 2 / 3,
                                    "thresholds": [0.5, None, 0.3]}  # fmt: skip
+    assert d.distinct() == [0]  # the same truss twice, the invalid point left out
+    assert Decoded([t, elementary("bcc"), t], d.valid, Cs, d.radius).distinct() == [0, 1]
     fig = render.path_strip(d, "path", v, "$C_{1111}$", resolution=8)
     texts = [x.get_text() for ax in fig.axes for x in ax.texts]
     texts += [ax.get_title() for ax in fig.axes]
     assert "path 2" in texts and any("t = 0.3" in x for x in texts)
+    plt.close(fig)
+
+
+def test_parity_grid_and_neighbourhood_chart():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.plot import charts
+
+    y = np.arange(12.0).reshape(4, 3)
+    fig = charts.parity_grid(y, y + 1, {"a": 0, "b": 1, "c": 2}, [0.5, 0.6, 0.7], shape=(2, 2),
+                             title="T", title_size=7)  # fmt: skip
+    axes = fig.axes
+    titles = [f"{c}  $R^2$={r}00" for c, r in zip("abc", (0.5, 0.6, 0.7), strict=True)]
+    assert [ax.get_title() for ax in axes[:3]] == titles
+    assert not axes[3].axison and fig._suptitle.get_text() == "T"
+    np.testing.assert_allclose(axes[1].collections[0].get_offsets(), np.c_[y[:, 1], y[:, 1] + 1])
+    plt.close(fig)
+    bg, centre = np.random.default_rng(0).normal(size=(50, 2)), np.array([0.1, 0.2])
+    fig = charts.neighbourhood_pca(bg, centre, centre[None] + 0.01, [0.4, 0.2], title="b")
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "PC 1 (40% of variance)" and ax.get_title() == "b"
+    inset = ax.child_axes[0]
+    assert inset.get_xlim() == pytest.approx((0.1 - 0.015, 0.1 + 0.015))
     plt.close(fig)
 
 

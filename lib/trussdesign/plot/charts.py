@@ -28,6 +28,8 @@ __all__ = [
     "property_cloud",
     "extremes_growth",
     "mse_parity",
+    "parity_grid",
+    "neighbourhood_pca",
 ]
 
 
@@ -700,4 +702,69 @@ def mse_parity(model_mse, fe_mse, colour, threshold, ax=None, colour_label=r"$D_
     ax.set_xlabel("MSE (size-agnostic model)")
     ax.set_ylabel("MSE (FE)")
     fig.colorbar(sc, ax=ax, label=colour_label)
+    return fig
+
+
+def parity_grid(true, pred, labels, r2=None, shape=None, figsize=None, s=2, title=None,
+                title_size=None):  # fmt: skip
+    """One :func:`parity` panel per column of ``true`` / ``pred`` in a new figure (spare
+    panels of the grid switched off), laid out tight.
+
+    Parameters
+    ----------
+    true, pred : (m, K) true and predicted values
+    labels : K panel labels (any iterable: a string of letters, a dict's keys)
+    r2 : K R^2 values for the titles, optional
+    shape : (rows, columns) of the grid, default ``(1, K)``
+    figsize : inches, default ``(2.75 K, 2.8)`` for a row
+    s : marker area
+    title, title_size : the figure's title and its font size
+    """
+    true, pred, labels = np.asarray(true), np.asarray(pred), list(labels)
+    K = true.shape[1]
+    rows, cols = shape or (1, K)
+    fig, axes = plt.subplots(rows, cols, figsize=figsize or (2.75 * K, 2.8), squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= K:
+            ax.set_axis_off()
+            continue
+        parity(true[:, k], pred[:, k], ax=ax, label=labels[k],
+               r2=None if r2 is None else r2[k], s=s)  # fmt: skip
+    if title:
+        fig.suptitle(title, **({} if title_size is None else {"fontsize": title_size}))
+    fig.tight_layout()
+    return fig
+
+
+def neighbourhood_pca(background, centre, samples, explained, ax=None, title=None):
+    """Supp. Fig. 9b: latent samples around a point on the first two principal components,
+    over the test set (grey), with a zoomed inset around the point.
+
+    Parameters
+    ----------
+    background : (n, 2) the test set's PCA coordinates
+    centre : (2,) the point's; samples : (m, 2) the samples'
+    explained : the explained-variance ratios of the components (axis labels)
+    """
+    fig, ax = _figure_axes(ax, (4.6, 3.8))
+    background, samples = np.asarray(background), np.asarray(samples)
+    axins = ax.inset_axes([0.58, 0.58, 0.4, 0.4])
+    for a in (ax, axins):
+        a.scatter(background[:, 0], background[:, 1], s=2, c="0.8", label="test set",
+                  rasterized=True)  # fmt: skip
+        a.scatter(*centre, s=70, facecolors="none", edgecolors="C3", lw=1.5, zorder=3,
+                  label="$z_0$")  # fmt: skip
+        a.scatter(samples[:, 0], samples[:, 1], s=12, c="C0", zorder=4,
+                  label=r"$z_0 + 0.05\,\varepsilon$")  # fmt: skip
+    half = 1.5 * max(float(np.abs(samples - centre).max()), 1e-6)
+    axins.set_xlim(centre[0] - half, centre[0] + half)
+    axins.set_ylim(centre[1] - half, centre[1] + half)
+    axins.set_xticks([])
+    axins.set_yticks([])
+    ax.indicate_inset_zoom(axins, edgecolor="0.3")
+    ax.set_xlabel(f"PC 1 ({100 * explained[0]:.0f}% of variance)")
+    ax.set_ylabel(f"PC 2 ({100 * explained[1]:.0f}%)")
+    ax.legend(frameon=False, fontsize=7, loc="lower left", markerscale=1.5)
+    if title:
+        ax.set_title(title)
     return fig

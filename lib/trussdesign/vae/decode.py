@@ -172,6 +172,16 @@ class Decoded:
             out[self.valid] = prop(self.C[self.valid])
         return out
 
+    def distinct(self, decimals: int = 3) -> list[int]:
+        """Indices of the distinct valid designs, the first of each: the same struts and the
+        same offsets to ``decimals`` decimals."""
+        first: dict = {}
+        for k, t in enumerate(self.trusses):
+            if t is not None:
+                key = (t.adjacency.tobytes(), np.round(t.offsets, decimals).tobytes())
+                first.setdefault(key, k)
+        return sorted(first.values())
+
     def validity_record(self) -> dict:
         """The points' validity before and after the post-processing: ``valid`` (count
         valid at the plain threshold 0.5), ``valid_fraction``, ``post_processed`` (count
