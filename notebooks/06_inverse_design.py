@@ -82,10 +82,8 @@ LABELS = {"E22": "$E_{22}$", "E11": "$E_{11}$", "nu21": r"$\nu_{21}$", "nu12": r
 # (`build/designs/`).
 
 # %%
-summary, runs = {}, {}
-fig, axes = plt.subplots(3, 3, figsize=(13, 12.5), gridspec_kw={"height_ratios": (1, 1, 1.1)})
-rho = DEFAULT_OPTIONS["relative_density"]  # E_Voigt = E_s rho (E_s = 1): the E22 ceiling
-for col, (name, xprop) in enumerate(TARGETS.items()):
+summary, runs, found = {}, {}, {}
+for name, xprop in TARGETS.items():
     res = inverse_design(
         model, scaler, data, name, train, n_init=P.design_init, steps=P.design_steps,
         refine_rounds=P.design_refine_rounds, seed=seed,
@@ -97,29 +95,34 @@ for col, (name, xprop) in enumerate(TARGETS.items()):
         entry.update(res.path_checks(model, scaler))
         entry["improvement_percent"] = entry["best_improvement_percent"]
         runs[name] = {"res": res, "predicted": fd["predicted_path"]}
-        # Fig. 4a-c: the path that ends best (the paper's reading); the best point on any
-        # path (diamond) and the refined optimum (star) marked
-        voigt = rho if res.property == "E22" else None
-        charts.inverse_design_column(axes[:2, col], fd, LABELS[res.property], LABELS[xprop],
-                                     voigt, r"Voigt bound $E_s \rho$")  # fmt: skip
+        files = res.export(build_dir() / "designs" / scale / name.replace("/", "_"), n=2)
+        entry.update(stl=str(files["stl"]), json=str(files["json"]))
+    summary[name], found[name] = entry, (res, fd)
+    print(res.describe())
+
+# %% [markdown]
+# Fig. 4a-c per target: the path that ends best (the paper's reading), the best point on any
+# path (diamond) and the refined optimum (star) marked; below, the start, the best on a path
+# and the refined design, with the elastic surface of the better.
+
+# %%
+fig, axes = plt.subplots(3, 3, figsize=(13, 12.5), gridspec_kw={"height_ratios": (1, 1, 1.1)})
+rho = DEFAULT_OPTIONS["relative_density"]  # E_Voigt = E_s rho (E_s = 1): the E22 ceiling
+for col, (name, (res, fd)) in enumerate(found.items()):
+    if fd is None:
+        charts.blank_column(axes[:, col], "no decoded truss is valid")
+    else:
+        voigt, xlabel = (rho if res.property == "E22" else None), LABELS[TARGETS[name]]
+        charts.inverse_design_column(axes[:2, col], fd, LABELS[res.property], xlabel, voigt,
+                                     r"Voigt bound $E_s \rho$")  # fmt: skip
         refined = res.refinement.best if res.refinement is not None else None
         render.design_quad(
             axes[2, col], (fd["start"], res.search.best.truss, refined and refined.truss),
             res.best.C, P.surface_resolution,
-            title=f"start | best on a path ({entry['gradient_best_fe']:.3g})\n"
-            f"refined ({entry['refined_best_fe']:.3g}) | elastic surface of the better",
+            title=f"start | best on a path ({summary[name]['gradient_best_fe']:.3g})\n"
+            f"refined ({summary[name]['refined_best_fe']:.3g}) | elastic surface of the better",
         )  # fmt: skip
-        files = res.export(build_dir() / "designs" / scale / name.replace("/", "_"), n=2)
-        entry.update(stl=str(files["stl"]), json=str(files["json"]))
-    else:
-        for ax in axes[:, col]:
-            ax.set_axis_off()
-        axes[1, col].text(
-            0.5, 0.5, "no decoded truss is valid", ha="center", transform=axes[1, col].transAxes
-        )
     axes[0, col].set_title(name)
-    summary[name] = entry
-    print(res.describe())
 fig.tight_layout()
 savefig(fig, "zheng2023_fig4_inverse_design", figures_dir, scale)
 

@@ -59,7 +59,7 @@ from trussdesign.networks import (
     tile,
     validity,
 )
-from trussdesign.networks.datasets import large_size_limit
+from trussdesign.networks.datasets import large_size_limit, size_grid
 from trussdesign.networks.envelope import (
     PAPER_ENVELOPES,
     READINGS,
@@ -121,15 +121,8 @@ for k, (lo, hi) in ranges.items():
 fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), layout="constrained")
 for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=True):
     ax.scatter(full[a], full[b], s=1, c="0.85", label=f"all ({len(full[a]):,})", rasterized=True)
-    sc = ax.scatter(
-        bal[a],
-        bal[b],
-        s=1.5,
-        c=bal["z_group"],
-        cmap="viridis",
-        rasterized=True,
-        label=f"balanced ({len(bal[a]):,})",
-    )
+    sc = ax.scatter(bal[a], bal[b], s=1.5, c=bal["z_group"], cmap="viridis", rasterized=True,
+                    label=f"balanced ({len(bal[a]):,})")  # fmt: skip
     ax.set_xlabel(LABELS[a])
     ax.set_ylabel(LABELS[b])
     ax.legend(markerscale=5, frameon=False, fontsize=7, ncols=2, loc="lower left",
@@ -189,16 +182,8 @@ rec["n_tiling_samples"] = len(samples["D1"])
 fig, axes = plt.subplots(1, 2, figsize=(7.5, 3.4), layout="constrained")
 for ax, (a, b) in zip(axes, (("E11_rel", "E22_rel"), ("nu12", "nu21")), strict=True):
     ax.scatter(bal[a], bal[b], s=1, c="0.8", label="unit cells", rasterized=True)
-    sc = ax.scatter(
-        samples[a],
-        samples[b],
-        s=3,
-        c=samples["D1"] * samples["D2"],
-        cmap="plasma",
-        norm="log",
-        label="tilings",
-        rasterized=True,
-    )
+    sc = ax.scatter(samples[a], samples[b], s=3, c=samples["D1"] * samples["D2"], cmap="plasma",
+                    norm="log", label="tilings", rasterized=True)  # fmt: skip
     ax.set_xlabel(LABELS[a])
     ax.set_ylabel(LABELS[b])
 # the paper's two hyperbolas, here through the tilings' extreme products nu12 nu21
@@ -251,26 +236,13 @@ for kind, rows in table.items():
 grow_rng = np.random.default_rng([seed, 2])
 n_cells = len(full["E11_rel"])
 sizes = np.unique(np.geomspace(min(100, n_cells), n_cells, 6).astype(int))
-fig, ax = plt.subplots(figsize=(4.6, 3.4))
-rec["envelope_growth"], extrapolated = {}, {}
-for ro, c in zip(READINGS, ("C0", "C2", "C3", "C4"), strict=True):
-    g = envelope_growth(full, ro, sizes, grow_rng, repeats=10)
-    rec["envelope_growth"][ro] = {k: np.asarray(v).tolist() for k, v in g.items()}
-    extrapolated[ro] = extrapolated_range(g, PAPER_ENVELOPES["cells"]["n"])
-    for key in ("nu_min", "nu_max"):
-        ax.fill_between(g["sizes"], g[key][:, 0], g[key][:, 2], color=c, alpha=0.25, lw=0)
-        ax.plot(
-            g["sizes"], g[key][:, 1], "-", c=c, label=f"{ro} read-out" if key == "nu_min" else None
-        )
-rec["envelope_extrapolated"] = extrapolated  # the median range fitted in log N, at 6e6 cells
-for v in PAPER_ENVELOPES["cells"]["nu"]:
-    ax.axhline(v, ls="--", c="k", lw=0.8)
-ax.plot([PAPER_ENVELOPES["cells"]["n"]] * 2, PAPER_ENVELOPES["cells"]["nu"], "k*", ms=8,
-        label="paper (6e6 cells)")  # fmt: skip
-ax.set_xscale("log")
-ax.set_xlabel("cells in the subset")
-ax.set_ylabel(r"range of $\nu_{12}, \nu_{21}$ (10-90% band)")
-ax.legend(frameon=False, fontsize=7)
+growth = {ro: envelope_growth(full, ro, sizes, grow_rng, repeats=10) for ro in READINGS}
+rec["envelope_growth"] = {ro: {k: np.asarray(v).tolist() for k, v in g.items()}
+                          for ro, g in growth.items()}  # fmt: skip
+# the median range fitted in log N, at the paper's 6e6 cells
+rec["envelope_extrapolated"] = {ro: extrapolated_range(g, PAPER_ENVELOPES["cells"]["n"])
+                                for ro, g in growth.items()}  # fmt: skip
+fig = charts.envelope_growth(growth, PAPER_ENVELOPES["cells"]["n"], PAPER_ENVELOPES["cells"]["nu"])
 savefig(fig, "pahlavani2023_fig1b_envelope_growth", figures_dir, scale)
 
 # %% [markdown]
@@ -342,33 +314,9 @@ t0 = time.perf_counter()
 tl = tiling_dataset(scale, bal["design"][cells], progress=True)
 rec["tiling_dataset_seconds"] = time.perf_counter() - t0
 rec["n_tilings"] = len(tl["D1"])
-first = tl["cell"] == tl["cell"][0]
-sizes = np.unique(tl["D1"][first])
-fig, axes = plt.subplots(2, 4, figsize=(12, 5.4))
-limits = {}
-for col, k in enumerate(PROPERTY_NAMES):
-    grid = np.full((len(sizes), len(sizes)), np.nan)
-    for a, b, v in zip(tl["D1"][first], tl["D2"][first], tl[k][first], strict=True):
-        grid[np.searchsorted(sizes, b), np.searchsorted(sizes, a)] = v
-    im = axes[0, col].imshow(
-        grid,
-        origin="lower",
-        cmap="viridis",
-        extent=[sizes[0] - 1, sizes[-1] + 1, sizes[0] - 1, sizes[-1] + 1],
-    )
-    axes[0, col].set_xlabel("$D_1$")
-    axes[0, col].set_ylabel("$D_2$")
-    axes[0, col].set_title(LABELS[k])
-    fig.colorbar(im, ax=axes[0, col], shrink=0.8)
-    diag = np.diag(grid)
-    limits[k] = p_inf = large_size_limit(sizes, diag, min_size=6)
-    axes[1, col].plot(sizes, diag, "o-", ms=3, label="$D_1 = D_2 = D$")
-    axes[1, col].plot(sizes, grid[0, :], "s-", ms=3, label="$D_2 = 2$")
-    axes[1, col].axhline(p_inf, ls="--", c="k", lw=0.8, label=r"fit $p_\infty$")
-    axes[1, col].set_xlabel("D")
-    axes[1, col].set_ylabel(f"{LABELS[k]} of the tiling")
-    axes[1, col].legend(frameon=False, fontsize=6)
-fig.tight_layout()
+sizes, grids = size_grid(tl, tl["cell"][0], PROPERTY_NAMES)
+limits = {k: large_size_limit(sizes, np.diag(g), min_size=6) for k, g in grids.items()}
+fig = charts.size_dependence(sizes, grids, limits, LABELS)
 savefig(fig, "pahlavani2023_fig4a_size_dependence", figures_dir, scale)
 rec["large_size_limits"] = limits
 

@@ -43,6 +43,7 @@ import torch
 from sklearn.manifold import TSNE
 from sklearn.metrics import confusion_matrix
 
+from trussdesign.deepdram.analysis import request_errors
 from trussdesign.deepdram.design import evaluate_cvae
 from trussdesign.deepdram.training import best_of, generate, predict
 from trussdesign.ml.metrics import mean_baseline_r2, regression_metrics
@@ -248,30 +249,9 @@ seen = {tuple(d.tolist()) for d in novel}  # the right-hand three differ from th
 cands = [d for d in cands if tuple(d.tolist()) not in seen][:3]
 picked = novel + list(cands)
 requests = [req[ok2][i] for i in far] + [req[k0]] * len(cands)
-fig, axes = plt.subplots(2, max(1, len(picked)), figsize=(2.1 * max(1, len(picked)), 4.8),
-                         squeeze=False, layout="constrained")  # fmt: skip
 tested = [specimen_test(from_design(design)) for design in picked]
-vmax = max([float(np.max(v)) for r in tested for v in r.von_mises if v is not None] + [1e-12])
-table_s10 = []
-numerals = ("I", "II", "III", "IV", "V", "VI")
-for col, (design, want, r) in enumerate(zip(picked, requests, tested, strict=True)):
-    got = np.array([getattr(r, k) for k in PROPERTY_NAMES])
-    err = float(100 * np.mean(np.abs(got - want) / np.abs(want)))
-    table_s10.append({"requested": want.tolist(), "fe": got.tolist(), "error_percent": err,
-                      "struts": int(design.sum())})  # fmt: skip
-    for row in range(2):
-        charts.plot_specimen(r, row, ax=axes[row, col], lw=2, vmin=0, vmax=vmax, colorbar=False)
-    axes[0, col].set_title(
-        f"{numerals[col]}: asked nu = ({want[2]:.2f}, {want[3]:.2f})\n"
-        f"FE: ({r.nu12:.2f}, {r.nu21:.2f}), E11 {r.E11_rel:.3f}\nerror {err:.0f}%",
-        fontsize=7,
-    )
-axes[0, 0].text(-0.12, 0.5, "5% along 1", rotation=90, va="center", ha="right", fontsize=7,
-                transform=axes[0, 0].transAxes)  # fmt: skip
-axes[1, 0].text(-0.12, 0.5, "5% along 2", rotation=90, va="center", ha="right", fontsize=7,
-                transform=axes[1, 0].transAxes)  # fmt: skip
-bar = plt.cm.ScalarMappable(plt.Normalize(0, vmax), "magma")
-fig.colorbar(bar, ax=axes, shrink=0.6, label=r"$\sigma_{vM}$ (MPa)")
+table_s10 = request_errors(picked, requests, tested)
+fig = charts.generated_cells(tested, table_s10)
 savefig(fig, "pahlavani2023_fig2c_generated_cells", figures_dir, scale)
 rec["table_s10"] = table_s10
 rec["fig2c_distinct"] = len({tuple(d.tolist()) for d in picked}) == len(picked)

@@ -428,6 +428,29 @@ def test_fe_check_summary_and_its_parity_chart():
     plt.close(fig)
 
 
+def test_request_errors_and_the_generated_cells_chart():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.deepdram.analysis import request_errors
+    from trussdesign.networks import from_design, random_designs, specimen_test
+    from trussdesign.plot import charts
+
+    designs = random_designs(np.random.default_rng(1), 20, 2)
+    results = [specimen_test(from_design(d)) for d in designs]
+    got = np.array([[getattr(r, k) for k in PROPERTY_NAMES] for r in results])
+    rows = request_errors(designs, got * 2, results)  # asked twice what they have: 50% off
+    assert [r["error_percent"] for r in rows] == pytest.approx([50.0, 50.0])
+    assert rows[0]["struts"] == int(designs[0].sum()) and rows[1]["fe"] == got[1].tolist()
+    fig = charts.generated_cells(results, rows)
+    titles = [ax.get_title() for ax in fig.axes[:4]]
+    assert titles[0].startswith("I: asked") and "error 50%" in titles[0]
+    assert titles[1].startswith("II: asked")
+    plt.close(fig)
+
+
 def test_a_broken_fe_check_fails_the_fig6_floor(models, monkeypatch):
     """Notebook 10's floor (each Fig. 6 group has analysed designs that FE accepts) holds with
     the specimen FE and fails when the FE is broken on purpose (every Poisson's ratio off by

@@ -608,6 +608,44 @@ def test_the_zone_charts_and_paired_bars_draw_what_they_are_given(designs):
     plt.close(fig)
 
 
+def test_size_grid_and_the_growth_and_size_charts():
+    """size_grid places each tiling at (D2, D1) of its cell only; the charts draw what they
+    are given (the bands and medians, the maps and the fitted limit)"""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.networks.datasets import size_grid
+    from trussdesign.plot import charts
+
+    tl = {"cell": np.array([3, 3, 3, 5]), "D1": np.array([2, 4, 2, 2]),
+          "D2": np.array([2, 2, 4, 2]), "nu12": np.array([0.1, 0.2, 0.3, 9.0])}  # fmt: skip
+    sizes, grids = size_grid(tl, 3, ["nu12"])
+    assert sizes.tolist() == [2, 4]
+    np.testing.assert_array_equal(grids["nu12"], [[0.1, 0.2], [0.3, np.nan]])
+    with pytest.raises(ValueError, match="no tiling of cell 7"):
+        size_grid(tl, 7, ["nu12"])
+    fig = charts.size_dependence(sizes, grids, {"nu12": 0.15}, {"nu12": "nu"})
+    top, bottom = fig.axes[0], fig.axes[1]
+    assert top.get_title() == "nu" and bottom.get_lines()[2].get_ydata()[0] == 0.15
+    np.testing.assert_array_equal(bottom.get_lines()[1].get_ydata(), [0.1, 0.2])  # D2 = 2
+    plt.close(fig)
+    q = np.array([[-1.0, -0.8, -0.6], [-1.1, -0.9, -0.7]])
+    growth = {"paper": {"sizes": np.array([10, 100]), "nu_min": q, "nu_max": -q}}
+    fig = charts.envelope_growth(growth, 6_000_000, (-1.5, 1.2))
+    ax = fig.axes[0]
+    medians = [line for line in ax.get_lines() if line.get_linestyle() == "-"]
+    np.testing.assert_array_equal(medians[0].get_ydata(), [-0.8, -0.9])
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["paper read-out", "paper (6e6 cells)"]
+    plt.close(fig)
+    fig, axes = plt.subplots(3, 1)
+    charts.blank_column(axes, "nothing")
+    assert not any(a.axison for a in axes) and axes[1].texts[0].get_text() == "nothing"
+    plt.close(fig)
+
+
 def test_peak_stress_readings_pin_the_band_and_the_measure():
     from trussdesign.networks.features import (
         PEAK_READINGS,

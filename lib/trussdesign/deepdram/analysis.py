@@ -47,6 +47,7 @@ __all__ = [
     "heatmap_fe_check",
     "fe_check_summary",
     "fe_mse_maps",
+    "request_errors",
 ]
 
 
@@ -359,3 +360,23 @@ def within_cell_fraction(tilings: dict) -> list[float]:
             raise ValueError("the tilings' property does not vary: its variance has no parts")
         out.append(float(((y - mean[cell]) ** 2).sum() / total))
     return out
+
+
+def request_errors(designs, requests, results) -> list[dict]:
+    """Table S10: per generated cell, the request, its FE properties and the error between
+    them, ``100 mean_i |got_i - want_i| / |want_i|`` (%, over E11, E22, nu12, nu21), and its
+    strut count.
+
+    Parameters
+    ----------
+    designs : (n, 42) bits; requests : (n, 4) the requested properties
+    results : n :class:`~trussdesign.networks.specimen.SpecimenResult` of the cells
+    """
+    rows = []
+    for design, want, r in zip(designs, requests, results, strict=True):
+        want = np.asarray(want, float)
+        got = np.array([getattr(r, k) for k in PROPERTY_NAMES])
+        err = float(100 * np.mean(np.abs(got - want) / np.abs(want)))
+        rows.append({"requested": want.tolist(), "fe": got.tolist(), "error_percent": err,
+                     "struts": int(np.asarray(design).sum())})  # fmt: skip
+    return rows

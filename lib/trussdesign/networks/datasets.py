@@ -35,6 +35,7 @@ __all__ = [
     "load",
     "even_sizes",
     "large_size_limit",
+    "size_grid",
 ]
 
 UNIT_CELLS_VERSION = "randomnet-unitcells-4"  # 4: the two-edge-all read-out
@@ -312,6 +313,34 @@ def large_size_limit(sizes, values, min_size: int = 6) -> float:
         return float(values[np.argmax(sizes)])
     A = np.column_stack([np.ones(use.sum()), 1.0 / sizes[use]])
     return float(np.linalg.lstsq(A, values[use], rcond=None)[0][0])
+
+
+def size_grid(tilings: dict, cell, names) -> tuple[np.ndarray, dict]:
+    """One cell's properties over its tiling sizes (Fig. 4a).
+
+    Parameters
+    ----------
+    tilings : a tiling dataset (``cell``, ``D1``, ``D2`` and the properties, (n,) each)
+    cell : the cell's index in ``tilings["cell"]``
+    names : the properties to grid
+
+    Returns
+    -------
+    ``(sizes, grids)``: the sorted sizes ``D1`` of the cell's tilings (K,) and per property a
+    (K, K) array, row ``D2``, column ``D1``, NaN where that tiling is missing
+    """
+    first = np.asarray(tilings["cell"]) == cell
+    if not first.any():
+        raise ValueError(f"no tiling of cell {cell}")
+    D1, D2 = np.asarray(tilings["D1"])[first], np.asarray(tilings["D2"])[first]
+    sizes = np.unique(D1)
+    grids = {}
+    for k in names:
+        grid = np.full((len(sizes), len(sizes)), np.nan)
+        for a, b, v in zip(D1, D2, np.asarray(tilings[k])[first], strict=True):
+            grid[np.searchsorted(sizes, b), np.searchsorted(sizes, a)] = v
+        grids[k] = grid
+    return sizes, grids
 
 
 def load(folder) -> dict:

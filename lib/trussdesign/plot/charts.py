@@ -30,6 +30,10 @@ __all__ = [
     "mse_parity",
     "parity_grid",
     "neighbourhood_pca",
+    "envelope_growth",
+    "size_dependence",
+    "blank_column",
+    "generated_cells",
 ]
 
 
@@ -767,4 +771,102 @@ def neighbourhood_pca(background, centre, samples, explained, ax=None, title=Non
     ax.legend(frameon=False, fontsize=7, loc="lower left", markerscale=1.5)
     if title:
         ax.set_title(title)
+    return fig
+
+
+def envelope_growth(growth, paper_n, paper_nu, ax=None, colors=("C0", "C2", "C3", "C4")):
+    """Fig. 1b's envelope against the number of cells: per read-out, the 10-90% band and the
+    median of the smallest and the largest Poisson's ratio over random subsets, with the
+    paper's range (dashed) and the paper's count (stars).
+
+    Parameters
+    ----------
+    growth : read-out -> :func:`~trussdesign.networks.envelope.envelope_growth` result
+        (``sizes`` and ``nu_min`` / ``nu_max`` as (K, 3) 10% / median / 90%)
+    paper_n : the paper's number of cells; paper_nu : its (min, max) range
+    """
+    fig, ax = _figure_axes(ax, (4.6, 3.4))
+    for (ro, g), c in zip(growth.items(), colors, strict=False):
+        for key in ("nu_min", "nu_max"):
+            ax.fill_between(g["sizes"], g[key][:, 0], g[key][:, 2], color=c, alpha=0.25, lw=0)
+            ax.plot(g["sizes"], g[key][:, 1], "-", c=c,
+                    label=f"{ro} read-out" if key == "nu_min" else None)  # fmt: skip
+    for v in paper_nu:
+        ax.axhline(v, ls="--", c="k", lw=0.8)
+    ax.plot([paper_n] * 2, paper_nu, "k*", ms=8, label=f"paper ({paper_n:.0e} cells)"
+            .replace("e+0", "e"))  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_xlabel("cells in the subset")
+    ax.set_ylabel(r"range of $\nu_{12}, \nu_{21}$ (10-90% band)")
+    ax.legend(frameon=False, fontsize=7)
+    return fig
+
+
+def size_dependence(sizes, grids, limits, labels, fig=None):
+    """Fig. 4a: per property, one cell's value over its tiling sizes (top: a ``D2`` x ``D1``
+    map) and along the diagonal ``D1 = D2`` and the row ``D2 = 2`` with the fitted large-size
+    limit (bottom).
+
+    Parameters
+    ----------
+    sizes : (K,) the sizes; grids : property -> (K, K) map (row ``D2``, column ``D1``)
+    limits : property -> the large-size limit; labels : property -> axis label
+    """
+    if fig is None:
+        fig = plt.figure(figsize=(3 * len(grids), 5.4))
+    axes = fig.subplots(2, len(grids), squeeze=False)
+    extent = [sizes[0] - 1, sizes[-1] + 1, sizes[0] - 1, sizes[-1] + 1]
+    for col, (k, grid) in enumerate(grids.items()):
+        top, bottom = axes[0, col], axes[1, col]
+        im = top.imshow(grid, origin="lower", cmap="viridis", extent=extent)
+        top.set_xlabel("$D_1$")
+        top.set_ylabel("$D_2$")
+        top.set_title(labels[k])
+        fig.colorbar(im, ax=top, shrink=0.8)
+        bottom.plot(sizes, np.diag(grid), "o-", ms=3, label="$D_1 = D_2 = D$")
+        bottom.plot(sizes, grid[0, :], "s-", ms=3, label="$D_2 = 2$")
+        bottom.axhline(limits[k], ls="--", c="k", lw=0.8, label=r"fit $p_\infty$")
+        bottom.set_xlabel("D")
+        bottom.set_ylabel(f"{labels[k]} of the tiling")
+        bottom.legend(frameon=False, fontsize=6)
+    fig.tight_layout()
+    return fig
+
+
+def blank_column(axes, message):
+    """A column of panels with nothing to show: every axis off, ``message`` in the middle
+    one (e.g. an inverse design that found no valid truss)."""
+    axes = list(axes)
+    for ax in axes:
+        ax.set_axis_off()
+    mid = axes[len(axes) // 2]
+    mid.text(0.5, 0.5, message, ha="center", transform=mid.transAxes)
+    return mid.figure
+
+
+def generated_cells(results, rows, numerals=("I", "II", "III", "IV", "V", "VI"), fig=None):
+    """Fig. 2c: generated cells under 5% strain along 1 (top) and along 2 (bottom), von Mises
+    stress on one colour scale, each titled with its request, its FE properties and its error
+    (``rows``: :func:`~trussdesign.deepdram.analysis.request_errors`)."""
+    n = max(1, len(results))
+    if fig is None:
+        fig = plt.figure(figsize=(2.1 * n, 4.8), layout="constrained")
+    axes = fig.subplots(2, n, squeeze=False)
+    vmax = max([float(np.max(v)) for r in results for v in r.von_mises if v is not None]
+               + [1e-12])  # fmt: skip
+    for col, (r, row) in enumerate(zip(results, rows, strict=True)):
+        want = row["requested"]
+        for load in range(2):
+            plot_specimen(r, load, ax=axes[load, col], lw=2, vmin=0, vmax=vmax, colorbar=False)
+        axes[0, col].set_title(
+            f"{numerals[col]}: asked nu = ({want[2]:.2f}, {want[3]:.2f})\n"
+            f"FE: ({r.nu12:.2f}, {r.nu21:.2f}), E11 {r.E11_rel:.3f}\n"
+            f"error {row['error_percent']:.0f}%",
+            fontsize=7,
+        )
+    for load, text in enumerate(("5% along 1", "5% along 2")):
+        axes[load, 0].text(-0.12, 0.5, text, rotation=90, va="center", ha="right", fontsize=7,
+                           transform=axes[load, 0].transAxes)  # fmt: skip
+    bar = plt.cm.ScalarMappable(plt.Normalize(0, vmax), "magma")
+    fig.colorbar(bar, ax=axes, shrink=0.6, label=r"$\sigma_{vM}$ (MPa)")
     return fig
