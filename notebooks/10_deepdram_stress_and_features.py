@@ -77,7 +77,9 @@ def cap(D):
 # the group's range) with the lowest and the highest peak stresses
 # (`networks.features.peak_stress_extremes`). The paper's "difference" is loose; the record keeps
 # its readings side by side (`networks.features.PEAK_READINGS`: relative to the low peak or as a
-# ratio, among the middle third of the designs by MSE or among all accepted ones).
+# ratio, among the middle third of the designs by MSE or among all accepted ones). The package
+# reads the ratio among the middle third: the ratio lies nearest the paper's numbers, and the
+# text asks for designs of almost the same MSE (docs/deepdram.md ranks the readings).
 
 # %%
 groups = [((4, 4), (-0.2, 0.2)), ((10, 4), (0.5, 0.5)), ((10, 10), (-0.2, -0.2))]
