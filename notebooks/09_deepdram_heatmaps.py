@@ -43,7 +43,12 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from trussdesign.deepdram.analysis import fe_check_summary, fe_mse_maps, heatmap_fe_check
+from trussdesign.deepdram.analysis import (
+    describe_by_width,
+    fe_check_summary,
+    fe_mse_maps,
+    heatmap_fe_check,
+)
 from trussdesign.deepdram.design import (
     MSE_THRESHOLD,
     design_tiling,
@@ -60,7 +65,7 @@ from trussdesign.networks import PROPERTY_LABELS, PROPERTY_NAMES
 from trussdesign.networks.network import tile
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import pipeline_models
-from trussdesign.pipelines.deepdram import PAPER_SIZE_AGNOSTIC, size_agnostic_paper_split
+from trussdesign.pipelines.deepdram import paper_split_record, size_agnostic_paper_split
 from trussdesign.plot import charts, savefig, widgets
 
 scale, rec, P = setup(scale, results_path, "09_deepdram_heatmaps", render3d=False)
@@ -130,18 +135,7 @@ rec["size_agnostic_r2_by_cell"] = {
 }
 ps = size_agnostic_paper_split(scale, seed)
 pinfo, ptl = ps["info"], ps["tilings"]
-rec["size_agnostic_paper_split"] = {
-    "cells": pinfo["cells"],
-    "sizes": pinfo["sizes"],
-    "tilings": int(len(ptl["D1"])),
-    "epochs": pinfo["metrics"]["epochs_run"],
-    "lr": PAPER_SIZE_AGNOSTIC["lr"],
-    **{k: pinfo["test"][k] for k in ("r2", "r2_overall", "r2_uniform")},
-    "lookup": {k: pinfo["lookup"][k] for k in ("r2", "r2_overall", "r2_uniform")},
-    "by_width": pinfo["by_width"]["model"],
-    "within_cell_fraction": pinfo["within_cell_fraction"],
-    "train_seconds": pinfo["metrics"]["wall_seconds"],
-}
+rec["size_agnostic_paper_split"] = paper_split_record(ps)
 ptest = pinfo["split"]["test"]
 ppred = predict_sizes(ps["model"], ps["scalers"], ptl["design"][ptest], ptl["D1"][ptest],
                       ptl["D2"][ptest])  # fmt: skip
@@ -157,11 +151,7 @@ print(f"ours: {seen.mean():.0%} of the test tilings' cells seen in training;",
 print("the paper's split: R^2", np.round(pinfo["test"]["r2"], 4), "overall",
       round(pinfo["test"]["r2_overall"], 4), "| look-up", np.round(pinfo["lookup"]["r2"], 4),
       "overall", round(pinfo["lookup"]["r2_overall"], 4))  # fmt: skip
-for b in pinfo["by_width"]["model"]:  # where its error lies: the narrowest tilings
-    if b["n"]:
-        print(f"  width {b['width']:>4}: {b['fraction']:.0%} of the test tilings, "
-              f"{b['sse_share'][2]:.0%} / {b['sse_share'][3]:.0%} of the nu12 / nu21 squared "
-              f"error, rms {b['rms'][2]:.3f} / {b['rms'][3]:.3f}")  # fmt: skip
+print("\n".join(describe_by_width(pinfo["by_width"]["model"])))  # where its error lies
 
 # %% [markdown]
 # ## One inverse design and the cost of generation

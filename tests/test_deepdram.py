@@ -128,6 +128,11 @@ def test_error_by_width_and_within_cell_fraction_closed_forms():
     D1, D2 = np.array([2, 20, 4, 12]), np.array([8, 2, 4, 10])  # widths 2, 2, 4, 10
     rows = {r["width"]: r for r in error_by_width(y, yhat, D1, D2)}
     np.testing.assert_allclose(rows["2"]["sse_share"], [9 / 10, 1.0])
+    from trussdesign.deepdram.analysis import describe_by_width
+
+    four = error_by_width(np.zeros((4, 4)), np.column_stack([yhat, yhat]), D1, D2)
+    lines = describe_by_width(four)  # the classes with tilings only: 2, 4 and 10+
+    assert len(lines) == 3 and lines[0].startswith("  width    2: 50% of the test tilings, 90%")
     np.testing.assert_allclose(rows["2"]["rms"], [np.sqrt(4.5), 1.0])
     np.testing.assert_allclose(rows["4"]["sse_share"], [1 / 10, 0.0])
     assert rows["10+"]["n"] == 1 and rows["10+"]["sse_share"] == [0.0, 0.0]

@@ -48,6 +48,7 @@ __all__ = [
     "fe_check_summary",
     "fe_mse_maps",
     "request_errors",
+    "describe_by_width",
 ]
 
 
@@ -380,3 +381,16 @@ def request_errors(designs, requests, results) -> list[dict]:
         rows.append({"requested": want.tolist(), "fe": got.tolist(), "error_percent": err,
                      "struts": int(np.asarray(design).sum())})  # fmt: skip
     return rows
+
+
+def describe_by_width(rows) -> list[str]:
+    """One line per width class of :func:`error_by_width` that holds test tilings: its share
+    of them, its share of the nu12 / nu21 squared error and its rms error."""
+    lines = []
+    for b in rows:
+        if b["n"]:
+            (s12, s21), (r12, r21) = b["sse_share"][2:], b["rms"][2:]
+            lines.append(f"  width {b['width']:>4}: {b['fraction']:.0%} of the test tilings, "
+                         f"{s12:.0%} / {s21:.0%} of the nu12 / nu21 squared error, rms "
+                         f"{r12:.3f} / {r21:.3f}")  # fmt: skip
+    return lines

@@ -50,6 +50,7 @@ __all__ = [
     "size_agnostic_models",
     "PAPER_SIZE_AGNOSTIC",
     "size_agnostic_paper_split",
+    "paper_split_record",
     "pipeline_models",
     "protocol_study",
 ]
@@ -300,6 +301,27 @@ def size_agnostic_paper_split(
     info["within_cell_fraction"] = within_cell_fraction(tl)
     info["cells"], info["sizes"], info["flip"] = k, len(even_sizes(P.tiling_max)), flip
     return {"model": model, "scalers": scalers, "info": info, "tilings": tl}
+
+
+def paper_split_record(ps: dict) -> dict:
+    """Notebook 09's record of :func:`size_agnostic_paper_split`'s result ``ps``: the split's
+    counts, epochs and learning rate, the model's and the look-up's R^2 (per property,
+    variance-weighted and uniform), where the model's error lies by width, the share of each
+    property's variance that is one cell's sizes, and the training's wall time (s)."""
+    info, tl = ps["info"], ps["tilings"]
+    keys = ("r2", "r2_overall", "r2_uniform")
+    return {
+        "cells": info["cells"],
+        "sizes": info["sizes"],
+        "tilings": int(len(tl["D1"])),
+        "epochs": info["metrics"]["epochs_run"],
+        "lr": PAPER_SIZE_AGNOSTIC["lr"],
+        **{k: info["test"][k] for k in keys},
+        "lookup": {k: info["lookup"][k] for k in keys},
+        "by_width": info["by_width"]["model"],
+        "within_cell_fraction": info["within_cell_fraction"],
+        "train_seconds": info["metrics"]["wall_seconds"],
+    }
 
 
 def pipeline_models(
