@@ -50,10 +50,10 @@ import numpy as np
 
 from trussdesign.core.elasticity import from_orthotropic_components
 from trussdesign.notebooks import setup
-from trussdesign.pipelines import dataset_folder, truss_dataset
+from trussdesign.pipelines import cached_dataset, truss_dataset
 from trussdesign.plot import charts, render, savefig
 from trussdesign.trusses import population
-from trussdesign.trusses.dataset import dataset_info, load_dataset, trusses_of
+from trussdesign.trusses.dataset import dataset_info, trusses_of
 from trussdesign.trusses.design_space import REJECTION_LABELS
 
 scale, rec, P = setup(scale, results_path, "02_design_space")
@@ -221,33 +221,36 @@ savefig(fig, "zheng2023_supnote1_generator_comparison", figures_dir, scale)
 # %%
 full, curves = {}, dict(sets)
 for g in sets:
-    folder = dataset_folder("paper", seed, g)
-    info = dataset_info(folder)["info"] if (folder / "manifest.json").is_file() else {}
-    if "unique" in info:  # a finished build
-        big = load_dataset(folder, fields=["E", "G", "nu", "K_V", "G_V", "n_struts", "stiffness"])
+    big = cached_dataset(
+        "paper", seed, g, fields=["E", "G", "nu", "K_V", "G_V", "n_struts", "stiffness"]
+    )
+    if big is not None:  # a finished build of the paper's size: the subsets then reach its N
         full[g] = {
             **population.population_summary(big, rng, geometry_sample=0),
-            "build_seconds": info.get("build_seconds"),
-            "stats": info["stats"],
+            "build_seconds": big["info"].get("build_seconds"),
+            "stats": big["info"]["stats"],
         }
-        curves[g] = big  # the subsets then reach the paper's N
-growth = {}
-for g, d in curves.items():
-    sizes = np.unique(np.geomspace(100, len(d["E"]), 10).astype(int))
-    growth[g] = population.extremes_growth(d, sizes, 20, np.random.default_rng(seed))
-del curves
+        curves[g] = big
 rec["paper_size"] = full
-rec["extremes_growth"] = {g: {k: (v.tolist() if k == "sizes" else
-                                  {q: a.tolist() for q, a in v.items()})
-                              for k, v in gr.items()} for g, gr in growth.items()}  # fmt: skip
-names = {"paper": "paper's text", "authors": "authors' scripts"}
-fig = charts.extremes_growth(growth, stated, full, labels=names)
-savefig(fig, "zheng2023_supnote1_extremes_growth", figures_dir, scale)
 for g, f in full.items():
     print(
         f"{g}: {f['n']:,} trusses built in {f['build_seconds'] or float('nan'):.0f} s: "
         + ", ".join(f"{k} {f[k]:.4g} (paper {stated[k]})" for k in population.EXTREMES)
     )
+
+# %% [markdown]
+# The extremes of random subsets of each size, drawn from the largest set at hand:
+
+# %%
+growth = {}
+for g, d in curves.items():
+    sizes = np.unique(np.geomspace(100, len(d["E"]), 10).astype(int))
+    growth[g] = population.extremes_growth(d, sizes, 20, np.random.default_rng(seed))
+del curves
+rec["extremes_growth"] = growth
+names = {"paper": "paper's text", "authors": "authors' scripts"}
+fig = charts.extremes_growth(growth, stated, full, labels=names)
+savefig(fig, "zheng2023_supnote1_extremes_growth", figures_dir, scale)
 
 # %% [markdown]
 # **Reading.** At the paper's N the authors' scheme comes within a few percent of the paper's

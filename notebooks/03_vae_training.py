@@ -52,7 +52,6 @@ results_path = None
 # %%
 import time
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from trussdesign.core.elasticity import ORTHOTROPIC_COMPONENTS
@@ -80,14 +79,15 @@ rec["train_seconds"] = info["metrics"]["wall_seconds"]
 rec["samples_per_s"] = info["metrics"]["samples_per_s"]
 hist = info["history"]
 ep = [h["epoch"] for h in hist]
-fig, axes = plt.subplots(1, 4, figsize=(12, 2.8))
 TERMS = {"recon_a": ("adjacency reconstruction", "binary cross-entropy"),
          "recon_x": ("node-offset reconstruction", "weighted squared error"),
          "property": ("stiffness prediction", "squared error (scaled)"),
          "kl": ("KL divergence", "nats per truss")}  # fmt: skip
-for k, (ax, (key, (title, unit))) in enumerate(zip(axes, TERMS.items(), strict=True)):
-    charts.training_curves(hist, key, ax=ax, title=title, ylabel=unit, legend=k == 0)
-ax2 = axes[3].twinx()
+fig = charts.training_curves_row(
+    [{"history": hist, "key": k, "title": t, "ylabel": u} for k, (t, u) in TERMS.items()],
+    figsize=(12, 2.8),
+)
+ax2 = fig.axes[3].twinx()
 ax2.plot(ep, [h["train_beta"] for h in hist], "k:", lw=0.8)
 ax2.set_ylabel(r"KL weight $\beta$")
 fig.tight_layout()

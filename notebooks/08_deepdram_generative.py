@@ -46,7 +46,7 @@ from sklearn.metrics import confusion_matrix
 from trussdesign.deepdram.analysis import request_errors
 from trussdesign.deepdram.design import evaluate_cvae
 from trussdesign.deepdram.training import best_of, generate, predict
-from trussdesign.ml.metrics import mean_baseline_r2, regression_metrics
+from trussdesign.ml.metrics import mean_baseline_r2
 from trussdesign.networks import (
     PROPERTY_LABELS,
     PROPERTY_NAMES,
@@ -56,6 +56,7 @@ from trussdesign.networks import (
 )
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import deepdram_models
+from trussdesign.pipelines.deepdram import forward_trainings_record
 from trussdesign.plot import charts, savefig
 
 scale, rec, P = setup(scale, results_path, "08_deepdram_generative", render3d=False)
@@ -103,36 +104,18 @@ print("forward model R^2:", np.round(t["r2"], 4), "overall", round(t["r2_overall
 # properties per epoch.
 
 # %%
-binfo = M.forward_balanced_info
-seen = binfo["balanced_index"][binfo["split"]["train"]]
-common = np.setdiff1d(test, seen)
-truth = props(full)[common]
-rec["forward_trainings"] = {"common_cells": int(len(common))}
-forwards = (
-    ("all_cells", fwd, scaler, M.forward_info),
-    ("balanced", M.forward_balanced, binfo["scaler"], binfo),
-)
-for name, model, model_scaler, info in forwards:
-    pred_common = predict(model, model_scaler, full["design"][common])
-    common_metrics = regression_metrics(truth, pred_common)
-    rec["forward_trainings"][name] = {
-        "n_train": int(len(info["split"]["train"])),
-        "epochs": int(info["metrics"]["epochs_run"]),
-        **{k: info["test"][k] for k in ("r2", "r2_overall", "r2_uniform")},
-        "r2_common": common_metrics["r2"],
-        "r2_common_uniform": common_metrics["r2_uniform"],
-    }
+rec["forward_trainings"] = forward_trainings_record(M)
 for k in ("all_cells", "balanced"):
     v = rec["forward_trainings"][k]
     print(f"{k:10s} n_train {v['n_train']:6d}, {v['epochs']} epochs: R^2 own test "
           f"{np.round(v['r2'], 3)}, common {np.round(v['r2_common'], 3)}")  # fmt: skip
-fig, axes = plt.subplots(1, 2, figsize=(7.5, 2.8), sharey=True)
-for ax, (name, info) in zip(
-    axes, (("ours, all cells", M.forward_info), ("the paper's protocol", binfo)), strict=True
-):
-    charts.training_curves(info["history"], ax=ax, title=f"forward model, {name}",
-                           legend=ax is axes[0])  # fmt: skip
-axes[0].set_ylabel("MSE (scaled properties)")
+fig = charts.training_curves_row(
+    [{"history": M.forward_info["history"], "title": "forward model, ours, all cells",
+      "ylabel": "MSE (scaled properties)"},
+     {"history": M.forward_balanced_info["history"],
+      "title": "forward model, the paper's protocol"}],
+    sharey=True,
+)  # fmt: skip
 savefig(fig, "pahlavani2023_figs6_training_curves", figures_dir, scale)
 
 # %% [markdown]

@@ -60,12 +60,16 @@ from trussdesign.deepdram.design import (
     within_tolerance,
 )
 from trussdesign.deepdram.training import generate, predict_sizes, seen_cells
-from trussdesign.ml.metrics import mean_baseline_r2, regression_metrics
+from trussdesign.ml.metrics import regression_metrics
 from trussdesign.networks import PROPERTY_LABELS, PROPERTY_NAMES
 from trussdesign.networks.network import tile
 from trussdesign.notebooks import setup
 from trussdesign.pipelines import pipeline_models
-from trussdesign.pipelines.deepdram import paper_split_record, size_agnostic_paper_split
+from trussdesign.pipelines.deepdram import (
+    paper_split_record,
+    size_agnostic_paper_split,
+    size_agnostic_record,
+)
 from trussdesign.plot import charts, savefig, widgets
 
 scale, rec, P = setup(scale, results_path, "09_deepdram_heatmaps", render3d=False)
@@ -92,14 +96,7 @@ pred = predict_sizes(
     tl["D2"][test],
 )
 true = np.column_stack([tl[k][test] for k in PROPERTY_NAMES])
-rec["size_agnostic_r2"] = info["test"]["r2"]
-rec["size_agnostic_r2_overall"] = info["test"]["r2_overall"]
-# the trivial model on the same test tilings: the mean of the training tilings
-rec["size_agnostic_r2_baseline"] = mean_baseline_r2(
-    np.column_stack([tl[k][info["split"]["train"]] for k in PROPERTY_NAMES]), true
-)
-rec["n_tilings"] = int(len(tl["D1"]))
-rec["size_agnostic_train_seconds"] = info["metrics"]["wall_seconds"]
+rec.update(size_agnostic_record(models))  # with the training mean's R^2, the floor to beat
 fig = charts.parity_grid(true, pred, LABELS, info["test"]["r2"], figsize=(11, 2.8))
 savefig(fig, "pahlavani2023_figs12_size_agnostic_model", figures_dir, scale)
 fig = charts.training_curves(info["history"], title="size-agnostic model (Fig. S11)",

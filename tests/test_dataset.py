@@ -11,7 +11,7 @@ from trussdesign.cli import main
 from trussdesign.core.homogenize import homogenize
 from trussdesign.io.store import StoreError
 from trussdesign.trusses import Truss, elementary
-from trussdesign.trusses.dataset import build_dataset, load_dataset, trusses_of
+from trussdesign.trusses.dataset import build_dataset, finished_build, load_dataset, trusses_of
 from trussdesign.trusses.design_space import (
     build_library,
     generate,
@@ -69,7 +69,7 @@ def test_crossing_struts_are_split_at_a_body_node():
     assert split_intersections(t) is None
 
 
-def test_dataset_labels_match_fe_and_resume(tmp_path):
+def test_dataset_labels_match_fe_and_resume(tmp_path, monkeypatch):
     folder = tmp_path / "ds"
     store = build_dataset(folder, 120, seed=2, chains=10, shard_size=40, workers=1, progress=False)
     data = load_dataset(folder)
@@ -88,13 +88,24 @@ def test_dataset_labels_match_fe_and_resume(tmp_path):
         np.testing.assert_allclose(data["stiffness"][k], [C[i, j] for i, j in cols],
                                    rtol=1e-9, atol=1e-12 * np.abs(C).max())  # fmt: skip
     np.testing.assert_allclose(data["positions"][0], NODES + data["offsets"][0])
+    assert finished_build(folder)["unique"] == n and finished_build(tmp_path / "none") is None
     # interrupt: drop one finished shard from the manifest, re-run, get the same data
     man = json.loads((folder / "manifest.json").read_text())
     del man["shards"]["1"]
     (folder / "manifest.json").write_text(json.dumps(man))
+    assert finished_build(folder) is None  # a shard short, though the info of a build is there
     build_dataset(folder, 120, seed=2, chains=10, shard_size=40, workers=1, progress=False)
     again = load_dataset(folder)
     np.testing.assert_array_equal(again["key_hash"], data["key_hash"])
+    assert finished_build(folder)["unique"] == n
+    # the pipeline's look-up loads only a finished build, and never builds one
+    from trussdesign.pipelines import trusses as pipeline
+
+    monkeypatch.setattr(pipeline, "dataset_folder", lambda *a, **k: folder)
+    got = pipeline.cached_dataset("paper", fields=["E"])
+    assert set(got) == {"E", "key_hash", "folder", "info"} and len(got["E"]) == n
+    monkeypatch.setattr(pipeline, "dataset_folder", lambda *a, **k: tmp_path / "unbuilt")
+    assert pipeline.cached_dataset("paper") is None and not (tmp_path / "unbuilt").exists()
 
 
 def test_doubled_mirror_struts_relabel_the_same_trusses(tmp_path):

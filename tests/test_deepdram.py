@@ -183,3 +183,54 @@ def test_each_training_has_one_options_object_that_is_its_key(cells, tmp_path):
     assert a["test"]["r2"] == b["test"]["r2"]  # the object and its fields as keywords agree
     saved = json.loads((tmp_path / "a" / "model.json").read_text())
     assert saved["options"] == o.replace(width=0.2).key()
+
+
+def test_notebook_records_of_the_forward_trainings_and_the_size_agnostic_model():
+    """pipelines.deepdram's records for notebooks 08 and 09 on hand-made models: an exact
+    forward model scores R^2 = 1 on the cells neither training saw and a constant one 0; the
+    training mean's R^2 on test values one unit off its mean with unit variance is -1."""
+    from sklearn.preprocessing import MinMaxScaler
+
+    from trussdesign.deepdram.design import DeepDRAMModels
+    from trussdesign.pipelines.deepdram import forward_trainings_record, size_agnostic_record
+
+    rng = np.random.default_rng(3)
+    X = rng.integers(0, 2, (60, 42)).astype(np.float32)
+    W = rng.normal(size=(4, 42)).astype(np.float32)
+    scaler = MinMaxScaler().fit(rng.normal(size=(10, 4)))
+    Y = scaler.inverse_transform(X @ W.T)  # the exact model's properties
+    cells = {"design": X.astype(np.uint8), **{k: Y[:, i] for i, k in enumerate(PROPERTY_NAMES)}}
+    exact = torch.nn.Linear(42, 4, bias=False)
+    exact.weight.data = torch.as_tensor(W)
+    constant = torch.nn.Linear(42, 4)
+    constant.weight.data.zero_()
+    test = np.arange(40, 60)
+    balanced_index = np.arange(30, 50)  # its training cells 40-44 are also in `test`
+    common = np.arange(45, 60)
+    constant.bias.data = torch.as_tensor(scaler.transform(Y[common].mean(0, keepdims=True))[0],
+                                         dtype=torch.float32)  # fmt: skip
+    scores = {"r2": [0.5] * 4, "r2_overall": 0.5, "r2_uniform": 0.5}
+    finfo = {"split": {"train": np.arange(40), "test": test}, "metrics": {"epochs_run": 7},
+             "test": scores}  # fmt: skip
+    binfo = {"split": {"train": np.arange(10, 15), "test": np.arange(5)},
+             "metrics": {"epochs_run": 3}, "test": scores, "balanced_index": balanced_index,
+             "scaler": scaler}  # fmt: skip
+    M = DeepDRAMModels(exact, scaler, None, finfo, cells={"all": cells}, forward_balanced=constant,
+                       forward_balanced_info=binfo)  # fmt: skip
+    r = forward_trainings_record(M)
+    assert r["common_cells"] == len(common)
+    assert (r["all_cells"]["n_train"], r["all_cells"]["epochs"]) == (40, 7)
+    assert (r["balanced"]["n_train"], r["balanced"]["epochs"]) == (5, 3)
+    np.testing.assert_allclose(r["all_cells"]["r2_common"], 1.0, atol=1e-5)
+    np.testing.assert_allclose(r["balanced"]["r2_common"], 0.0, atol=1e-5)
+    assert r["balanced"]["r2"] == scores["r2"]
+
+    M.size_info = {"split": {"train": np.array([0, 1]), "test": np.array([2, 3, 4, 5])},
+                   "test": scores, "metrics": {"wall_seconds": 1.5}}  # fmt: skip
+    M.tilings = {"D1": np.full(6, 2), **{k: np.r_[0.0, 0.0, 0.0, 0.0, 2.0, 2.0] for k in
+                                         PROPERTY_NAMES}}  # fmt: skip
+    s = size_agnostic_record(M)
+    # test values (0, 0, 2, 2): mean 1, variance 1, one unit above the training mean 0
+    np.testing.assert_allclose(s["size_agnostic_r2_baseline"], [-1.0] * 4)
+    assert s["n_tilings"] == 6 and s["size_agnostic_train_seconds"] == 1.5
+    assert s["size_agnostic_r2"] == scores["r2"]

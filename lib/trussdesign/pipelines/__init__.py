@@ -30,7 +30,7 @@ from .scaling import (
     vae_curves,
     vae_point,
 )
-from .trusses import dataset_folder, truss_dataset
+from .trusses import cached_dataset, dataset_folder, truss_dataset
 from .vae import cached_vae, preset_vae, preset_vae_options
 
 __all__ = [
@@ -40,6 +40,7 @@ __all__ = [
     "tiling_dataset",
     "tiling_sample_dataset",
     "unit_cell_dataset",
+    "cached_dataset",
     "dataset_folder",
     "truss_dataset",
     "cached_vae",

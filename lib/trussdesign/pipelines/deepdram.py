@@ -14,13 +14,14 @@ from ..deepdram.training import (
     ForwardOptions,
     SizeAgnosticOptions,
     nearest_size_lookup,
+    predict,
     predict_sizes,
     train_cvae,
     train_forward,
     train_size_agnostic,
 )
 from ..io.cache import code_version
-from ..ml.metrics import regression_metrics
+from ..ml.metrics import mean_baseline_r2, regression_metrics
 from ..ml.train import pick_device
 from ..networks.datasets import (
     TILING_SAMPLES_VERSION,
@@ -47,7 +48,9 @@ __all__ = [
     "tiling_sample_dataset",
     "tiling_dataset",
     "deepdram_models",
+    "forward_trainings_record",
     "size_agnostic_models",
+    "size_agnostic_record",
     "PAPER_SIZE_AGNOSTIC",
     "size_agnostic_paper_split",
     "paper_split_record",
@@ -219,6 +222,54 @@ def deepdram_models(
     return DeepDRAMModels(fwd, scaler, cvae, finfo, cinfo, cells=ds, forward_balanced=fwd_bal,
                           forward_balanced_info=binfo, cvae_paper=cvae_p,
                           cvae_paper_info=pcinfo)  # fmt: skip
+
+
+def _properties(d: dict) -> np.ndarray:
+    return np.column_stack([d[k] for k in PROPERTY_NAMES])
+
+
+def forward_trainings_record(M: DeepDRAMModels) -> dict:
+    """Notebook 08's record of the two forward-model trainings of :func:`deepdram_models`:
+    ours on all cells (``"all_cells"``) and the paper's protocol on the balanced undersample
+    (``"balanced"``), each with its training count, epochs run, R^2 on its own test split
+    (per property (4,), variance-weighted, uniform) and on the cells neither saw in training
+    (``"r2_common"``, ``"r2_common_uniform"``: the all-cells test split minus the balanced
+    model's training cells, ``"common_cells"`` of them)."""
+    full, binfo = M.cells["all"], M.forward_balanced_info
+    seen = binfo["balanced_index"][binfo["split"]["train"]]
+    common = np.setdiff1d(M.forward_info["split"]["test"], seen)
+    truth = _properties(full)[common]
+    out: dict = {"common_cells": int(len(common))}
+    forwards = (
+        ("all_cells", M.forward, M.scaler, M.forward_info),
+        ("balanced", M.forward_balanced, binfo["scaler"], binfo),
+    )
+    for name, model, scaler, info in forwards:
+        common_metrics = regression_metrics(truth, predict(model, scaler, full["design"][common]))
+        out[name] = {
+            "n_train": int(len(info["split"]["train"])),
+            "epochs": int(info["metrics"]["epochs_run"]),
+            **{k: info["test"][k] for k in ("r2", "r2_overall", "r2_uniform")},
+            "r2_common": common_metrics["r2"],
+            "r2_common_uniform": common_metrics["r2_uniform"],
+        }
+    return out
+
+
+def size_agnostic_record(M: DeepDRAMModels) -> dict:
+    """Notebook 09's record of the pipeline's size-agnostic model (:func:`pipeline_models`):
+    its test R^2 (per property (4,) and variance-weighted), the R^2 of the training tilings'
+    mean on the same test tilings (the trivial model to beat), the count of tilings and the
+    training's wall time (s)."""
+    info, Y = M.size_info, _properties(M.tilings)
+    split = info["split"]
+    return {
+        "size_agnostic_r2": info["test"]["r2"],
+        "size_agnostic_r2_overall": info["test"]["r2_overall"],
+        "size_agnostic_r2_baseline": mean_baseline_r2(Y[split["train"]], Y[split["test"]]),
+        "n_tilings": int(len(M.tilings["D1"])),
+        "size_agnostic_train_seconds": info["metrics"]["wall_seconds"],
+    }
 
 
 def size_agnostic_models(

@@ -6,10 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..presets import preset
-from ..trusses.dataset import build_dataset, dataset_version, load_dataset
+from ..trusses.dataset import build_dataset, dataset_version, finished_build, load_dataset
 from .artifacts import artifact_folder
 
-__all__ = ["dataset_folder", "truss_dataset"]
+__all__ = ["dataset_folder", "truss_dataset", "cached_dataset"]
 
 
 def dataset_folder(scale: str, seed: int = 0, generator: str | None = None,
@@ -47,3 +47,16 @@ def truss_dataset(scale: str, seed: int = 0, progress: bool = True, generator: s
         folder, preset(scale).dataset_size, seed=seed, progress=progress, generator=generator, **kw
     )
     return {**load_dataset(folder), "folder": folder}
+
+
+def cached_dataset(scale: str, seed: int = 0, generator: str | None = None,
+                   mirror_struts: str | None = None, fields=None) -> dict | None:  # fmt: skip
+    """The dataset :func:`truss_dataset` would return, with only ``fields`` loaded, when a
+    finished build of it is in the cache, else None; never builds (a 965,736-truss build of the
+    ``paper`` preset takes minutes). Returns ``{field: array}`` plus ``"folder"`` and
+    ``"info"`` (the build's :func:`~trussdesign.trusses.dataset.finished_build`)."""
+    folder = dataset_folder(scale, seed, generator, mirror_struts)
+    info = finished_build(folder)
+    if info is None:
+        return None
+    return {**load_dataset(folder, fields=fields), "folder": folder, "info": info}

@@ -12,6 +12,7 @@ __all__ = [
     "graph_representation",
     "learning_curve",
     "training_curves",
+    "training_curves_row",
     "inverse_design_column",
     "image_grid",
     "loglog_scaling",
@@ -297,6 +298,31 @@ def training_curves(history, key: str = "mse", ax=None, title=None, ylabel=None,
         ax.set_title(title)
     if legend:
         ax.legend(frameon=False)
+    return fig
+
+
+def training_curves_row(panels, figsize=None, sharey: bool = False):
+    """One row of :func:`training_curves` panels, the legend in the first.
+
+    Parameters
+    ----------
+    panels : sequence of dicts, one per panel: ``history`` (per-epoch dicts), and optionally
+        ``key`` (the loss term, default ``"mse"``), ``title`` and ``ylabel``
+    figsize : (width, height) in inches; default 3.75 wide per panel, 2.8 high
+    sharey : one y axis for all panels (then give ``ylabel`` on the first only)
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    panels = list(panels)
+    if not panels:
+        raise ValueError("training_curves_row needs at least one panel")
+    fig, axes = plt.subplots(1, len(panels), figsize=figsize or (3.75 * len(panels), 2.8),
+                             sharey=sharey, squeeze=False)  # fmt: skip
+    for k, (ax, p) in enumerate(zip(axes[0], panels, strict=True)):
+        training_curves(p["history"], p.get("key", "mse"), ax=ax, title=p.get("title"),
+                        ylabel=p.get("ylabel"), legend=k == 0)  # fmt: skip
     return fig
 
 

@@ -60,6 +60,7 @@ __all__ = [
     "LIBRARY_STREAMS",
     "load_dataset",
     "dataset_info",
+    "finished_build",
     "trusses_of",
     "label",
 ]
@@ -298,6 +299,19 @@ def load_dataset(folder, fields=None, drop_duplicates: bool = True) -> dict:
 
 def dataset_info(folder) -> dict:
     return ShardedStore(Path(folder)).summary()
+
+
+def finished_build(folder) -> dict | None:
+    """The build information of the dataset in ``folder`` (``build_seconds``, ``stats``,
+    ``unique``, ...) when every shard of it is built, else None: no folder, no manifest, or a
+    build that was stopped before its last shard. Reads only the manifest."""
+    folder = Path(folder)
+    if not (folder / "manifest.json").is_file():
+        return None
+    summary = dataset_info(folder)
+    meta, info = summary["meta"], summary["info"]
+    n_shards = -(-meta["size"] // meta["shard_size"])
+    return info if summary["shards"] == n_shards and "unique" in info else None
 
 
 def trusses_of(data: dict, index=None) -> list[Truss]:
