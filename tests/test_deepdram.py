@@ -234,3 +234,40 @@ def test_notebook_records_of_the_forward_trainings_and_the_size_agnostic_model()
     np.testing.assert_allclose(s["size_agnostic_r2_baseline"], [-1.0] * 4)
     assert s["n_tilings"] == 6 and s["size_agnostic_train_seconds"] == 1.5
     assert s["size_agnostic_r2"] == scores["r2"]
+
+
+def test_metric_readings_read_stated_numbers_as_rounded_and_name_the_admitted_readings():
+    """stated_interval and stated_ratio by hand; metric_readings admits the reading that made
+    a pair, on targets of very different spread, and rejects the same-unit readings whose ratio
+    is a constant far from it."""
+    from sklearn.metrics import mean_squared_error, r2_score
+    from sklearn.preprocessing import MinMaxScaler
+
+    from trussdesign.deepdram.analysis import metric_readings, stated_interval, stated_ratio
+
+    np.testing.assert_allclose(stated_interval(0.997, 3), (0.9965, 0.9975))
+    np.testing.assert_allclose(stated_interval(6.0e-5, digits=2), (5.95e-5, 6.05e-5))
+    np.testing.assert_allclose(stated_ratio(0.997, 6.0e-5), (5.95e-5 / 0.0035, 6.05e-5 / 0.0025))
+    with pytest.raises(ValueError, match="decimals or digits"):
+        stated_interval(0.5)
+    rng = np.random.default_rng(2)
+    y = rng.normal(size=(2000, 4)) * [0.06, 0.06, 0.2, 0.2] + [0.05, 0.05, 0.0, 0.0]
+    yhat = y + rng.normal(size=y.shape) * [0.002, 0.002, 0.05, 0.05]
+    sc = MinMaxScaler().fit(y)
+    r2 = round(float(r2_score(sc.transform(y), sc.transform(yhat))), 3)
+    mse = float(f"{mean_squared_error(sc.transform(y), sc.transform(yhat)):.1e}")
+    import trussdesign.ledger as ledger
+
+    saved = dict(ledger.PAPER)
+    try:
+        ledger.PAPER["test.r2"] = ledger.Value(r2, "", "a test")
+        ledger.PAPER["test.mse"] = ledger.Value(mse, "", "a test")
+        out = metric_readings(y, (sc.data_min_, sc.data_range_), [("pair", "test.r2", "test.mse",
+                                                                  None)])  # fmt: skip
+    finally:
+        ledger.PAPER.clear()
+        ledger.PAPER.update(saved)
+    assert out["n"] == 2000 and len(out["rows"]) == 10
+    assert "uniform; scaled" in out["consistent"]
+    assert "variance-weighted, scaled; scaled" not in out["consistent"]
+    np.testing.assert_allclose(out["variance_scaled"], np.var(sc.transform(y), axis=0))

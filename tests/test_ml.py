@@ -220,3 +220,55 @@ def test_adam_implementations_take_the_same_step():
         torch.testing.assert_close(r, results[0], rtol=1e-5, atol=1e-6)
     with pytest.raises(ValueError, match="Adam implementation must be one of"):
         adam(net.parameters(), 1e-3, "adamw")
+
+
+def test_each_reading_of_an_overall_r2_and_mse_is_linear_in_the_column_errors():
+    """reading_coefficients against scikit-learn's own numbers for every reading, on columns of
+    very different spread; reading_admits accepts the pair a reading gives and rejects it under
+    a reading whose ratio cannot reach it."""
+    from sklearn.metrics import mean_squared_error, r2_score
+
+    from trussdesign.ml.metrics import (
+        MSE_UNITS,
+        R2_READINGS,
+        mse_r2_ratio_bounds,
+        reading_admits,
+        reading_coefficients,
+    )
+
+    rng = np.random.default_rng(1)
+    y = rng.normal(size=(500, 4)) * [0.05, 0.06, 0.4, 0.3] + [0.03, 0.03, 0.1, -0.1]
+    yhat = y + rng.normal(size=y.shape) * [0.004, 0.001, 0.1, 0.02]
+    sc = MinMaxScaler().fit(y)
+    scale = (sc.data_min_, sc.data_range_)
+    s, sh = sc.transform(y), sc.transform(yhat)
+    m = ((y - yhat) ** 2).mean(axis=0)
+    r2 = {
+        "uniform": r2_score(y, yhat),
+        "variance-weighted": r2_score(y, yhat, multioutput="variance_weighted"),
+        "variance-weighted, scaled": r2_score(s, sh, multioutput="variance_weighted"),
+        "flattened": r2_score(y.ravel(), yhat.ravel()),
+        "flattened, scaled": r2_score(s.ravel(), sh.ravel()),
+    }
+    mse = {"raw": mean_squared_error(y, yhat), "scaled": mean_squared_error(s, sh)}
+    assert set(r2) == set(R2_READINGS) and set(mse) == set(MSE_UNITS)
+    for reading in R2_READINGS:
+        for units in MSE_UNITS:
+            a, b = reading_coefficients(y, scale, reading, units)
+            np.testing.assert_allclose(a @ m, 1 - r2[reading], rtol=1e-10)
+            np.testing.assert_allclose(b @ m, mse[units], rtol=1e-10)
+            lo, hi = mse_r2_ratio_bounds(y, scale, reading, units)
+            assert lo * (1 - 1e-9) <= mse[units] / (1 - r2[reading]) <= hi * (1 + 1e-9)
+    pair = ((r2["uniform"] - 1e-9, r2["uniform"] + 1e-9), (mse["scaled"] * (1 - 1e-9),
+                                                           mse["scaled"] * (1 + 1e-9)))  # fmt: skip
+    assert reading_admits(y, scale, "uniform", "scaled", *pair)
+    # the same pair under the variance-weighted raw reading: its ratio is the mean variance
+    assert not reading_admits(y, scale, "variance-weighted", "raw", *pair)
+    # every column's R^2 above the pair's mean of them: no split of the error gives the pair
+    assert not reading_admits(y, scale, "uniform", "scaled", *pair, [r2["uniform"] + 1e-3] * 4)
+    # a bound on one column only leaves splits that give it
+    assert reading_admits(y, scale, "uniform", "scaled", *pair, (None, None, 0.99, None))
+    with pytest.raises(ValueError, match="r2_reading"):
+        reading_coefficients(y, scale, "weighted", "raw")
+    with pytest.raises(ValueError, match="does not vary"):
+        reading_coefficients(np.c_[y[:, :3], np.ones(len(y))], scale, "uniform", "raw")

@@ -191,3 +191,27 @@ def test_closest_recipe_chooses_the_data_by_its_extremes_then_the_recipe():
     assert abs(data_distance(rows[1]) - 0.1 / 3) < 1e-12
     assert least_distance_recipe({"rows": rows}) == ("far", "a")
     assert closest_recipe({"rows": rows}) == ("near", "b")
+
+
+def test_metrics_study_tests_every_reading_on_the_balanced_cells(capsys):
+    """the metrics study at ci: every reading of R^2 x MSE units against the paper's three
+    pairs, on the preset's balanced cells; its table names the paper's pairs. The published
+    study (the paper's size) admits the reading the ledger compares the paper's overall R^2
+    with (variance-weighted, raw units), and no reading with the MSE in raw units."""
+    from trussdesign.ml.metrics import MSE_UNITS, R2_READINGS
+    from trussdesign.presets import preset
+
+    assert studies.main(["metrics", "--scale", "ci"]) == 0
+    rec = json.loads(studies.study_path("metrics", "ci").read_text())
+    assert rec["n"] <= preset("ci").randomnet_balanced < rec["pool"]
+    assert len(rec["rows"]) == len(R2_READINGS) * len(MSE_UNITS)
+    assert all(len(r["pairs"]) == 3 for r in rec["rows"])
+    out = capsys.readouterr().out
+    assert "forward model (paper: R^2 0.997, MSE 6e-05; per property > 0.999 / > 0.993)" in out
+    published = studies.study_path("metrics", "paper", published=True)
+    pub = json.loads(published.read_text())
+    from trussdesign.ledger import paper
+
+    assert pub["_run"]["scale"] == "paper" and pub["pool"] == paper("pahlavani2023.cells").value
+    assert "variance-weighted; scaled" in pub["consistent"]
+    assert not any(c.endswith("; raw") for c in pub["consistent"])

@@ -622,6 +622,55 @@ def protocol_study_table(study: dict) -> str:
     return "\n".join(rows)
 
 
+def metrics_study_table(study: dict, protocol: dict | None = None) -> str:
+    """Markdown: which readings of Deep-DRAM's overall R^2 and MSE admit the pairs the paper
+    states (``python -m trussdesign.studies metrics``), and, given the protocol study's record,
+    our forward models' MSE in the units the readings leave (MinMax-scaled by the study's
+    ranges, the mean over the four properties) beside the paper's."""
+    from .deepdram.analysis import PAPER_METRIC_PAIRS
+
+    heads = []
+    for name, kr, km, kcols in PAPER_METRIC_PAIRS:
+        cols = ""
+        if kcols is not None:
+            cols = "; per property > " + " / > ".join(f"{_v(k)}" for k in dict.fromkeys(kcols))
+        heads.append(f"{name} (paper: R^2 {_v(kr)}, MSE {_v(km):.2g}{cols})")
+    rows = [
+        "| R^2 reading | MSE units | MSE / (1 - R^2) on these targets | "
+        + " | ".join(heads)
+        + " | admits all |",
+        "|---|---|---|" + "---|" * len(heads) + "---|",
+    ]
+    for r in study["rows"]:
+        cells = [f"{c['ratio'][0]:.3g}-{c['ratio'][1]:.3g}: {'yes' if c['consistent'] else 'no'}"
+                 for c in r["pairs"]]  # fmt: skip
+        lo, hi = r["bounds"]
+        span = f"{lo:.3g}" if abs(hi - lo) <= 1e-9 * hi else f"{lo:.3g}-{hi:.3g}"
+        rows.append(f"| {r['r2']} | {r['mse']} | {span} | " + " | ".join(cells)
+                    + f" | {'**yes**' if r['consistent'] else 'no'} |")  # fmt: skip
+    run = study.get("_run", {})
+    rows.append(f"\nTargets: the `{run.get('scale', '?')}` preset's {study['n']:,} balanced unit "
+                f"cells (of {study['pool']:,}); variance of E11, E22, nu12, nu21: raw "
+                f"{', '.join(f'{v:.3g}' for v in study['variance'])}, MinMax-scaled "
+                f"{', '.join(f'{v:.3g}' for v in study['variance_scaled'])}. Admitting every "
+                f"pair: {'; '.join(f'`{c}`' for c in study['consistent']) or 'no reading'}. "
+                f"Commit `{run.get('commit', '?')}`.")  # fmt: skip
+    if protocol and protocol.get("forward"):
+        r = np.asarray(study["data_range"], float)
+        rows += ["", "| forward model at the paper's size (study `protocol`) | test MSE, "
+                 "MinMax-scaled, mean of the four | per property (E11, E22, nu12, nu21) |",
+                 "|---|---|---|"]  # fmt: skip
+        rows.append(f"| paper | {_v('pahlavani2023.forward_mse_overall'):.2g} | |")
+        names = {"paper": "the paper's protocol", "ours": "our recipe"}
+        for name, f in protocol["forward"].items():
+            label = names.get(f.get("recipe", name), name) + (
+                ", continued" if name.endswith("-long") else ""
+            )
+            m = np.asarray(f["mse"], float) / r**2
+            rows.append(f"| {label} | {m.mean():.2g} | {', '.join(f'{x:.2g}' for x in m)} |")
+    return "\n".join(rows)
+
+
 def data_distance(row: dict) -> float:
     """How far a recipe-study row's training data is from the paper's: the mean relative
     deviation of its training extremes (max E22, min nu21, max K_V/G_V), the numbers the paper
@@ -1552,6 +1601,11 @@ def render(text: str, records: dict, bench: dict | None = None, ci: dict | None 
     for name, (study, fn) in STUDY_TABLES.items():
         if study in studies:
             fill(name, lambda: fn(studies[study]))  # noqa: B023
+    if "metrics-paper" in studies:  # with the protocol study's MSEs in the paper's units
+        fill(
+            "metrics-study-table",
+            lambda: metrics_study_table(studies["metrics-paper"], studies.get("protocol-paper")),
+        )
     for name, fn in DOC_TABLES.items():
         fill(name, fn)
     if records:

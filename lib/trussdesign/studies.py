@@ -57,6 +57,14 @@ mirror] [--publish]``
     size dependence. Writes ``build/studies/sizesplit-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
 
+``python -m trussdesign.studies metrics [--scale paper] [--publish]``
+    What Deep-DRAM's "overall R^2" and MSE are: every reading of R^2 and of the MSE's units
+    tested against the pairs of overall R^2 and MSE the paper states for its unit-cell models
+    (:func:`trussdesign.deepdram.analysis.metric_readings`), on the preset's balanced cells
+    (at ``paper``: 81,286 of 6 million, as the paper draws them; about 2.5 min to build, then
+    cached). Writes ``build/studies/metrics-<scale>.json``; with ``--publish`` also
+    ``results/studies/``.
+
 Each record carries ``_run``: scale, seed, the commit of the sources, the wall time of the
 call and, per row, the wall time of its training (a cached training keeps the time it took
 when it ran).
@@ -79,6 +87,7 @@ __all__ = [
     "run_designs_study",
     "run_protocol_study",
     "run_sizesplit_study",
+    "run_metrics_study",
     "study_path",
     "main",
 ]
@@ -326,6 +335,31 @@ def run_sizesplit_study(scale: str = "default", cells=(120, 480), flips=("rotate
 EXTREMES_KEY = ("generator", "mirror_struts", "seed")
 
 
+def run_metrics_study(scale: str = "paper", seed: int = 0, progress: bool = True) -> dict:
+    """:func:`~trussdesign.deepdram.analysis.metric_readings` on the preset's balanced unit
+    cells (the paper's test targets are a tenth of its balanced cells), scaled as the paper's
+    training scales them (MinMax over the balanced cells), with the pool's and the balanced
+    set's sizes, the scaler's ``data_min`` and ``data_range`` (4,) and ``_run``."""
+    import numpy as np
+    from sklearn.preprocessing import MinMaxScaler
+
+    from .deepdram.analysis import metric_readings
+    from .networks.specimen import PROPERTY_NAMES
+    from .notebooks import source_commit
+    from .pipelines.deepdram import unit_cell_dataset
+
+    t0, commit = time.perf_counter(), source_commit()
+    ds = unit_cell_dataset(scale, seed, progress=progress)
+    y = np.column_stack([ds["balanced"][k] for k in PROPERTY_NAMES])
+    scaler = MinMaxScaler().fit(y)
+    out = metric_readings(y, (scaler.data_min_, scaler.data_range_))
+    out.update(pool=int(len(ds["all"]["design"])), data_min=scaler.data_min_.tolist(),
+               data_range=scaler.data_range_.tolist())  # fmt: skip
+    out["_run"] = {"scale": scale, "seed": seed, "commit": commit,
+                   "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return out
+
+
 def merge_rows(old: dict | None, new: dict, key=EXTREMES_KEY) -> dict:
     """``new`` with the rows of ``old`` (a record of the same study) that ``new`` did not
     measure again (same ``key`` fields), so that publishing one generator or seed keeps the
@@ -398,6 +432,10 @@ def main(argv=None) -> int:
     z.add_argument("--flips", nargs="+", default=["rotate", "mirror"],
                    choices=("mirror", "swapped", "rotate", "translate"))  # fmt: skip
     z.add_argument("--publish", action="store_true", help="also write results/studies/")
+    m = sub.add_parser("metrics", help="Deep-DRAM: which overall R^2 and MSE the paper states")
+    m.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
+    m.add_argument("--seed", type=int, default=0)
+    m.add_argument("--publish", action="store_true", help="also write results/studies/")
     args = ap.parse_args(argv)
     from . import report
 
@@ -409,6 +447,8 @@ def main(argv=None) -> int:
     elif args.study == "protocol":
         record = run_protocol_study(args.scale, args.seed, cvae=not args.no_cvae)
         table = report.protocol_study_table
+    elif args.study == "metrics":
+        record, table = run_metrics_study(args.scale, args.seed), report.metrics_study_table
     elif args.study == "sizesplit":
         record = run_sizesplit_study(args.scale, args.cells, args.flips, args.seed)
         table = report.sizesplit_study_table

@@ -13,14 +13,21 @@ falls short too the maps are made from the FE-checked designs with the most nega
 Where a size-agnostic model errs: :func:`error_by_width` splits its squared error over the
 tilings' widths, :func:`within_cell_fraction` measures how much of a tiling set's variance is
 the size of one cell's tiling rather than the cell.
+
+What the paper's "overall R^2" is: :func:`metric_readings` tests every reading of R^2 and of
+the MSE's units against the pairs of overall R^2 and MSE the paper states for one set of test
+targets (:data:`PAPER_METRIC_PAIRS`), on targets distributed as the paper's.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .. import ledger
+from ..ml.metrics import MSE_UNITS, R2_READINGS, mse_r2_ratio_bounds, reading_admits
 from ..networks.features import peak_stress_difference, peak_stress_extremes, peak_stress_readings
 from ..networks.specimen import PROPERTY_NAMES
 from ..networks.tiling_solver import specimen_properties
@@ -49,6 +56,10 @@ __all__ = [
     "fe_mse_maps",
     "request_errors",
     "describe_by_width",
+    "PAPER_METRIC_PAIRS",
+    "stated_interval",
+    "stated_ratio",
+    "metric_readings",
 ]
 
 
@@ -394,3 +405,106 @@ def describe_by_width(rows) -> list[str]:
                          f"{s12:.0%} / {s21:.0%} of the nu12 / nu21 squared error, rms "
                          f"{r12:.3f} / {r21:.3f}")  # fmt: skip
     return lines
+
+
+#: the paper's pairs of an overall R^2 and an overall MSE of one set of predictions of the unit
+#: cells' test properties: (name, ledger key of the R^2, of the MSE, of the per-column R^2
+#: stated beside them (k,) or None)
+PAPER_METRIC_PAIRS = (
+    ("forward model", "pahlavani2023.forward_r2_overall", "pahlavani2023.forward_mse_overall",
+     ("pahlavani2023.forward_r2_moduli",) * 2 + ("pahlavani2023.forward_r2_poisson",) * 2),
+    ("CVAE, one design per target", "pahlavani2023.cvae_r2_one_shot",
+     "pahlavani2023.cvae_mse_one_shot", None),
+    ("CVAE, best of 100", "pahlavani2023.cvae_r2_best_of_100",
+     "pahlavani2023.cvae_mse_best_of_100", None),
+)  # fmt: skip
+
+
+def stated_interval(value: float, decimals: int | None = None, digits: int | None = None):
+    """The interval a stated number stands for once read as rounded: to ``decimals`` decimals
+    (an R^2 of 0.997: +-0.0005) or to ``digits`` significant digits (an MSE of 6.0e-5:
+    +-0.05e-5)."""
+    if (decimals is None) == (digits is None):
+        raise ValueError("give decimals or digits")
+    if digits is not None:
+        if value <= 0:
+            raise ValueError(f"significant digits of a positive number, got {value}")
+        decimals = digits - 1 - math.floor(math.log10(value))
+    h = 0.5 * 10.0**-decimals
+    return value - h, value + h
+
+
+def stated_ratio(r2: float, mse: float, r2_decimals: int = 3, mse_digits: int = 2) -> tuple:
+    """The range of MSE / (1 - R^2) that a stated pair allows once both are read as rounded
+    (:func:`stated_interval`)."""
+    (r_lo, r_hi), (m_lo, m_hi) = (
+        stated_interval(r2, r2_decimals),
+        stated_interval(mse, None, mse_digits),
+    )
+    if not r_hi < 1:
+        raise ValueError(f"an R^2 of {r2} leaves no error to compare an MSE with")
+    return m_lo / (1 - r_lo), m_hi / (1 - r_hi)
+
+
+def metric_readings(y, scale, pairs=PAPER_METRIC_PAIRS, r2_decimals: int = 3,
+                    mse_digits: int = 2) -> dict:  # fmt: skip
+    """Which readings of "overall R^2" and of the MSE's units agree with the stated pairs.
+
+    For each reading (:data:`~trussdesign.ml.metrics.R2_READINGS` x
+    :data:`~trussdesign.ml.metrics.MSE_UNITS`) and each pair: whether any split of the squared
+    error among the four properties gives the stated R^2 and MSE, each read as rounded
+    (:func:`stated_interval`: R^2 to ``r2_decimals`` decimals, the MSE to ``mse_digits``
+    significant digits), with every property's R^2 at least the per-property value stated
+    beside it, read likewise (:func:`~trussdesign.ml.metrics.reading_admits`), and the range
+    of MSE / (1 - R^2) on ``y`` beside the pair's (the intuition: a pair outside that range
+    cannot come from the reading). Every pair is on the same test targets, so the paper's
+    reading must admit all of them.
+
+    Parameters
+    ----------
+    y : (n, 4) targets in raw units (E11, E22, nu12, nu21), distributed as the paper's
+    scale : (data_min, data_range), (4,) each: the MinMax scaler of the training targets
+    pairs : (name, R^2 key, MSE key, per-property R^2 keys or None) of
+        :data:`trussdesign.ledger.PAPER`
+
+    Returns
+    -------
+    dict: ``n``, ``variance`` and ``variance_scaled`` (4,), ``rows`` (one per reading: ``r2``,
+    ``mse``, ``bounds`` (2,), ``pairs`` (per pair: ``name``, ``r2``, ``mse``, ``ratio`` (2,),
+    ``consistent``), ``consistent``), ``consistent`` (the readings admitting every pair, as
+    "R^2 reading; MSE units")
+    """
+    y = np.asarray(y, float)
+    stated = []
+    for name, kr, km, kcols in pairs:
+        r2, mse = ledger.paper(kr).value, ledger.paper(km).value
+        cols = None if kcols is None else [stated_interval(ledger.paper(c).value, r2_decimals)[0]
+                                           for c in kcols]  # fmt: skip
+        stated.append((name, r2, mse, cols))
+    rows = []
+    for reading in R2_READINGS:
+        for units in MSE_UNITS:
+            lo, hi = mse_r2_ratio_bounds(y, scale, reading, units)
+            checks = []
+            for name, r2, mse, cols in stated:
+                ok = reading_admits(y, scale, reading, units, stated_interval(r2, r2_decimals),
+                                    stated_interval(mse, None, mse_digits), cols)  # fmt: skip
+                checks.append(
+                    {
+                        "name": name,
+                        "r2": r2,
+                        "mse": mse,
+                        "consistent": ok,
+                        "ratio": list(stated_ratio(r2, mse, r2_decimals, mse_digits)),
+                    }
+                )
+            rows.append({"r2": reading, "mse": units, "bounds": [lo, hi], "pairs": checks,
+                         "consistent": all(c["consistent"] for c in checks)})  # fmt: skip
+    var = y.var(axis=0)
+    return {
+        "n": int(len(y)),
+        "variance": var.tolist(),
+        "variance_scaled": (var / np.asarray(scale[1], float) ** 2).tolist(),
+        "rows": rows,
+        "consistent": [f"{r['r2']}; {r['mse']}" for r in rows if r["consistent"]],
+    }
