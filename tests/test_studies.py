@@ -207,9 +207,10 @@ def test_metrics_study_tests_every_reading_on_the_balanced_cells(capsys):
     assert len(rec["rows"]) == len(R2_READINGS) * len(MSE_UNITS)
     assert all(len(r["pairs"]) == 3 for r in rec["rows"])
     out = capsys.readouterr().out
-    assert "forward model (paper: R^2 0.997, MSE 6e-05; per property > 0.999 / > 0.993)" in out
-    published = studies.study_path("metrics", "paper", published=True)
-    pub = json.loads(published.read_text())
+    assert "forward model (paper: R^2 0.997, MSE 6.0e-05; per property > 0.999 / > 0.993)" in out
+    from trussdesign.paths import source_root
+
+    pub = json.loads((source_root() / "results" / "studies" / "metrics-paper.json").read_text())
     from trussdesign.ledger import paper
 
     assert pub["_run"]["scale"] == "paper" and pub["pool"] == paper("pahlavani2023.cells").value

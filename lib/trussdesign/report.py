@@ -634,7 +634,7 @@ def metrics_study_table(study: dict, protocol: dict | None = None) -> str:
         cols = ""
         if kcols is not None:
             cols = "; per property > " + " / > ".join(f"{_v(k)}" for k in dict.fromkeys(kcols))
-        heads.append(f"{name} (paper: R^2 {_v(kr)}, MSE {_v(km):.2g}{cols})")
+        heads.append(f"{name} (paper: R^2 {_v(kr)}, MSE {_v(km):.1e}{cols})")
     rows = [
         "| R^2 reading | MSE units | MSE / (1 - R^2) on these targets | "
         + " | ".join(heads)
@@ -660,14 +660,14 @@ def metrics_study_table(study: dict, protocol: dict | None = None) -> str:
         rows += ["", "| forward model at the paper's size (study `protocol`) | test MSE, "
                  "MinMax-scaled, mean of the four | per property (E11, E22, nu12, nu21) |",
                  "|---|---|---|"]  # fmt: skip
-        rows.append(f"| paper | {_v('pahlavani2023.forward_mse_overall'):.2g} | |")
+        rows.append(f"| paper | {_v('pahlavani2023.forward_mse_overall'):.1e} | |")
         names = {"paper": "the paper's protocol", "ours": "our recipe"}
         for name, f in protocol["forward"].items():
             label = names.get(f.get("recipe", name), name) + (
                 ", continued" if name.endswith("-long") else ""
             )
             m = np.asarray(f["mse"], float) / r**2
-            rows.append(f"| {label} | {m.mean():.2g} | {', '.join(f'{x:.2g}' for x in m)} |")
+            rows.append(f"| {label} | {m.mean():.1e} | {', '.join(f'{x:.1e}' for x in m)} |")
     return "\n".join(rows)
 
 
