@@ -271,3 +271,12 @@ def test_metric_readings_read_stated_numbers_as_rounded_and_name_the_admitted_re
     assert "uniform; scaled" in out["consistent"]
     assert "variance-weighted, scaled; scaled" not in out["consistent"]
     np.testing.assert_allclose(out["variance_scaled"], np.var(sc.transform(y), axis=0))
+
+
+def test_cvae_options_name_an_unknown_reduction():
+    from trussdesign.deepdram.training import CVAE_REDUCTIONS, CVAEOptions
+
+    assert CVAEOptions().reduction == CVAE_REDUCTIONS[0] == "sum"
+    assert CVAEOptions(reduction="mean").key()["reduction"] == "mean"
+    with pytest.raises(ValueError, match="unknown reduction 'median'"):
+        CVAEOptions(reduction="median")

@@ -216,3 +216,22 @@ def test_metrics_study_tests_every_reading_on_the_balanced_cells(capsys):
     assert pub["_run"]["scale"] == "paper" and pub["pool"] == paper("pahlavani2023.cells").value
     assert "variance-weighted; scaled" in pub["consistent"]
     assert not any(c.endswith("; raw") for c in pub["consistent"])
+
+
+def test_cvae_loss_study_trains_each_reading_of_eq5_on_one_forward_model(capsys):
+    """the cvaeloss study at ci: one CVAE per (reduction, weight), all on the same balanced
+    cells and forward model; the averaged terms are the summed ones over their entries (the
+    reconstruction of 42 bits about 42 times smaller); the table names the paper's row"""
+    assert studies.main(["cvaeloss", "--scale", "ci", "--variants", "sum:1", "mean:1"]) == 0
+    rec = json.loads(studies.study_path("cvaeloss", "ci").read_text())
+    summed, averaged = rec["rows"]
+    assert (summed["reduction"], averaged["reduction"]) == ("sum", "mean")
+    assert summed["n_train"] == averaged["n_train"] < rec["balanced"]
+    assert 10 < summed["recon"] / averaged["recon"] < 100
+    assert 0 <= averaged["valid_fraction"] <= 1
+    out = capsys.readouterr().out
+    assert (
+        "| paper (eq. 5: unit weights) | 1 | 0.865 / 0.977 |" in out and "| averaged | 1 |" in out
+    )
+    with pytest.raises(SystemExit):
+        studies.main(["cvaeloss", "--scale", "ci", "--variants", "sum:heavy"])

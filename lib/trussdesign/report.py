@@ -671,6 +671,35 @@ def metrics_study_table(study: dict, protocol: dict | None = None) -> str:
     return "\n".join(rows)
 
 
+def cvae_loss_study_table(study: dict) -> str:
+    """Markdown: the CVAE of the paper's protocol under readings of eq. 5 (``python -m
+    trussdesign.studies cvaeloss``) against the paper's one design and best of 100."""
+    rows = ["| eq. 5's terms, per record | property weight | one design per target / best of "
+            "100 (overall R^2 by its forward model) | uniform | best of 100 by FE | valid; "
+            "distinct per 100 | last epoch (validation): reconstruction, KL, property | "
+            "training |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    rows.append(f"| paper (eq. 5: unit weights) | 1 | {_v('pahlavani2023.cvae_r2_one_shot')} / "
+                f"{_v('pahlavani2023.cvae_r2_best_of_100')} | | | | | |")  # fmt: skip
+    for r in study["rows"]:
+        f = {k: "none" if r[k] is None else f"{r[k]:.3f}" for k in
+             ("r2_one_shot", "r2_best_of_100", "r2_one_shot_uniform", "r2_best_of_100_uniform",
+              "r2_target_vs_fe")}  # fmt: skip
+        how = "summed" if r["reduction"] == "sum" else "averaged"
+        rows.append(f"| {how} | {r['lambda_prop']:g} | {f['r2_one_shot']} / "
+                    f"{f['r2_best_of_100']} | {f['r2_one_shot_uniform']} / "
+                    f"{f['r2_best_of_100_uniform']} | {f['r2_target_vs_fe']} | "
+                    f"{_pct(r['valid_fraction'])}; {r['distinct_per_target']:.0f} | "
+                    f"{r['recon']:.3g}, {r['kl']:.3g}, {r['property']:.3g} | "
+                    f"{r['train_seconds'] / 60:.1f} min |")  # fmt: skip
+    run = study.get("_run", {})
+    if run:
+        rows.append(f"\nThe `{run['scale']}` preset's {study['balanced']:,} balanced cells (a "
+                    f"tenth held out for test), {study['rows'][0]['epochs']} epochs at 1e-4; "
+                    "forward model of the paper's protocol, R^2 "
+                    f"{_r2(study['forward']['r2'])}. Commit `{run['commit']}`.")  # fmt: skip
+    return "\n".join(rows)
+
+
 def data_distance(row: dict) -> float:
     """How far a recipe-study row's training data is from the paper's: the mean relative
     deviation of its training extremes (max E22, min nu21, max K_V/G_V), the numbers the paper
@@ -1520,7 +1549,9 @@ STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "readout-study-table": ("readout-paper", readout_study_table),
                 "designs-study-table": ("designs-default", designs_study_table),
                 "protocol-study-table": ("protocol-paper", protocol_study_table),
-                "sizesplit-study-table": ("sizesplit-default", sizesplit_study_table)}  # fmt: skip
+                "sizesplit-study-table": ("sizesplit-default", sizesplit_study_table),
+                "cvaeloss-study-table": ("cvaeloss-default", cvae_loss_study_table),
+                "cvaeloss-paper-study-table": ("cvaeloss-paper", cvae_loss_study_table)}  # fmt: skip
 
 
 def records_table() -> str:

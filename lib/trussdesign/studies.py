@@ -57,6 +57,14 @@ mirror] [--publish]``
     size dependence. Writes ``build/studies/sizesplit-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
 
+``python -m trussdesign.studies cvaeloss [--scale default] [--variants sum:1 mean:1 ...]
+[--publish]``
+    Deep-DRAM's CVAE by the paper's protocol under readings of its loss (eq. 5): each term
+    summed or averaged over its entries, the property term weighted 1, 10 or 100
+    (:func:`trussdesign.pipelines.deepdram.cvae_loss_study`; cached under ``data/<scale>/``).
+    Writes ``build/studies/cvaeloss-<scale>.json``; with ``--publish`` also
+    ``results/studies/``.
+
 ``python -m trussdesign.studies metrics [--scale paper] [--publish]``
     What Deep-DRAM's "overall R^2" and MSE are: every reading of R^2 and of the MSE's units
     tested against the pairs of overall R^2 and MSE the paper states for its unit-cell models
@@ -88,6 +96,7 @@ __all__ = [
     "run_protocol_study",
     "run_sizesplit_study",
     "run_metrics_study",
+    "run_cvae_loss_study",
     "study_path",
     "main",
 ]
@@ -360,6 +369,30 @@ def run_metrics_study(scale: str = "paper", seed: int = 0, progress: bool = True
     return out
 
 
+def run_cvae_loss_study(scale: str = "default", seed: int = 0, variants=None,
+                        progress: bool = True) -> dict:  # fmt: skip
+    """The record of :func:`~trussdesign.pipelines.deepdram.cvae_loss_study` with ``_run``;
+    ``variants`` (reduction, weight) pairs, default
+    :data:`~trussdesign.pipelines.deepdram.CVAE_LOSS_VARIANTS`."""
+    from .notebooks import source_commit
+    from .pipelines.deepdram import CVAE_LOSS_VARIANTS, cvae_loss_study
+
+    t0, commit = time.perf_counter(), source_commit()
+    out = cvae_loss_study(scale, seed, variants or CVAE_LOSS_VARIANTS, progress=progress)
+    out["_run"] = {"scale": scale, "seed": seed, "commit": commit,
+                   "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return out
+
+
+def _variant(text: str) -> tuple:
+    """``"sum:10"`` -> ("sum", 10.0): one CVAE loss variant of the command line."""
+    reduction, _, weight = text.partition(":")
+    try:
+        return reduction, float(weight or 1.0)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a variant is REDUCTION:WEIGHT, got {text!r}") from None
+
+
 def merge_rows(old: dict | None, new: dict, key=EXTREMES_KEY) -> dict:
     """``new`` with the rows of ``old`` (a record of the same study) that ``new`` did not
     measure again (same ``key`` fields), so that publishing one generator or seed keeps the
@@ -432,6 +465,17 @@ def main(argv=None) -> int:
     z.add_argument("--flips", nargs="+", default=["rotate", "mirror"],
                    choices=("mirror", "swapped", "rotate", "translate"))  # fmt: skip
     z.add_argument("--publish", action="store_true", help="also write results/studies/")
+    c = sub.add_parser("cvaeloss", help="Deep-DRAM: the CVAE under readings of its loss (eq. 5)")
+    c.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument(
+        "--variants",
+        type=_variant,
+        nargs="+",
+        default=None,
+        help="REDUCTION:WEIGHT pairs (sum or mean; the property term's weight)",
+    )
+    c.add_argument("--publish", action="store_true", help="also write results/studies/")
     m = sub.add_parser("metrics", help="Deep-DRAM: which overall R^2 and MSE the paper states")
     m.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
     m.add_argument("--seed", type=int, default=0)
@@ -447,6 +491,9 @@ def main(argv=None) -> int:
     elif args.study == "protocol":
         record = run_protocol_study(args.scale, args.seed, cvae=not args.no_cvae)
         table = report.protocol_study_table
+    elif args.study == "cvaeloss":
+        record = run_cvae_loss_study(args.scale, args.seed, args.variants)
+        table = report.cvae_loss_study_table
     elif args.study == "metrics":
         record, table = run_metrics_study(args.scale, args.seed), report.metrics_study_table
     elif args.study == "sizesplit":

@@ -38,6 +38,7 @@ from .models import CVAE, OUTPUTS, forward_model, size_agnostic_model
 __all__ = [
     "ForwardOptions",
     "CVAEOptions",
+    "CVAE_REDUCTIONS",
     "SizeAgnosticOptions",
     "split",
     "train_forward",
@@ -112,11 +113,20 @@ class ForwardOptions(_Options):
             raise ValueError(f"unknown output layer {self.output!r}; expected one of {OUTPUTS}")
 
 
+#: how :func:`train_cvae` reduces each term of eq. 5 over one record's entries before the
+#: batch mean: ``"sum"`` (the log-likelihood of all 42 bits, the KL of all latent dimensions,
+#: the squared error of all four properties) or ``"mean"`` (each averaged over its entries, as
+#: a framework's default binary cross-entropy and MSE losses do; the property term then
+#: weighs 42 / 4 times more against the reconstruction)
+CVAE_REDUCTIONS = ("sum", "mean")
+
+
 @dataclass(frozen=True)
 class CVAEOptions(_Options):
     """Every option of one CVAE training (:func:`train_cvae`): ``latent`` dimensions,
-    ``lambda_prop`` the weight of the property term (paper eq. 5: 1), ``train_size`` as in
-    :class:`ForwardOptions`."""
+    ``lambda_prop`` the weight of the property term (paper eq. 5: 1), ``reduction`` how each
+    of eq. 5's terms is reduced over a record's entries (:data:`CVAE_REDUCTIONS`; the paper
+    does not say), ``train_size`` as in :class:`ForwardOptions`."""
 
     epochs: int = 200
     width: float = 1.0
@@ -126,12 +136,16 @@ class CVAEOptions(_Options):
     lambda_prop: float = 1.0
     batch_size: int = 256
     train_size: int | None = None
+    reduction: str = "sum"
 
     def __post_init__(self):
         super().__post_init__()
         if int(self.latent) < 1 or not self.lambda_prop >= 0:
             raise ValueError(f"latent must be at least 1 and lambda_prop at least 0, got "
                              f"{self.latent!r}, {self.lambda_prop!r}")  # fmt: skip
+        if self.reduction not in CVAE_REDUCTIONS:
+            raise ValueError(f"unknown reduction {self.reduction!r}; expected one of "
+                             f"{CVAE_REDUCTIONS}")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -344,10 +358,16 @@ def train_cvae(
     def loss_fn(m, b, epoch):
         out = m(b["x"], b["y"])
         rec = F.binary_cross_entropy_with_logits(out["logits"], b["x"], reduction="none")
-        rec = rec.sum(-1).mean()
-        kl = kl_divergence(out["mu"], out["logvar"]).mean()
         fwd = forward.to(b["x"].device)  # a no-op once it is there
-        prop = ((fwd(torch.sigmoid(out["logits"])) - b["y"]) ** 2).sum(-1).mean()
+        sq = (fwd(torch.sigmoid(out["logits"])) - b["y"]) ** 2
+        if o.reduction == "sum":
+            rec = rec.sum(-1).mean()
+            kl = kl_divergence(out["mu"], out["logvar"]).mean()
+            prop = sq.sum(-1).mean()
+        else:  # each term's mean over its entries
+            rec = rec.mean()
+            kl = kl_divergence(out["mu"], out["logvar"]).mean() / o.latent
+            prop = sq.mean()
         loss = rec + kl + lambda_prop * prop
         return loss, {
             "recon": float(rec.detach()),

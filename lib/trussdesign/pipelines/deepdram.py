@@ -56,6 +56,8 @@ __all__ = [
     "paper_split_record",
     "pipeline_models",
     "protocol_study",
+    "CVAE_LOSS_VARIANTS",
+    "cvae_loss_study",
 ]
 
 
@@ -494,6 +496,67 @@ def protocol_study(
                    n_train=int(len(cinfo["split"]["train"])),
                    seconds=round(time.perf_counter() - t0, 1))  # fmt: skip
         out[key] = row
+    return out
+
+
+#: the readings of eq. 5 that :func:`cvae_loss_study` trains: (reduction, property weight);
+#: the first is the package's (:class:`~trussdesign.deepdram.training.CVAEOptions`' defaults)
+CVAE_LOSS_VARIANTS = (("sum", 1.0), ("mean", 1.0), ("sum", 10.0), ("sum", 100.0))
+
+
+def cvae_loss_study(scale: str = "default", seed: int = 0, variants=CVAE_LOSS_VARIANTS,
+                    progress: bool = False, readout: str = "paper") -> dict:  # fmt: skip
+    """The CVAE of the paper's protocol under readings of its loss (paper eq. 5, ``python -m
+    trussdesign.studies cvaeloss``): for each (reduction, property weight) of ``variants``
+    (:data:`~trussdesign.deepdram.training.CVAE_REDUCTIONS`; the paper's text gives unit
+    weights and no reduction), the CVAE trained on the preset's balanced cells at 1e-4 for
+    ``forward_paper_epochs`` with the forward model of the paper's protocol
+    (:data:`PAPER_FORWARD`, trained once), scored by
+    :func:`~trussdesign.deepdram.design.evaluate_cvae` on ``cvae_eval_targets`` balanced test
+    cells as notebook 08 scores it. Cached under ``data/<scale>/deepdram-cvae-loss/``.
+
+    Returns ``{"balanced", "forward": {"r2", "epochs"}, "rows": [...]}``, a row per variant:
+    ``reduction``, ``lambda_prop``, the evaluation's plain values, the last epoch's validation
+    ``recon``, ``kl`` and ``property`` terms (as the variant reduces them), ``epochs``,
+    ``n_train``, ``train_seconds``.
+    """
+    import time
+
+    from ..deepdram.design import evaluate_cvae
+
+    P = preset(scale)
+    ds = unit_cell_dataset(scale, seed, progress=progress, readout=readout)
+    bal = ds["balanced"]
+    Y = np.column_stack([bal[k] for k in PROPERTY_NAMES])
+    fo = _regression_options(seed, readout).replace(epochs=P.forward_paper_epochs, **PAPER_FORWARD)
+    base = CVAEOptions(epochs=P.forward_paper_epochs, seed=seed, lr=PAPER_FORWARD["lr"])
+    options = [base.replace(reduction=r, lambda_prop=float(w)) for r, w in variants]
+    params = {"folder": ds["folder"].name, "device": _device(), "forward": fo.key()}
+    run = {"progress": progress, "device": params["device"]}
+    root = artifact_folder(
+        scale, "deepdram-cvae-loss", "cvae-loss", params, _version("cvae-loss-1")
+    )
+    fwd, scaler, finfo = train_forward(bal, root / "forward-paper", fo, **run)
+    out = {
+        "balanced": int(len(Y)),
+        "rows": [],
+        "forward": {"r2": finfo["test"]["r2"], "epochs": int(finfo["metrics"]["epochs_run"])},
+    }
+    for o in options:
+        t0 = time.perf_counter()
+        name = f"cvae-{o.reduction}-{o.lambda_prop:g}"
+        model, cinfo = train_cvae(bal, fwd, scaler, root / name, o, **run)
+        targets = Y[cinfo["split"]["test"][: P.cvae_eval_targets]]
+        ev = evaluate_cvae(model, fwd, scaler, targets, seed, f1=cinfo["reconstruction_f1"])
+        last = cinfo["history"][-1]
+        row = {"reduction": o.reduction, "lambda_prop": o.lambda_prop,
+               **{k: v for k, v in ev.items() if k not in ("best", "fe", "ok")},
+               **{k: last[f"val_{k}"] for k in ("recon", "kl", "property")},
+               "epochs": int(cinfo["metrics"]["epochs_run"]),
+               "n_train": int(len(cinfo["split"]["train"])),
+               "train_seconds": round(cinfo["metrics"]["wall_seconds"], 1),
+               "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+        out["rows"].append(row)
     return out
 
 
