@@ -35,6 +35,8 @@ studies: venv
 	$(PY) -m trussdesign.studies designs --scale default --seeds 0 1 2 --publish
 	$(PY) -m trussdesign.studies protocol --scale paper --publish
 	$(PY) -m trussdesign.studies metrics --scale paper --publish
+	$(PY) -m trussdesign.studies cvaeloss --scale default --publish
+	$(PY) -m trussdesign.studies cvaeloss --scale paper --variants sum:1 mean:1 --publish
 	$(PY) -m trussdesign.studies sizesplit --scale default --cells 120 480 --flips rotate mirror \
 	  --publish
 	$(MAKE) report

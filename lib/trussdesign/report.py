@@ -573,6 +573,19 @@ def sizesplit_study_table(study: dict) -> str:
     return "\n".join(rows)
 
 
+def _cvae_cells(cv: dict) -> str:
+    """A CVAE evaluation's table cells: one design / best of 100 (variance-weighted), the same
+    uniform, best of 100 by FE, valid fraction; distinct designs per 100."""
+    f = {k: "none" if cv[k] is None else f"{cv[k]:.3f}" for k in
+         ("r2_one_shot", "r2_best_of_100", "r2_one_shot_uniform", "r2_best_of_100_uniform",
+          "r2_target_vs_fe")}  # fmt: skip
+    return (
+        f"{f['r2_one_shot']} / {f['r2_best_of_100']} | {f['r2_one_shot_uniform']} / "
+        f"{f['r2_best_of_100_uniform']} | {f['r2_target_vs_fe']} | "
+        f"{_pct(cv['valid_fraction'])}; {cv['distinct_per_target']:.0f}"
+    )
+
+
 def protocol_study_table(study: dict) -> str:
     """Markdown: Deep-DRAM's unit-cell models by the paper's protocol and by our recipe at the
     preset's size (``python -m trussdesign.studies protocol``) against the paper's numbers."""
@@ -603,15 +616,9 @@ def protocol_study_table(study: dict) -> str:
                     f"{_v('pahlavani2023.cvae_r2_best_of_100')} | | | | |")  # fmt: skip
     for _, cv in cvs:
         which = "the paper's protocol" if cv.get("forward", "paper") == "paper" else "our recipe"
-        f = {k: "none" if cv[k] is None else f"{cv[k]:.3f}" for k in
-             ("r2_one_shot", "r2_best_of_100", "r2_one_shot_uniform", "r2_best_of_100_uniform",
-              "r2_target_vs_fe")}  # fmt: skip
         rows.append(f"| the forward model of {which} ({cv['targets']:,} balanced test "
-                    f"targets) | {cv['n_train']:,} / "
-                    f"{cv['epochs']} | {f['r2_one_shot']} / {f['r2_best_of_100']} | "
-                    f"{f['r2_one_shot_uniform']} / {f['r2_best_of_100_uniform']} | "
-                    f"{f['r2_target_vs_fe']} | {_pct(cv['valid_fraction'])}; "
-                    f"{cv['distinct_per_target']:.0f} | {cv['train_seconds'] / 60:.0f} min |")  # fmt: skip
+                    f"targets) | {cv['n_train']:,} / {cv['epochs']} | {_cvae_cells(cv)} | "
+                    f"{cv['train_seconds'] / 60:.0f} min |")  # fmt: skip
     run = study.get("_run", {})
     if run:
         rows.append(f"\nCells: the `{run['scale']}` preset's {study['pool']:,}, of them "
@@ -681,14 +688,8 @@ def cvae_loss_study_table(study: dict) -> str:
     rows.append(f"| paper (eq. 5: unit weights) | 1 | {_v('pahlavani2023.cvae_r2_one_shot')} / "
                 f"{_v('pahlavani2023.cvae_r2_best_of_100')} | | | | | |")  # fmt: skip
     for r in study["rows"]:
-        f = {k: "none" if r[k] is None else f"{r[k]:.3f}" for k in
-             ("r2_one_shot", "r2_best_of_100", "r2_one_shot_uniform", "r2_best_of_100_uniform",
-              "r2_target_vs_fe")}  # fmt: skip
         how = "summed" if r["reduction"] == "sum" else "averaged"
-        rows.append(f"| {how} | {r['lambda_prop']:g} | {f['r2_one_shot']} / "
-                    f"{f['r2_best_of_100']} | {f['r2_one_shot_uniform']} / "
-                    f"{f['r2_best_of_100_uniform']} | {f['r2_target_vs_fe']} | "
-                    f"{_pct(r['valid_fraction'])}; {r['distinct_per_target']:.0f} | "
+        rows.append(f"| {how} | {r['lambda_prop']:g} | {_cvae_cells(r)} | "
                     f"{r['recon']:.3g}, {r['kl']:.3g}, {r['property']:.3g} | "
                     f"{r['train_seconds'] / 60:.1f} min |")  # fmt: skip
     run = study.get("_run", {})
