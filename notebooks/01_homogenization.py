@@ -41,7 +41,7 @@ import numpy as np
 from trussdesign.bench import PAPER_TRUSSES_PER_CORE_SECOND, bench_homogenize
 from trussdesign.core import elasticity as el
 from trussdesign.core.homogenize import homogenize
-from trussdesign.core.validation import affine_stiffness, density_sweep, fit_power_law
+from trussdesign.core.validation import affine_stiffness, density_scaling
 from trussdesign.notebooks import setup
 from trussdesign.plot import charts, render, savefig
 from trussdesign.trusses import ELEMENTARY_LATTICES, elementary, random_trusses
@@ -91,23 +91,8 @@ rec["fig1b_struts"] = int(example.adjacency.sum() // 2)
 
 # %%
 rho = np.logspace(-3, np.log10(0.3), P.fem_density_points)
-rows = []
-slopes = {}
-series = {"C11": [], "C44": [], "E1": []}
-for name in ("sc", "bcc", "octet"):
-    t = elementary(name)
-    Cs = density_sweep(t, rho)
-    aff = np.stack([affine_stiffness(t.to_lattice(), r) for r in rho])
-    E1 = el.engineering_constants(Cs)["E"][:, 0]
-    for key, y, ref in (
-        ("C11", Cs[:, 0, 0], aff[:, 0, 0]),
-        ("C44", Cs[:, 3, 3], aff[:, 3, 3] if name != "sc" else None),
-        ("E1", E1, None),
-    ):
-        low = rho <= 0.01
-        b, _ = fit_power_law(rho[low], y[low])
-        slopes[f"{name}_{key}"] = b
-        series[key].append({"y": y, "label": name, "reference": ref, "slope": b})
+series, slopes = density_scaling({n: elementary(n).to_lattice() for n in ("sc", "bcc", "octet")},
+                                 rho, fit_below=0.01)  # fmt: skip
 
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
 for ax, key, lab in zip(axes, series, ("$C_{11}/E_s$", "$C_{44}/E_s$", "$E_1/E_s$"), strict=True):

@@ -6,7 +6,7 @@ import pytest
 from trussdesign.core import elasticity as el
 from trussdesign.core.homogenize import MechanismError, MechanismWarning, homogenize
 from trussdesign.core.lattice import LatticeError, PeriodicLattice, cubic_lattice
-from trussdesign.core.validation import affine_stiffness, fit_power_law
+from trussdesign.core.validation import affine_stiffness, density_scaling, fit_power_law
 from trussdesign.trusses import DisconnectedTrussError, Truss, elementary, random_trusses
 
 
@@ -48,6 +48,24 @@ def test_bending_dominated_scalings():
     assert slope(elementary("bcc"), young) == pytest.approx(2.0, abs=0.01)
     assert slope(elementary("sc"), lambda C: C[3, 3]) == pytest.approx(2.0, abs=0.01)
     assert slope(elementary("octet"), young) == pytest.approx(1.0, abs=0.01)
+
+
+def test_density_scaling_slopes_and_references():
+    rho = np.array([1e-4, 1e-3, 0.1])
+    lats = {n: elementary(n).to_lattice() for n in ("sc", "bcc", "octet")}
+    series, slopes = density_scaling(lats, rho, fit_below=1e-3)
+    assert list(slopes) == [f"{n}_{k}" for n in lats for k in ("C11", "C44", "E1")]
+    # stretching: slope 1 (sc along its struts, the octet); bending: slope 2
+    assert slopes["sc_C11"] == pytest.approx(1.0, abs=1e-6)
+    assert slopes["octet_E1"] == pytest.approx(1.0, abs=0.01)
+    assert slopes["sc_C44"] == pytest.approx(2.0, abs=0.01)
+    assert slopes["bcc_E1"] == pytest.approx(2.0, abs=0.01)
+    sc_c44, oct_c11 = series["C44"][0], series["C11"][2]
+    assert sc_c44["label"] == "sc" and sc_c44["reference"] is None  # the affine shear is 0
+    np.testing.assert_allclose(oct_c11["reference"], rho / 6)  # C1111 = rho / 6
+    assert all(s["reference"] is None for s in series["E1"])
+    with pytest.raises(ValueError, match="fit_below"):
+        density_scaling(lats, rho, fit_below=1e-4)
 
 
 @pytest.mark.parametrize("name", ["sc", "bcc", "octet", "sc_2x2x2", "bcc_2x2x2", "octet_2x2x2"])
