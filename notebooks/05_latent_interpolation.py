@@ -44,7 +44,7 @@ from trussdesign.notebooks import setup
 from trussdesign.pipelines import preset_vae
 from trussdesign.plot import render, savefig, widgets
 from trussdesign.vae.decode import POST_PROCESS_THRESHOLDS, data_conventions, decode_and_homogenize
-from trussdesign.vae.latent import axis_groups, lerp, path_roughness, slerp, traverse
+from trussdesign.vae.latent import axis_groups, lerp, slerp, traverse
 from trussdesign.vae.training import tensors
 
 scale, rec, P = setup(scale, results_path, "05_latent_interpolation")
@@ -102,11 +102,7 @@ for key, vals, prop in (
     for method, fn in (("slerp", slerp), ("lerp", lerp)):
         res = checked(fn(mu[i], mu[j], n))
         p = res.values(prop)
-        rough[f"{key}_{method}"] = {
-            "roughness": path_roughness(p),
-            **res.validity_record(),
-            "values": [None if np.isnan(v) else float(v) for v in p],
-        }
+        rough[f"{key}_{method}"] = res.path_record(p)
         name = "zheng2023_fig3b_slerp" if method == "slerp" else "zheng2023_supfig11_lerp"
         label = {"E11": "$E_{11}$", "A_U": "$A^U$"}[key]
         fig = render.path_strip(res, f"{method} {key}:", p, label, P.surface_resolution)

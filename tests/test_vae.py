@@ -218,6 +218,11 @@ def test_decoded_values_validity_record_and_path_strip():
     assert d.validity_record() == {"valid": 1, "valid_fraction": 1 / 3, "post_processed": 1,
                                    "valid_fraction_post_processed": 2 / 3,
                                    "thresholds": [0.5, None, 0.3]}  # fmt: skip
+    path = d.path_record(np.array([1.0, np.nan, 3.0]))
+    assert path["roughness"] == 1.0 and path["values"] == [1.0, None, 3.0]  # monotone, NaN skipped
+    assert {k: path[k] for k in d.validity_record()} == d.validity_record()
+    with pytest.raises(ValueError, match="path of 3 points"):
+        d.path_record(v[:2])
     assert d.distinct() == [0]  # the same truss twice, the invalid point left out
     assert Decoded([t, elementary("bcc"), t], d.valid, Cs, d.radius).distinct() == [0, 1]
     fig = render.path_strip(d, "path", v, "$C_{1111}$", resolution=8)

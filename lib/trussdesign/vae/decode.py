@@ -196,6 +196,25 @@ class Decoded:
             "thresholds": [None if np.isnan(t) else float(t) for t in self.threshold],
         }
 
+    def path_record(self, values) -> dict:
+        """The record of a path through these points: ``roughness``
+        (:func:`~trussdesign.vae.latent.path_roughness` of ``values``), the
+        :meth:`validity_record` and the ``values`` themselves (None where NaN).
+
+        Parameters
+        ----------
+        values : (n,) array
+            A property at each point, NaN where the design is invalid (:meth:`values`).
+        """
+        from .latent import path_roughness
+
+        v = np.asarray(values, dtype=float)
+        if v.shape != (len(self),):
+            raise ValueError(f"values has shape {v.shape}; a path of {len(self)} points "
+                             f"needs ({len(self)},)")  # fmt: skip
+        return {"roughness": path_roughness(v), **self.validity_record(),
+                "values": [None if np.isnan(x) else float(x) for x in v]}  # fmt: skip
+
     def take(self, index) -> Decoded:
         """The points at ``index`` (a slice or integer array)."""
         idx = np.arange(len(self))[index]
