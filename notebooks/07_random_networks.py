@@ -233,6 +233,14 @@ for kind, rows in table.items():
             f"{kind:8s} {ro:13s} {e['n']:8d}  [{e['E'][0]:.3f}, {e['E'][1]:.3f}]"
             f"  [{e['nu'][0]:6.2f}, {e['nu'][1]:5.2f}]  {100 * e['double_auxetic']:.2f}%"
         )
+
+# %% [markdown]
+# How the cells' $\nu$ range grows with their number: the 10%, 50% and 90% quantiles over ten
+# random subsets of each size, and the median range fitted linearly in $\log N$ and read at
+# the paper's number of cells (a guide to where a smaller set is heading, not a prediction of
+# the paper's extremes).
+
+# %%
 grow_rng = np.random.default_rng([seed, 2])
 n_cells = len(full["E11_rel"])
 sizes = np.unique(np.geomspace(min(100, n_cells), n_cells, 6).astype(int))
