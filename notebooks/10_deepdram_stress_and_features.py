@@ -44,8 +44,7 @@ results_path = None
 import matplotlib.pyplot as plt
 import numpy as np
 
-from trussdesign.deepdram.analysis import double_auxetic_designs, stress_study
-from trussdesign.deepdram.design import window_designs
+from trussdesign.deepdram.analysis import double_auxetic_designs, similar_designs, stress_study
 from trussdesign.networks import (
     EDGES,
     MATERIAL,
@@ -140,35 +139,19 @@ rec["stl_bytes"] = stl.stat().st_size
 # 0.01)/0.6$ at $4 \times 4$, $2 \times 6$, $4 \times 10$ and $10 \times 10$ (capped at the
 # preset's largest size). Per size, Deep-DRAM candidates for a few such requests are ranked by
 # the size-agnostic model and FE-checked until one lies in that window by FE
-# (`deepdram.design.window_designs`), a cell not shown at another size, so the four are four
+# (`deepdram.analysis.similar_designs`), a cell not shown at another size, so the four are four
 # designs; drawn strained along 1 (the paper's load case for this figure).
 
 # %%
 E_win = 0.02 / 0.6
 req4b = np.array([[0.017, e22, -0.3, n21] for e22 in (0.017, 0.05) for n21 in (-0.3, 0.3)])
 lo4b, hi4b = [0.0, 0.0, -5.0, -5.0], [E_win, 1.0, 0.0, 5.0]
-fig, axes = plt.subplots(1, 4, figsize=(12, 3.8), squeeze=False, layout="constrained")
-rec["fig4b"], shown = {}, set()
-for ax, (D1, D2) in zip(axes[0], ((4, 4), (2, 6), (4, 10), (10, 10)), strict=True):
-    D1, D2 = cap(D1), cap(D2)
-    w = window_designs(models, req4b, D1, D2, lo4b, hi4b, n=P.deepdram_candidates,
-                       want=len(shown) + 1, max_checks=2 * P.feature_designs,
-                       seed=seed)  # fmt: skip
-    new = [d for d in w.designs if d.tobytes() not in shown]  # a design not drawn yet
-    entry = {"checked": w.checked, "found": bool(new)}
-    if new:
-        shown.add(new[0].tobytes())
-        r = specimen_test(tile(new[0], D1, D2))
-        entry.update(E11_rel=r.E11_rel, nu12=r.nu12, E22_rel=r.E22_rel, nu21=r.nu21)
-        charts.plot_specimen(r, 0, ax=ax, lw=0.8)
-        title = (f"{D1} x {D2}\n$E_{{11}}/E_b$ = {r.E11_rel:.4f}, $\\nu_{{12}}$ = {r.nu12:.3f}\n"
-                 f"$E_{{22}}/E_b$ = {r.E22_rel:.4f}, $\\nu_{{21}}$ = {r.nu21:.3f}")  # fmt: skip
-    else:
-        ax.set_axis_off()
-        title = f"{D1} x {D2}: no new design in the window\nin {w.checked} FE checks"
-    ax.set_title(title, fontsize=8)
-    rec["fig4b"][f"{D1}x{D2}"] = entry
-rec["fig4b_distinct_designs"] = len(shown)
+sizes4b = [(cap(D1), cap(D2)) for D1, D2 in ((4, 4), (2, 6), (4, 10), (10, 10))]
+picks = similar_designs(models, req4b, sizes4b, lo4b, hi4b, n=P.deepdram_candidates,
+                        max_checks=2 * P.feature_designs, seed=seed)  # fmt: skip
+rec["fig4b"] = {"{}x{}".format(*p.size): p.record() for p in picks}
+rec["fig4b_distinct_designs"] = sum(p.design is not None for p in picks)
+fig = charts.similar_designs_row(picks)
 savefig(fig, "pahlavani2023_fig4b_similar_properties", figures_dir, scale)
 print(rec["fig4b"])
 

@@ -305,6 +305,41 @@ def test_window_designs_are_fe_confirmed(models):
     assert none.checked == min(20, none.candidates)
 
 
+def test_similar_designs_are_new_per_size_and_fe_confirmed(models):
+    """Fig. 4b: each size gets a design not shown at an earlier one, inside the window by the
+    specimen FE; a window nothing reaches leaves the size empty, with its checks counted."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from trussdesign.deepdram.analysis import similar_designs
+    from trussdesign.plot import charts
+
+    req = np.array([[0.05, 0.05, 0.3, 0.3]])
+    lower, upper = [0.0, 0.0, -1.0, -1.0], [0.25, 0.25, 2.0, 2.0]  # wide: most designs qualify
+    picks = similar_designs(models, req, [(2, 2), (4, 2), (2, 2)], lower, upper, n=200,
+                            max_checks=40)  # fmt: skip
+    found = [p for p in picks if p.design is not None]
+    assert len(found) >= 2 and [p.size for p in picks] == [(2, 2), (4, 2), (2, 2)]
+    assert len({p.design.tobytes() for p in found}) == len(found)  # never the same cell twice
+    for p in found:
+        rec = p.record()
+        fe = np.array([rec[k] for k in PROPERTY_NAMES])
+        np.testing.assert_allclose(fe, fe_check(p.design, *p.size)[0], rtol=1e-8, atol=1e-12)
+        assert np.all((fe >= lower) & (fe <= upper)) and rec["found"] and rec["checked"] >= 1
+    none = similar_designs(models, req, [(2, 2)], [0, 0, 5, 5], [1, 1, 6, 6], n=50,
+                           max_checks=20)  # fmt: skip
+    assert none[0].design is None and none[0].result is None
+    assert none[0].record() == {"checked": none[0].checked, "found": False}
+    assert none[0].checked > 0
+    fig = charts.similar_designs_row(picks[:2] + none)
+    titles = [ax.get_title() for ax in fig.axes[:3]]
+    assert titles[0].startswith("2 x 2\n") and titles[1].startswith("4 x 2\n")
+    assert titles[2] == f"2 x 2: no new design in the window\nin {none[0].checked} FE checks"
+    plt.close(fig)
+
+
 def test_heatmap_fe_check_repeats_the_fe_of_accepted_cells(models):
     from trussdesign.deepdram.analysis import heatmap_fe_check
 

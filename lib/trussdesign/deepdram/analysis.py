@@ -29,7 +29,8 @@ import numpy as np
 from .. import ledger
 from ..ml.metrics import MSE_UNITS, R2_READINGS, mse_r2_ratio_bounds, reading_admits
 from ..networks.features import peak_stress_difference, peak_stress_extremes, peak_stress_readings
-from ..networks.specimen import PROPERTY_NAMES
+from ..networks.network import tile
+from ..networks.specimen import PROPERTY_NAMES, specimen_test
 from ..networks.tiling_solver import specimen_properties
 from .design import (
     MSE_THRESHOLD,
@@ -51,6 +52,8 @@ __all__ = [
     "stress_study",
     "FeatureDesigns",
     "double_auxetic_designs",
+    "SizeDesign",
+    "similar_designs",
     "heatmap_fe_check",
     "fe_check_summary",
     "fe_mse_maps",
@@ -266,6 +269,53 @@ def fe_mse_maps(sweep: Sweep, targets, progress: bool = False) -> np.ndarray:
                                        disable=not progress)):  # fmt: skip
         ok = np.flatnonzero(np.isfinite(sweep.mse[si]))
         out[si, ok] = tiling_mse(fe_check(sweep.design[si, ok], int(D1), int(D2)), targets[ok])
+    return out
+
+
+@dataclass
+class SizeDesign:
+    """One design of :func:`similar_designs` (Fig. 4b): at ``size`` (D1, D2), ``design`` (42,)
+    the first FE-confirmed design not shown at an earlier size, ``result`` its tested
+    ``D1 x D2`` specimen (:class:`~trussdesign.networks.specimen.SpecimenResult`), both None
+    when ``checked`` FE checks found none."""
+
+    size: tuple[int, int]
+    design: np.ndarray | None
+    result: object | None
+    checked: int
+
+    def record(self) -> dict:
+        """The entry notebook 10 records: FE checks, whether a design was found, and its
+        specimen's properties."""
+        out = {"checked": int(self.checked), "found": self.design is not None}
+        if self.result is not None:
+            out.update({k: float(getattr(self.result, k)) for k in PROPERTY_NAMES})
+        return out
+
+
+def similar_designs(models: DeepDRAMModels, requests, sizes, lower, upper, n: int = 100_000,
+                    max_checks: int = 2000, seed: int = 0) -> list[SizeDesign]:  # fmt: skip
+    """Different designs with similar properties at different sizes (Fig. 4b): per size of
+    ``sizes`` in order, Deep-DRAM candidates for ``requests`` (R, 4) ranked by the
+    size-agnostic model and FE-checked (:func:`~trussdesign.deepdram.design.window_designs`,
+    at most ``max_checks``) until the window ``[lower, upper]`` holds, by FE, a design not
+    shown at an earlier size; that design's specimen is tested.
+
+    Returns
+    -------
+    list of SizeDesign, one per size
+    """
+    out, shown = [], set()
+    for D1, D2 in sizes:
+        w = window_designs(models, requests, D1, D2, lower, upper, n=n, want=len(shown) + 1,
+                           max_checks=max_checks, seed=seed)  # fmt: skip
+        new = [d for d in w.designs if d.tobytes() not in shown]
+        design = new[0] if new else None
+        result = None
+        if design is not None:
+            shown.add(design.tobytes())
+            result = specimen_test(tile(design, D1, D2))
+        out.append(SizeDesign((int(D1), int(D2)), design, result, int(w.checked)))
     return out
 
 

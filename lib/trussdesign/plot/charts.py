@@ -35,6 +35,7 @@ __all__ = [
     "size_dependence",
     "blank_column",
     "generated_cells",
+    "similar_designs_row",
 ]
 
 
@@ -895,4 +896,27 @@ def generated_cells(results, rows, numerals=("I", "II", "III", "IV", "V", "VI"),
                            transform=axes[load, 0].transAxes)  # fmt: skip
     bar = plt.cm.ScalarMappable(plt.Normalize(0, vmax), "magma")
     fig.colorbar(bar, ax=axes, shrink=0.6, label=r"$\sigma_{vM}$ (MPa)")
+    return fig
+
+
+def similar_designs_row(picks, fig=None, lw: float = 0.8):
+    """Fig. 4b: one panel per size, the design found there under strain along 1, titled with
+    its size and FE properties, or a note of the FE checks that found none (``picks``:
+    :func:`~trussdesign.deepdram.analysis.similar_designs`)."""
+    n = max(1, len(picks))
+    if fig is None:
+        fig = plt.figure(figsize=(3 * n, 3.8), layout="constrained")
+    axes = fig.subplots(1, n, squeeze=False)[0]
+    for ax, p in zip(axes, picks, strict=False):
+        D1, D2 = p.size
+        r = p.result
+        if r is None:
+            ax.set_axis_off()
+            title = f"{D1} x {D2}: no new design in the window\nin {p.checked} FE checks"
+        else:
+            plot_specimen(r, 0, ax=ax, lw=lw)
+            title = (f"{D1} x {D2}\n"
+                     f"$E_{{11}}/E_b$ = {r.E11_rel:.4f}, $\\nu_{{12}}$ = {r.nu12:.3f}\n"
+                     f"$E_{{22}}/E_b$ = {r.E22_rel:.4f}, $\\nu_{{21}}$ = {r.nu21:.3f}")  # fmt: skip
+        ax.set_title(title, fontsize=8)
     return fig
