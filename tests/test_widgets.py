@@ -41,3 +41,35 @@ def test_controls_are_absent_in_batch_runs_and_checked_once_under_the_suite(monk
     form = widgets.controls(lambda x, y: calls.append((x, y)), x=(0, 1, 1), y=["u", "v"],
                             values={"x": 1})  # fmt: skip
     assert form is None and calls == [(1, "u")]
+
+
+def test_live_views_do_not_fetch_vtk_wasm_that_is_not_installed():
+    """the trame backend's server would download VTK's WebAssembly (never used by the views,
+    which render on the kernel) at the first 3D view; where it is not cached, the module that
+    fetches it is blocked and trame_pyvista still imports (run apart: it edits sys.modules)"""
+    import subprocess
+    import sys
+
+    pytest.importorskip("trame_vtklocal")
+    code = (
+        "import sys\n"
+        "from trussdesign.plot.render import _skip_vtk_wasm\n"
+        "blocked = _skip_vtk_wasm()\n"
+        "from trame_vtklocal.module import wasm_serve_path\n"
+        "from trame_vtklocal.module.wasm import get_wasm_info, has_required_files\n"
+        "from pathlib import Path\n"
+        "v = get_wasm_info('wasm32')[0]\n"
+        "cached = has_required_files(Path(wasm_serve_path) / 'wasm32' / v, v)\n"
+        "try:\n"
+        "    from trame.widgets import vtklocal  # noqa: F401\n"
+        "    imported = True\n"
+        "except ImportError:\n"
+        "    imported = False\n"
+        "import trame_pyvista.jupyter  # noqa: F401  (vtklocal is optional to it)\n"
+        "assert blocked == (not imported), (blocked, imported)\n"
+        "assert blocked or cached\n"
+        "assert _skip_vtk_wasm() is False  # once decided, left alone\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)  # fmt: skip
+    assert run.returncode == 0, run.stderr

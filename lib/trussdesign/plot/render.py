@@ -13,6 +13,7 @@ installed (:func:`setup_notebook`); batch runs render off-screen (EGL/OSMesa, no
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 
@@ -81,8 +82,38 @@ def setup_notebook() -> str:
             pass
     if backend == "trame":
         _use_server_proxy(pv)
+        _skip_vtk_wasm()
     pv.OFF_SCREEN = backend == "static"
     return backend
+
+
+def _skip_vtk_wasm() -> bool:
+    """Keep trame's server from fetching VTK's WebAssembly where it is not installed.
+
+    The live views render on the kernel (pyvista's ``trame`` mode) and never use
+    trame-vtklocal, which pyvista's trame server loads when it can; where VTK's WebAssembly is
+    not in its cache, loading it downloads tens of MB from gitlab.kitware.com at the first 3D
+    view, and without a network it prints a traceback into the notebook. So the module is
+    blocked (``sys.modules[name] = None`` makes its import fail, which trame_pyvista expects
+    of an optional module) unless the files are already there. pyvista's ``wasm`` views need
+    them: fetch them once with ``trame_vtklocal.module.wasm.download_wasm``. Returns whether
+    the module was blocked."""
+    import sys
+
+    name = "trame.widgets.vtklocal"
+    if name in sys.modules:  # loaded already: too late, and someone wants it
+        return False
+    try:
+        from trame_vtklocal.module import wasm_serve_path
+        from trame_vtklocal.module.wasm import get_wasm_info, has_required_files
+    except ImportError:
+        return False
+    versions = {bits: get_wasm_info(bits)[0] for bits in ("wasm32", "wasm64")}
+    cached = all(has_required_files(Path(wasm_serve_path) / bits / v, v)
+                 for bits, v in versions.items())  # fmt: skip
+    if not cached:
+        sys.modules[name] = None
+    return not cached
 
 
 def _use_server_proxy(pv) -> bool:
