@@ -34,6 +34,7 @@ studies: venv
 	  --flips mirror swapped rotate translate --flip-tilings 100000 --publish
 	$(PY) -m trussdesign.studies designs --scale default --seeds 0 1 2 --publish
 	$(PY) -m trussdesign.studies protocol --scale paper --publish
+	$(PY) -m trussdesign.studies cells --scale paper --full-epochs 2 4 --publish
 	$(PY) -m trussdesign.studies metrics --scale paper --publish
 	$(PY) -m trussdesign.studies cvaeloss --scale default --publish
 	$(PY) -m trussdesign.studies cvaeloss --scale paper --variants sum:1 mean:1 --publish

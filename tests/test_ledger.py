@@ -302,3 +302,20 @@ def test_two_runs_compare_number_by_number_leaving_times_out():
     assert (c["compared"], c["identical"], c["differing"]) == (3, 2, ["r2[1]"])
     assert c["only_in_one"] == 1
     assert compare_records(a, a)["identical"] == 3
+
+
+def test_the_cells_study_reads_its_largest_full_epoch_set_and_its_smallest():
+    """The cells study's status rows and floors read its largest training set that ran the
+    paper's epochs (not a larger one trained for fewer epochs) and its smallest set."""
+
+    def row(n, budget, r2):
+        return {"n_train": n, "budget": budget, "r2": r2}
+
+    rows = [row(100, "epochs", [0.9] * 4), row(400, "steps", [0.999] * 4),
+            row(200, "epochs", [0.95] * 4), row(400, "epochs", [0.99] * 4)]  # fmt: skip
+    recs = report.study_records({"cells-paper": {"rows": rows, "_run": {"scale": "paper"}}})
+    for name in ("study:cells", "study:cells@paper"):
+        assert recs[name]["smallest"]["n_train"] == 100
+        assert recs[name]["largest_full"] == row(400, "epochs", [0.99] * 4)
+    old = [{"n_train": 5, "r2": [0.5] * 4}]  # a record from before rows carried a budget
+    assert report.study_records({"cells-paper": {"rows": old}})["study:cells"]["largest_full"]

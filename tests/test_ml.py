@@ -134,6 +134,8 @@ def test_learning_curve_helpers():
     assert fit.a == pytest.approx(2.0) and fit.b == pytest.approx(0.5) and fit.r2_log == 1.0
     assert fit.metric(1e6) == pytest.approx(1 - 2.0 * 1e-3)
     assert fit.extrapolation(6.4e5) == pytest.approx(1.0) and fit.extrapolation(2e4) == 0.0
+    assert fit.x_for(1 - 2.0 * 1e-3) == pytest.approx(1e6)  # 2 x^-1/2 = 2e-3 at x = 1e6
+    assert fit.x_for(1.0) is None and fit_power_law(x, 1e-3 * x**0.1).x_for(0.9) is None
     noisy = fit_power_law(x, 2.0 * x**-0.5 * np.array([1.1, 0.9, 1.05, 0.97]))
     assert 0.4 < noisy.b < 0.6 and 0.9 < noisy.r2_log < 1.0
     with pytest.raises(ValueError, match="positive and finite"):

@@ -321,7 +321,7 @@ def test_design_space_bounds_and_independent_streams():
 
 
 def test_envelope_reads_every_readout():
-    from trussdesign.networks.envelope import envelope, envelope_growth
+    from trussdesign.networks.envelope import envelope, envelope_growth, extrapolated_range
 
     rec = {
         "E11_rel": np.array([0.01, 0.02, 0.03]),
@@ -342,6 +342,10 @@ def test_envelope_reads_every_readout():
         envelope(rec, "paper-corners")
     g = envelope_growth(rec, "paper", [1, 3, 10], np.random.default_rng(0), repeats=4)
     assert g["sizes"].tolist() == [1, 3] and g["nu_min"][-1].tolist() == [-0.5] * 3
+    lo, hi = extrapolated_range(g, 30)  # a line through the two sizes' medians
+    assert np.isfinite([lo, hi]).all() and lo <= -0.5 and hi >= 0.3
+    with pytest.raises(ValueError, match="at least two sizes"):
+        extrapolated_range({**g, "sizes": g["sizes"][1:]}, 30)
 
 
 def _readouts_by_hand(design, D1, D2):

@@ -106,19 +106,26 @@ def test_recipe_distance_is_zero_at_the_paper_and_grows_away_from_it():
 
 
 def test_designs_study_reads_every_optimum_back(capsys):
-    """Fig. 4's inverse design per search seed: each valid optimum exported and homogenized
-    again by the CLI's path gives the same property; the table names every target"""
-    assert studies.main(["designs", "--scale", "ci", "--seeds", "0"]) == 0
+    """Fig. 4's inverse design per search seed and refinement budget: each valid optimum
+    exported and homogenized again by the CLI's path gives the same property; a larger budget
+    runs more FE solves; the table names every target and budget"""
+    assert studies.main(["designs", "--scale", "ci", "--seeds", "0",
+                         "--refine-rounds", "1", "3"]) == 0  # fmt: skip
     rec = json.loads(studies.study_path("designs", "ci").read_text())
-    assert [r["objective"] for r in rec["rows"]] == ["maximize-E22", "minimize-nu21",
-                                                    "maximize-KV/GV"]  # fmt: skip
+    names = ["maximize-E22", "minimize-nu21", "maximize-KV/GV"]
+    assert [r["objective"] for r in rec["rows"]] == names * 2
+    assert [r["refine_rounds"] for r in rec["rows"]] == [1] * 3 + [3] * 3
+    pairs = [(f["refine_evaluated"], m["refine_evaluated"])
+             for f, m in zip(rec["rows"][:3], rec["rows"][3:], strict=True)]  # fmt: skip
+    assert all(few <= more for few, more in pairs)  # 0 where no start is valid
+    assert any(0 < few < more for few, more in pairs)
     valid = [r for r in rec["rows"] if r["best"] is not None]
     assert valid, "the ci model finds no valid design for any target"
     for r in valid:
         assert abs(r["read_back"] - r["best"]) <= 1e-9 * abs(r["best"])
         assert r["best_eigenvalue_ratio"] > 0
     out = capsys.readouterr().out
-    assert "| maximize-KV/GV |" in out and "read back" in out
+    assert "| maximize-KV/GV | 3 (" in out and "read back" in out
 
 
 def test_protocol_study_trains_both_recipes_on_the_same_balanced_cells(capsys):
@@ -235,3 +242,39 @@ def test_cvae_loss_study_trains_each_reading_of_eq5_on_one_forward_model(capsys)
     )
     with pytest.raises(SystemExit):
         studies.main(["cvaeloss", "--scale", "ci", "--variants", "sum:heavy"])
+
+
+def test_cell_count_study_grows_nested_training_sets_on_one_test_split(capsys):
+    """the cells study at ci: below the balanced training split nested subsets of it, above it
+    the paper's undersampling at a larger target (containing the balanced set, less its
+    validation and test cells) for the same optimizer steps; every training is tested on the
+    same balanced test cells; the power law reads the cells for the paper's R^2"""
+    from trussdesign.pipelines.deepdram import _cell_count_sets, cell_count_study, unit_cell_dataset
+    from trussdesign.presets import preset
+
+    assert studies.main(["cells", "--scale", "ci", "--factors", "0.5", "1", "1.4",
+                         "--full-epochs", "1.4"]) == 0  # fmt: skip
+    rec = json.loads(studies.study_path("cells", "ci").read_text())
+    P = preset("ci")
+    half, one, more, more_long = rec["rows"]
+    assert [r["factor"] for r in rec["rows"]] == [0.5, 1.0, 1.4, 1.4]
+    assert [r["budget"] for r in rec["rows"]] == ["epochs", "epochs", "steps", "epochs"]
+    assert half["n_train"] < one["n_train"] < more["n_train"] == more_long["n_train"]
+    assert half["epochs"] == one["epochs"] == P.forward_paper_epochs > more["epochs"]
+    assert more_long["epochs"] == P.forward_paper_epochs  # continued from the same-steps run
+    assert more_long["train_seconds"] >= more["train_seconds"]
+    assert set(rec["fits"]) == {"E11_rel", "E22_rel", "nu12", "nu21"}
+    ds = unit_cell_dataset("ci", 0, progress=False)
+    sets, held, outside = _cell_count_sets(ds, P, 0, (0.5, 1, 1.4))
+    test = set(held["test"].tolist())
+    assert set(sets[0.5]) <= set(sets[1]) <= set(sets[1.4])  # nested
+    assert not (set(sets[1.4]) & (test | set(held["val"].tolist())))  # never trained on
+    assert not (set(outside.tolist()) & set(sets[1.4].tolist()))
+    assert len(sets[1]) == one["n_train"] and len(held["test"]) > 0
+    out = capsys.readouterr().out
+    assert "| paper: 81,569 balanced cells | 200 epochs |" in out and "(x1.4)" in out
+    assert "target, for the paper's epochs (x1.4)" in out
+    with pytest.raises(ValueError, match="positive"):
+        _cell_count_sets(ds, P, 0, (0, 1))
+    with pytest.raises(ValueError, match="full_epochs must be factors above 1"):
+        cell_count_study("ci", 0, (0.5, 1), full_epochs=(1,))

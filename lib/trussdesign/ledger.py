@@ -206,6 +206,14 @@ FLOORS: tuple[Floor, ...] = (
           "the best design is better by FE than the best training truss it started from"),
     Floor("06_inverse_design", "designs.*.best_improvement_percent", ">", 0.0, BIG, None,
           "the best design lies beyond the training extreme"),
+    # the designs study (make studies): the inverse design's best over three search seeds at
+    # its largest FE-guided budget (60 rounds per radius, 48,000 FE solves a search)
+    Floor("study:designs", "best_at_largest_budget.maximize-E22", ">=", 0.085, BIG,
+          "zheng2023.design.maximize-E22", "0.0900 measured (the same at 15 rounds)"),
+    Floor("study:designs", "best_at_largest_budget.minimize-nu21", "<=", -3.5, BIG,
+          "zheng2023.design.minimize-nu21", "-4.11 measured: beyond the paper's -2.711"),
+    Floor("study:designs", "best_at_largest_budget.maximize-KV/GV", ">=", 25.0, BIG,
+          "zheng2023.design.maximize-KV/GV", "31.0 measured: beyond the paper's 18"),
     # 07: the shape of Fig. 3b's cloud
     Floor("07_random_networks", "hyperbolas.tilings.I.inward", "<", 1.0, BIG, None,
           "Fig. 3b: between its arms the tilings' cloud curves inwards, as the paper's "
@@ -249,6 +257,12 @@ FLOORS: tuple[Floor, ...] = (
           "pahlavani2023.cvae_r2_best_of_100", "paired with our forward model: 0.930"),
     Floor("study:protocol", "cvae_ours_forward.r2_target_vs_fe", ">=", 0.88, BIG, None,
           "paired with our forward model, by FE: 0.904 measured"),
+    # the cells study (make studies, at the paper's size: up to 16 x the balanced training split)
+    Floor("study:cells", "largest_full.r2", ">=", (0.995, 0.995, 0.98, 0.98), BIG,
+          "pahlavani2023.forward_r2_poisson", "our recipe on 4 x the balanced cells for the "
+          "paper's epochs: 0.999 / 0.999 / 0.989 / 0.989 measured"),
+    Floor("study:cells", "largest_full.r2", ">", "smallest.r2", BIG, None,
+          "more cells give a better forward model, every property"),
     # 09: size-agnostic model against the mean; the heat maps' designs confirmed by FE
     Floor("09_deepdram_heatmaps", "size_agnostic_r2", ">", "size_agnostic_r2_baseline", ALL,
           "pahlavani2023.size_agnostic_r2_overall", "better than the training mean"),

@@ -70,6 +70,7 @@ __all__ = [
     "designs_study_table",
     "readout_study_table",
     "sizesplit_study_table",
+    "cell_count_study_table",
     "adopted_recipe",
     "load_studies",
     "study_records",
@@ -90,7 +91,8 @@ def fill_block(text: str, name: str, body: str) -> str:
 
 
 def _rng(v, fmt=".2f") -> str:
-    return f"({v[0]:{fmt}}, {v[1]:{fmt}})"
+    """``(lo, hi)`` formatted; "too few to tell" for None."""
+    return "too few to tell" if v is None else f"({v[0]:{fmt}}, {v[1]:{fmt}})"
 
 
 def readout_table(rec: dict) -> str:
@@ -417,27 +419,36 @@ def designs_study_table(study: dict) -> str:
     the read-back through ``trussdesign homogenize`` and the paper's value."""
     paper = {n: _v(f"zheng2023.design.{n}") for n in
              ("maximize-E22", "minimize-nu21", "maximize-KV/GV")}  # fmt: skip
-    rows = ["| target | best by FE per seed | mean (min to max) | beyond the training extreme "
-            "| smallest / largest eigenvalue of C | read back by `trussdesign homogenize`: largest difference | "
-            "paper |", "|---|---|---|---|---|---|---|"]  # fmt: skip
-    for name, want in paper.items():
-        rs = [r for r in study["rows"] if r["objective"] == name]
+    rows = ["| target | FE-guided rounds per radius (FE solves) | best by FE per seed | mean (min "
+            "to max) | beyond the training extreme | smallest / largest eigenvalue of C | read "
+            "back by `trussdesign homogenize`: largest difference | paper |",
+            "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    budgets = sorted({r.get("refine_rounds") for r in study["rows"]}, key=lambda b: b or 0)
+    for name, rounds in ((n, b) for n in paper for b in budgets):
+        want = paper[name]
+        rs = [r for r in study["rows"] if r["objective"] == name
+              and r.get("refine_rounds") == rounds]  # fmt: skip
         got = [r["best"] for r in rs if r["best"] is not None]
+        solves = [r["refine_evaluated"] for r in rs if "refine_evaluated" in r]
+        budget = ("the preset's" if rounds is None else
+                  f"{rounds} ({max(solves):,})" if solves else f"{rounds}")  # fmt: skip
         if not got:
-            rows.append(f"| {name} | no valid design | | | | | {want:.4g} |")
+            rows.append(f"| {name} | {budget} | no valid design | | | | | {want:.4g} |")
             continue
         per = ", ".join(f"{r['seed']}: {r['best']:.4g}" for r in rs if r["best"] is not None)
         beyond = ", ".join(f"{r['beyond_percent']:+.0f}%" for r in rs
                            if r.get("beyond_percent") is not None)  # fmt: skip
         ev = min(r.get("best_eigenvalue_ratio", float("nan")) for r in rs)
         back = max(abs(r["read_back"] - r["best"]) for r in rs if "read_back" in r)
-        rows.append(f"| {name} | {per} | {np.mean(got):.4g} ({min(got):.4g} to {max(got):.4g}) "
-                    f"| {beyond} (extreme {rs[0]['training_extreme']:.4g}) | at least "
-                    f"{ev:.1e} | {back:.0e} | {want:.4g} |")  # fmt: skip
+        rows.append(f"| {name} | {budget} | {per} | {np.mean(got):.4g} ({min(got):.4g} to "
+                    f"{max(got):.4g}) | {beyond} (extreme {rs[0]['training_extreme']:.4g}) | "
+                    f"at least {ev:.1e} | {back:.0e} | {want:.4g} |")  # fmt: skip
     run = study.get("_run", {})
     if run:
-        rows.append(f"\nScale `{run['scale']}`, seeds {run['seeds']}, commit `{run['commit']}`, "
-                    f"{run['seconds'] / 60:.0f} min.")  # fmt: skip
+        budget = ("" if not run.get("refine_rounds") else
+                  f", rounds per radius {run['refine_rounds']}")  # fmt: skip
+        rows.append(f"\nScale `{run['scale']}`, seeds {run['seeds']}{budget}, commit "
+                    f"`{run['commit']}`, {run['seconds'] / 60:.0f} min.")  # fmt: skip
     return "\n".join(rows)
 
 
@@ -619,14 +630,23 @@ def protocol_study_table(study: dict) -> str:
         rows.append(f"| the forward model of {which} ({cv['targets']:,} balanced test "
                     f"targets) | {cv['n_train']:,} / {cv['epochs']} | {_cvae_cells(cv)} | "
                     f"{cv['train_seconds'] / 60:.0f} min |")  # fmt: skip
-    run = study.get("_run", {})
-    if run:
-        rows.append(f"\nCells: the `{run['scale']}` preset's {study['pool']:,}, of them "
-                    f"{study['balanced']:,} balanced (a tenth held out for test, as the paper); "
-                    f"natural distribution: {study['natural_cells']:,} cells of the pool outside "
-                    f"the balanced set. Commit `{run['commit']}`, {run['seconds'] / 60:.0f} min "
-                    "on 2 cores.")  # fmt: skip
+    rows += _pool_footer(study, " (a tenth held out for test, as the paper)",
+                         "outside the balanced set")  # fmt: skip
     return "\n".join(rows)
+
+
+def _pool_footer(study: dict, balanced: str, natural: str) -> list[str]:
+    """The closing line of a table of a Deep-DRAM study on the preset's pool of cells: the
+    pool, its balanced cells (with ``balanced`` said of them), the natural-distribution
+    cells (``natural``: where in the pool they are), the commit and the wall time; none
+    without ``_run``."""
+    run = study.get("_run", {})
+    if not run:
+        return []
+    return [f"\nCells: the `{run['scale']}` preset's pool of {study['pool']:,}, of them "
+            f"{study['balanced']:,} balanced{balanced}; natural distribution: "
+            f"{study['natural_cells']:,} cells of the pool {natural}. Commit "
+            f"`{run['commit']}`, {run['seconds'] / 60:.0f} min on 2 cores."]  # fmt: skip
 
 
 def metrics_study_table(study: dict, protocol: dict | None = None) -> str:
@@ -698,6 +718,39 @@ def cvae_loss_study_table(study: dict) -> str:
                     f"tenth held out for test), {study['rows'][0]['epochs']} epochs at 1e-4; "
                     "forward model of the paper's protocol, R^2 "
                     f"{_r2(study['forward']['r2'])}. Commit `{run['commit']}`.")  # fmt: skip
+    return "\n".join(rows)
+
+
+def cell_count_study_table(study: dict) -> str:
+    """Markdown: our forward model against the count of cells it trains on (``python -m
+    trussdesign.studies cells``): test R^2 per training set, then each property's power law
+    and the cells it predicts for the paper's R^2."""
+    rows = ["| training cells (x the balanced training split) | train / epochs (best) | test "
+            "R^2 (E11, E22, nu12, nu21) | overall: variance-weighted / uniform | R^2 on cells "
+            "of the natural distribution | training |", "|---|---|---|---|---|---|"]  # fmt: skip
+    rows.append(f"| paper: {_v('pahlavani2023.balanced_cells'):,} balanced cells | 200 epochs | "
+                f"> {_v('pahlavani2023.forward_r2_moduli')} moduli, > "
+                f"{_v('pahlavani2023.forward_r2_poisson')} Poisson's ratios | | | |")  # fmt: skip
+    for r in study["rows"]:
+        what = {-1: "a subset of it", 0: "the balanced training split",
+                1: "the paper's undersampling at a larger target"}[int(np.sign(r["factor"] - 1))]  # fmt: skip
+        if r["factor"] > 1 and r.get("budget") == "epochs":
+            what += ", for the paper's epochs"
+        rows.append(f"| {what} (x{r['factor']:g}) | {r['n_train']:,} / {r['epochs']} "
+                    f"({r['best_epoch']}) | {_r2(r['r2'])} | {r['r2_overall']:.3f} / "
+                    f"{r['r2_uniform']:.3f} | {_r2(r['natural_r2'])} | "
+                    f"{r['train_seconds'] / 60:.1f} min |")  # fmt: skip
+    if study.get("fits"):
+        rows += ["", "| property | error 1 - R^2 ~ a N^-b: b (fit R^2 in log-log) | paper's R^2 "
+                 "| cells N that the fit predicts for it (decades beyond the largest set) |",
+                 "|---|---|---|---|"]  # fmt: skip
+        for name, f in study["fits"].items():
+            need = ("never (the error does not fall)" if f["n_for_paper"] is None else
+                    f"{f['n_for_paper']:,.0f} ({f['decades']:.1f})")  # fmt: skip
+            rows.append(f"| {name} | {f['b']:.2f} ({f['r2_log']:.2f}) | {f['paper']} | "
+                        f"{need} |")  # fmt: skip
+    rows += _pool_footer(study, ", every training scored on their one test split",
+                         "in no training set")  # fmt: skip
     return "\n".join(rows)
 
 
@@ -775,6 +828,23 @@ def _study_flip_range(r: dict):
     return None if res is None else res["paper"]["extrapolated"]
 
 
+def _study_designs_best(target: str):
+    """The designs study's best property by FE for ``target`` over its search seeds at its
+    largest FE-guided budget (rounds per radius); None without a valid design."""
+    from .vae.inverse import split_objective
+
+    def get(r: dict):
+        rows = [x for x in (r or {}).get("rows", []) if x["objective"] == target]
+        top = max((x.get("refine_rounds") or 0 for x in rows), default=None)
+        got = [x["best"] for x in rows if (x.get("refine_rounds") or 0) == top
+               and x["best"] is not None]  # fmt: skip
+        if not got:
+            return None
+        return (min if split_objective(target)[1] > 0 else max)(got)
+
+    return get
+
+
 def _study_sizesplit_best(r: dict):
     """The sizesplit study's overall R^2 at its largest count of cells under the package's
     tiling convention (:data:`~trussdesign.networks.network.FLIP`); None without such a row."""
@@ -801,7 +871,24 @@ def study_records(studies: dict, scale: str = "default") -> dict:
         rec = out["study:recipe"]
         rows = [r for r in rec["rows"] if (r["data"], r["recipe"]) == adopted_recipe(scale)]
         out["study:recipe"] = {**rec, "adopted": rows[0]} if rows else rec
+    if "study:designs" in out:  # each target's best over the seeds at the largest budget
+        rec = out["study:designs"]
+        best = {t: _study_designs_best(t)(rec) for t in
+                ("maximize-E22", "minimize-nu21", "maximize-KV/GV")}  # fmt: skip
+        out["study:designs"] = {**rec, "best_at_largest_budget": best}
+    for name in [k for k in out if k.split("@")[0] == "study:cells"]:
+        out[name] = _cells_extremes(out[name])
     return out
+
+
+def _cells_extremes(rec: dict) -> dict:
+    """The cells study's record with ``smallest`` (its smallest training set) and
+    ``largest_full`` (its largest set trained for the paper's epochs), the rows that the
+    status table and the floors read."""
+    rows = sorted(rec["rows"], key=lambda r: r["n_train"])
+    full = [r for r in rows if r.get("budget", "epochs") == "epochs"]
+    return {**rec, "smallest": rows[0] if rows else None,
+            "largest_full": full[-1] if full else None}  # fmt: skip
 
 
 def latent_splits_table(r03: dict) -> str:
@@ -1339,6 +1426,13 @@ STATUS: tuple[Claim, ...] = (
     Claim("inverse design: max K_V/G_V by FE", "zheng2023.design.maximize-KV/GV",
           "06_inverse_design", lambda r: _get(r, "designs.maximize-KV/GV.best_fe"), "max",
           more="docs/truss_vae.md"),
+    *(Claim(f"inverse design: {label} by FE, best of the designs study's search seeds at its "
+            "largest FE-guided budget", f"zheng2023.design.{target}", "study:designs",
+            lambda r, t=target: _get(r, f"best_at_largest_budget.{t}"),
+            "min" if target.startswith("min") else "max",
+            more="docs/truss_vae.md")
+      for target, label in (("maximize-E22", "max E22"), ("minimize-nu21", "min nu21"),
+                            ("maximize-KV/GV", "max K_V/G_V"))),  # fmt: skip
     *(Claim(f"inverse design: {label} by FE, beyond its training extreme (%)",
             f"zheng2023.design_beyond.{target}", "06_inverse_design",
             lambda r, t=target: _get(r, f"designs.{t}.best_improvement_percent"), "max",
@@ -1395,6 +1489,14 @@ STATUS: tuple[Claim, ...] = (
           "Poisson's ratios (smaller)", "pahlavani2023.forward_r2_poisson", "study:protocol",
           _min_of("forward.ours-long.r2", 2), "abs", (0.01, 0.05),
           "docs/deepdram.md"),
+    Claim("forward model, our recipe on more cells of the paper's pool (the cells study's "
+          "largest set for the paper's epochs): R^2 of the moduli (smaller)",
+          "pahlavani2023.forward_r2_moduli", "study:cells", _min_of("largest_full.r2", 0, 2),
+          "abs", (0.005, 0.02), "docs/deepdram.md"),
+    Claim("forward model, our recipe on more cells of the paper's pool (the cells study's "
+          "largest set for the paper's epochs): R^2 of the Poisson's ratios (smaller)",
+          "pahlavani2023.forward_r2_poisson", "study:cells", _min_of("largest_full.r2", 2),
+          "abs", (0.01, 0.05), "docs/deepdram.md"),
     Claim("CVAE by the paper's protocol at the paper's size: R^2, one design per target",
           "pahlavani2023.cvae_r2_one_shot", "study:protocol",
           lambda r: _get(r, "cvae.r2_one_shot"), "abs", (0.02, 0.1), "docs/deepdram.md"),
@@ -1552,7 +1654,8 @@ STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "protocol-study-table": ("protocol-paper", protocol_study_table),
                 "sizesplit-study-table": ("sizesplit-default", sizesplit_study_table),
                 "cvaeloss-study-table": ("cvaeloss-default", cvae_loss_study_table),
-                "cvaeloss-paper-study-table": ("cvaeloss-paper", cvae_loss_study_table)}  # fmt: skip
+                "cvaeloss-paper-study-table": ("cvaeloss-paper", cvae_loss_study_table),
+                "cells-study-table": ("cells-paper", cell_count_study_table)}  # fmt: skip
 
 
 def records_table() -> str:

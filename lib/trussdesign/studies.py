@@ -32,10 +32,12 @@ them, as from the notebooks' records).
     Writes ``build/studies/readout-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
 
-``python -m trussdesign.studies designs [--scale default] [--seeds 0 1 2] [--publish]``
+``python -m trussdesign.studies designs [--scale default] [--seeds 0 1 2] [--refine-rounds R
+...] [--publish]``
     The inverse design of Fig. 4 (notebook 06's settings) on the preset's model for several
-    search seeds: each target's best design by FE, how far beyond the training extreme, the
-    conditioning of its stiffness (smallest over largest eigenvalue: no mechanism), and the
+    search seeds and FE-guided refinement budgets (rounds per radius; default the preset's):
+    each target's best design by FE, how far beyond the training extreme, the conditioning of
+    its stiffness (smallest over largest eigenvalue: no mechanism), and the
     same property read back from its exported JSON through ``trussdesign homogenize``.
     Writes ``build/studies/designs-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
@@ -73,6 +75,15 @@ mirror] [--publish]``
     cached). Writes ``build/studies/metrics-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
 
+``python -m trussdesign.studies cells [--scale paper] [--factors F ...] [--full-epochs F ...]``
+    Deep-DRAM's unit-cell forward model (our recipe) against the count of cells it trains on
+    (:func:`trussdesign.pipelines.deepdram.cell_count_study`): subsets of the balanced
+    training split and the paper's undersampling of the same pool at larger targets, all
+    scored on the balanced test split; the power law of each property's error and the cells
+    it predicts for the paper's R^2; ``--full-epochs`` factors above 1 also trained for the
+    paper's epochs instead of the balanced split's optimizer steps. Writes
+    ``build/studies/cells-<scale>.json``; with ``--publish`` also ``results/studies/``.
+
 Each record carries ``_run``: scale, seed, the commit of the sources, the wall time of the
 call and, per row, the wall time of its training (a cached training keeps the time it took
 when it ran).
@@ -97,6 +108,7 @@ __all__ = [
     "run_sizesplit_study",
     "run_metrics_study",
     "run_cvae_loss_study",
+    "run_cell_count_study",
     "study_path",
     "main",
 ]
@@ -220,8 +232,8 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
             n12, n21 = nu_values(recs, ro)
             inside = (np.abs(n12 - centre) <= half) & (np.abs(n21 - centre) <= half)
             g = envelope_growth(recs, ro, grow, np.random.default_rng([seed, 31]), repeats=10)
-            res[ro] = {**e, "window_count": int(inside.sum()),
-                       "extrapolated": list(extrapolated_range(g, n_paper)),
+            ext = list(extrapolated_range(g, n_paper)) if len(grow) > 1 else None  # too few
+            res[ro] = {**e, "window_count": int(inside.sum()), "extrapolated": ext,
                        "quadrants": quadrant_shape(n12, n21)}  # fmt: skip
         return res
 
@@ -251,11 +263,15 @@ def run_readout_study(scale: str = "paper", tilings: int = 100_000, seed: int = 
     return out
 
 
-def run_designs_study(scale: str = "default", seeds=(0, 1, 2), progress: bool = True) -> dict:
-    """Fig. 4's inverse design for each search seed on the preset's (seed 0) model:
-    ``{"rows": [{objective, seed, best, training_extreme, beyond_percent,
-    best_eigenvalue_ratio, read_back, seconds}], "_run": ...}`` (property units; ``read_back``
-    the property of the exported JSON homogenized again by the CLI's path)."""
+def run_designs_study(scale: str = "default", seeds=(0, 1, 2), progress: bool = True,
+                      refine_rounds=None) -> dict:  # fmt: skip
+    """Fig. 4's inverse design for each search seed on the preset's (seed 0) model, for each
+    FE-guided refinement budget of ``refine_rounds`` (rounds per neighbourhood radius,
+    default the preset's ``design_refine_rounds``):
+    ``{"rows": [{objective, seed, refine_rounds, refine_evaluated, best, training_extreme,
+    beyond_percent, best_eigenvalue_ratio, read_back, seconds}], "_run": ...}`` (property
+    units; ``read_back`` the property of the exported JSON homogenized again by the CLI's
+    path)."""
     import numpy as np
 
     from .cli import homogenize_records
@@ -271,25 +287,29 @@ def run_designs_study(scale: str = "default", seeds=(0, 1, 2), progress: bool = 
     train = info["split"]["train"]
     out_dir = build_dir() / "studies" / f"designs-{scale}"
     rows = []
-    for seed in seeds:
+    budgets = [P.design_refine_rounds] if refine_rounds is None else list(refine_rounds)
+    for rounds, seed in ((r, s) for r in budgets for s in seeds):
         for name in ("maximize-E22", "minimize-nu21", "maximize-KV/GV"):
             res = inverse_design(model, scaler, data, name, train, n_init=P.design_init,
-                                 steps=P.design_steps, refine_rounds=P.design_refine_rounds,
+                                 steps=P.design_steps, refine_rounds=rounds,
                                  seed=seed)  # fmt: skip
-            row = {"objective": name, "seed": seed, "best": res.value(res.best),
+            evaluated = 0 if res.refinement is None else res.refinement.evaluated
+            row = {"objective": name, "seed": seed, "refine_rounds": int(rounds),
+                   "refine_evaluated": int(evaluated), "best": res.value(res.best),
                    "training_extreme": res.training_extreme,
                    "beyond_percent": res.beyond_percent(res.best),
                    "seconds": round(res.seconds.get("total", 0.0), 1)}  # fmt: skip
             if res.best is not None:
                 row.update(best_eigenvalue_ratio=res.path_checks(model, scaler)
                            ["best_eigenvalue_ratio"])  # fmt: skip
-                files = res.export(out_dir / f"seed{seed}_{name.replace('/', '_')}")
+                stem = f"seed{seed}_rounds{rounds}_{name.replace('/', '_')}"
+                files = res.export(out_dir / stem)
                 (back,) = homogenize_records(load_structures(files["json"]))
                 row["read_back"] = float(fe_property(res.property, np.array(back["C"])[None])[0])
             rows.append(row)
             if progress:
                 print(res.describe(), flush=True)
-    run = {"scale": scale, "seeds": list(seeds), "commit": commit,
+    run = {"scale": scale, "seeds": list(seeds), "refine_rounds": budgets, "commit": commit,
            "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
     return {"rows": rows, "_run": run}
 
@@ -384,6 +404,22 @@ def run_cvae_loss_study(scale: str = "default", seed: int = 0, variants=None,
     return out
 
 
+def run_cell_count_study(scale: str = "paper", seed: int = 0, factors=None,
+                         progress: bool = True, full_epochs=()) -> dict:  # fmt: skip
+    """The record of :func:`~trussdesign.pipelines.deepdram.cell_count_study` with ``_run``;
+    ``factors`` default :data:`~trussdesign.pipelines.deepdram.CELL_COUNT_FACTORS`;
+    ``full_epochs`` the factors above 1 also trained for the paper's epochs."""
+    from .notebooks import source_commit
+    from .pipelines.deepdram import CELL_COUNT_FACTORS, cell_count_study
+
+    t0, commit = time.perf_counter(), source_commit()
+    out = cell_count_study(scale, seed, factors or CELL_COUNT_FACTORS, progress=progress,
+                           full_epochs=full_epochs)  # fmt: skip
+    out["_run"] = {"scale": scale, "seed": seed, "commit": commit,
+                   "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return out
+
+
 def _variant(text: str) -> tuple:
     """``"sum:10"`` -> ("sum", 10.0): one CVAE loss variant of the command line."""
     reduction, _, weight = text.partition(":")
@@ -451,6 +487,8 @@ def main(argv=None) -> int:
     d = sub.add_parser("designs", help="the truss VAE: Fig. 4's inverse design over seeds")
     d.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
     d.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    d.add_argument("--refine-rounds", type=int, nargs="+", default=None,
+                   help="FE-guided rounds per radius (default: the preset's)")  # fmt: skip
     d.add_argument("--publish", action="store_true", help="also write results/studies/")
     q = sub.add_parser("protocol", help="Deep-DRAM: the paper's protocol at the paper's size")
     q.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
@@ -480,6 +518,14 @@ def main(argv=None) -> int:
     m.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
     m.add_argument("--seed", type=int, default=0)
     m.add_argument("--publish", action="store_true", help="also write results/studies/")
+    n = sub.add_parser("cells", help="Deep-DRAM: the forward model against its count of cells")
+    n.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
+    n.add_argument("--seed", type=int, default=0)
+    n.add_argument("--factors", type=float, nargs="+", default=None,
+                   help="training-set sizes, times the balanced training split")  # fmt: skip
+    n.add_argument("--full-epochs", type=float, nargs="+", default=(),
+                   help="factors above 1 also trained for the paper's epochs")  # fmt: skip
+    n.add_argument("--publish", action="store_true", help="also write results/studies/")
     args = ap.parse_args(argv)
     from . import report
 
@@ -487,13 +533,18 @@ def main(argv=None) -> int:
         record = run_recipe_study(args.scale, args.seed, design_seeds=args.design_seeds)
         table = report.recipe_table
     elif args.study == "designs":
-        record, table = run_designs_study(args.scale, args.seeds), report.designs_study_table
+        record = run_designs_study(args.scale, args.seeds, refine_rounds=args.refine_rounds)
+        table = report.designs_study_table
     elif args.study == "protocol":
         record = run_protocol_study(args.scale, args.seed, cvae=not args.no_cvae)
         table = report.protocol_study_table
     elif args.study == "cvaeloss":
         record = run_cvae_loss_study(args.scale, args.seed, args.variants)
         table = report.cvae_loss_study_table
+    elif args.study == "cells":
+        record = run_cell_count_study(args.scale, args.seed, args.factors,
+                                      full_epochs=args.full_epochs)  # fmt: skip
+        table = report.cell_count_study_table
     elif args.study == "metrics":
         record, table = run_metrics_study(args.scale, args.seed), report.metrics_study_table
     elif args.study == "sizesplit":

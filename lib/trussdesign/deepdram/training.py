@@ -178,6 +178,22 @@ def split(n: int, seed: int = 0, fraction: float = 0.1) -> dict:
     return seeded_split(n, k, k, [seed, 11])
 
 
+def _checked_split(sp: dict, n: int) -> dict:
+    """An explicit split as int arrays, checked: the three parts present, non-empty, inside
+    ``range(n)`` and disjoint."""
+    if set(sp) != {"train", "val", "test"}:
+        raise ValueError(f"a split has the parts train, val and test, got {sorted(sp)}")
+    out = {k: np.asarray(v, dtype=np.int64).ravel() for k, v in sp.items()}
+    every = np.concatenate(list(out.values()))
+    if any(len(v) == 0 for v in out.values()):
+        raise ValueError("every part of a split needs at least one record")
+    if every.min() < 0 or every.max() >= n:
+        raise ValueError(f"split indices must lie in [0, {n}), got [{every.min()}, {every.max()}]")
+    if len(np.unique(every)) != len(every):
+        raise ValueError("the parts of a split overlap (or repeat a record)")
+    return out
+
+
 def _train_subset(sp: dict, train_size: int | None, seed: int) -> dict:
     """``sp`` with its training indices cut to a seeded, nested subset of ``train_size``
     (:func:`~trussdesign.ml.scaling.nested_subset`); unchanged for None."""
@@ -275,13 +291,17 @@ def train_forward(
     *,
     progress: bool = False,
     device=None,
+    split_index: dict | None = None,
     **changes,
 ) -> tuple:
     """Forward model on unit-cell records (``design`` + the four properties), trained (or
     loaded, or resumed) in ``run_dir`` by ``options`` (:class:`ForwardOptions`, with
     ``changes``: any of its fields) on ``device`` (:func:`trussdesign.ml.pick_device`).
 
-    With ``augment`` the target scaler is symmetric in the swapped pairs.
+    With ``augment`` the target scaler is symmetric in the swapped pairs. ``split_index``:
+    explicit ``{"train", "val", "test"}`` index arrays into ``data``'s records in place of
+    the seeded :func:`split` (a test set shared by trainings on different records); which
+    records they are is then part of the caller's key for ``run_dir``.
 
     Returns ``(model, scaler, info)`` with test metrics in original units.
     """
@@ -289,7 +309,8 @@ def train_forward(
     seed, augment, readout = o.seed, o.augment, o.readout
     X = data["design"].astype(np.float32)
     Y = _props(data)
-    sp = _train_subset(split(len(X), seed), o.train_size, seed)
+    sp = split(len(X), seed) if split_index is None else _checked_split(split_index, len(X))
+    sp = _train_subset(sp, o.train_size, seed)
     if augment:
         scaler = symmetric_scaler(Y[sp["train"]], _SWAP_Y)
     else:

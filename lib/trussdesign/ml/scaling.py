@@ -72,6 +72,13 @@ class PowerLaw:
         """The metric ``1 - error`` the fit predicts at ``x``."""
         return 1.0 - self(x)
 
+    def x_for(self, metric: float) -> float | None:
+        """The ``x`` at which the fit predicts ``metric`` (``1 - a x^-b = metric``); None when
+        the error does not fall (``b <= 0``) or ``metric`` is 1 or more."""
+        if self.b <= 0 or not metric < 1:
+            return None
+        return float((self.a / (1.0 - metric)) ** (1.0 / self.b))
+
     def extrapolation(self, x) -> float:
         """How far ``x`` lies beyond the fitted range, in decades (0 inside it)."""
         x = float(x)

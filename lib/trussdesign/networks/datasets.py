@@ -52,6 +52,7 @@ STREAMS = {
     "size_split": 4,
     "protocol_natural": 5,
     "readout_flips": 6,
+    "cells_natural": 7,
 }
 
 

@@ -174,8 +174,14 @@ def extrapolated_range(growth: dict, n: float, min_size: int = 1000) -> tuple[fl
     ``>= min_size`` (all sizes when fewer than two qualify), evaluated at ``log10(n)``.
 
     Extremes of a light-tailed distribution grow about linearly in ``log N``; the fit is a
-    guide to where a smaller set is heading, not a prediction of the paper's extremes."""
+    guide to where a smaller set is heading, not a prediction of the paper's extremes.
+
+    Raises ``ValueError`` when ``growth`` has fewer than two distinct sizes (no line to fit).
+    """
     sizes = np.asarray(growth["sizes"], float)
+    if len(np.unique(sizes)) < 2:
+        raise ValueError(f"extrapolating the nu range needs subsets of at least two sizes, got "
+                         f"{sizes.astype(int).tolist()}")  # fmt: skip
     use = sizes >= min_size
     if use.sum() < 2:
         use = np.ones(len(sizes), bool)

@@ -16,12 +16,15 @@ from ..deepdram.training import (
     nearest_size_lookup,
     predict,
     predict_sizes,
+    split,
     train_cvae,
     train_forward,
     train_size_agnostic,
 )
 from ..io.cache import code_version
+from ..ledger import PAPER
 from ..ml.metrics import mean_baseline_r2, regression_metrics
+from ..ml.scaling import nested_subset
 from ..ml.train import pick_device
 from ..networks.datasets import (
     TILING_SAMPLES_VERSION,
@@ -58,6 +61,9 @@ __all__ = [
     "protocol_study",
     "CVAE_LOSS_VARIANTS",
     "cvae_loss_study",
+    "CELL_COUNT_FACTORS",
+    "CELL_COUNT_PAPER_R2",
+    "cell_count_study",
 ]
 
 
@@ -558,6 +564,145 @@ def cvae_loss_study(scale: str = "default", seed: int = 0, variants=CVAE_LOSS_VA
                "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
         out["rows"].append(row)
     return out
+
+
+#: training-set sizes of :func:`cell_count_study`, as multiples of the balanced training split
+CELL_COUNT_FACTORS = (0.125, 0.25, 0.5, 1, 2, 4, 8, 16)
+
+
+def _cell_count_sets(ds: dict, P, seed: int, factors) -> tuple[dict, dict, np.ndarray]:
+    """The training sets of :func:`cell_count_study` as pool indices: ``{factor: (M,) int}``,
+    the balanced split's ``val`` and ``test`` pool indices, and the pool indices inside no
+    training set (the largest undersample excluded). A factor above 1 is the paper's
+    undersampling of the pool at ``factor`` times its target, with the balanced set's own bins
+    and random ranks, so each contains the smaller ones and the balanced set itself; its
+    training set leaves out the balanced split's validation and test cells."""
+    bal_index = ds["balanced_index"]
+    sp = split(len(bal_index), seed)
+    held = {k: bal_index[sp[k]] for k in ("val", "test")}
+    out = np.concatenate(list(held.values()))
+    props = np.column_stack([ds["all"][k] for k in PROPERTY_NAMES])
+    train = bal_index[sp["train"]]
+    sets, largest = {}, bal_index
+    for f in sorted(factors):
+        if not f > 0:
+            raise ValueError(f"training-set factors must be positive, got {f!r}")
+        if f <= 1:
+            sets[f] = nested_subset(train, max(1, int(round(f * len(train)))), [seed, 13])
+            continue
+        bigger = balanced_undersample(props, int(round(f * P.randomnet_balanced)),
+                                      stream(seed, "balanced"))  # fmt: skip
+        if not np.isin(bal_index, bigger).all():
+            raise RuntimeError("a larger undersample must contain the balanced set")
+        sets[f], largest = np.setdiff1d(bigger, out), bigger
+    outside = np.setdiff1d(np.arange(len(props)), largest)
+    return sets, held, outside
+
+
+def cell_count_study(scale: str = "paper", seed: int = 0, factors=CELL_COUNT_FACTORS,
+                     progress: bool = False, readout: str = "paper",
+                     natural: int = 20_000, full_epochs=()) -> dict:  # fmt: skip
+    """How our forward model's test R^2 grows with the cells it trains on (``python -m
+    trussdesign.studies cells``): is the gap to the paper's Poisson R^2 the count of cells?
+
+    Our recipe (:func:`_regression_options`) trains on training sets of ``factors`` times the
+    balanced training split (:func:`_cell_count_sets`): below 1 nested subsets of it for the
+    preset's ``forward_paper_epochs``, above 1 the paper's undersampling of the same pool at a
+    larger target for as many optimizer steps as the balanced training split gets (fewer
+    epochs), so that a larger set is more cells, not more training. Every training is scored
+    on the balanced split's test cells (the paper's measure; validation on its validation
+    cells) and on ``natural`` pool cells that no training set holds. Factor 1 is the protocol
+    study's "ours" row. The error ``1 - R^2`` of each property is fitted by a power law in the
+    training-set size (:func:`~trussdesign.ml.scaling.fit_power_law`) and read at the paper's
+    values (the cells our recipe would need). ``full_epochs``: factors above 1 (of
+    ``factors``) also trained for the paper's epochs, continued from their same-steps run
+    (:func:`_continue_run`; exact, the learning rate is constant), to tell the count of cells
+    from the count of optimizer steps; these rows stay out of the fits. Cached under
+    ``data/<scale>/deepdram-cells/``.
+
+    Returns ``{"pool", "balanced", "natural_cells", "rows": [...], "fits": {property: {...}}}``:
+    a row per factor and budget (``factor``, ``budget``: ``"epochs"`` the paper's epochs or
+    ``"steps"`` the balanced split's optimizer steps, ``n_train``, ``epochs``, ``best_epoch``,
+    ``r2`` (E11, E22, nu12, nu21), ``r2_overall``, ``r2_uniform``, ``natural_r2``,
+    ``train_seconds``: of the whole training, a continued one included); a fit per
+    property (the power law, ``paper`` its value, ``n_for_paper`` the cells it predicts for it
+    and ``decades`` beyond the largest set).
+    """
+    import time
+
+    from ..ml.scaling import epochs_for_steps, fit_power_law
+
+    P = preset(scale)
+    full = sorted({float(f) for f in full_epochs})
+    if any(f <= 1 or f not in {float(g) for g in factors} for f in full):
+        raise ValueError(f"full_epochs must be factors above 1 of {tuple(factors)}, got "
+                         f"{tuple(full_epochs)}")  # fmt: skip
+    ds = unit_cell_dataset(scale, seed, progress=progress, readout=readout)
+    sets, held, outside = _cell_count_sets(ds, P, seed, factors)
+    nat = np.sort(stream(seed, "cells_natural").choice(outside, min(natural, len(outside)),
+                                                       replace=False))  # fmt: skip
+    pool = ds["all"]
+    Y = np.column_stack([pool[k] for k in PROPERTY_NAMES])
+    ours = _regression_options(seed, readout).replace(epochs=P.forward_paper_epochs)
+    n_base = len(sets[1]) if 1 in sets else len(split(len(ds["balanced_index"]), seed)["train"])
+    steps = P.forward_paper_epochs * int(np.ceil(n_base / ours.batch_size))
+    params = {"folder": ds["folder"].name, "device": _device(), "options": ours.key(),
+              "readout": readout}  # fmt: skip
+    root = artifact_folder(scale, "deepdram-cells", "cells", params, _version("cells-1"))
+    out = {"pool": int(len(Y)), "balanced": int(len(ds["balanced_index"])),
+           "natural_cells": int(len(nat)), "rows": [], "fits": {}}  # fmt: skip
+    runs = [(f, "epochs" if f <= 1 else "steps") for f in sets]
+    runs += [(f, "epochs") for f in sets if float(f) in full]
+    for f, budget in runs:
+        t0, train = time.perf_counter(), sets[f]
+        folder = root / f"forward-x{f:g}"
+        if budget == "steps":
+            epochs = epochs_for_steps(steps, len(train), ours.batch_size)
+        elif f <= 1:
+            epochs = ours.epochs
+        else:
+            epochs, shorter = ours.epochs, folder
+            folder = root / f"forward-x{f:g}-epochs"
+            _continue_run(folder, shorter)
+        rec = np.concatenate([train, held["val"], held["test"]])
+        data = {"design": pool["design"][rec], **{k: pool[k][rec] for k in PROPERTY_NAMES}}
+        n, nv = len(train), len(held["val"])
+        sp = {"train": np.arange(n), "val": np.arange(n, n + nv),
+              "test": np.arange(n + nv, len(rec))}  # fmt: skip
+        model, scaler, info = train_forward(
+            data, folder, ours.replace(epochs=epochs), split_index=sp,
+            progress=progress, device=params["device"],
+        )  # fmt: skip
+        test = _scored(model, scaler, data["design"][sp["test"]], Y[held["test"]], predict)
+        nat_m = _scored(model, scaler, pool["design"][nat], Y[nat], predict)
+        m = info["metrics"]
+        out["rows"].append({
+            "factor": float(f), "budget": budget, "n_train": int(n),
+            "epochs": int(m["epochs_run"]),
+            "best_epoch": int(m["best_epoch"]),
+            **{k: test[k] for k in ("r2", "r2_overall", "r2_uniform", "mse")},
+            "natural_r2": nat_m["r2"], "train_seconds": round(m["wall_seconds"], 1),
+            "seconds": round(time.perf_counter() - t0, 1),
+        })  # fmt: skip
+    rows = out["rows"][: len(sets)]  # the fits: one row per factor, full-epoch rows left out
+    if len(rows) >= 2:
+        x = [r["n_train"] for r in rows]
+        for j, name in enumerate(PROPERTY_NAMES):
+            fit = fit_power_law(x, [1.0 - r["r2"][j] for r in rows])
+            paper = CELL_COUNT_PAPER_R2[name]
+            need = fit.x_for(paper)
+            beyond = None if need is None else fit.extrapolation(need)
+            out["fits"][name] = {**fit.to_dict(), "paper": paper, "n_for_paper": need,
+                                 "decades": beyond}  # fmt: skip
+    return out
+
+
+#: the paper's unit-cell forward model R^2 per property (Table S6, from the ledger), which
+#: :func:`cell_count_study` reads its fits at
+CELL_COUNT_PAPER_R2 = {
+    name: PAPER[f"pahlavani2023.forward_r2_{'moduli' if name.startswith('E') else 'poisson'}"].value
+    for name in PROPERTY_NAMES
+}
 
 
 def _continue_run(longer, shorter) -> None:
