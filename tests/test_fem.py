@@ -293,3 +293,64 @@ def test_doubled_mirror_struts_need_a_mirrored_structure():
         homogenize(cubic_lattice("sc"), mirror_struts="doubled")
     with pytest.raises(ValueError, match="mirror_struts must be one of"):
         homogenize(elementary("sc"), mirror_struts="twice")
+
+
+def test_octant_affine_stiffness_is_the_cells_and_caps_the_fe():
+    """the batched octant form equals the mirrored cell's stretch-only stiffness (merged
+    count), pins the elementary lattices' closed forms, and the beam FE stays below it up to
+    its bending (both strut counts)"""
+    from trussdesign.trusses.fem import octant_affine_stiffness
+
+    rho = 0.15
+    ts = random_trusses(3, 200)
+    B = octant_affine_stiffness(ts, rho)
+    for t, b in zip(ts[:20], B[:20], strict=True):
+        np.testing.assert_allclose(b, affine_stiffness(t.to_lattice(), rho), atol=1e-12)
+    for name, (c11, c12, c44) in {"sc": (1 / 3, 0, 0), "octet": (1 / 6, 1 / 12, 1 / 12),
+                                  "bcc": (1 / 9, 1 / 9, 1 / 9)}.items():  # fmt: skip
+        b = octant_affine_stiffness(elementary(name), rho) / rho
+        assert b[0, 0] == pytest.approx(c11) and b[0, 1] == pytest.approx(c12, abs=1e-15)
+        assert b[3, 3] == pytest.approx(c44, abs=1e-15) and b[0, 3] == 0
+    for ms in ("merged", "doubled"):
+        B = octant_affine_stiffness(ts, rho, mirror_struts=ms)
+        C = homogenize(ts, relative_density=rho, mirror_struts=ms, on_mechanism="ignore").C
+        excess = np.linalg.eigvalsh(C - B)[:, -1] / np.abs(B).max(axis=(1, 2))
+        assert excess.max() < 5e-3  # bending adds at most this much
+        E22 = 1 / np.linalg.inv(C)[:, 1, 1]
+        assert (E22 <= B[:, 1, 1] * (1 + 5e-3)).all()
+    with pytest.raises(ValueError, match="mirror_struts"):
+        octant_affine_stiffness(ts[:1], rho, mirror_struts="once")
+
+
+def test_column_trusses_reach_their_aligned_share():
+    """a column truss's E22 by FE is rho times its columns' share of the weighted strut
+    volume; the stiffest by hand: 5 columns on an L joined by 4 struts of half length under
+    the doubled count (5 / (5 + 2)); under the merged count 8 columns (3 on cell edges at
+    1/4, 4 in a face at 1/2, the body's at 1: 3.75) joined in the cell plane y = 0 (6 edge
+    joints of 1/8, one face joint of 1/4: 1.0), 15/19"""
+    from trussdesign.trusses.columns import column_truss, stiffest_columns
+    from trussdesign.trusses.fem import octant_affine_stiffness
+
+    rho = 0.15
+    best = {}
+    for ms in ("merged", "doubled"):
+        rows = stiffest_columns(axis=1, mirror_struts=ms)
+        assert [r["columns"] for r in rows] == list(range(1, 10))
+        ts = [r["truss"] for r in rows]
+        h = homogenize(ts, relative_density=rho, mirror_struts=ms, on_mechanism="raise")
+        E22 = 1 / np.linalg.inv(h.C)[:, 1, 1]
+        share = np.array([r["share"] for r in rows])
+        np.testing.assert_allclose(E22, rho * share, rtol=1e-9)
+        B = octant_affine_stiffness(ts, rho, mirror_struts=ms)
+        np.testing.assert_allclose(B[:, 1, 1], rho * share, rtol=1e-12)
+        best[ms] = rows[int(np.argmax(share))]
+    assert best["doubled"]["columns"] == 5 and best["doubled"]["share"] == pytest.approx(5 / 7)
+    assert best["merged"]["columns"] == 8 and best["merged"]["share"] == pytest.approx(15 / 19)
+    assert best["merged"]["layer"] == 0.0
+    # along x, the same by symmetry
+    x = stiffest_columns(axis=0, mirror_struts="doubled")
+    assert max(r["share"] for r in x) == pytest.approx(5 / 7)
+    with pytest.raises(ValueError, match="neighbouring"):
+        column_truss([(0, 0)], [((0, 0), (1, 0))])
+    with pytest.raises(ValueError, match="0, 0.5 or 1"):
+        column_truss([(0.25, 0)], [])

@@ -452,6 +452,57 @@ def designs_study_table(study: dict) -> str:
     return "\n".join(rows)
 
 
+def columns_table(study: dict) -> str:
+    """Markdown: the stiffest column trusses along y (:func:`trussdesign.trusses.columns.
+    stiffest_columns`) per number of columns, E22 by FE under both strut counts, against the
+    paper's max E22 and the designs study's optima (``python -m trussdesign.studies
+    designs``), each as a share of ``rho E_s``."""
+    from .core.homogenize import DEFAULT_OPTIONS, homogenize
+    from .trusses.columns import stiffest_columns
+
+    rho = DEFAULT_OPTIONS["relative_density"]
+    found = {}
+    for ms in ("merged", "doubled"):
+        rows = stiffest_columns(axis=1, mirror_struts=ms)
+        C = homogenize([r["truss"] for r in rows], relative_density=rho, mirror_struts=ms,
+                       on_mechanism="raise").C  # fmt: skip
+        found[ms] = {r["columns"]: (r, float(1 / np.linalg.inv(c)[1, 1]))
+                     for r, c in zip(rows, C, strict=True)}  # fmt: skip
+    out = ["| columns | merged count: E22 by FE (share of rho), joints in the layer at y = | "
+           "doubled count: E22 by FE (share of rho), joints in the layer at y = |",
+           "|---|---|---|"]  # fmt: skip
+    for n in sorted(set(found["merged"]) | set(found["doubled"])):
+        cells = []
+        for ms in ("merged", "doubled"):
+            r, e = found[ms].get(n, (None, None))
+            cells.append("none" if r is None else f"{e:.4g} ({e / rho:.4f}), {r['layer']:g}")
+        out.append(f"| {n} | {cells[0]} | {cells[1]} |")
+    best = {ms: max(v.items(), key=lambda kv: kv[1][1]) for ms, v in found.items()}
+    out.append("\nStiffest: " + "; ".join(f"{ms} count {e:.4g} ({n} columns)"
+                                          for ms, (n, (_, e)) in best.items())  # fmt: skip
+               + f"; the paper's max E22 by FE (Fig. 4a) {_v('zheng2023.design.maximize-E22'):.4g}"
+               f" ({_v('zheng2023.design.maximize-E22') / rho:.4f} of rho), its training data's "
+               f"{_v('zheng2023.max_E22'):.4g}.")  # fmt: skip
+    run = study.get("_run", {})
+    rs = [r for r in study.get("rows", []) if r["objective"] == "maximize-E22"
+          and r["best"] is not None]  # fmt: skip
+    if rs:
+        ms = preset(run.get("scale", "default")).dataset_mirror_struts
+        shares = {n: e / rho for n, (_, e) in found[ms].items()}
+        top = max(r.get("refine_rounds") or 0 for r in rs)
+        seen = []
+        for r in sorted((r for r in rs if (r.get("refine_rounds") or 0) == top),
+                        key=lambda r: r["seed"]):  # fmt: skip
+            v = r["best"]
+            same = [n for n, sh in shares.items() if abs(v / rho - sh) < 1e-6]
+            what = f" (the {same[0]}-column truss's, to 1e-6)" if same else ""
+            seen.append(f"seed {r['seed']}: {v:.4g} = {v / rho:.4f} of rho{what}")
+        out.append(f"The designs study's max E22 by FE at its largest budget "
+                   f"(`{run.get('scale', 'default')}`, data labelled with the {ms} count): "
+                   + ", ".join(seen) + ".")  # fmt: skip
+    return "\n".join(out)
+
+
 def extremes_table(study: dict) -> str:
     """Markdown: the dataset's extremes per generator, strut count and seed
     (``python -m trussdesign.studies extremes``) against the paper's stated numbers."""
@@ -1651,6 +1702,7 @@ STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "generators-table": ("extremes-default", extremes_table),
                 "readout-study-table": ("readout-paper", readout_study_table),
                 "designs-study-table": ("designs-default", designs_study_table),
+                "columns-table": ("designs-default", columns_table),
                 "protocol-study-table": ("protocol-paper", protocol_study_table),
                 "sizesplit-study-table": ("sizesplit-default", sizesplit_study_table),
                 "cvaeloss-study-table": ("cvaeloss-default", cvae_loss_study_table),

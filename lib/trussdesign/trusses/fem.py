@@ -26,7 +26,7 @@ from ..core.lattice import LatticeError, strut_radius
 from ..core.linalg import cholesky_solve
 from .octant import N_NODES, DisconnectedTrussError, Truss, connected_batch
 
-__all__ = ["octant_stiffness", "homogenize_octants"]
+__all__ = ["octant_stiffness", "homogenize_octants", "strut_weights", "octant_affine_stiffness"]
 
 
 # ---------------------------------------------------------------------- octant trusses
@@ -79,6 +79,90 @@ def homogenize_octants(
     return C, radius, mech
 
 
+def strut_weights(A, P, mirror_struts: str = "merged", first_index: int = 0) -> tuple:
+    """The struts of a batch of octant trusses and the share of each the octant owns.
+
+    Parameters
+    ----------
+    A : (B, 27, 27) bool adjacency; P : (B, 27, 3) node positions in the octant ``[0, 1]^3``
+    mirror_struts : {"merged", "doubled"}
+        A strut in k mirror/cell planes is owned with weight ``2^-k`` (``"merged"``: its
+        coinciding mirror images are one beam) or 1 (``"doubled"``: ``2^k`` beams).
+
+    Returns
+    -------
+    owner, i, j : (S,) int the truss and end nodes of each strut; dx : (S, 3) its vector
+    ``P[j] - P[i]``; w : (S,) its weight
+
+    Raises
+    ------
+    LatticeError
+        A zero-length strut (coincident nodes).
+    """
+    if mirror_struts not in ("merged", "doubled"):
+        raise ValueError(f"mirror_struts must be 'merged' or 'doubled', got {mirror_struts!r}")
+    A, P = np.asarray(A, bool), np.asarray(P, float)
+    on_plane = (np.abs(P) < 1e-12) | (np.abs(P - 1.0) < 1e-12)
+    owner, ei, ej = np.nonzero(np.triu(A, 1))
+    dx = P[owner, ej] - P[owner, ei]
+    L = np.linalg.norm(dx, axis=1)
+    if np.any(L < 1e-9):
+        b = int(owner[np.argmin(L)])
+        raise LatticeError(f"truss {first_index + b} has a zero-length strut (coincident nodes)")
+    in_plane = (np.abs(dx) < 1e-12) & on_plane[owner, ei]
+    w = 0.5 ** in_plane.sum(axis=1)  # share of the strut owned by the octant
+    if mirror_struts == "doubled":  # every mirror image its own beam: 8 copies per 8 octants
+        w = np.ones_like(w)
+    return owner, ei, ej, dx, w
+
+
+def octant_affine_stiffness(trusses, relative_density: float = 0.15, E: float = 1.0,
+                      mirror_struts: str = "merged") -> np.ndarray:  # fmt: skip
+    """The stretch-only (affine, pin-jointed Voigt) stiffness of octant trusses, batched.
+
+    :func:`trussdesign.core.validation.affine_stiffness` of the mirrored cell (equal to it
+    under the merged count; tested) without building the cell, and under either strut count:
+    ``C_ijkl = rho E sum_s v_s n_i n_j n_k n_l`` with ``v_s`` the strut's share of the strut
+    volume and ``n_s`` its direction, summed over the mirrored cell (the three reflections
+    cancel every term odd in an axis, so ``C`` is orthotropic): ``C_ii = rho E sum v n_i^4``,
+    ``C_ij = C_kk (shear, k != i, j) = rho E sum v n_i^2 n_j^2``. For a pin-jointed truss it
+    bounds the stiffness from above; a beam network adds its struts' bending, by which the
+    FE's ``C`` may exceed it (on random octant trusses at ``rho`` 0.15, by well under a
+    percent of ``max |C|``; tested). A truss whose struts either lie along an axis or are
+    unstrained by a stretch along it reaches ``C_ii``: the share of its material aligned with
+    the axis sets its modulus (:mod:`trussdesign.trusses.columns`).
+
+    Parameters
+    ----------
+    trusses : a :class:`~trussdesign.trusses.octant.Truss` or a sequence of them
+    relative_density, E : the strut volume fraction and the base material's modulus
+    mirror_struts : how struts in mirror planes count (:func:`strut_weights`)
+
+    Returns
+    -------
+    C : (6, 6), or (B, 6, 6) for a sequence, in units of ``E`` (Voigt 11, 22, 33, 23, 31, 12)
+    """
+    single = isinstance(trusses, Truss)
+    batch = [trusses] if single else list(trusses)
+    if not batch:
+        return np.zeros((0, 6, 6))
+    A = np.stack([t.adjacency for t in batch])
+    P = np.stack([t.positions for t in batch])
+    owner, _, _, dx, w = strut_weights(A, P, mirror_struts)
+    L = np.linalg.norm(dx, axis=1)
+    n2 = (dx / L[:, None]) ** 2
+    vol = np.bincount(owner, weights=w * L, minlength=len(batch))
+    v = w * L / vol[owner]
+    C = np.zeros((len(batch), 6, 6))
+    for i in range(3):
+        for j in range(3):
+            C[:, i, j] = np.bincount(owner, weights=v * n2[:, i] * n2[:, j], minlength=len(batch))
+    for a, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+        C[:, 3 + a, 3 + a] = C[:, i, j]
+    C *= relative_density * E
+    return C[0] if single else C
+
+
 def octant_stiffness(
     A, P, rho=0.15, E=1.0, nu=0.3, shear=True, k=None, first_index=0, mirror_struts="merged"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -115,17 +199,8 @@ def octant_stiffness(
     on_plane = lo | hi
     spans = ((lo & used[..., None]).any(axis=1) & (hi & used[..., None]).any(axis=1)).all(axis=1)
 
-    owner, ei, ej = np.nonzero(np.triu(A, 1))
-    dx = P[owner, ej] - P[owner, ei]
+    owner, ei, ej, dx, w = strut_weights(A, P, mirror_struts, first_index)
     L = np.linalg.norm(dx, axis=1)
-    if np.any(L < 1e-9):
-        b = int(owner[np.argmin(L)])
-        raise LatticeError(f"truss {first_index + b} has a zero-length strut (coincident nodes)")
-    same = np.abs(dx) < 1e-12
-    in_plane = same & on_plane[owner, ei]
-    w = 0.5 ** in_plane.sum(axis=1)  # share of the strut owned by the octant
-    if mirror_struts == "doubled":  # every mirror image its own beam: 8 copies per 8 octants
-        w = np.ones_like(w)
     radius = strut_radius(rho, np.bincount(owner, weights=w * L, minlength=nb))
     Ke, Be, De = strut_parts(dx, radius[owner], E, nu, shear, k, weight=w)
     D = np.zeros((nb, 6, 6))
