@@ -32,7 +32,9 @@ studies: venv
 	  --seeds 0 1 --publish
 	$(PY) -m trussdesign.studies readout --scale paper --tilings 100000 \
 	  --flips mirror swapped rotate translate --flip-tilings 100000 --publish
-	$(PY) -m trussdesign.studies designs --scale default --seeds 0 1 2 --publish
+	$(PY) -m trussdesign.studies designs --scale default --seeds 0 1 2 --refine-rounds 15 60 \
+	  --publish
+	$(PY) -m trussdesign.studies columns --scale default --publish
 	$(PY) -m trussdesign.studies protocol --scale paper --publish
 	$(PY) -m trussdesign.studies cells --scale paper --full-epochs 2 4 --publish
 	$(PY) -m trussdesign.studies metrics --scale paper --publish

@@ -278,3 +278,27 @@ def test_cell_count_study_grows_nested_training_sets_on_one_test_split(capsys):
         _cell_count_sets(ds, P, 0, (0, 1))
     with pytest.raises(ValueError, match="full_epochs must be factors above 1"):
         cell_count_study("ci", 0, (0.5, 1), full_epochs=(1,))
+
+
+def test_columns_study_decodes_the_stiffest_column_trusses(capsys):
+    """the stiffest column trusses and the stiffest training trusses, encoded and decoded by
+    the ci model: one row per column count, E22 by FE equal to rho times the aligned share,
+    wrong links counted, decoded E22 only for valid decodings; the table names both parts"""
+    assert studies.main(["columns", "--scale", "ci"]) == 0
+    rec = json.loads(studies.study_path("columns", "ci").read_text())
+    assert [r["columns"] for r in rec["columns"]] == list(range(1, 10))
+    for r in rec["columns"]:
+        assert abs(r["E22"] - 0.15 * r["share"]) < 1e-9
+    for r in rec["columns"] + rec["training"]:
+        assert 0 <= r["wrong_links"] <= 351
+        assert (r["decoded_E22"] is None) == (not r["decoded_valid"])
+    assert len(rec["training"]) == 10
+    assert rec["conventions"]["mirror_struts"] in ("merged", "doubled")
+    e = [r["E22"] for r in rec["training"]]
+    assert e == sorted(e, reverse=True)
+    out = capsys.readouterr().out
+    assert "| 5 columns |" in out and "stiffest training trusses" in out
+    from trussdesign.vae.evaluate import reconstruct_trusses
+
+    with pytest.raises(ValueError, match="at least one truss"):
+        reconstruct_trusses(None, [])

@@ -503,6 +503,43 @@ def columns_table(study: dict) -> str:
     return "\n".join(out)
 
 
+def columns_study_table(study: dict) -> str:
+    """Markdown: the stiffest column trusses and the training set's stiffest trusses, encoded
+    and decoded by the preset's truss VAE (``python -m trussdesign.studies columns``)."""
+    out = [
+        "| truss | struts | E22 by FE | encoded and decoded: wrong links (of 351 pairs) | "
+        "decoded truss a valid design | its E22 by FE |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in study["columns"]:
+        dec = "" if r["decoded_E22"] is None else f"{r['decoded_E22']:.4g}"
+        n = r["columns"]
+        out.append(
+            f"| {n} column{'s' if n > 1 else ''} | {r['struts']} | {r['E22']:.4g} | "
+            f"{r['wrong_links']} | {'yes' if r['decoded_valid'] else 'no'} | {dec} |"
+        )
+    tr = study["training"]
+    if tr:
+        e = [r["E22"] for r in tr]
+        w = [r["wrong_links"] for r in tr]
+        d = [r["decoded_E22"] for r in tr if r["decoded_E22"] is not None]
+        dec = "" if not d else f"{min(d):.4g} to {max(d):.4g}"
+        out.append(
+            f"| the {len(tr)} stiffest training trusses | {min(r['struts'] for r in tr)} "
+            f"to {max(r['struts'] for r in tr)} | {min(e):.4g} to {max(e):.4g} | "
+            f"{min(w)} to {max(w)} (mean {np.mean(w):.1f}) | "
+            f"{sum(r['decoded_valid'] for r in tr)} of {len(tr)} | {dec} |"
+        )
+    conv, run = study.get("conventions", {}), study.get("_run", {})
+    if run:
+        out.append(
+            f"\nScale `{run['scale']}` (the preset's seed-0 model), rules "
+            f"`{conv.get('rules')}`, {conv.get('mirror_struts')} strut count, commit "
+            f"`{run['commit']}`, {run['seconds']:.0f} s."
+        )
+    return "\n".join(out)
+
+
 def extremes_table(study: dict) -> str:
     """Markdown: the dataset's extremes per generator, strut count and seed
     (``python -m trussdesign.studies extremes``) against the paper's stated numbers."""
@@ -1703,6 +1740,7 @@ STUDY_TABLES = {"recipe-table": ("recipe-default", recipe_table),
                 "readout-study-table": ("readout-paper", readout_study_table),
                 "designs-study-table": ("designs-default", designs_study_table),
                 "columns-table": ("designs-default", columns_table),
+                "columns-study-table": ("columns-default", columns_study_table),
                 "protocol-study-table": ("protocol-paper", protocol_study_table),
                 "sizesplit-study-table": ("sizesplit-default", sizesplit_study_table),
                 "cvaeloss-study-table": ("cvaeloss-default", cvae_loss_study_table),

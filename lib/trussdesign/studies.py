@@ -42,6 +42,15 @@ them, as from the notebooks' records).
     Writes ``build/studies/designs-<scale>.json``; with ``--publish`` also
     ``results/studies/``.
 
+``python -m trussdesign.studies columns [--scale default] [--publish]``
+    Can the preset's truss VAE reach the stiffest designs of its space? The stiffest column
+    trusses along y (:func:`trussdesign.trusses.columns.stiffest_columns`, under the data's
+    strut count) and, for reference, the training set's stiffest trusses by E22, each encoded
+    and decoded by the preset's (seed 0) model
+    (:func:`trussdesign.vae.evaluate.reconstruct_trusses`): wrong links, whether the decoded
+    truss is valid and its E22 by FE. Writes ``build/studies/columns-<scale>.json``; with
+    ``--publish`` also ``results/studies/``.
+
 ``python -m trussdesign.studies protocol [--scale paper] [--no-cvae] [--publish]``
     Deep-DRAM's unit-cell forward model and CVAE trained by the paper's protocol at the
     preset's size (at ``paper``: 81,569 balanced cells of 6 million, 200 epochs at 1e-4), the
@@ -104,6 +113,7 @@ __all__ = [
     "run_extremes_study",
     "run_readout_study",
     "run_designs_study",
+    "run_columns_study",
     "run_protocol_study",
     "run_sizesplit_study",
     "run_metrics_study",
@@ -314,6 +324,57 @@ def run_designs_study(scale: str = "default", seeds=(0, 1, 2), progress: bool = 
     return {"rows": rows, "_run": run}
 
 
+def run_columns_study(scale: str = "default", reference: int = 10,
+                      progress: bool = True) -> dict:  # fmt: skip
+    """The stiffest column trusses along y and the ``reference`` training trusses of largest
+    E22, encoded and decoded by the preset's (seed 0) model:
+    ``{"columns": [{columns, share, layer, E22, struts, wrong_links, decoded_valid,
+    decoded_E22}], "training": [{index, E22, ...the same}], "conventions", "_run"}``
+    (E22 in units of E_s; ``decoded_E22`` None where the decoded truss is not a valid
+    design)."""
+    import numpy as np
+
+    from .core.elasticity import from_orthotropic_components
+    from .core.homogenize import homogenize
+    from .notebooks import source_commit
+    from .pipelines import preset_vae
+    from .trusses.columns import stiffest_columns
+    from .trusses.dataset import trusses_of
+    from .vae.decode import data_conventions
+    from .vae.evaluate import reconstruct_trusses
+
+    t0, commit = time.perf_counter(), source_commit()
+    data, model, _, info = preset_vae(scale, 0, progress=progress)
+    conv = data_conventions(data)
+
+    def E22(C):
+        return 1.0 / np.linalg.inv(C)[:, 1, 1]
+
+    def rows(trusses, extra):
+        rec = reconstruct_trusses(model, trusses, **conv)
+        dec = np.full(len(trusses), np.nan)
+        dec[rec["valid"]] = E22(rec["C"][rec["valid"]])
+        return [{**e, "struts": int(s), "wrong_links": int(w), "decoded_valid": bool(v),
+                 "decoded_E22": None if not v else float(d)}
+                for e, s, w, v, d in zip(extra, rec["struts"], rec["wrong_links"],
+                                         rec["valid"], dec, strict=True)]  # fmt: skip
+
+    cols = stiffest_columns(axis=1, mirror_struts=conv["mirror_struts"])
+    ts = [c["truss"] for c in cols]
+    fe = E22(homogenize(ts, mirror_struts=conv["mirror_struts"], on_mechanism="raise").C)
+    columns = rows(ts, [{"columns": c["columns"], "share": c["share"], "layer": c["layer"],
+                         "E22": float(e)} for c, e in zip(cols, fe, strict=True)])  # fmt: skip
+    train = np.asarray(info["split"]["train"])
+    e_train = E22(from_orthotropic_components(data["stiffness"][train]))
+    top = train[np.argsort(-e_train)[:reference]]
+    training = rows(trusses_of(data, top), [{"index": int(i), "E22": float(e)} for i, e in
+                                            zip(top, np.sort(e_train)[::-1][:reference],
+                                                strict=True)])  # fmt: skip
+    run = {"scale": scale, "seed": 0, "commit": commit,
+           "seconds": round(time.perf_counter() - t0, 1)}  # fmt: skip
+    return {"columns": columns, "training": training, "conventions": conv, "_run": run}
+
+
 def run_protocol_study(
     scale: str = "paper", seed: int = 0, cvae: bool = True, progress: bool = True
 ) -> dict:
@@ -490,6 +551,9 @@ def main(argv=None) -> int:
     d.add_argument("--refine-rounds", type=int, nargs="+", default=None,
                    help="FE-guided rounds per radius (default: the preset's)")  # fmt: skip
     d.add_argument("--publish", action="store_true", help="also write results/studies/")
+    k = sub.add_parser("columns", help="the truss VAE: can it decode the stiffest column trusses")
+    k.add_argument("--scale", default="default", choices=("ci", "default", "paper"))
+    k.add_argument("--publish", action="store_true", help="also write results/studies/")
     q = sub.add_parser("protocol", help="Deep-DRAM: the paper's protocol at the paper's size")
     q.add_argument("--scale", default="paper", choices=("ci", "default", "paper"))
     q.add_argument("--seed", type=int, default=0)
@@ -535,6 +599,8 @@ def main(argv=None) -> int:
     elif args.study == "designs":
         record = run_designs_study(args.scale, args.seeds, refine_rounds=args.refine_rounds)
         table = report.designs_study_table
+    elif args.study == "columns":
+        record, table = run_columns_study(args.scale), report.columns_study_table
     elif args.study == "protocol":
         record = run_protocol_study(args.scale, args.seed, cvae=not args.no_cvae)
         table = report.protocol_study_table

@@ -29,10 +29,16 @@ import torch
 from ..ml.data import scaler_inverse
 from ..ml.metrics import mean_baseline_r2, r2_columns
 from ..trusses.octant import FREE, NODES, TRIU, connected_batch, features_to_offsets
-from .decode import data_conventions, decode_trusses, design_problems, repair
+from .decode import (
+    data_conventions,
+    decode_and_homogenize,
+    decode_trusses,
+    design_problems,
+    repair,
+)
 from .training import tensors
 
-__all__ = ["evaluate_vae", "prior_samples"]
+__all__ = ["evaluate_vae", "prior_samples", "reconstruct_trusses"]
 
 
 @torch.no_grad()
@@ -125,4 +131,42 @@ def prior_samples(model, count: int, seed: int = 0, rules: str = "paper-text") -
         "valid": np.array([not design_problems(t, rules) for t in trusses]),
         "valid_repaired": valid_rep,
         "spans": np.array([v and r.spans_cell() for v, r in zip(valid_rep, repaired, strict=True)]),
+    }
+
+
+@torch.no_grad()
+def reconstruct_trusses(model, trusses, rules: str = "paper-text",
+                        mirror_struts: str = "merged") -> dict:  # fmt: skip
+    """Encode trusses (their mean embedding) and decode them again, as the inverse design
+    reaches a design: whether the model can represent a truss that is not in its data.
+
+    Parameters
+    ----------
+    trusses : sequence of :class:`~trussdesign.trusses.octant.Truss`
+    rules, mirror_struts : how the decoded trusses are judged and labelled
+        (:func:`~trussdesign.vae.decode.decode_and_homogenize`)
+
+    Returns
+    -------
+    dict of (n,) arrays: ``struts`` of each truss, ``wrong_links`` (strut pairs, of 351, the
+    decoded adjacency gets wrong at threshold 0.5), ``same_topology`` (none wrong), ``valid``
+    (the decoded truss, repaired, is a valid design by FE) and ``C`` (n, 6, 6) its FE stiffness
+    (NaN where invalid)
+    """
+    trusses = list(trusses)
+    if not trusses:
+        raise ValueError("reconstruct_trusses needs at least one truss")
+    a = torch.as_tensor(np.stack([t.adjacency_vector for t in trusses]), dtype=torch.float32)
+    x = torch.as_tensor(np.stack([t.node_features for t in trusses]), dtype=torch.float32)
+    mu, _ = model.encode(a, x)
+    logits, _ = model.decode(mu)
+    off = TRIU[0] != TRIU[1]
+    wrong = ((torch.sigmoid(logits) > 0.5).numpy() != (a.numpy() > 0.5))[:, off].sum(axis=1)
+    checked = decode_and_homogenize(model, mu.numpy(), rules=rules, mirror_struts=mirror_struts)
+    return {
+        "struts": np.array([t.n_struts for t in trusses]),
+        "wrong_links": wrong.astype(int),
+        "same_topology": wrong == 0,
+        "valid": np.asarray(checked.valid, bool),
+        "C": checked.C,
     }
